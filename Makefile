@@ -1,0 +1,32 @@
+# Two commands: `make demo` runs the main job, `make test` runs the tests. Both install into .venv first.
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+PIP := $(VENV)/bin/pip
+STAMP := $(VENV)/.installed
+
+.PHONY: install test demo lint bench clean
+
+install: $(STAMP)
+
+$(STAMP): pyproject.toml Makefile
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PIP) install --upgrade pip
+	# torch first, from the CPU wheel: a later dependency asking for torch then installs nothing more.
+	$(PIP) install torch==2.13.0
+	$(PIP) install -e '.[dev]'
+	touch $(STAMP)
+
+test: install
+	$(VENV)/bin/ruff check src tests
+	$(PY) -m pytest -q tests
+
+demo: install
+	$(VENV)/bin/contactmimic bench sim press --num-envs 64 --json
+
+lint: install
+	$(VENV)/bin/ruff check src tests
+	$(VENV)/bin/ruff format --check src tests
+
+clean:
+	rm -rf $(VENV) build *.egg-info src/*.egg-info
