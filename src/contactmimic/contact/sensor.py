@@ -1,0 +1,67 @@
+"""Decode the bulk ``sensordata`` into contact label maps, forces and distances ``(N, B, P)``.
+
+All work is a few gathers and one matrix product per step, with no per-world Python loop. A pair
+touches when the norm of its net contact force exceeds ``ContactSpec.force_threshold``; a logical
+(body, part) touches when any of its (link, part geom) pairs does (OR), its force is the sum over
+pairs and its distance the minimum.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import torch
+
+from contactmimic.contact.spec import CONTACT_WIDTH, ContactSpec, contact_sensor_name, distance_sensor_name
+from contactmimic.sim.spec import SensorIndex
+
+
+@dataclass(frozen=True)
+class ContactState:
+    """Contact of every world at one instant."""
+
+    labels: torch.Tensor
+    """(N, B, P) bool: body b touches part p with force above the threshold."""
+    forces: torch.Tensor
+    """(N, B, P) float: summed net contact force norm (N) between body b's links and part p."""
+    distances: torch.Tensor
+    """(N, B, P) float: smallest surface distance (m, negative when penetrating), clipped at the cutoff."""
+
+
+class ContactSensor:
+    """Reads the sensors that ``add_contact_sensors`` added, for a model compiled from that spec."""
+
+    def __init__(self, model: mujoco.MjModel, spec: ContactSpec, *, device: torch.device | str = "cpu") -> None:
+        self.spec = spec
+        self.num_bodies = len(spec.bodies)
+        self.num_parts = len(spec.parts)
+        index = SensorIndex(model)
+        pairs = spec.pairs()
+        self._force_cols = index.columns([contact_sensor_name(l, g) for _, _, l, g in pairs])
+        self._force_cols = self._force_cols.reshape(len(pairs), CONTACT_WIDTH)[:, 1:].to(device)  # (K, 3)
+        self._dist_cols = index.columns([distance_sensor_name(l, g) for _, _, l, g in pairs]).to(device)  # (K,)
+        flat = torch.tensor([b * self.num_parts + p for b, p, _, _ in pairs], dtype=torch.long, device=device)
+        self._pair_to_cell = flat  # (K,) index into B * P
+        assign = torch.zeros(len(pairs), self.num_bodies * self.num_parts, dtype=torch.float64, device=device)
+        assign[torch.arange(len(pairs)), flat] = 1.0
+        self._assign = assign  # (K, B * P)
+
+    def pair_forces(self, sensordata: torch.Tensor) -> torch.Tensor:
+        """(N, K) net contact force norm of every (link, part geom) pair, in ``spec.pairs()`` order."""
+        force_pairs = sensordata[:, self._force_cols]  # (N, K, 3)
+        return torch.linalg.vector_norm(force_pairs, dim=-1)
+
+    def read(self, sensordata: torch.Tensor) -> ContactState:
+        """Decode ``sensordata (N, nsensordata)`` into a ``ContactState``."""
+        n = sensordata.shape[0]
+        shape = (n, self.num_bodies, self.num_parts)
+        force_pairs = self.pair_forces(sensordata).to(self._assign.dtype)  # (N, K)
+        touching_pairs = (force_pairs > self.spec.force_threshold).to(self._assign.dtype)
+        forces = (force_pairs @ self._assign).reshape(shape)
+        labels = (touching_pairs @ self._assign).reshape(shape) > 0
+        dist_pairs = sensordata[:, self._dist_cols]  # (N, K)
+        distances = torch.full((n, self.num_bodies * self.num_parts), self.spec.distance_cutoff,
+                               dtype=dist_pairs.dtype, device=dist_pairs.device)
+        distances = distances.scatter_reduce(1, self._pair_to_cell.expand(n, -1), dist_pairs, reduce="amin")
+        return ContactState(labels=labels, forces=forces.to(sensordata.dtype), distances=distances.reshape(shape))

@@ -1,0 +1,124 @@
+"""Typed, frozen configs of an env: its scene, simulation, action, and the four kinds of MDP term.
+
+A term is a plain function ``f(env, **params) -> Tensor`` or, where it needs setup (resolving names
+to ids, buffers), a class constructed once as ``cls(env, **params)`` and then called as
+``term(env)``. Variants of a task are built by factory functions that return fresh configs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import mujoco
+
+from contactmimic.contact.spec import ContactSpec
+from contactmimic.errors import check
+from contactmimic.sim.backend import SimCfg
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A compiled scene and what the env needs to know about it."""
+
+    model: mujoco.MjModel
+    """The compiled model; the backend copies it."""
+    contact: ContactSpec | None = None
+    """Logical contact bodies and object parts, whose sensors the scene builder added."""
+    actuators: tuple[str, ...] = ()
+    """Actuators the policy drives, in action order (empty: all, in model order)."""
+
+
+@dataclass(frozen=True)
+class TermCfg:
+    func: Callable[..., Any]
+    """A function ``f(env, **params)``, or a class built as ``cls(env, **params)`` and called ``term(env)``."""
+    params: Mapping[str, Any] = field(default_factory=dict)
+    """Keyword arguments of the term."""
+
+    def __post_init__(self) -> None:
+        check(callable(self.func), f"A term's func must be callable, got {self.func!r}.")
+
+
+@dataclass(frozen=True)
+class ObsTermCfg(TermCfg):
+    scale: float = 1.0
+    """Multiplies the term's output."""
+    clip: float | None = None
+    """Clips the scaled output to [-clip, clip] when set."""
+
+
+@dataclass(frozen=True)
+class ObsGroupCfg:
+    terms: Mapping[str, ObsTermCfg]
+    """Terms concatenated, in order, along the last axis."""
+    history_length: int = 0
+    """0: the group is (N, D). K > 0: the last K frames, oldest first, (N, K, D)."""
+
+    def __post_init__(self) -> None:
+        check(len(self.terms) > 0, "An observation group needs at least one term.")
+        check(self.history_length >= 0, f"history_length must be >= 0, got {self.history_length}.")
+
+
+@dataclass(frozen=True)
+class RewardTermCfg(TermCfg):
+    weight: float = 1.0
+    """The term's output times weight times the control period is added to the step reward."""
+
+
+@dataclass(frozen=True)
+class TerminationTermCfg(TermCfg):
+    time_out: bool = False
+    """A time-out truncates the episode (bootstrapped by PPO) rather than terminating it."""
+
+
+@dataclass(frozen=True)
+class EventTermCfg(TermCfg):
+    mode: Literal["startup", "reset", "interval"] = "reset"
+    """When the event runs: once at construction, at every reset of a world, or every interval_s."""
+    interval_s: float | None = None
+    """Seconds between runs of an interval event."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check(self.mode in ("startup", "reset", "interval"),
+              f"Event mode must be one of 'startup', 'reset', 'interval', got {self.mode!r}.")
+        check((self.mode == "interval") == (self.interval_s is not None),
+              "Event interval_s must be set exactly when mode is 'interval'.")
+        check(self.interval_s is None or self.interval_s > 0, f"interval_s must be > 0, got {self.interval_s}.")
+
+
+@dataclass(frozen=True)
+class ActionCfg:
+    """Joint position targets for PD position actuators: ctrl = default + scale * action."""
+
+    scale: float = 0.5
+    """Radians (or metres) of target offset per unit action."""
+    clip: float | None = None
+    """Clip raw actions to [-clip, clip] before scaling, when set."""
+
+    def __post_init__(self) -> None:
+        check(self.scale > 0, f"actions.scale must be > 0, got {self.scale}.")
+        check(self.clip is None or self.clip > 0, f"actions.clip must be > 0, got {self.clip}.")
+
+
+@dataclass(frozen=True)
+class EnvCfg:
+    scene: Callable[[], Scene]
+    """Builds the scene (called once per env)."""
+    sim: SimCfg = field(default_factory=SimCfg)
+    episode_length_s: float = 5.0
+    """Episode length in seconds; the env times out after it."""
+    actions: ActionCfg = field(default_factory=ActionCfg)
+    observations: Mapping[str, ObsGroupCfg] = field(default_factory=dict)
+    rewards: Mapping[str, RewardTermCfg] = field(default_factory=dict)
+    terminations: Mapping[str, TerminationTermCfg] = field(default_factory=dict)
+    events: Mapping[str, EventTermCfg] = field(default_factory=dict)
+    seed: int = 0
+    """Seeds the env's torch generator."""
+
+    def __post_init__(self) -> None:
+        check(self.episode_length_s > 0, f"episode_length_s must be > 0, got {self.episode_length_s}.")
+        check("actor" in self.observations,
+              f"observations must have an 'actor' group; got {sorted(self.observations)}.")

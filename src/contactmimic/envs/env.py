@@ -1,0 +1,160 @@
+"""The batched env: the rsl_rl ``VecEnv`` contract over a physics backend and four term managers.
+
+One control step: actions -> PD targets -> ``decimation`` physics substeps -> interval events ->
+terminations -> rewards -> resets of finished (and diverged) worlds -> observations. Contact is
+decoded from the bulk ``sensordata`` at most once per step, on first use (``env.contact``).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+
+import mujoco
+import torch
+from rsl_rl.env import VecEnv
+from tensordict import TensorDict
+
+from contactmimic.contact.sensor import ContactSensor, ContactState
+from contactmimic.envs.config import EnvCfg
+from contactmimic.envs.managers import EventManager, ObservationManager, RewardManager, TerminationManager
+from contactmimic.errors import ConfigError, unknown_name
+from contactmimic.sim import make_backend
+from contactmimic.sim.spec import SensorIndex
+
+log = logging.getLogger(__name__)
+
+
+class ContactEnv(VecEnv):
+    """``cfg.sim.num_envs`` worlds of ``cfg.scene()``, driven by joint position targets."""
+
+    def __init__(self, cfg: EnvCfg) -> None:
+        self.cfg = cfg
+        self.scene = cfg.scene()
+        self.sim = make_backend(self.scene.model, cfg.sim)
+        self.model = self.sim.model
+        self.num_envs = cfg.sim.num_envs
+        self.device = self.sim.device
+        self.step_dt = self.sim.step_dt
+        self.sensors = SensorIndex(self.model)
+        self.contact_sensor = ContactSensor(self.model, self.scene.contact) if self.scene.contact else None
+        self.generator = torch.Generator(device=self.device).manual_seed(cfg.seed)
+
+        self.actuator_ids = self._resolve_actuators(self.scene.actuators)
+        self.num_actions = len(self.actuator_ids)
+        key = 0 if self.model.nkey else None
+        self.default_qpos = torch.as_tensor(self.model.key_qpos[0] if key is not None else self.model.qpos0).clone()
+        self.default_ctrl = torch.zeros(self.model.nu, dtype=torch.float64)
+        if key is not None:
+            self.default_ctrl[:] = torch.as_tensor(self.model.key_ctrl[0])
+        ctrlrange = torch.as_tensor(self.model.actuator_ctrlrange[self.actuator_ids.numpy()])
+        limited = torch.as_tensor(self.model.actuator_ctrllimited[self.actuator_ids.numpy()]).bool()
+        inf = torch.full_like(ctrlrange[:, 0], math.inf)
+        self._ctrl_low = torch.where(limited, ctrlrange[:, 0], -inf)
+        self._ctrl_high = torch.where(limited, ctrlrange[:, 1], inf)
+
+        self.max_episode_length = math.ceil(cfg.episode_length_s / self.step_dt)
+        self.episode_length_buf = torch.zeros(self.num_envs, dtype=torch.long, device=self.device)
+        self.actions = torch.zeros(self.num_envs, self.num_actions, device=self.device)
+        self.prev_actions = torch.zeros_like(self.actions)
+        self.commands: dict[str, torch.Tensor] = {}
+        """Task commands by name, e.g. ``contact`` (N, B, P) bool; set by command events."""
+        self.reset_qpos = torch.zeros(0, self.model.nq, dtype=torch.float64)
+        """During reset events: (n, nq) initial qpos of the worlds being reset; events may edit it."""
+        self.reset_qvel = torch.zeros(0, self.model.nv, dtype=torch.float64)
+        self._contact: ContactState | None = None
+        self._diverged_total = 0
+
+        self.event_manager = EventManager(self, dict(cfg.events))
+        self.observation_manager = ObservationManager(self, dict(cfg.observations))
+        self.reward_manager = RewardManager(self, dict(cfg.rewards))
+        self.termination_manager = TerminationManager(self, dict(cfg.terminations))
+        all_ids = torch.arange(self.num_envs, device=self.device)
+        self.event_manager.apply("startup", all_ids)
+        self._reset_worlds(all_ids)
+        self._obs = self.observation_manager.compute()
+
+    # -- name resolution --------------------------------------------------------------------------
+
+    def _resolve_actuators(self, names: tuple[str, ...]) -> torch.Tensor:
+        valid = [mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(self.model.nu)]
+        if not names:
+            return torch.arange(self.model.nu)
+        for name in names:
+            if name not in valid:
+                raise unknown_name("actuator", name, valid)
+        return torch.tensor([valid.index(n) for n in names])
+
+    def sensor(self, name: str) -> torch.Tensor:
+        """(N, dim) the current output of one named sensor."""
+        return self.sim.sensordata[:, self.sensors.slice(name)]
+
+    @property
+    def contact(self) -> ContactState:
+        """Contact labels, forces and distances ``(N, B, P)`` now (decoded once per step)."""
+        if self.contact_sensor is None:
+            raise ConfigError("This env's scene declares no contact bodies or parts (Scene.contact is None).")
+        if self._contact is None:
+            self._contact = self.contact_sensor.read(self.sim.sensordata)
+        return self._contact
+
+    # -- the VecEnv contract ----------------------------------------------------------------------
+
+    def get_observations(self) -> TensorDict:
+        return self._obs
+
+    def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
+        if actions.shape != (self.num_envs, self.num_actions):
+            raise ConfigError(f"step: actions must have shape ({self.num_envs}, {self.num_actions}), "
+                              f"got {tuple(actions.shape)}.")
+        actions = actions.to(self.device, torch.float32)
+        if not torch.isfinite(actions).all():
+            bad = torch.nonzero(~torch.isfinite(actions).all(dim=1)).flatten().tolist()
+            raise ConfigError(f"step: actions are NaN or infinite in worlds {bad[:8]}; the policy diverged.")
+        if self.cfg.actions.clip is not None:
+            actions = actions.clamp(-self.cfg.actions.clip, self.cfg.actions.clip)
+        self.prev_actions = self.actions
+        self.actions = actions
+        targets = self.default_ctrl[self.actuator_ids] + self.cfg.actions.scale * actions.double()
+        self.sim.ctrl[:, self.actuator_ids] = torch.maximum(torch.minimum(targets, self._ctrl_high), self._ctrl_low)
+
+        diverged = self.sim.step().to(self.device)
+        self._contact = None
+        self.episode_length_buf += 1
+        self.event_manager.step(self.step_dt)
+        terminated, time_outs = self.termination_manager.compute()
+        time_outs |= self.episode_length_buf >= self.max_episode_length
+        rewards = self.reward_manager.compute(self.step_dt)
+        rewards[diverged] = 0.0
+        terminated |= diverged
+        time_outs &= ~diverged
+        dones = terminated | time_outs
+
+        num_diverged = int(diverged.sum())
+        self._diverged_total += num_diverged
+        extras: dict = {"time_outs": time_outs,
+                        "log": {"Sim/diverged_resets": float(num_diverged),
+                                "Sim/diverged_resets_total": float(self._diverged_total)}}
+        reset_ids = torch.nonzero(dones).flatten()
+        if reset_ids.numel():
+            extras["log"].update(self.reward_manager.reset(reset_ids, self.cfg.episode_length_s))
+            extras["log"].update(self.termination_manager.reset(reset_ids))
+            self._reset_worlds(reset_ids)
+        self._obs = self.observation_manager.compute(reset_ids)
+        return self._obs, rewards, dones, extras
+
+    def _reset_worlds(self, env_ids: torch.Tensor) -> None:
+        """Start new episodes in ``env_ids``: default state, then reset events, then the backend."""
+        n = env_ids.numel()
+        self.reset_qpos = self.default_qpos.unsqueeze(0).repeat(n, 1)
+        self.reset_qvel = torch.zeros(n, self.model.nv, dtype=torch.float64)
+        self.event_manager.apply("reset", env_ids)
+        self.sim.reset(env_ids, qpos=self.reset_qpos, qvel=self.reset_qvel,
+                       ctrl=self.default_ctrl.unsqueeze(0).expand(n, -1))
+        self._contact = None
+        self.episode_length_buf[env_ids] = 0
+        self.actions[env_ids] = 0.0
+        self.prev_actions[env_ids] = 0.0
+
+    def close(self) -> None:
+        self.sim.close()

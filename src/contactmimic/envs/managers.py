@@ -1,0 +1,145 @@
+"""The four term managers of an env: observations, rewards, terminations, events.
+
+Each owns its terms (built once from config), their weights and their per-episode logging; the env
+calls them in a fixed order every step. They hold no task knowledge.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import torch
+from tensordict import TensorDict
+
+from contactmimic.envs.config import EventTermCfg, ObsGroupCfg, RewardTermCfg, TerminationTermCfg
+from contactmimic.envs.term import build_term
+from contactmimic.errors import ConfigError
+
+
+def _as_column(name: str, value: torch.Tensor, num_envs: int) -> torch.Tensor:
+    if value.dim() == 1:
+        value = value.unsqueeze(-1)
+    if value.dim() != 2 or value.shape[0] != num_envs:
+        raise ConfigError(f"Observation term {name!r} must return (num_envs, D), got {tuple(value.shape)}.")
+    return value
+
+
+class ObservationManager:
+    """Computes every observation group; groups with history keep a (N, K, D) ring of frames."""
+
+    def __init__(self, env: Any, groups: dict[str, ObsGroupCfg]) -> None:
+        self._env = env
+        self._groups = {g: [(n, build_term(env, n, t), t) for n, t in cfg.terms.items()] for g, cfg in groups.items()}
+        self._history_length = {g: cfg.history_length for g, cfg in groups.items()}
+        self._history: dict[str, torch.Tensor] = {}
+
+    def _frame(self, group: str) -> torch.Tensor:
+        parts = []
+        for name, term, cfg in self._groups[group]:
+            value = _as_column(name, term(self._env), self._env.num_envs).to(torch.float32)
+            if cfg.scale != 1.0:
+                value = value * cfg.scale
+            if cfg.clip is not None:
+                value = value.clamp(-cfg.clip, cfg.clip)
+            parts.append(value)
+        return torch.cat(parts, dim=-1)  # (N, D)
+
+    def compute(self, reset_ids: torch.Tensor | None = None) -> TensorDict:
+        """All groups now. Worlds in ``reset_ids`` start their history afresh from this frame."""
+        out = {}
+        for group, length in self._history_length.items():
+            frame = self._frame(group)
+            if length == 0:
+                out[group] = frame
+                continue
+            history = self._history.get(group)
+            if history is None:
+                history = frame.unsqueeze(1).repeat(1, length, 1)  # (N, K, D)
+            else:
+                history = torch.cat([history[:, 1:], frame.unsqueeze(1)], dim=1)
+                if reset_ids is not None and reset_ids.numel():
+                    history[reset_ids] = frame[reset_ids].unsqueeze(1).expand(-1, length, -1)
+            self._history[group] = history
+            out[group] = history
+        return TensorDict(out, batch_size=[self._env.num_envs], device=self._env.device)
+
+
+class RewardManager:
+    """Sum of weighted terms times the control period; per-term episode sums logged at reset."""
+
+    def __init__(self, env: Any, terms: dict[str, RewardTermCfg]) -> None:
+        self._env = env
+        self._terms = [(n, build_term(env, n, t), t.weight) for n, t in terms.items() if t.weight != 0.0]
+        self._episode_sums = {n: torch.zeros(env.num_envs, device=env.device) for n, _, _ in self._terms}
+
+    def compute(self, dt: float) -> torch.Tensor:
+        reward = torch.zeros(self._env.num_envs, device=self._env.device)
+        for name, term, weight in self._terms:
+            value = term(self._env).to(torch.float32)
+            if value.shape != reward.shape:
+                raise ConfigError(f"Reward term {name!r} must return (num_envs,), got {tuple(value.shape)}.")
+            weighted = value * (weight * dt)
+            reward += weighted
+            self._episode_sums[name] += weighted
+        return reward
+
+    def reset(self, env_ids: torch.Tensor, episode_length_s: float) -> dict[str, torch.Tensor]:
+        """Mean per-second episode sums of the worlds ending now, then zeroed."""
+        log = {}
+        for name, sums in self._episode_sums.items():
+            log[f"Episode_Reward/{name}"] = sums[env_ids].mean() / episode_length_s
+            sums[env_ids] = 0.0
+        return log
+
+
+class TerminationManager:
+    """OR of termination terms; time-out terms are reported separately as truncations."""
+
+    def __init__(self, env: Any, terms: dict[str, TerminationTermCfg]) -> None:
+        self._env = env
+        self._terms = [(n, build_term(env, n, t), t.time_out) for n, t in terms.items()]
+        self._counts = {n: torch.zeros(env.num_envs, dtype=torch.bool, device=env.device) for n, _, _ in self._terms}
+
+    def compute(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """(terminated, time_outs), each (N,) bool."""
+        n = self._env.num_envs
+        terminated = torch.zeros(n, dtype=torch.bool, device=self._env.device)
+        time_outs = torch.zeros_like(terminated)
+        for name, term, is_time_out in self._terms:
+            value = term(self._env).bool()
+            if value.shape != terminated.shape:
+                raise ConfigError(f"Termination term {name!r} must return (num_envs,), got {tuple(value.shape)}.")
+            self._counts[name] = value
+            if is_time_out:
+                time_outs |= value
+            else:
+                terminated |= value
+        return terminated, time_outs
+
+    def reset(self, env_ids: torch.Tensor) -> dict[str, torch.Tensor]:
+        return {f"Episode_Termination/{n}": c[env_ids].float().mean() for n, c in self._counts.items()}
+
+
+class EventManager:
+    """Runs event terms ``f(env, env_ids)`` at startup, at reset, or on an interval per world."""
+
+    def __init__(self, env: Any, terms: dict[str, EventTermCfg]) -> None:
+        self._env = env
+        self._by_mode: dict[str, list] = {"startup": [], "reset": [], "interval": []}
+        for name, cfg in terms.items():
+            self._by_mode[cfg.mode].append((name, build_term(env, name, cfg), cfg))
+        self._time_left = {name: torch.full((env.num_envs,), cfg.interval_s, device=env.device)
+                           for name, _, cfg in self._by_mode["interval"]}
+
+    def apply(self, mode: str, env_ids: torch.Tensor) -> None:
+        for _, term, _ in self._by_mode[mode]:
+            term(self._env, env_ids)
+
+    def step(self, dt: float) -> None:
+        for name, term, cfg in self._by_mode["interval"]:
+            left = self._time_left[name]
+            left -= dt
+            due = torch.nonzero(left <= 0).flatten()
+            if due.numel():
+                left[due] = cfg.interval_s
+                term(self._env, due)

@@ -1,0 +1,136 @@
+"""The physics-backend contract: N worlds of one compiled model, stepped in bulk.
+
+Every backend (the MuJoCo C engine on CPU threads here; MuJoCo Warp on GPU later) owns ``num_envs``
+worlds of one ``mujoco.MjModel`` and exposes their state as batched torch tensors. Env code talks
+only to this interface, so a task runs unchanged on every backend.
+
+Sensor timing follows ``mj_step``: after ``step()``, ``sensordata`` holds what MuJoCo computed
+during the last physics substep, so contact forces are the forces that actually acted in it and
+poses lag the state by one substep (``physics_dt``). With ``SimCfg.refresh_sensors`` the backend
+runs ``mj_forward`` at the new state instead, at the cost of about one more substep per step.
+"""
+
+from __future__ import annotations
+
+import enum
+import os
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+
+import mujoco
+import torch
+
+from contactmimic.errors import check
+
+
+class WorldParam(enum.StrEnum):
+    """Model parameters that may differ between worlds, set by event terms at reset.
+
+    Values are the MjModel field each one lives in and whether ``mj_setConst`` must follow a write
+    (masses and inertias change derived constants such as ``dof_invweight0``).
+    """
+
+    JOINT_DAMPING = "dof_damping"
+    JOINT_FRICTIONLOSS = "dof_frictionloss"
+    JOINT_ARMATURE = "dof_armature"
+    GEOM_FRICTION = "geom_friction"
+    BODY_MASS = "body_mass"
+    BODY_INERTIA = "body_inertia"
+
+    @property
+    def needs_set_const(self) -> bool:
+        return self in (WorldParam.BODY_MASS, WorldParam.BODY_INERTIA, WorldParam.JOINT_ARMATURE)
+
+
+@dataclass(frozen=True)
+class SimCfg:
+    """How the worlds are simulated."""
+
+    num_envs: int = 64
+    """Number of parallel worlds."""
+    decimation: int = 4
+    """Physics substeps per control step."""
+    num_threads: int = field(default_factory=lambda: os.cpu_count() or 1)
+    """Worker threads for the CPU backend (the calling thread counts as one)."""
+    backend: str = "cpu"
+    """Which backend steps the worlds: 'cpu' (MuJoCo C engine on a thread pool)."""
+    device: str = "cpu"
+    """Torch device of the env's tensors; the CPU backend requires 'cpu'."""
+    timestep: float | None = None
+    """Physics timestep in seconds; None keeps the model's own."""
+    refresh_sensors: bool = False
+    """Run mj_forward after the substeps so sensordata describe the new state (costs ~1 substep)."""
+    max_abs_qvel: float = 1e4
+    """A world whose |qvel| exceeds this is treated as diverging and reset."""
+
+    def __post_init__(self) -> None:
+        check(self.num_envs >= 1, f"sim.num_envs must be >= 1, got {self.num_envs}.")
+        check(self.decimation >= 1, f"sim.decimation must be >= 1, got {self.decimation}.")
+        check(self.num_threads >= 1, f"sim.num_threads must be >= 1, got {self.num_threads}.")
+        check(self.backend in ("cpu",), f"sim.backend must be one of 'cpu', got {self.backend!r}.")
+        check(self.device == "cpu" or self.backend != "cpu",
+              f"sim.device must be 'cpu' for the cpu backend, got {self.device!r}.")
+        check(self.timestep is None or self.timestep > 0, f"sim.timestep must be > 0, got {self.timestep}.")
+        check(self.max_abs_qvel > 0, f"sim.max_abs_qvel must be > 0, got {self.max_abs_qvel}.")
+
+
+class PhysicsBackend(ABC):
+    """N worlds of one model. Tensors are views or buffers owned by the backend: read them after
+    ``step()``/``reset()``; write ``ctrl`` (and ``qpos``/``qvel`` only through ``reset``)."""
+
+    model: mujoco.MjModel
+    num_envs: int
+    decimation: int
+    device: torch.device
+
+    qpos: torch.Tensor
+    """(num_envs, nq) joint positions."""
+    qvel: torch.Tensor
+    """(num_envs, nv) joint velocities."""
+    ctrl: torch.Tensor
+    """(num_envs, nu) actuator controls, applied at every substep of the next ``step()``."""
+    sensordata: torch.Tensor
+    """(num_envs, nsensordata) every sensor's output, one bulk array."""
+
+    @property
+    def physics_dt(self) -> float:
+        return float(self.model.opt.timestep)
+
+    @property
+    def step_dt(self) -> float:
+        """Control period: ``decimation`` substeps."""
+        return self.physics_dt * self.decimation
+
+    @abstractmethod
+    def step(self) -> torch.Tensor:
+        """Advance every world by ``decimation`` substeps with the current ``ctrl``.
+
+        Returns:
+            (num_envs,) bool: worlds found non-finite or diverging during this step. They have
+            already been put back to the model's default state, so nothing non-finite remains in
+            the batch; the caller resets them properly (new episode) and counts them.
+        """
+
+    @abstractmethod
+    def reset(self, env_ids: torch.Tensor, *, qpos: torch.Tensor, qvel: torch.Tensor,
+              ctrl: torch.Tensor | None = None) -> None:
+        """Put worlds ``env_ids`` (sorted, unique) in the state ``qpos (n, nq)``, ``qvel (n, nv)``
+        with controls ``ctrl (n, nu)`` (zero when None), and recompute their sensors."""
+
+    @abstractmethod
+    def get_param(self, param: WorldParam) -> torch.Tensor:
+        """(num_envs, *field_shape) a copy of every world's value of ``param``."""
+
+    @abstractmethod
+    def set_param(self, param: WorldParam, values: torch.Tensor, *, env_ids: torch.Tensor,
+                  index: torch.Tensor | None = None) -> None:
+        """Write ``values`` into ``param`` of worlds ``env_ids``, at elements ``index`` of the
+        field's first axis (all when None). ``values`` broadcasts to ``(n, len(index), ...)``."""
+
+    @property
+    @abstractmethod
+    def num_diverged(self) -> int:
+        """Worlds reset for divergence since construction."""
+
+    def close(self) -> None:
+        """Release threads and buffers."""

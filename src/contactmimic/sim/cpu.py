@@ -1,0 +1,187 @@
+"""The CPU backend: N worlds of one model on the MuJoCo C engine, stepped on a thread pool.
+
+Built on ``mujoco.batch.Batch`` (MuJoCo 4), which keeps each world as a state row, runs ``mj_step``
+on a persistent pool of native threads with the GIL released, and gives each world its own copy of
+any model field we expand (damping, friction, masses) without recompiling. We measured it against
+``mujoco.rollout.Rollout`` and a Python thread pool over ``mj_step`` (``contactmimic bench sim``
+reports all three) and kept it because it was the fastest; see docs/benchmarks.md.
+
+State tensors are zero-copy torch views of the batch's state rows; ``sensordata`` is copied into
+one preallocated tensor per step (the batch's output array is read-only).
+"""
+
+from __future__ import annotations
+
+import logging
+
+import mujoco
+import numpy as np
+import torch
+from mujoco import batch as mj_batch
+
+from contactmimic.errors import check, unknown_name
+from contactmimic.sim.backend import PhysicsBackend, SimCfg, WorldParam
+
+log = logging.getLogger(__name__)
+
+_INSTABILITY_WARNINGS = (
+    int(mujoco.mjtWarning.mjWARN_BADQPOS),
+    int(mujoco.mjtWarning.mjWARN_BADQVEL),
+    int(mujoco.mjtWarning.mjWARN_BADQACC),
+)
+
+
+class CpuBackend(PhysicsBackend):
+    """``cfg.num_envs`` worlds of ``model`` (copied; the caller's model is never modified)."""
+
+    def __init__(self, model: mujoco.MjModel, cfg: SimCfg) -> None:
+        check(cfg.backend == "cpu", f"CpuBackend needs sim.backend='cpu', got {cfg.backend!r}.")
+        model = _copy_model(model)
+        if cfg.timestep is not None:
+            model.opt.timestep = cfg.timestep
+        self.model = model
+        self.cfg = cfg
+        self.num_envs = cfg.num_envs
+        self.decimation = cfg.decimation
+        self.device = torch.device("cpu")
+        self._batch = mj_batch.Batch(model, cfg.num_envs, cfg.num_threads)
+        self._stage = int(mujoco.mjtStage.mjSTAGE_ACC if cfg.refresh_sensors else mujoco.mjtStage.mjSTAGE_NONE)
+        self._qpos_np = self._batch.bind("qpos")
+        self._qvel_np = self._batch.bind("qvel")
+        self._ctrl_np = self._batch.bind("ctrl")
+        self._sensordata_out = self._batch.bind("sensordata")
+        self.qpos = torch.from_numpy(self._qpos_np)
+        self.qvel = torch.from_numpy(self._qvel_np)
+        self.ctrl = torch.from_numpy(self._ctrl_np)
+        self.sensordata = torch.zeros(cfg.num_envs, model.nsensordata, dtype=torch.float64)
+        self._sensordata_np = self.sensordata.numpy()
+        self._default_key = 0 if model.nkey > 0 else -1
+        self._num_diverged = 0
+        self._batch.reset(keyframe=self._default_key)
+        self._ctrl_np[:] = 0.0
+        self._batch.forward()
+        self._warnings_seen = self._instability_counts()
+        self._refresh_sensordata()
+
+    # -- stepping ---------------------------------------------------------------------------------
+
+    def step(self) -> torch.Tensor:
+        failed = np.zeros(self.num_envs, dtype=bool)
+        try:
+            self._batch.step(nstep=self.decimation, stage=self._stage)
+        except mj_batch.SimulationError as err:  # MuJoCo raised in some worlds; the rest stepped
+            failed[err.ids] = True
+            log.warning("MuJoCo raised in %d world(s): %s", len(err.ids), err)
+        diverged = failed | self._find_diverged()
+        if diverged.any():
+            ids = np.flatnonzero(diverged).astype(np.int32)
+            self._num_diverged += len(ids)
+            log.info("resetting %d diverged world(s): %s", len(ids), ids[:8].tolist())
+            self._batch.reset(ids, keyframe=self._default_key)
+            self._ctrl_np[ids] = 0.0
+            self._batch.forward(ids)
+            self._warnings_seen = self._instability_counts()
+        self._refresh_sensordata()
+        return torch.from_numpy(diverged)
+
+    def _find_diverged(self) -> np.ndarray:
+        """Worlds MuJoCo flagged (bad qpos/qvel/qacc: it auto-resets those silently), or whose
+        state is non-finite or beyond ``max_abs_qvel``."""
+        counts = self._instability_counts()
+        flagged = (counts > self._warnings_seen).any(axis=1)
+        self._warnings_seen = counts
+        bad_state = ~np.isfinite(self._qpos_np).all(axis=1)
+        bad_state |= ~(np.abs(self._qvel_np) <= self.cfg.max_abs_qvel).all(axis=1)  # NaN fails <=
+        bad_state |= ~np.isfinite(self._sensordata_out).all(axis=1)
+        return flagged | bad_state
+
+    def _instability_counts(self) -> np.ndarray:
+        return self._batch.warning[:, _INSTABILITY_WARNINGS, 1].copy()
+
+    def _refresh_sensordata(self) -> None:
+        np.copyto(self._sensordata_np, self._sensordata_out)
+
+    # -- resets -----------------------------------------------------------------------------------
+
+    def reset(self, env_ids: torch.Tensor, *, qpos: torch.Tensor, qvel: torch.Tensor,
+              ctrl: torch.Tensor | None = None) -> None:
+        ids = _as_ids(env_ids, self.num_envs)
+        if ids.size == 0:
+            return
+        n = len(ids)
+        check(tuple(qpos.shape) == (n, self.model.nq),
+              f"reset: qpos must have shape ({n}, {self.model.nq}), got {tuple(qpos.shape)}.")
+        check(tuple(qvel.shape) == (n, self.model.nv),
+              f"reset: qvel must have shape ({n}, {self.model.nv}), got {tuple(qvel.shape)}.")
+        check(bool(torch.isfinite(qpos).all() and torch.isfinite(qvel).all()),
+              "reset: qpos and qvel must be finite.")
+        self._batch.reset(ids, stage=int(mujoco.mjtStage.mjSTAGE_NONE))
+        self._qpos_np[ids] = qpos.detach().cpu().double().numpy()
+        self._qvel_np[ids] = qvel.detach().cpu().double().numpy()
+        self._ctrl_np[ids] = 0.0 if ctrl is None else ctrl.detach().cpu().double().numpy()
+        self._batch.forward(ids)
+        self._warnings_seen[ids] = self._instability_counts()[ids]
+        self._refresh_sensordata()
+
+    # -- per-world parameters ---------------------------------------------------------------------
+
+    def get_param(self, param: WorldParam) -> torch.Tensor:
+        param = _as_param(param)
+        values = self._batch.expanded(param.value)
+        if values is None:
+            template = getattr(self.model, param.value)
+            values = np.broadcast_to(template, (self.num_envs, *template.shape))
+        return torch.from_numpy(np.array(values))
+
+    def set_param(self, param: WorldParam, values: torch.Tensor, *, env_ids: torch.Tensor,
+                  index: torch.Tensor | None = None) -> None:
+        param = _as_param(param)
+        ids = _as_ids(env_ids, self.num_envs)
+        if ids.size == 0:
+            return
+        field = self._batch.expand(param.value)  # (num_envs, *field_shape), live
+        values_np = torch.as_tensor(values).detach().cpu().double().numpy()
+        check(bool(np.isfinite(values_np).all()), f"set_param({param.name}): values must be finite.")
+        if index is None:
+            field[ids] = values_np
+        else:
+            idx = torch.as_tensor(index).cpu().numpy().astype(np.int64)
+            check(idx.ndim == 1 and bool(((idx >= 0) & (idx < field.shape[1])).all()),
+                  f"set_param({param.name}): index must be 1-D in [0, {field.shape[1]}).")
+            field[ids[:, None], idx[None, :]] = values_np
+        if param.needs_set_const:
+            self._batch.set_const(ids)
+
+    @property
+    def num_diverged(self) -> int:
+        return self._num_diverged
+
+    def close(self) -> None:
+        self._batch = None
+
+
+def _copy_model(model: mujoco.MjModel) -> mujoco.MjModel:
+    import copy
+
+    return copy.copy(model)
+
+
+def _as_ids(env_ids: torch.Tensor | np.ndarray, num_envs: int) -> np.ndarray:
+    """Sorted unique int32 world ids; a bool mask of shape (num_envs,) is accepted too."""
+    ids = torch.as_tensor(env_ids).detach().cpu()
+    if ids.dtype == torch.bool:
+        check(tuple(ids.shape) == (num_envs,), f"an env mask must have shape ({num_envs},).")
+        ids = torch.nonzero(ids).flatten()
+    ids_np = np.unique(ids.numpy().astype(np.int64))
+    check(ids_np.size == 0 or (ids_np[0] >= 0 and ids_np[-1] < num_envs),
+          f"env ids must be in [0, {num_envs}), got {ids_np.tolist()[:8]}.")
+    return ids_np.astype(np.int32)
+
+
+def _as_param(param: WorldParam | str) -> WorldParam:
+    if isinstance(param, WorldParam):
+        return param
+    by_name = {p.name.lower(): p for p in WorldParam}
+    if param in by_name:
+        return by_name[param]
+    raise unknown_name("world parameter", str(param), by_name)

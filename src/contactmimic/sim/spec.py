@@ -1,0 +1,111 @@
+"""Scene composition over ``mujoco.MjSpec``: a ground scene, attaching robots and props, and the
+sensors an env reads.
+
+Everything an env reads comes from sensors where MuJoCo has one, so one bulk ``sensordata`` array
+per step serves observations, rewards and metrics alike. The helpers here add those sensors with
+predictable names (``<kind>:<object>``) and ``SensorIndex`` finds their columns after compiling.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+import mujoco
+import numpy as np
+import torch
+
+from contactmimic.errors import check, unknown_name
+
+FLOOR_GEOM = "floor"
+
+
+def scene_spec(*, timestep: float = 0.005, name: str = "scene", floor: bool = True) -> mujoco.MjSpec:
+    """An empty scene with gravity, a light and (by default) a ground plane named ``floor``."""
+    spec = mujoco.MjSpec()
+    spec.modelname = name
+    spec.option.timestep = timestep
+    spec.worldbody.add_light(pos=[0.0, 0.0, 3.0], dir=[0.0, 0.0, -1.0], diffuse=[0.8, 0.8, 0.8])
+    if floor:
+        spec.worldbody.add_geom(name=FLOOR_GEOM, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 0.05],
+                                rgba=[0.8, 0.8, 0.8, 1.0])
+    return spec
+
+
+def attach(scene: mujoco.MjSpec, child: mujoco.MjSpec, *, prefix: str, pos: Sequence[float] = (0, 0, 0),
+           quat: Sequence[float] = (1, 0, 0, 0)) -> mujoco.MjsBody:
+    """Attach the bodies of ``child``'s worldbody to ``scene`` at ``pos``/``quat`` (wxyz), names
+    prefixed with ``prefix``. Returns the attachment frame's body (the scene's worldbody)."""
+    frame = scene.worldbody.add_frame(pos=list(pos), quat=list(quat))
+    frame.attach_body(child.worldbody.first_body(), prefix, "")
+    return scene.worldbody
+
+
+def _names(elements: Iterable) -> list[str]:
+    return [e.name for e in elements]
+
+
+def _require(kind: str, names: Iterable[str], valid: Iterable[str]) -> None:
+    valid = set(valid)
+    for name in names:
+        if name not in valid:
+            raise unknown_name(kind, name, valid)
+
+
+def add_frame_sensors(spec: mujoco.MjSpec, bodies: Sequence[str]) -> None:
+    """``framepos:<body>`` (world position, 3) and ``framequat:<body>`` (world wxyz, 4) per body."""
+    _require("body", bodies, _names(spec.bodies))
+    for body in bodies:
+        for kind, stype in (("framepos", mujoco.mjtSensor.mjSENS_FRAMEPOS),
+                            ("framequat", mujoco.mjtSensor.mjSENS_FRAMEQUAT)):
+            spec.add_sensor(name=f"{kind}:{body}", type=stype, objtype=mujoco.mjtObj.mjOBJ_XBODY, objname=body)
+
+
+def add_joint_sensors(spec: mujoco.MjSpec, joints: Sequence[str]) -> None:
+    """``jointpos:<joint>`` and ``jointvel:<joint>`` per hinge or slide joint."""
+    _require("joint", joints, _names(spec.joints))
+    for joint in joints:
+        spec.add_sensor(name=f"jointpos:{joint}", type=mujoco.mjtSensor.mjSENS_JOINTPOS,
+                        objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=joint)
+        spec.add_sensor(name=f"jointvel:{joint}", type=mujoco.mjtSensor.mjSENS_JOINTVEL,
+                        objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=joint)
+
+
+def add_actuator_force_sensors(spec: mujoco.MjSpec, actuators: Sequence[str]) -> None:
+    """``actuatorfrc:<actuator>``: the force each actuator applied, in joint space."""
+    _require("actuator", actuators, _names(spec.actuators))
+    for act in actuators:
+        spec.add_sensor(name=f"actuatorfrc:{act}", type=mujoco.mjtSensor.mjSENS_ACTUATORFRC,
+                        objtype=mujoco.mjtObj.mjOBJ_ACTUATOR, objname=act)
+
+
+class SensorIndex:
+    """Column ranges of named sensors in a compiled model's ``sensordata``."""
+
+    def __init__(self, model: mujoco.MjModel) -> None:
+        self._slices: dict[str, slice] = {}
+        for i in range(model.nsensor):
+            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SENSOR, i)
+            if name:
+                adr, dim = int(model.sensor_adr[i]), int(model.sensor_dim[i])
+                self._slices[name] = slice(adr, adr + dim)
+
+    @property
+    def names(self) -> list[str]:
+        return list(self._slices)
+
+    def slice(self, name: str) -> slice:
+        if name not in self._slices:
+            raise unknown_name("sensor", name, self._slices)
+        return self._slices[name]
+
+    def columns(self, names: Sequence[str]) -> torch.Tensor:
+        """(sum of dims,) long: the columns of ``names``, concatenated in order, for one gather."""
+        check(len(names) > 0, "SensorIndex.columns needs at least one sensor name.")
+        cols = [np.arange(self.slice(n).start, self.slice(n).stop) for n in names]
+        return torch.from_numpy(np.concatenate(cols)).long()
+
+    def gather(self, sensordata: torch.Tensor, names: Sequence[str], dim: int) -> torch.Tensor:
+        """(num_envs, len(names), dim) the outputs of ``names``, each of width ``dim``."""
+        cols = self.columns(names)
+        check(cols.numel() == len(names) * dim, f"gather: sensors {list(names)[:3]}... are not all of width {dim}.")
+        return sensordata[:, cols].reshape(sensordata.shape[0], len(names), dim)
