@@ -45,7 +45,7 @@ class ContactSensor:
         self._pair_to_cell = flat  # (K,) index into B * P
         assign = torch.zeros(len(pairs), self.num_bodies * self.num_parts, dtype=torch.float64, device=device)
         assign[torch.arange(len(pairs)), flat] = 1.0
-        self._assign = assign  # (K, B * P)
+        self._assign = {torch.float64: assign, torch.float32: assign.float()}  # (K, B * P) 0/1, per dtype
 
     def pair_forces(self, sensordata: torch.Tensor) -> torch.Tensor:
         """(N, K) net contact force norm of every (link, part geom) pair, in ``spec.pairs()`` order."""
@@ -53,15 +53,16 @@ class ContactSensor:
         return torch.linalg.vector_norm(force_pairs, dim=-1)
 
     def read(self, sensordata: torch.Tensor) -> ContactState:
-        """Decode ``sensordata (N, nsensordata)`` into a ``ContactState``."""
+        """Decode ``sensordata (N, nsensordata)``, float32 or float64, into a ``ContactState``."""
         n = sensordata.shape[0]
         shape = (n, self.num_bodies, self.num_parts)
-        force_pairs = self.pair_forces(sensordata).to(self._assign.dtype)  # (N, K)
-        touching_pairs = (force_pairs > self.spec.force_threshold).to(self._assign.dtype)
-        forces = (force_pairs @ self._assign).reshape(shape)
-        labels = (touching_pairs @ self._assign).reshape(shape) > 0
+        assign = self._assign[sensordata.dtype]
+        force_pairs = self.pair_forces(sensordata)  # (N, K)
+        touching_pairs = (force_pairs > self.spec.force_threshold).to(assign.dtype)
+        forces = (force_pairs @ assign).reshape(shape)
+        labels = (touching_pairs @ assign).reshape(shape) > 0
         dist_pairs = sensordata[:, self._dist_cols]  # (N, K)
         distances = torch.full((n, self.num_bodies * self.num_parts), self.spec.distance_cutoff,
                                dtype=dist_pairs.dtype, device=dist_pairs.device)
         distances = distances.scatter_reduce(1, self._pair_to_cell.expand(n, -1), dist_pairs, reduce="amin")
-        return ContactState(labels=labels, forces=forces.to(sensordata.dtype), distances=distances.reshape(shape))
+        return ContactState(labels=labels, forces=forces, distances=distances.reshape(shape))

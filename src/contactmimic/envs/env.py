@@ -30,6 +30,8 @@ class ContactEnv(VecEnv):
 
     def __init__(self, cfg: EnvCfg) -> None:
         self.cfg = cfg
+        if cfg.sim.torch_threads is not None:
+            torch.set_num_threads(cfg.sim.torch_threads)
         self.scene = cfg.scene()
         self.sim = make_backend(self.scene.model, cfg.sim)
         self.model = self.sim.model
@@ -62,6 +64,9 @@ class ContactEnv(VecEnv):
         self.reset_qpos = torch.zeros(0, self.model.nq, dtype=torch.float64)
         """During reset events: (n, nq) initial qpos of the worlds being reset; events may edit it."""
         self.reset_qvel = torch.zeros(0, self.model.nv, dtype=torch.float64)
+        self.sensordata = torch.zeros(self.num_envs, self.model.nsensordata, device=self.device)
+        """(N, nsensordata) float32 copy of the backend's sensordata, refreshed after every step and reset:
+        terms read this, so each step converts once rather than once per term."""
         self._contact: ContactState | None = None
         self._diverged_total = 0
 
@@ -87,7 +92,7 @@ class ContactEnv(VecEnv):
 
     def sensor(self, name: str) -> torch.Tensor:
         """(N, dim) the current output of one named sensor."""
-        return self.sim.sensordata[:, self.sensors.slice(name)]
+        return self.sensordata[:, self.sensors.slice(name)]
 
     @property
     def contact(self) -> ContactState:
@@ -95,7 +100,7 @@ class ContactEnv(VecEnv):
         if self.contact_sensor is None:
             raise ConfigError("This env's scene declares no contact bodies or parts (Scene.contact is None).")
         if self._contact is None:
-            self._contact = self.contact_sensor.read(self.sim.sensordata)
+            self._contact = self.contact_sensor.read(self.sensordata)
         return self._contact
 
     # -- the VecEnv contract ----------------------------------------------------------------------
@@ -108,7 +113,7 @@ class ContactEnv(VecEnv):
             raise ConfigError(f"step: actions must have shape ({self.num_envs}, {self.num_actions}), "
                               f"got {tuple(actions.shape)}.")
         actions = actions.to(self.device, torch.float32)
-        if not torch.isfinite(actions).all():
+        if not bool(torch.isfinite(actions).all()):
             bad = torch.nonzero(~torch.isfinite(actions).all(dim=1)).flatten().tolist()
             raise ConfigError(f"step: actions are NaN or infinite in worlds {bad[:8]}; the policy diverged.")
         if self.cfg.actions.clip is not None:
@@ -119,18 +124,20 @@ class ContactEnv(VecEnv):
         self.sim.ctrl[:, self.actuator_ids] = torch.maximum(torch.minimum(targets, self._ctrl_high), self._ctrl_low)
 
         diverged = self.sim.step().to(self.device)
+        self.sensordata.copy_(self.sim.sensordata)
         self._contact = None
         self.episode_length_buf += 1
         self.event_manager.step(self.step_dt)
         terminated, time_outs = self.termination_manager.compute()
         time_outs |= self.episode_length_buf >= self.max_episode_length
         rewards = self.reward_manager.compute(self.step_dt)
-        rewards[diverged] = 0.0
-        terminated |= diverged
-        time_outs &= ~diverged
+        num_diverged = int(diverged.sum())
+        if num_diverged:
+            rewards[diverged] = 0.0
+            terminated |= diverged
+            time_outs &= ~diverged
         dones = terminated | time_outs
 
-        num_diverged = int(diverged.sum())
         self._diverged_total += num_diverged
         extras: dict = {"time_outs": time_outs,
                         "log": {"Sim/diverged_resets": float(num_diverged),
@@ -151,6 +158,7 @@ class ContactEnv(VecEnv):
         self.event_manager.apply("reset", env_ids)
         self.sim.reset(env_ids, qpos=self.reset_qpos, qvel=self.reset_qvel,
                        ctrl=self.default_ctrl.unsqueeze(0).expand(n, -1))
+        self.sensordata.copy_(self.sim.sensordata)
         self._contact = None
         self.episode_length_buf[env_ids] = 0
         self.actions[env_ids] = 0.0

@@ -25,30 +25,46 @@ def _as_column(name: str, value: torch.Tensor, num_envs: int) -> torch.Tensor:
 
 
 class ObservationManager:
-    """Computes every observation group; groups with history keep a (N, K, D) ring of frames."""
+    """Computes every observation group; groups with history keep a (N, K, D) ring of frames.
+
+    A term config shared by several groups (the same ``ObsTermCfg`` object) is computed once per
+    step and reused, so a critic group that extends the actor group costs only its extra terms.
+    """
 
     def __init__(self, env: Any, groups: dict[str, ObsGroupCfg]) -> None:
         self._env = env
-        self._groups = {g: [(n, build_term(env, n, t), t) for n, t in cfg.terms.items()] for g, cfg in groups.items()}
+        built: dict[int, Any] = {}
+        self._groups = {}
+        for group, cfg in groups.items():
+            self._groups[group] = []
+            for name, term_cfg in cfg.terms.items():
+                if id(term_cfg) not in built:
+                    built[id(term_cfg)] = build_term(env, name, term_cfg)
+                self._groups[group].append((name, built[id(term_cfg)], term_cfg))
         self._history_length = {g: cfg.history_length for g, cfg in groups.items()}
         self._history: dict[str, torch.Tensor] = {}
 
-    def _frame(self, group: str) -> torch.Tensor:
+    def _frame(self, group: str, cache: dict[int, torch.Tensor]) -> torch.Tensor:
         parts = []
         for name, term, cfg in self._groups[group]:
-            value = _as_column(name, term(self._env), self._env.num_envs).to(torch.float32)
-            if cfg.scale != 1.0:
-                value = value * cfg.scale
-            if cfg.clip is not None:
-                value = value.clamp(-cfg.clip, cfg.clip)
+            value = cache.get(id(cfg))
+            if value is None:
+                value = _as_column(name, term(self._env), self._env.num_envs)
+                if cfg.scale != 1.0:
+                    value = value * cfg.scale
+                if cfg.clip is not None:
+                    value = value.clamp(-cfg.clip, cfg.clip)
+                cache[id(cfg)] = value
             parts.append(value)
-        return torch.cat(parts, dim=-1)  # (N, D)
+        frame = torch.cat(parts, dim=-1) if len(parts) > 1 else parts[0]  # (N, D)
+        return frame if frame.dtype == torch.float32 else frame.float()
 
     def compute(self, reset_ids: torch.Tensor | None = None) -> TensorDict:
         """All groups now. Worlds in ``reset_ids`` start their history afresh from this frame."""
         out = {}
+        cache: dict[int, torch.Tensor] = {}
         for group, length in self._history_length.items():
-            frame = self._frame(group)
+            frame = self._frame(group, cache)
             if length == 0:
                 out[group] = frame
                 continue
@@ -69,27 +85,30 @@ class RewardManager:
 
     def __init__(self, env: Any, terms: dict[str, RewardTermCfg]) -> None:
         self._env = env
-        self._terms = [(n, build_term(env, n, t), t.weight) for n, t in terms.items() if t.weight != 0.0]
-        self._episode_sums = {n: torch.zeros(env.num_envs, device=env.device) for n, _, _ in self._terms}
+        self._terms = [(n, build_term(env, n, t)) for n, t in terms.items() if t.weight != 0.0]
+        self._weights = torch.tensor([t.weight for t in terms.values() if t.weight != 0.0], device=env.device)
+        self._episode_sums = torch.zeros(len(self._terms), env.num_envs, device=env.device)  # (T, N)
 
     def compute(self, dt: float) -> torch.Tensor:
-        reward = torch.zeros(self._env.num_envs, device=self._env.device)
-        for name, term, weight in self._terms:
-            value = term(self._env).to(torch.float32)
-            if value.shape != reward.shape:
+        """(N,) this step's reward."""
+        n = self._env.num_envs
+        if not self._terms:
+            return torch.zeros(n, device=self._env.device)
+        values = []
+        for name, term in self._terms:
+            value = term(self._env)
+            if value.shape != (n,):
                 raise ConfigError(f"Reward term {name!r} must return (num_envs,), got {tuple(value.shape)}.")
-            weighted = value * (weight * dt)
-            reward += weighted
-            self._episode_sums[name] += weighted
-        return reward
+            values.append(value)
+        weighted = torch.stack(values).float() * (self._weights * dt).unsqueeze(1)  # (T, N)
+        self._episode_sums += weighted
+        return weighted.sum(dim=0)
 
     def reset(self, env_ids: torch.Tensor, episode_length_s: float) -> dict[str, torch.Tensor]:
         """Mean per-second episode sums of the worlds ending now, then zeroed."""
-        log = {}
-        for name, sums in self._episode_sums.items():
-            log[f"Episode_Reward/{name}"] = sums[env_ids].mean() / episode_length_s
-            sums[env_ids] = 0.0
-        return log
+        means = self._episode_sums[:, env_ids].mean(dim=1) / episode_length_s
+        self._episode_sums[:, env_ids] = 0.0
+        return {f"Episode_Reward/{name}": means[i] for i, (name, _) in enumerate(self._terms)}
 
 
 class TerminationManager:

@@ -60,6 +60,10 @@ class SimCfg:
     """Physics timestep in seconds; None keeps the model's own."""
     refresh_sensors: bool = False
     """Run mj_forward after the substeps so sensordata describe the new state (costs ~1 substep)."""
+    torch_threads: int | None = 1
+    """Torch intra-op threads set when the env is built (None: leave torch's setting). Per-step
+    tensors are tiny and gain nothing from threads, whose spinning takes cores from the physics
+    threads: on 2 cores, 1 instead of 2 made env steps about 1.4x faster."""
     max_abs_qvel: float = 1e4
     """A world whose |qvel| exceeds this is treated as diverging and reset."""
 
@@ -71,6 +75,8 @@ class SimCfg:
         check(self.device == "cpu" or self.backend != "cpu",
               f"sim.device must be 'cpu' for the cpu backend, got {self.device!r}.")
         check(self.timestep is None or self.timestep > 0, f"sim.timestep must be > 0, got {self.timestep}.")
+        check(self.torch_threads is None or self.torch_threads >= 1,
+              f"sim.torch_threads must be >= 1 or None, got {self.torch_threads}.")
         check(self.max_abs_qvel > 0, f"sim.max_abs_qvel must be > 0, got {self.max_abs_qvel}.")
 
 

@@ -24,11 +24,10 @@ from contactmimic.sim.backend import PhysicsBackend, SimCfg, WorldParam
 
 log = logging.getLogger(__name__)
 
-_INSTABILITY_WARNINGS = (
-    int(mujoco.mjtWarning.mjWARN_BADQPOS),
-    int(mujoco.mjtWarning.mjWARN_BADQVEL),
-    int(mujoco.mjtWarning.mjWARN_BADQACC),
-)
+# mjWARN_BADQPOS, mjWARN_BADQVEL, mjWARN_BADQACC are consecutive: one slice reads all three counters
+_INSTABILITY_WARNINGS = slice(int(mujoco.mjtWarning.mjWARN_BADQPOS), int(mujoco.mjtWarning.mjWARN_BADQACC) + 1)
+assert _INSTABILITY_WARNINGS.stop - _INSTABILITY_WARNINGS.start == 3
+assert int(mujoco.mjtWarning.mjWARN_BADQVEL) == _INSTABILITY_WARNINGS.start + 1
 
 
 class CpuBackend(PhysicsBackend):
@@ -88,15 +87,15 @@ class CpuBackend(PhysicsBackend):
         """Worlds MuJoCo flagged (bad qpos/qvel/qacc: it auto-resets those silently), or whose
         state is non-finite or beyond ``max_abs_qvel``."""
         counts = self._instability_counts()
-        flagged = (counts > self._warnings_seen).any(axis=1)
+        flagged = (counts != self._warnings_seen).any(axis=1)
         self._warnings_seen = counts
-        bad_state = ~np.isfinite(self._qpos_np).all(axis=1)
-        bad_state |= ~(np.abs(self._qvel_np) <= self.cfg.max_abs_qvel).all(axis=1)  # NaN fails <=
-        bad_state |= ~np.isfinite(self._sensordata_out).all(axis=1)
-        return flagged | bad_state
+        # one reduction per array; a NaN or inf anywhere in a row makes its sum non-finite
+        bad = ~np.isfinite(self._qpos_np.sum(axis=1) + self._sensordata_out.sum(axis=1))
+        bad |= ~(np.abs(self._qvel_np).max(axis=1) <= self.cfg.max_abs_qvel)  # NaN fails <=
+        return flagged | bad
 
     def _instability_counts(self) -> np.ndarray:
-        return self._batch.warning[:, _INSTABILITY_WARNINGS, 1].copy()
+        return self._batch.warning[:, _INSTABILITY_WARNINGS, 1].copy()  # (num_envs, 3)
 
     def _refresh_sensordata(self) -> None:
         np.copyto(self._sensordata_np, self._sensordata_out)

@@ -27,7 +27,7 @@ class _SensorTerm:
         self._cols = env.sensors.columns([f"{self.kind}:{n}" for n in names])
 
     def __call__(self, env: Any) -> torch.Tensor:
-        return env.sim.sensordata[:, self._cols]
+        return env.sensordata[:, self._cols]
 
 
 class JointPos(_SensorTerm):
@@ -40,7 +40,7 @@ class JointPos(_SensorTerm):
         import mujoco
 
         adr = [int(env.model.jnt_qposadr[mujoco.mj_name2id(env.model, mujoco.mjtObj.mjOBJ_JOINT, j)]) for j in joints]
-        self._default = env.default_qpos[adr]
+        self._default = env.default_qpos[adr].float()
 
     def __call__(self, env: Any) -> torch.Tensor:
         return super().__call__(env) - self._default
@@ -62,7 +62,7 @@ class BodyPosition(_SensorTerm):
 
     def __init__(self, env: Any, bodies: Sequence[str], origin: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
         super().__init__(env, bodies)
-        self._origin = torch.as_tensor(origin, dtype=torch.float64).repeat(len(bodies))
+        self._origin = torch.as_tensor(origin, dtype=torch.float32).repeat(len(bodies))
 
     def __call__(self, env: Any) -> torch.Tensor:
         return super().__call__(env) - self._origin

@@ -43,13 +43,13 @@ class JointPosLimits:
             if not model.jnt_limited[jid]:
                 raise ConfigError(f"JointPosLimits: joint {joint!r} has no range.")
             ids.append(jid)
-        low, high = torch.as_tensor(model.jnt_range[ids]).T
+        low, high = torch.as_tensor(model.jnt_range[ids], dtype=torch.float32).T
         width = high - low
         self._soft_low, self._soft_high = low + margin * width, high - margin * width
         self._cols = env.sensors.columns([f"jointpos:{j}" for j in joints])
 
     def __call__(self, env: Any) -> torch.Tensor:
-        q = env.sim.sensordata[:, self._cols]
+        q = env.sensordata[:, self._cols]
         below = (self._soft_low - q).clamp_min(0.0)
         above = (q - self._soft_high).clamp_min(0.0)
         return (below + above).sum(dim=1)
@@ -62,7 +62,7 @@ class ActuatorForceL2:
         self._cols = env.sensors.columns([f"actuatorfrc:{a}" for a in actuators])
 
     def __call__(self, env: Any) -> torch.Tensor:
-        return env.sim.sensordata[:, self._cols].square().sum(dim=1)
+        return env.sensordata[:, self._cols].square().sum(dim=1)
 
 
 def _command(env: Any, name: str) -> torch.Tensor:
@@ -82,7 +82,6 @@ def contact_force_tracking(env: Any, target_force: float, sigma: float, command:
     Worlds with no commanded pair get 0."""
     if sigma <= 0:
         raise ConfigError(f"contact_force_tracking.sigma must be > 0, got {sigma}.")
-    cmd = _command(env, command).flatten(1).float()
-    forces = env.contact.forces.flatten(1).float()
-    score = torch.exp(-((forces - target_force) / sigma).square()) * cmd
-    return score.sum(dim=1) / cmd.sum(dim=1).clamp_min(1.0)
+    cmd = _command(env, command).flatten(1)
+    score = torch.exp(-((env.contact.forces.flatten(1) - target_force) / sigma).square())
+    return (score * cmd).sum(dim=1) / cmd.sum(dim=1).clamp_min(1)

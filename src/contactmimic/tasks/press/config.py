@@ -17,13 +17,15 @@ from contactmimic.sim.backend import SimCfg
 from contactmimic.tasks.press.scene import ACTUATORS, BLOCK_POS, JOINTS, PAD_TOP_Z, build_press_scene
 
 PAD_TOP = (BLOCK_POS[0], 0.0, PAD_TOP_Z)
+DECIMATION = 10
+"""Physics at 500 Hz (the scene's 2 ms timestep) under a 50 Hz policy, as contact-rich tasks use."""
 
 
 def press_env_cfg(*, num_envs: int = 64, num_threads: int | None = None, history_length: int = 8,
                   seed: int = 0) -> EnvCfg:
     """A fresh config of the press task."""
-    sim = SimCfg(num_envs=num_envs, decimation=4) if num_threads is None else \
-        SimCfg(num_envs=num_envs, decimation=4, num_threads=num_threads)
+    threads = {} if num_threads is None else {"num_threads": num_threads}
+    sim = SimCfg(num_envs=num_envs, decimation=DECIMATION, **threads)
     proprio = {
         "joint_pos": ObsTermCfg(mdp.JointPos, {"joints": JOINTS}),
         "joint_vel": ObsTermCfg(mdp.JointVel, {"joints": JOINTS}, scale=0.1),

@@ -80,7 +80,7 @@ def _block(spec: mujoco.MjSpec) -> None:
                    rgba=[0.2, 0.8, 0.3, 1])
 
 
-def press_spec(*, kp: float = 60.0, damping: float = 1.0, timestep: float = 0.005) -> mujoco.MjSpec:
+def press_spec(*, kp: float = 60.0, damping: float = 1.0, timestep: float = 0.002) -> mujoco.MjSpec:
     """The press scene as an ``MjSpec``, with every sensor the task reads."""
     spec = scene_spec(timestep=timestep, name="press")
     _arm(spec, kp=kp, damping=damping)

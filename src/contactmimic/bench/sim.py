@@ -1,0 +1,157 @@
+"""Simulator benchmark: env steps/s of a task against raw MuJoCo stepping of the same model.
+
+Both sides run in one process, interleaved over several rounds (the machines are shared and noisy),
+with the same world count, thread count and substeps per control step; figures are medians over
+rounds. Raw stepping is ``mujoco.batch.Batch.step`` with random controls written in place, i.e.
+the cheapest way MuJoCo offers to step N worlds; the env adds actions, PD targets, contact
+decoding, rewards, terminations, resets and observations on top. The stepping mechanisms the
+backend could be built on are measured too (``mechanisms``), in control steps x worlds per second.
+"""
+
+from __future__ import annotations
+
+import datetime
+import os
+import platform
+import statistics
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import mujoco
+import numpy as np
+import torch
+from mujoco import batch as mj_batch
+from mujoco import rollout as mj_rollout
+
+from contactmimic.envs.env import ContactEnv
+from contactmimic.registry import make_env_cfg
+
+
+def _rate(fn, steps: int, num_envs: int) -> float:
+    start = time.perf_counter()
+    fn(steps)
+    return steps * num_envs / (time.perf_counter() - start)
+
+
+def _env_runner(env: ContactEnv, seed: int):
+    gen = torch.Generator().manual_seed(seed)
+    actions = torch.rand((64, env.num_envs, env.num_actions), generator=gen) * 2 - 1
+
+    def run(steps: int) -> None:
+        for i in range(steps):
+            env.step(actions[i % 64])
+
+    return run
+
+
+def _random_ctrl(model: mujoco.MjModel, num_envs: int, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    low, high = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
+    return rng.uniform(low, high, size=(64, num_envs, model.nu))
+
+
+def _batch_runner(model: mujoco.MjModel, num_envs: int, num_threads: int, decimation: int, seed: int):
+    batch = mj_batch.Batch(model, num_envs, num_threads)
+    batch.reset(keyframe=0 if model.nkey else -1)
+    ctrl, controls = batch.bind("ctrl"), _random_ctrl(model, num_envs, seed)
+
+    def run(steps: int) -> None:
+        for i in range(steps):
+            ctrl[:] = controls[i % 64]
+            batch.step(nstep=decimation)
+
+    return run
+
+
+def _rollout_runner(model: mujoco.MjModel, num_envs: int, num_threads: int, decimation: int, seed: int):
+    pool = mj_rollout.Rollout(nthread=num_threads)
+    datas = [mujoco.MjData(model) for _ in range(max(num_threads, 1))]
+    full = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    data = mujoco.MjData(model)
+    if model.nkey:
+        mujoco.mj_resetDataKeyframe(model, data, 0)
+    state0 = np.empty(mujoco.mj_stateSize(model, full))
+    mujoco.mj_getState(model, data, state0, full)
+    state = np.tile(state0, (num_envs, 1))
+    controls = _random_ctrl(model, num_envs, seed)
+    out_state = np.empty((num_envs, decimation, state.shape[1]))
+    out_sensor = np.empty((num_envs, decimation, model.nsensordata))
+
+    def run(steps: int) -> None:
+        nonlocal state
+        for i in range(steps):
+            ctrl = np.repeat(controls[i % 64][:, None, :], decimation, axis=1)
+            pool.rollout(model, datas, state, ctrl, nstep=decimation, state=out_state, sensordata=out_sensor)
+            state = out_state[:, -1].copy()
+
+    return run
+
+
+def _threads_runner(model: mujoco.MjModel, num_envs: int, num_threads: int, decimation: int, seed: int):
+    datas = [mujoco.MjData(model) for _ in range(num_envs)]
+    for d in datas:
+        if model.nkey:
+            mujoco.mj_resetDataKeyframe(model, d, 0)
+    chunks = [datas[k::num_threads] for k in range(num_threads)]
+    pool = ThreadPoolExecutor(max_workers=num_threads)
+    controls = _random_ctrl(model, num_envs, seed)
+
+    def work(chunk, ctrl_rows):
+        for d, u in zip(chunk, ctrl_rows, strict=True):
+            d.ctrl[:] = u
+            for _ in range(decimation):
+                mujoco.mj_step(model, d)
+
+    def run(steps: int) -> None:
+        for i in range(steps):
+            ctrl = controls[i % 64]
+            futures = [pool.submit(work, c, ctrl[k::num_threads]) for k, c in enumerate(chunks)]
+            for f in futures:
+                f.result()
+
+    return run
+
+
+def bench_sim(*, task: str, num_envs: int = 64, num_threads: int = 2, steps: int = 300, rounds: int = 5,
+              mechanisms: bool = True, seed: int = 0) -> dict:
+    """Run the benchmark and return its JSON-ready result."""
+    cfg = make_env_cfg(task, num_envs=num_envs, num_threads=num_threads, seed=seed)
+    env = ContactEnv(cfg)
+    model, decimation = env.model, env.sim.decimation
+    runners = {"env": _env_runner(env, seed), "raw": _batch_runner(model, num_envs, num_threads, decimation, seed)}
+    if mechanisms:
+        runners["rollout"] = _rollout_runner(model, num_envs, num_threads, decimation, seed)
+        runners["threads"] = _threads_runner(model, num_envs, num_threads, decimation, seed)
+    for run in runners.values():  # warm-up: caches, thread pools, first-call allocations
+        run(max(steps // 10, 5))
+    rates: dict[str, list[float]] = {name: [] for name in runners}
+    for _ in range(rounds):
+        for name, run in runners.items():
+            rates[name].append(_rate(run, steps, num_envs))
+    med = {name: statistics.median(r) for name, r in rates.items()}
+    ratios = [e / r for e, r in zip(rates["env"], rates["raw"], strict=True)]
+    result = {
+        "benchmark": "sim",
+        "task": task,
+        "num_envs": num_envs,
+        "num_threads": num_threads,
+        "decimation": decimation,
+        "physics_dt": env.sim.physics_dt,
+        "steps_per_round": steps,
+        "rounds": rounds,
+        "env_steps_per_s": med["env"],
+        "raw_steps_per_s": med["raw"],
+        "ratio": statistics.median(ratios),
+        "ratio_per_round": ratios,
+        "physics_steps_per_s": med["raw"] * decimation,
+        "diverged_resets": env.sim.num_diverged,
+        "mujoco_version": mujoco.__version__,
+        "torch_version": torch.__version__,
+        "backend": cfg.sim.backend,
+        "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "processor": platform.machine()},
+        "date": datetime.date.today().isoformat(),
+    }
+    if mechanisms:
+        result["mechanisms"] = {"batch": med["raw"], "rollout": med["rollout"], "threads": med["threads"]}
+    env.close()
+    return result

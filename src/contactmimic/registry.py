@@ -1,0 +1,43 @@
+"""Task ids -> config factories. One record per task; every lookup hands out a fresh config."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from contactmimic.envs.config import EnvCfg
+from contactmimic.errors import unknown_name
+
+
+@dataclass(frozen=True)
+class TaskRecord:
+    task_id: str
+    description: str
+    env_cfg: Callable[..., EnvCfg]
+    """Factory of a fresh env config; accepts at least ``num_envs``, ``num_threads`` and ``seed``."""
+
+
+def _records() -> dict[str, TaskRecord]:
+    from contactmimic.tasks.press import press_env_cfg
+
+    records = [
+        TaskRecord("press", "2-link arm presses a pad on command (built-in test task; 1 contact body x 2 parts)",
+                   press_env_cfg),
+    ]
+    return {r.task_id: r for r in records}
+
+
+def task_ids() -> list[str]:
+    return list(_records())
+
+
+def get_task(task_id: str) -> TaskRecord:
+    records = _records()
+    if task_id not in records:
+        raise unknown_name("task id", task_id, records)
+    return records[task_id]
+
+
+def make_env_cfg(task_id: str, **overrides) -> EnvCfg:
+    """A fresh env config of ``task_id`` built with the factory's keyword ``overrides``."""
+    return get_task(task_id).env_cfg(**overrides)
