@@ -10,6 +10,7 @@ import json
 import logging
 import sys
 from dataclasses import dataclass
+
 import tyro
 
 from contactmimic.errors import ConfigError

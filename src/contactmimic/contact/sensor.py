@@ -38,9 +38,9 @@ class ContactSensor:
         self.num_parts = len(spec.parts)
         index = SensorIndex(model)
         pairs = spec.pairs()
-        self._force_cols = index.columns([contact_sensor_name(l, g) for _, _, l, g in pairs])
+        self._force_cols = index.columns([contact_sensor_name(link, g) for _, _, link, g in pairs])
         self._force_cols = self._force_cols.reshape(len(pairs), CONTACT_WIDTH)[:, 1:].to(device)  # (K, 3)
-        self._dist_cols = index.columns([distance_sensor_name(l, g) for _, _, l, g in pairs]).to(device)  # (K,)
+        self._dist_cols = index.columns([distance_sensor_name(link, g) for _, _, link, g in pairs]).to(device)  # (K,)
         flat = torch.tensor([b * self.num_parts + p for b, p, _, _ in pairs], dtype=torch.long, device=device)
         self._pair_to_cell = flat  # (K,) index into B * P
         assign = torch.zeros(len(pairs), self.num_bodies * self.num_parts, dtype=torch.float64, device=device)

@@ -78,7 +78,8 @@ class ContactSpec:
 
 
 def add_contact_sensors(spec: mujoco.MjSpec, contact: ContactSpec) -> None:
-    """Add the contact and distance sensors of every (link, part geom) pair to ``spec``."""
+    """Add the contact and distance sensors of every (link, part geom) pair to ``spec``; pairs that
+    already have their sensors (from another ContactSpec) are left as they are."""
     body_names = {b.name for b in spec.bodies}
     geom_owner = {g.name: g.parent.name for g in spec.geoms if g.name}
     links = {link for members in contact.bodies.values() for link in members}
@@ -97,7 +98,11 @@ def add_contact_sensors(spec: mujoco.MjSpec, contact: ContactSpec) -> None:
     # intprm = [data field bits, reduction, slots]; mjtConDataField values are bit positions and
     # reduce="netforce" is 3 in MuJoCo's sensor compiler (none, mindist, maxforce, netforce).
     data_bits = (1 << int(mujoco.mjtConDataField.mjCONDATA_FOUND)) | (1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE))
+    existing = {s.name for s in spec.sensors}
     for _, _, link, geom in contact.pairs():
+        if contact_sensor_name(link, geom) in existing:  # another ContactSpec already watches this pair
+            continue
+        existing.add(contact_sensor_name(link, geom))
         spec.add_sensor(name=contact_sensor_name(link, geom), type=mujoco.mjtSensor.mjSENS_CONTACT,
                         objtype=mujoco.mjtObj.mjOBJ_BODY, objname=link,
                         reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=geom,

@@ -138,5 +138,6 @@ class PhysicsBackend(ABC):
     def num_diverged(self) -> int:
         """Worlds reset for divergence since construction."""
 
+    @abstractmethod
     def close(self) -> None:
         """Release threads and buffers."""
