@@ -46,6 +46,8 @@ class ContactSensor:
         assign = torch.zeros(len(pairs), self.num_bodies * self.num_parts, dtype=torch.float64, device=device)
         assign[torch.arange(len(pairs)), flat] = 1.0
         self._assign = {torch.float64: assign, torch.float32: assign.float()}  # (K, B * P) 0/1, per dtype
+        # one pair per cell, in cell order (one link, one geom each): the reductions are the identity
+        self._one_to_one = flat.tolist() == list(range(self.num_bodies * self.num_parts))
 
     def pair_forces(self, sensordata: torch.Tensor) -> torch.Tensor:
         """(N, K) net contact force norm of every (link, part geom) pair, in ``spec.pairs()`` order."""
@@ -56,12 +58,15 @@ class ContactSensor:
         """Decode ``sensordata (N, nsensordata)``, float32 or float64, into a ``ContactState``."""
         n = sensordata.shape[0]
         shape = (n, self.num_bodies, self.num_parts)
-        assign = self._assign[sensordata.dtype]
         force_pairs = self.pair_forces(sensordata)  # (N, K)
+        dist_pairs = sensordata[:, self._dist_cols]  # (N, K)
+        if self._one_to_one:
+            return ContactState(labels=(force_pairs > self.spec.force_threshold).reshape(shape),
+                                forces=force_pairs.reshape(shape), distances=dist_pairs.reshape(shape))
+        assign = self._assign[sensordata.dtype]
         touching_pairs = (force_pairs > self.spec.force_threshold).to(assign.dtype)
         forces = (force_pairs @ assign).reshape(shape)
         labels = (touching_pairs @ assign).reshape(shape) > 0
-        dist_pairs = sensordata[:, self._dist_cols]  # (N, K)
         distances = torch.full((n, self.num_bodies * self.num_parts), self.spec.distance_cutoff,
                                dtype=dist_pairs.dtype, device=dist_pairs.device)
         distances = distances.scatter_reduce(1, self._pair_to_cell.expand(n, -1), dist_pairs, reduce="amin")
