@@ -123,3 +123,21 @@ def test_rsl_rl_ppo_runs_on_the_env(tmp_path):
     assert runner.current_learning_iteration == 1  # iterations 0 and 1 ran
     assert any(p.name.startswith("events.out.tfevents") for p in tmp_path.iterdir())
     assert (tmp_path / "model_1.pt").exists()
+
+
+def test_scripted_press_makes_pad_contact_and_lifting_breaks_it():
+    from contactmimic.tasks.press.scene import BLOCK_POS, PAD_TOP_Z, TIP_RADIUS, tip_inverse_kinematics
+
+    env = ContactEnv(make_env_cfg("press", num_envs=2, num_threads=1))
+    assert not env.contact.labels.any()  # home: hovering above the pad
+    home = env.default_ctrl.float()
+    pressed = torch.tensor(tip_inverse_kinematics(BLOCK_POS[0], PAD_TOP_Z + TIP_RADIUS - 0.02))
+    actions = ((pressed - home) / env.cfg.actions.scale).expand(2, -1)
+    for _ in range(50):
+        env.step(actions)
+    assert env.contact.labels[:, 0].tolist() == [[True, False]] * 2  # pad, never the base
+    assert (env.contact.forces[:, 0, 0] > 1.0).all()
+    for _ in range(50):
+        env.step(torch.zeros(2, 2))
+    assert not env.contact.labels.any()
+    assert (env.contact.distances[:, 0, 0] > 0.01).all()

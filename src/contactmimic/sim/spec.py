@@ -14,14 +14,18 @@ import mujoco
 import numpy as np
 import torch
 
-from contactmimic.errors import check, unknown_name
+from contactmimic.errors import ConfigError, check, unknown_name
 
 FLOOR_GEOM = "floor"
 
 
 def scene_spec(*, timestep: float = 0.005, name: str = "scene", floor: bool = True) -> mujoco.MjSpec:
-    """An empty scene with gravity, a light and (by default) a ground plane named ``floor``."""
+    """An empty scene with gravity, a light and (by default) a ground plane named ``floor``.
+
+    Angles are radians (``compiler.degree = False``): MjSpec otherwise reads joint ranges in degrees.
+    """
     spec = mujoco.MjSpec()
+    spec.compiler.degree = False
     spec.modelname = name
     spec.option.timestep = timestep
     spec.worldbody.add_light(pos=[0.0, 0.0, 3.0], dir=[0.0, 0.0, -1.0], diffuse=[0.8, 0.8, 0.8])
@@ -34,10 +38,13 @@ def scene_spec(*, timestep: float = 0.005, name: str = "scene", floor: bool = Tr
 def attach(scene: mujoco.MjSpec, child: mujoco.MjSpec, *, prefix: str, pos: Sequence[float] = (0, 0, 0),
            quat: Sequence[float] = (1, 0, 0, 0)) -> mujoco.MjsBody:
     """Attach the bodies of ``child``'s worldbody to ``scene`` at ``pos``/``quat`` (wxyz), names
-    prefixed with ``prefix``. Returns the attachment frame's body (the scene's worldbody)."""
+    prefixed with ``prefix`` (joints, actuators and sensors of the child come along, prefixed too).
+    Returns the attached root body in ``scene``."""
+    root = child.worldbody.first_body()
+    if root is None:
+        raise ConfigError(f"attach: the child spec {child.modelname!r} has no body to attach.")
     frame = scene.worldbody.add_frame(pos=list(pos), quat=list(quat))
-    frame.attach_body(child.worldbody.first_body(), prefix, "")
-    return scene.worldbody
+    return frame.attach_body(root, prefix, "")
 
 
 def _names(elements: Iterable) -> list[str]:
