@@ -2,8 +2,9 @@
 
 Both sides run in one process, interleaved over several rounds (the machines are shared and noisy),
 with the same world count, thread count and substeps per control step; figures are medians over
-rounds. Raw stepping is ``mujoco.batch.Batch.step`` with random controls written in place, i.e.
-the cheapest way MuJoCo offers to step N worlds; the env adds actions, PD targets, contact
+rounds. Raw stepping is ``mujoco.batch.Batch.step`` with controls written in place (the PD targets
+the env itself applied under random actions, replayed), i.e. the cheapest way MuJoCo offers to
+step N worlds through the same kind of motion; the env adds actions, PD targets, contact
 decoding, rewards, terminations, resets and observations on top. The stepping mechanisms the
 backend could be built on are measured too (``mechanisms``), in control steps x worlds per second.
 """
@@ -44,16 +45,20 @@ def _env_runner(env: ContactEnv, seed: int):
     return run
 
 
-def _random_ctrl(model: mujoco.MjModel, num_envs: int, seed: int) -> np.ndarray:
-    rng = np.random.default_rng(seed)
-    low, high = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
-    return rng.uniform(low, high, size=(64, num_envs, model.nu))
+def _env_controls(env: ContactEnv, seed: int) -> np.ndarray:
+    """(64, num_envs, nu) the controls the env itself applies under random actions, so that the raw
+    baseline simulates the same kind of motion (same targets, same contacts) as the env."""
+    run, ctrl = _env_runner(env, seed), []
+    for _ in range(64):
+        run(1)
+        ctrl.append(env.sim.ctrl.numpy().copy())
+    return np.stack(ctrl)
 
 
-def _batch_runner(model: mujoco.MjModel, num_envs: int, num_threads: int, decimation: int, seed: int):
+def _batch_runner(model: mujoco.MjModel, num_envs: int, num_threads: int, decimation: int, controls: np.ndarray):
     batch = mj_batch.Batch(model, num_envs, num_threads)
     batch.reset(keyframe=0 if model.nkey else -1)
-    ctrl, controls = batch.bind("ctrl"), _random_ctrl(model, num_envs, seed)
+    ctrl = batch.bind("ctrl")
 
     def run(steps: int) -> None:
         for i in range(steps):
@@ -63,7 +68,7 @@ def _batch_runner(model: mujoco.MjModel, num_envs: int, num_threads: int, decima
     return run
 
 
-def _rollout_runner(model: mujoco.MjModel, num_envs: int, num_threads: int, decimation: int, seed: int):
+def _rollout_runner(model: mujoco.MjModel, num_envs: int, num_threads: int, decimation: int, controls: np.ndarray):
     pool = mj_rollout.Rollout(nthread=num_threads)
     datas = [mujoco.MjData(model) for _ in range(max(num_threads, 1))]
     full = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -73,7 +78,6 @@ def _rollout_runner(model: mujoco.MjModel, num_envs: int, num_threads: int, deci
     state0 = np.empty(mujoco.mj_stateSize(model, full))
     mujoco.mj_getState(model, data, state0, full)
     state = np.tile(state0, (num_envs, 1))
-    controls = _random_ctrl(model, num_envs, seed)
     out_state = np.empty((num_envs, decimation, state.shape[1]))
     out_sensor = np.empty((num_envs, decimation, model.nsensordata))
 
@@ -87,14 +91,13 @@ def _rollout_runner(model: mujoco.MjModel, num_envs: int, num_threads: int, deci
     return run
 
 
-def _threads_runner(model: mujoco.MjModel, num_envs: int, num_threads: int, decimation: int, seed: int):
+def _threads_runner(model: mujoco.MjModel, num_envs: int, num_threads: int, decimation: int, controls: np.ndarray):
     datas = [mujoco.MjData(model) for _ in range(num_envs)]
     for d in datas:
         if model.nkey:
             mujoco.mj_resetDataKeyframe(model, d, 0)
     chunks = [datas[k::num_threads] for k in range(num_threads)]
     pool = ThreadPoolExecutor(max_workers=num_threads)
-    controls = _random_ctrl(model, num_envs, seed)
 
     def work(chunk, ctrl_rows):
         for d, u in zip(chunk, ctrl_rows, strict=True):
@@ -118,10 +121,12 @@ def bench_sim(*, task: str, num_envs: int = 64, num_threads: int = 2, steps: int
     cfg = make_env_cfg(task, num_envs=num_envs, num_threads=num_threads, seed=seed)
     env = ContactEnv(cfg)
     model, decimation = env.model, env.sim.decimation
-    runners = {"env": _env_runner(env, seed), "raw": _batch_runner(model, num_envs, num_threads, decimation, seed)}
+    controls = _env_controls(env, seed + 1)
+    runners = {"env": _env_runner(env, seed),
+               "raw": _batch_runner(model, num_envs, num_threads, decimation, controls)}
     if mechanisms:
-        runners["rollout"] = _rollout_runner(model, num_envs, num_threads, decimation, seed)
-        runners["threads"] = _threads_runner(model, num_envs, num_threads, decimation, seed)
+        runners["rollout"] = _rollout_runner(model, num_envs, num_threads, decimation, controls)
+        runners["threads"] = _threads_runner(model, num_envs, num_threads, decimation, controls)
     for run in runners.values():  # warm-up: caches, thread pools, first-call allocations
         run(max(steps // 10, 5))
     rates: dict[str, list[float]] = {name: [] for name in runners}
