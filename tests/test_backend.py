@@ -167,3 +167,16 @@ def test_bad_backend_input_fails_clearly(model):
         SimCfg(num_envs=0)
     with pytest.raises(ConfigError, match=r"sim\.backend must be one of 'cpu'"):
         SimCfg(backend="gpu")
+
+
+def test_refresh_sensors_describe_the_new_state(model):
+    backend = CpuBackend(model, SimCfg(num_envs=2, decimation=3, num_threads=1, refresh_sensors=True))
+    backend.ctrl[:] = torch.tensor([[0.4, 1.2], [-0.2, 0.6]], dtype=torch.float64)
+    for _ in range(5):
+        backend.step()
+    for world in range(2):
+        d = mujoco.MjData(model)
+        d.qpos[:], d.qvel[:], d.ctrl[:] = (backend.qpos[world].numpy(), backend.qvel[world].numpy(),
+                                           backend.ctrl[world].numpy())
+        mujoco.mj_forward(model, d)
+        np.testing.assert_allclose(backend.sensordata[world].numpy(), d.sensordata, atol=1e-6)
