@@ -12,6 +12,7 @@ one preallocated tensor per step (the batch's output array is read-only).
 
 from __future__ import annotations
 
+import copy
 import logging
 
 import mujoco
@@ -35,7 +36,7 @@ class CpuBackend(PhysicsBackend):
 
     def __init__(self, model: mujoco.MjModel, cfg: SimCfg) -> None:
         check(cfg.backend == "cpu", f"CpuBackend needs sim.backend='cpu', got {cfg.backend!r}.")
-        model = _copy_model(model)
+        model = copy.copy(model)
         if cfg.timestep is not None:
             model.opt.timestep = cfg.timestep
         self.model = model
@@ -157,12 +158,6 @@ class CpuBackend(PhysicsBackend):
 
     def close(self) -> None:
         self._batch = None
-
-
-def _copy_model(model: mujoco.MjModel) -> mujoco.MjModel:
-    import copy
-
-    return copy.copy(model)
 
 
 def _as_ids(env_ids: torch.Tensor | np.ndarray, num_envs: int) -> np.ndarray:

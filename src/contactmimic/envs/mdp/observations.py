@@ -5,9 +5,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+import mujoco
 import torch
 
-from contactmimic.errors import ConfigError
+from contactmimic.errors import ConfigError, unknown_name
 
 
 class _SensorTerm:
@@ -21,8 +22,6 @@ class _SensorTerm:
         valid = [s.split(":", 1)[1] for s in env.sensors.names if s.startswith(self.kind + ":")]
         for name in names:
             if name not in valid:
-                from contactmimic.errors import unknown_name
-
                 raise unknown_name(f"{self.kind} sensor target", name, valid)
         self._cols = env.sensors.columns([f"{self.kind}:{n}" for n in names])
 
@@ -37,8 +36,6 @@ class JointPos(_SensorTerm):
 
     def __init__(self, env: Any, joints: Sequence[str]) -> None:
         super().__init__(env, joints)
-        import mujoco
-
         adr = [int(env.model.jnt_qposadr[mujoco.mj_name2id(env.model, mujoco.mjtObj.mjOBJ_JOINT, j)]) for j in joints]
         self._default = env.default_qpos[adr].float()
 

@@ -6,6 +6,8 @@ from typing import Any
 
 import torch
 
+from contactmimic.errors import ConfigError
+
 
 def time_out(env: Any) -> torch.Tensor:
     """The episode has reached its length (use with ``time_out=True``)."""
@@ -18,8 +20,6 @@ class IllegalContact:
     def __init__(self, env: Any, body: str, part: str) -> None:
         spec = env.contact_sensor.spec if env.contact_sensor else None
         if spec is None:
-            from contactmimic.errors import ConfigError
-
             raise ConfigError("IllegalContact needs a scene with a ContactSpec.")
         self._b, self._p = spec.body_index(body), spec.part_index(part)
 
