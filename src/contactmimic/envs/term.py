@@ -19,7 +19,7 @@ def build_term(env: Any, name: str, cfg: TermCfg) -> Callable[..., Any]:
         except TypeError as err:
             raise ConfigError(f"Term {name!r} ({cfg.func.__name__}): {err}") from err
     signature = inspect.signature(cfg.func)
-    accepted = [p for p in list(signature.parameters)[1:]]
+    accepted = list(signature.parameters)[1:]
     has_var_kw = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in signature.parameters.values())
     unknown = [k for k in params if k not in accepted]
     if unknown and not has_var_kw:
