@@ -26,7 +26,8 @@ class ContactState:
     forces: torch.Tensor
     """(N, B, P) float: summed net contact force norm (N) between body b's links and part p."""
     distances: torch.Tensor
-    """(N, B, P) float: smallest surface distance (m, negative when penetrating), clipped at the cutoff."""
+    """(N, B, P) float: smallest surface distance (m, negative when penetrating), clipped at the cutoff;
+    NaN for parts outside ``ContactSpec.distance_parts``."""
 
 
 class ContactSensor:
@@ -40,14 +41,20 @@ class ContactSensor:
         pairs = spec.pairs()
         self._force_cols = index.columns([contact_sensor_name(link, g) for _, _, link, g in pairs])
         self._force_cols = self._force_cols.reshape(len(pairs), CONTACT_WIDTH)[:, 1:].to(device)  # (K, 3)
-        self._dist_cols = index.columns([distance_sensor_name(link, g) for _, _, link, g in pairs]).to(device)  # (K,)
+        measured = [i for i, (_, p, _, _) in enumerate(pairs) if spec.measures_distance(p)]
+        self._dist_cols = index.columns([distance_sensor_name(pairs[i][2], pairs[i][3]) for i in measured]).to(device)
         flat = torch.tensor([b * self.num_parts + p for b, p, _, _ in pairs], dtype=torch.long, device=device)
         self._pair_to_cell = flat  # (K,) index into B * P
+        self._dist_to_cell = flat[measured]  # (K_d,) cells of the pairs with distance sensors
+        cells = self.num_bodies * self.num_parts
+        unmeasured = torch.ones(cells, dtype=torch.bool)
+        unmeasured[self._dist_to_cell] = False
+        self._dist_fill = torch.where(unmeasured, torch.tensor(float("nan")), torch.tensor(spec.distance_cutoff))
         assign = torch.zeros(len(pairs), self.num_bodies * self.num_parts, dtype=torch.float64, device=device)
         assign[torch.arange(len(pairs)), flat] = 1.0
         self._assign = {torch.float64: assign, torch.float32: assign.float()}  # (K, B * P) 0/1, per dtype
         # one pair per cell, in cell order (one link, one geom each): the reductions are the identity
-        self._one_to_one = flat.tolist() == list(range(self.num_bodies * self.num_parts))
+        self._one_to_one = flat.tolist() == list(range(cells)) and len(measured) == len(pairs)
 
     def pair_forces(self, sensordata: torch.Tensor) -> torch.Tensor:
         """(N, K) net contact force norm of every (link, part geom) pair, in ``spec.pairs()`` order."""
@@ -67,7 +74,6 @@ class ContactSensor:
         touching_pairs = (force_pairs > self.spec.force_threshold).to(assign.dtype)
         forces = (force_pairs @ assign).reshape(shape)
         labels = (touching_pairs @ assign).reshape(shape) > 0
-        distances = torch.full((n, self.num_bodies * self.num_parts), self.spec.distance_cutoff,
-                               dtype=dist_pairs.dtype, device=dist_pairs.device)
-        distances = distances.scatter_reduce(1, self._pair_to_cell.expand(n, -1), dist_pairs, reduce="amin")
+        distances = self._dist_fill.to(dist_pairs.dtype).expand(n, -1).clone()
+        distances = distances.scatter_reduce(1, self._dist_to_cell.expand(n, -1), dist_pairs, reduce="amin")
         return ContactState(labels=labels, forces=forces, distances=distances.reshape(shape))

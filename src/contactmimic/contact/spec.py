@@ -40,6 +40,10 @@ class ContactSpec:
     """Newtons of net contact force above which a (link, part geom) pair counts as touching."""
     distance_cutoff: float = 0.2
     """Metres: distances are computed up to this and clipped to it beyond."""
+    distance_parts: tuple[str, ...] | None = None
+    """Parts whose distances are measured (None: all). A distance sensor runs a narrow-phase query
+    every physics substep, so a 16-link hand over a many-geom part pays for it; cells of parts left
+    out read NaN."""
 
     def __post_init__(self) -> None:
         check(len(self.bodies) > 0, "ContactSpec.bodies must name at least one logical contact body.")
@@ -50,6 +54,9 @@ class ContactSpec:
                       f"ContactSpec {kind} {name!r} must map to a non-empty tuple of names, got {members!r}.")
         check(self.force_threshold >= 0, f"ContactSpec.force_threshold must be >= 0, got {self.force_threshold}.")
         check(self.distance_cutoff > 0, f"ContactSpec.distance_cutoff must be > 0, got {self.distance_cutoff}.")
+        for part in self.distance_parts or ():
+            if part not in self.parts:
+                raise unknown_name("distance part", part, self.parts)
 
     @property
     def body_names(self) -> list[str]:
@@ -65,6 +72,9 @@ class ContactSpec:
                 for b, links in enumerate(self.bodies.values())
                 for p, geoms in enumerate(self.parts.values())
                 for link in links for geom in geoms]
+
+    def measures_distance(self, part_index: int) -> bool:
+        return self.distance_parts is None or self.part_names[part_index] in self.distance_parts
 
     def body_index(self, name: str) -> int:
         if name not in self.bodies:
@@ -99,14 +109,16 @@ def add_contact_sensors(spec: mujoco.MjSpec, contact: ContactSpec) -> None:
     # reduce="netforce" is 3 in MuJoCo's sensor compiler (none, mindist, maxforce, netforce).
     data_bits = (1 << int(mujoco.mjtConDataField.mjCONDATA_FOUND)) | (1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE))
     existing = {s.name for s in spec.sensors}
-    for _, _, link, geom in contact.pairs():
-        if contact_sensor_name(link, geom) in existing:  # another ContactSpec already watches this pair
+    for _, p, link, geom in contact.pairs():
+        if contact_sensor_name(link, geom) not in existing:  # another ContactSpec may watch this pair
+            existing.add(contact_sensor_name(link, geom))
+            spec.add_sensor(name=contact_sensor_name(link, geom), type=mujoco.mjtSensor.mjSENS_CONTACT,
+                            objtype=mujoco.mjtObj.mjOBJ_BODY, objname=link,
+                            reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=geom,
+                            intprm=[data_bits, _REDUCE_NETFORCE, 1])
+        if not contact.measures_distance(p) or distance_sensor_name(link, geom) in existing:
             continue
-        existing.add(contact_sensor_name(link, geom))
-        spec.add_sensor(name=contact_sensor_name(link, geom), type=mujoco.mjtSensor.mjSENS_CONTACT,
-                        objtype=mujoco.mjtObj.mjOBJ_BODY, objname=link,
-                        reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=geom,
-                        intprm=[data_bits, _REDUCE_NETFORCE, 1])
+        existing.add(distance_sensor_name(link, geom))
         spec.add_sensor(name=distance_sensor_name(link, geom), type=mujoco.mjtSensor.mjSENS_GEOMDIST,
                         objtype=mujoco.mjtObj.mjOBJ_BODY, objname=link,
                         reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=geom, cutoff=contact.distance_cutoff)
