@@ -91,16 +91,22 @@ class EventTermCfg(TermCfg):
 
 @dataclass(frozen=True)
 class ActionCfg:
-    """Joint position targets for PD position actuators: ctrl = default + scale * action."""
+    """Joint position targets for PD position actuators, clipped to the actuators' control ranges.
+
+    ``offset``: ctrl = default + scale * action. ``delta``: ctrl = previous ctrl + scale * action
+    (increments; the targets start at the reset state's ctrl each episode).
+    """
 
     scale: float = 0.5
-    """Radians (or metres) of target offset per unit action."""
+    """Radians (or metres) of target offset (or increment) per unit action."""
     clip: float | None = None
     """Clip raw actions to [-clip, clip] before scaling, when set."""
+    mode: Literal["offset", "delta"] = "offset"
 
     def __post_init__(self) -> None:
         check(self.scale > 0, f"actions.scale must be > 0, got {self.scale}.")
         check(self.clip is None or self.clip > 0, f"actions.clip must be > 0, got {self.clip}.")
+        check(self.mode in ("offset", "delta"), f"actions.mode must be 'offset' or 'delta', got {self.mode!r}.")
 
 
 @dataclass(frozen=True)
@@ -117,6 +123,9 @@ class EnvCfg:
     events: Mapping[str, EventTermCfg] = field(default_factory=dict)
     seed: int = 0
     """Seeds the env's torch generator."""
+    reward_per_second: bool = True
+    """True: reward = sum of weight x term x control period (weights are rates, as in legged-gym).
+    False: sum of weight x term per step (weights are per-step values, as some studies state them)."""
 
     def __post_init__(self) -> None:
         check(self.episode_length_s > 0, f"episode_length_s must be > 0, got {self.episode_length_s}.")

@@ -58,12 +58,16 @@ class ContactEnv(VecEnv):
         self.max_episode_length = math.ceil(cfg.episode_length_s / self.step_dt)
         self.episode_length_buf = torch.zeros(self.num_envs, dtype=torch.long, device=self.device)
         self.actions = torch.zeros(self.num_envs, self.num_actions, device=self.device)
+        self.targets = self.default_ctrl[self.actuator_ids].repeat(self.num_envs, 1)
+        """(N, A) float64 the PD targets of the driven actuators after the last action."""
         self.prev_actions = torch.zeros_like(self.actions)
         self.commands: dict[str, torch.Tensor] = {}
         """Task commands by name, e.g. ``contact`` (N, B, P) bool; set by command events."""
         self.reset_qpos = torch.zeros(0, self.model.nq, dtype=torch.float64)
         """During reset events: (n, nq) initial qpos of the worlds being reset; events may edit it."""
         self.reset_qvel = torch.zeros(0, self.model.nv, dtype=torch.float64)
+        self.reset_ctrl = torch.zeros(0, self.model.nu, dtype=torch.float64)
+        """During reset events: (n, nu) initial ctrl (PD targets) of the worlds being reset."""
         self.sensordata = torch.zeros(self.num_envs, self.model.nsensordata, device=self.device)
         """(N, nsensordata) float32 copy of the backend's sensordata, refreshed after every step and reset:
         terms read this, so each step converts once rather than once per term."""
@@ -120,8 +124,10 @@ class ContactEnv(VecEnv):
             actions = actions.clamp(-self.cfg.actions.clip, self.cfg.actions.clip)
         self.prev_actions = self.actions
         self.actions = actions
-        targets = self.default_ctrl[self.actuator_ids] + self.cfg.actions.scale * actions.double()
-        self.sim.ctrl[:, self.actuator_ids] = torch.maximum(torch.minimum(targets, self._ctrl_high), self._ctrl_low)
+        base = self.targets if self.cfg.actions.mode == "delta" else self.default_ctrl[self.actuator_ids]
+        targets = base + self.cfg.actions.scale * actions.double()
+        self.targets = torch.maximum(torch.minimum(targets, self._ctrl_high), self._ctrl_low)
+        self.sim.ctrl[:, self.actuator_ids] = self.targets
 
         diverged = self.sim.step().to(self.device)
         self.sensordata.copy_(self.sim.sensordata)
@@ -130,7 +136,7 @@ class ContactEnv(VecEnv):
         self.event_manager.step(self.step_dt)
         terminated, time_outs = self.termination_manager.compute()
         time_outs |= self.episode_length_buf >= self.max_episode_length
-        rewards = self.reward_manager.compute(self.step_dt)
+        rewards = self.reward_manager.compute(self.step_dt if self.cfg.reward_per_second else 1.0)
         num_diverged = int(diverged.sum())
         if num_diverged:
             rewards[diverged] = 0.0
@@ -155,9 +161,10 @@ class ContactEnv(VecEnv):
         n = env_ids.numel()
         self.reset_qpos = self.default_qpos.unsqueeze(0).repeat(n, 1)
         self.reset_qvel = torch.zeros(n, self.model.nv, dtype=torch.float64)
+        self.reset_ctrl = self.default_ctrl.unsqueeze(0).repeat(n, 1)
         self.event_manager.apply("reset", env_ids)
-        self.sim.reset(env_ids, qpos=self.reset_qpos, qvel=self.reset_qvel,
-                       ctrl=self.default_ctrl.unsqueeze(0).expand(n, -1))
+        self.sim.reset(env_ids, qpos=self.reset_qpos, qvel=self.reset_qvel, ctrl=self.reset_ctrl)
+        self.targets[env_ids] = self.reset_ctrl[:, self.actuator_ids]
         self.sensordata.copy_(self.sim.sensordata)
         self._contact = None
         self.episode_length_buf[env_ids] = 0

@@ -24,6 +24,14 @@ def _as_column(name: str, value: torch.Tensor, num_envs: int) -> torch.Tensor:
     return value
 
 
+def _reset_terms(terms, env_ids: torch.Tensor) -> None:
+    """Class terms that keep per-world state define ``reset(env_ids)``; call it for ending episodes."""
+    for _, term in terms:
+        reset = getattr(term, "reset", None)
+        if reset is not None:
+            reset(env_ids)
+
+
 class ObservationManager:
     """Computes every observation group; groups with history keep a (N, K, D) ring of frames.
 
@@ -108,6 +116,7 @@ class RewardManager:
         """Mean per-second episode sums of the worlds ending now, then zeroed."""
         means = self._episode_sums[:, env_ids].mean(dim=1) / episode_length_s
         self._episode_sums[:, env_ids] = 0.0
+        _reset_terms(self._terms, env_ids)
         return {f"Episode_Reward/{name}": means[i] for i, (name, _) in enumerate(self._terms)}
 
 
@@ -135,8 +144,16 @@ class TerminationManager:
                 terminated |= value
         return terminated, time_outs
 
+    def value(self, name: str) -> torch.Tensor:
+        """(N,) bool: what termination term ``name`` returned this step."""
+        if name not in self._counts:
+            raise ConfigError(f"No termination term {name!r}; terms: {sorted(self._counts)}.")
+        return self._counts[name]
+
     def reset(self, env_ids: torch.Tensor) -> dict[str, torch.Tensor]:
-        return {f"Episode_Termination/{n}": c[env_ids].float().mean() for n, c in self._counts.items()}
+        out = {f"Episode_Termination/{n}": c[env_ids].float().mean() for n, c in self._counts.items()}
+        _reset_terms([(n, t) for n, t, _ in self._terms], env_ids)
+        return out
 
 
 class EventManager:
