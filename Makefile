@@ -10,6 +10,9 @@ STAMP := $(VENV)/.installed
 install: $(STAMP)
 
 $(STAMP): pyproject.toml Makefile
+	# offscreen rendering needs EGL (software Mesa); install it when running as root and it is missing
+	if [ "$$(id -u)" = 0 ] && ! ldconfig -p | grep -q libEGL_mesa; then \
+		apt-get update && apt-get install -y --no-install-recommends libegl1 libegl-mesa0 libgl1; fi
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PIP) install --upgrade pip
 	# torch first, from the CPU wheel: a later dependency asking for torch then installs nothing more.

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -18,12 +19,16 @@ class TaskRecord:
 
 
 def _records() -> dict[str, TaskRecord]:
+    from contactmimic.tasks.articulated import DEFAULT_OBJECTS, articulated_env_cfg
     from contactmimic.tasks.press import press_env_cfg
 
     records = [
         TaskRecord("press", "2-link arm presses a pad on command (built-in test task; 1 contact body x 2 parts)",
                    press_env_cfg),
     ]
+    for name, obj in DEFAULT_OBJECTS.items():
+        description = f"51-DoF hand opens the {obj.kind} {name!r} from its grasp (DragMesh-2)"
+        records.append(TaskRecord(f"open-{name}", description, functools.partial(articulated_env_cfg, object=name)))
     return {r.task_id: r for r in records}
 
 

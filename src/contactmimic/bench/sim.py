@@ -1,12 +1,19 @@
 """Simulator benchmark: env steps/s of a task against raw MuJoCo stepping of the same model.
 
-Both sides run in one process, interleaved over several rounds (the machines are shared and noisy),
-with the same world count, thread count and substeps per control step; figures are medians over
-rounds. Raw stepping is ``mujoco.batch.Batch.step`` with controls written in place (the PD targets
-the env itself applied under random actions, replayed), i.e. the cheapest way MuJoCo offers to
-step N worlds through the same kind of motion; the env adds actions, PD targets, contact
-decoding, rewards, terminations, resets and observations on top. The stepping mechanisms the
-backend could be built on are measured too (``mechanisms``), in control steps x worlds per second.
+Two raw baselines, both in the same process, same world count, thread count and substeps:
+
+- ``raw_steps_per_s`` (the ratio's denominator): the time the env's own run spent inside
+  ``mujoco.batch.Batch.step``, i.e. raw MuJoCo stepping of exactly the states the env visited.
+  Everything else the env does (actions, PD targets, sensor copies, divergence checks, contact
+  decoding, rewards, terminations, resets, observations) is the overhead the ratio measures.
+- ``raw_replay_steps_per_s``: a separate batch replaying the PD targets the env applied, with no
+  resets. It is the cheapest loop MuJoCo offers, but its worlds drift to other states (a hand
+  that is never reset flies off the handle and stops touching it), so on contact-rich tasks it
+  simulates a lighter workload; it is reported, with ``ratio_replay``, for comparison.
+
+Rounds are interleaved (the machines are shared and noisy); figures are medians over rounds. The
+stepping mechanisms the backend could be built on are measured too (``mechanisms``), in control
+steps x worlds per second.
 """
 
 from __future__ import annotations
@@ -34,13 +41,16 @@ def _rate(fn, steps: int, num_envs: int) -> float:
     return steps * num_envs / (time.perf_counter() - start)
 
 
-def _env_runner(env: ContactEnv, seed: int):
+def _env_runner(env: ContactEnv, seed: int, physics_rates: list[float] | None = None):
     gen = torch.Generator().manual_seed(seed)
     actions = torch.rand((64, env.num_envs, env.num_actions), generator=gen) * 2 - 1
 
     def run(steps: int) -> None:
+        physics_before = env.sim.physics_seconds
         for i in range(steps):
             env.step(actions[i % 64])
+        if physics_rates is not None:
+            physics_rates.append(steps * env.num_envs / (env.sim.physics_seconds - physics_before))
 
     return run
 
@@ -122,19 +132,23 @@ def bench_sim(*, task: str, num_envs: int = 64, num_threads: int = 2, steps: int
     env = ContactEnv(cfg)
     model, decimation = env.model, env.sim.decimation
     controls = _env_controls(env, seed + 1)
-    runners = {"env": _env_runner(env, seed),
-               "raw": _batch_runner(model, num_envs, num_threads, decimation, controls)}
+    in_run: list[float] = []
+    runners = {"env": _env_runner(env, seed, in_run),
+               "replay": _batch_runner(model, num_envs, num_threads, decimation, controls)}
     if mechanisms:
         runners["rollout"] = _rollout_runner(model, num_envs, num_threads, decimation, controls)
         runners["threads"] = _threads_runner(model, num_envs, num_threads, decimation, controls)
     for run in runners.values():  # warm-up: caches, thread pools, first-call allocations
         run(max(steps // 10, 5))
+    in_run.clear()
     rates: dict[str, list[float]] = {name: [] for name in runners}
     for _ in range(rounds):
         for name, run in runners.items():
             rates[name].append(_rate(run, steps, num_envs))
+    rates["raw"] = in_run
     med = {name: statistics.median(r) for name, r in rates.items()}
     ratios = [e / r for e, r in zip(rates["env"], rates["raw"], strict=True)]
+    ratios_replay = [e / r for e, r in zip(rates["env"], rates["replay"], strict=True)]
     result = {
         "benchmark": "sim",
         "task": task,
@@ -148,6 +162,8 @@ def bench_sim(*, task: str, num_envs: int = 64, num_threads: int = 2, steps: int
         "raw_steps_per_s": med["raw"],
         "ratio": statistics.median(ratios),
         "ratio_per_round": ratios,
+        "raw_replay_steps_per_s": med["replay"],
+        "ratio_replay": statistics.median(ratios_replay),
         "physics_steps_per_s": med["raw"] * decimation,
         "diverged_resets": env.sim.num_diverged,
         "mujoco_version": mujoco.__version__,
@@ -157,6 +173,6 @@ def bench_sim(*, task: str, num_envs: int = 64, num_threads: int = 2, steps: int
         "date": datetime.date.today().isoformat(),
     }
     if mechanisms:
-        result["mechanisms"] = {"batch": med["raw"], "rollout": med["rollout"], "threads": med["threads"]}
+        result["mechanisms"] = {"batch": med["replay"], "rollout": med["rollout"], "threads": med["threads"]}
     env.close()
     return result

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import copy
 import logging
+import time
 
 import mujoco
 import numpy as np
@@ -57,6 +58,8 @@ class CpuBackend(PhysicsBackend):
         self._sensordata_np = self.sensordata.numpy()
         self._default_key = 0 if model.nkey > 0 else -1
         self._num_diverged = 0
+        self.physics_seconds = 0.0
+        """Wall time spent inside MuJoCo's batched step so far (benchmarks split env time with it)."""
         self._batch.reset(keyframe=self._default_key)
         self._ctrl_np[:] = 0.0
         self._batch.forward()
@@ -67,11 +70,13 @@ class CpuBackend(PhysicsBackend):
 
     def step(self) -> torch.Tensor:
         failed = np.zeros(self.num_envs, dtype=bool)
+        start = time.perf_counter()
         try:
             self._batch.step(nstep=self.decimation, stage=self._stage)
         except mj_batch.SimulationError as err:  # MuJoCo raised in some worlds; the rest stepped
             failed[err.ids] = True
             log.warning("MuJoCo raised in %d world(s): %s", len(err.ids), err)
+        self.physics_seconds += time.perf_counter() - start
         diverged = failed | self._find_diverged()
         if diverged.any():
             ids = np.flatnonzero(diverged).astype(np.int32)

@@ -108,18 +108,22 @@ def _dof_ids(model: mujoco.MjModel, joints) -> np.ndarray:
     return np.array([model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in joints])
 
 
-def initial_mount(object_spec: mujoco.MjSpec, info: ObjectInfo, hand: HandCfg) -> Mount:
+def initial_mount(object_spec: mujoco.MjSpec, info: ObjectInfo, hand: HandCfg) -> tuple[Mount, np.ndarray]:
+    """The mount and the (6,) wrist joint values that put the hand at the nominal grasp."""
     site_pos, site_rot, axis = object_frames(object_spec, info)
     pos, rot = nominal_grasp(hand, info, site_pos, site_rot)
-    return mount_for(rot, pos, axis, info.prismatic)
+    mount = mount_for(rot, pos, axis, info.prismatic)
+    return mount, hand_mod.wrist_qpos_from_pose(np.zeros(3), mount.rot.T @ rot)
 
 
 def compute_grasp(object_spec: mujoco.MjSpec, info: ObjectInfo, hand: HandCfg | None = None) -> Grasp:
     """Close the fingers on the handle with the part held still; return the settled grasp."""
     hand = hand or HandCfg()
-    mount = initial_mount(object_spec, info, hand)
+    mount, wrist0 = initial_mount(object_spec, info, hand)
     model = articulated_spec(object_spec, info, mount, hand).compile()
     data = mujoco.MjData(model)
+    hand_adr = _dof_ids(model, hand_mod.JOINT_NAMES)
+    data.qpos[hand_adr[:6]] = wrist0
     part_dof = model.jnt_dofadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, OBJECT_PREFIX + info.joint)]
     model.dof_damping[part_dof] = 1e6  # hold the part while the fingers close
     act = {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i): i for i in range(model.nu)}
@@ -130,20 +134,33 @@ def compute_grasp(object_spec: mujoco.MjSpec, info: ObjectInfo, hand: HandCfg | 
     close_steps, settle_steps = int(CLOSE_SECONDS / dt), int(SETTLE_SECONDS / dt)
     for step in range(close_steps + settle_steps):
         data.ctrl[:] = target * min(1.0, (step + 1) / close_steps)
+        data.ctrl[:6] = wrist0
         mujoco.mj_step(model, data)
     check(bool(np.isfinite(data.qpos).all()), f"grasp on {info.name!r}: the simulation diverged.")
-    hand_adr = _dof_ids(model, hand_mod.JOINT_NAMES)
     settled = data.qpos[hand_adr]
     finger = np.array([j in CLOSE_TARGETS for j in hand_mod.JOINT_NAMES])
     ctrl = np.where(finger, np.minimum(settled + SQUEEZE, target), 0.0)
+    ctrl[:6] = wrist0
     ctrl = np.clip(ctrl, model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1])
     qpos = data.qpos.copy()
-    qpos[hand_adr[:6]] = 0.0  # the wrist targets are the mount; start exactly there
+    qpos[hand_adr[:6]] = wrist0  # the wrist's PD target; start exactly there
     qpos[hand_adr[6:]] = settled[6:]
     site_pos, site_rot, _ = object_frames(object_spec, info)
-    wrist_rot = mount.rot
+    wrist_rot = mount.rot @ _wrist_rotation(wrist0)
     wrist_in_handle = (site_rot.T @ (mount.pos - site_pos), site_rot.T @ wrist_rot)
     return Grasp(mount=mount, qpos=qpos, ctrl=ctrl, wrist_in_handle=wrist_in_handle)
+
+
+def _wrist_rotation(wrist_q: np.ndarray) -> np.ndarray:
+    """Rotation of the wrist chain (intrinsic z-y-x) in the mount frame."""
+    quat = np.array([1.0, 0.0, 0.0, 0.0])
+    for angle, axis in zip(wrist_q[3:], ((0, 0, 1), (0, 1, 0), (1, 0, 0)), strict=True):
+        step = np.zeros(4)
+        mujoco.mju_axisAngle2Quat(step, np.array(axis, dtype=float), float(angle))
+        mujoco.mju_mulQuat(quat, quat.copy(), step)
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, quat)
+    return rot.reshape(3, 3)
 
 
 def min_jerk(s: np.ndarray) -> np.ndarray:
@@ -159,7 +176,7 @@ def demo_trajectory(object_spec: mujoco.MjSpec, info: ObjectInfo, grasp: Grasp, 
     opening = info.demo_opening if opening is None else opening
     check(info.range[0] <= opening <= info.range[1],
           f"demo opening {opening} is outside the joint range {info.range} of {info.name!r}.")
-    frames = int(round((seconds + hold_seconds) / dt)) + 1
+    frames = round((seconds + hold_seconds) / dt) + 1
     part_q = opening * min_jerk(np.arange(frames) * dt / seconds)
     model = object_spec.copy().compile()
     data = mujoco.MjData(model)

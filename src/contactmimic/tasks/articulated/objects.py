@@ -233,7 +233,7 @@ def object_spec(cfg: ObjectCfg) -> tuple[mujoco.MjSpec, ObjectInfo]:
     if cfg.elevation > 0:
         body_geoms.append(_box(root, "body_stand", (d / 2, 0, z0 / 2), (0.4 * d, 0.4 * w, z0 / 2)))
 
-    ex, ey, ez = np.eye(3)
+    _ex, ey, ez = np.eye(3)
     lo, hi = cfg.range
     joint_kwargs = {"range": [lo, hi], "damping": cfg.damping, "frictionloss": cfg.frictionloss,
                     "armature": 0.01, "limited": True}

@@ -46,7 +46,8 @@ class Mount:
         return quat.tolist()
 
 
-def object_frames(object_spec: mujoco.MjSpec, info: ObjectInfo, q: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def object_frames(object_spec: mujoco.MjSpec, info: ObjectInfo,
+                  q: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(handle site position, handle site rotation 3x3, joint axis) in the object frame at joint value q."""
     model = object_spec.copy().compile()
     data = mujoco.MjData(model)
@@ -57,7 +58,8 @@ def object_frames(object_spec: mujoco.MjSpec, info: ObjectInfo, q: float = 0.0) 
     return data.site_xpos[sid].copy(), data.site_xmat[sid].reshape(3, 3).copy(), data.xaxis[jid].copy()
 
 
-def nominal_grasp(hand: HandCfg, info: ObjectInfo, site_pos: np.ndarray, site_rot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def nominal_grasp(hand: HandCfg, info: ObjectInfo, site_pos: np.ndarray,
+                  site_rot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """World wrist (position, rotation) that lays the handle across the proximal phalanges, just
     below them (palm side), centred on the middle finger, with the fingers open."""
     hl = hand.hand_length
@@ -103,7 +105,7 @@ def articulated_spec(object_spec: mujoco.MjSpec, info: ObjectInfo, mount: Mount,
     attach(scene, object_spec.copy(), prefix=OBJECT_PREFIX)
     mount_body = scene.worldbody.add_body(name=MOUNT_BODY, pos=mount.pos.tolist(), quat=mount.quat)
     hand_mod.add_hand(scene, mount_body, hand)
-    add_joint_sensors(scene, list(hand_mod.JOINT_NAMES) + [OBJECT_PREFIX + info.joint])
+    add_joint_sensors(scene, [*list(hand_mod.JOINT_NAMES), OBJECT_PREFIX + info.joint])
     _add_site_sensors(scene, OBJECT_PREFIX + info.handle_site, quat=True)
     _add_site_sensors(scene, hand_mod.PALM_SITE, quat=False)
     add_contact_sensors(scene, hand_contact_spec(info))

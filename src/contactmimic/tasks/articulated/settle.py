@@ -46,7 +46,7 @@ def settle_check(object_spec: mujoco.MjSpec, joint: str, start_positions: tuple[
         raise ConfigError(f"settle_check: no joint {joint!r} in the object.")
     adr = int(model.jnt_qposadr[jid])
     data = mujoco.MjData(model)
-    steps = int(round(seconds / timestep))
+    steps = round(seconds / timestep)
     max_drift, max_free = 0.0, 0.0
     for q0 in start_positions:
         mujoco.mj_resetData(model, data)

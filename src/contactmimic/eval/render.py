@@ -1,0 +1,130 @@
+"""Offscreen rendering of a demo replay to mp4 (MuJoCo's renderer, PyAV's H.264 encoder).
+
+The replay is physical: the hand's PD targets follow the pure-geometry demo while the part moves
+only through contact, exactly as the tests check; the video shows what the simulator did, not the
+kinematic plan. Headless machines render through EGL (``MUJOCO_GL=egl``, set here when unset,
+before MuJoCo creates a GL context); where no GL can be had, ``RenderUnavailableError`` says so.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from contactmimic.errors import ConfigError, check
+
+log = logging.getLogger(__name__)
+
+
+class RenderUnavailableError(RuntimeError):
+    """No OpenGL context could be created (install libegl1 libegl-mesa0 libgl1, use MUJOCO_GL=egl)."""
+
+
+@dataclass(frozen=True)
+class RenderResult:
+    video: Path
+    frames: int
+    final_opening: float
+    """The part joint's value at the end of the physical replay."""
+    still: Path | None
+
+
+def _renderer(model, width: int, height: int):
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    import mujoco
+
+    try:
+        return mujoco.Renderer(model, height=height, width=width)
+    except Exception as err:  # the GL backends raise assorted errors when no display/driver exists
+        raise RenderUnavailableError(f"cannot create an offscreen GL context (MUJOCO_GL={os.environ['MUJOCO_GL']}): "
+                                f"{err}. Install libegl1 libegl-mesa0 libgl1 and use MUJOCO_GL=egl.") from err
+
+
+def _camera(model, data):
+    import mujoco
+
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    wid = model.body("right_wrist").id
+    cam.lookat[:] = 0.5 * data.xpos[wid] + 0.5 * np.array([0.2, 0.0, data.xpos[wid][2]])
+    cam.distance = 1.6
+    cam.azimuth = 215.0
+    cam.elevation = -20.0
+    return cam
+
+
+def write_mp4(frames: list[np.ndarray], path: Path, fps: int) -> None:
+    """Encode RGB frames (H, W, 3) uint8 as H.264 mp4, atomically (temporary file, then rename)."""
+    import av
+
+    check(len(frames) > 0, "write_mp4: no frames.")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".mp4.tmp")
+    os.close(fd)
+    try:
+        with av.open(tmp, mode="w", format="mp4") as container:
+            stream = container.add_stream("libx264", rate=fps)
+            stream.height, stream.width = frames[0].shape[:2]
+            stream.pix_fmt = "yuv420p"
+            for frame in frames:
+                for packet in stream.encode(av.VideoFrame.from_ndarray(frame, format="rgb24")):
+                    container.mux(packet)
+            for packet in stream.encode():
+                container.mux(packet)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def render_demo(object_name: str, out: str | Path, *, width: int = 640, height: int = 360, fps: int = 25,
+                still: str | Path | None = None) -> RenderResult:
+    """Replay the demo of ``object_name`` (default name or imported directory) and write an mp4;
+    ``still`` also saves the frame at the middle of the opening as a PNG."""
+    import mujoco
+
+    from contactmimic.tasks.articulated.demo import grasp_and_demo
+    from contactmimic.tasks.articulated.library import resolve_object
+    from contactmimic.tasks.articulated.scene import OBJECT_PREFIX, articulated_spec
+
+    check(width % 2 == 0 and height % 2 == 0 and width >= 64 and height >= 64,
+          f"render size must be even and >= 64, got {width}x{height}.")
+    out = Path(out)
+    if out.suffix != ".mp4":
+        raise ConfigError(f"render: the output must be an .mp4 file, got {out}.")
+    key, spec, info = resolve_object(object_name)
+    grasp, demo = grasp_and_demo(key, lambda: (spec, info))
+    model = articulated_spec(spec, info, grasp.mount).compile()
+    data = mujoco.MjData(model)
+    data.qpos[:] = grasp.qpos
+    data.ctrl[:] = grasp.ctrl
+    mujoco.mj_forward(model, data)
+    renderer = _renderer(model, width, height)
+    camera = _camera(model, data)
+    substeps = round(demo.dt / model.opt.timestep)
+    every = max(1, round(1.0 / (fps * demo.dt)))
+    frames = []
+    for t, target in enumerate(demo.hand_qpos):
+        data.ctrl[:] = target
+        for _ in range(substeps):
+            mujoco.mj_step(model, data)
+        if t % every == 0:
+            renderer.update_scene(data, camera)
+            frames.append(renderer.render().copy())
+    renderer.close()
+    write_mp4(frames, out, fps)
+    still_path = None
+    if still is not None:
+        from PIL import Image
+
+        still_path = Path(still)
+        still_path.parent.mkdir(parents=True, exist_ok=True)
+        Image.fromarray(frames[len(frames) // 2]).save(still_path)
+    final = float(data.qpos[model.jnt_qposadr[model.joint(OBJECT_PREFIX + info.joint).id]])
+    log.info("rendered %d frames of %s to %s", len(frames), object_name, out)
+    return RenderResult(video=out, frames=len(frames), final_opening=final, still=still_path)
