@@ -2,18 +2,24 @@
 
     contactmimic list                         task ids, one per line, then the description
     contactmimic bench sim TASK [--num-envs 64 --num-threads 2 --json]
+    contactmimic render OBJECT --out FILE.mp4 [--still FILE.png]
+    contactmimic object import PATH --joint NAME --handle NAME --out DIR
 """
 
 from __future__ import annotations
 
 import json
 import logging
+import os
 import sys
 from dataclasses import dataclass
 
-import tyro
+# MuJoCo picks its GL backend when first imported; headless machines render through EGL
+os.environ.setdefault("MUJOCO_GL", "egl")
 
-from contactmimic.errors import ConfigError
+import tyro  # noqa: E402
+
+from contactmimic.errors import ConfigError  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -41,11 +47,41 @@ class BenchSim:
     """Print one JSON object (else a short summary)."""
 
 
-COMMANDS: dict[tuple[str, ...], type] = {("list",): ListTasks, ("bench", "sim"): BenchSim}
+@dataclass(frozen=True)
+class Render:
+    """Replay an object's opening demo physically and write an mp4 (and optionally a PNG still)."""
+
+    object: tyro.conf.Positional[str]
+    """A default object name (e.g. drawer_wide) or an imported object directory."""
+    out: str = "demo.mp4"
+    still: str | None = None
+    width: int = 640
+    height: int = 360
+    fps: int = 25
+
+
+@dataclass(frozen=True)
+class ObjectImport:
+    """Import an articulated object (an MJCF file, or a GAPartNet / PartNet-Mobility folder)."""
+
+    path: tyro.conf.Positional[str]
+    """An MJCF .xml file, or a folder with mobility_annotation_gapartnet.urdf or mobility.urdf."""
+    joint: str
+    """The target joint (a name in the MJCF, or a URDF joint name)."""
+    handle: str
+    """The handle: a geom, body or site name (MJCF), or a URDF link name."""
+    out: str
+    """Directory to write the object to (object.xml, object.json, meshes)."""
+    cache: str | None = None
+    """Cache of convex decompositions (default: ~/.cache/contactmimic/coacd)."""
+
+
+COMMANDS: dict[tuple[str, ...], type] = {("list",): ListTasks, ("bench", "sim"): BenchSim, ("render",): Render,
+                                         ("object", "import"): ObjectImport}
 """Subcommand words -> the dataclass tyro parses the rest of the command line into."""
 
 
-def _parse(argv: list[str]) -> ListTasks | BenchSim:
+def _parse(argv: list[str]):
     """Pick the subcommand by its leading words, then let tyro parse its dataclass."""
     for words, cls in COMMANDS.items():
         if tuple(argv[: len(words)]) == words:
@@ -59,13 +95,38 @@ def _parse(argv: list[str]) -> ListTasks | BenchSim:
     raise SystemExit(2)
 
 
-def _run(cmd: ListTasks | BenchSim) -> int:
+def _render(cmd: Render) -> int:
+    from contactmimic.eval.render import RenderUnavailableError, render_demo
+
+    try:
+        result = render_demo(cmd.object, cmd.out, width=cmd.width, height=cmd.height, fps=cmd.fps, still=cmd.still)
+    except RenderUnavailableError as err:
+        print(f"contactmimic: error: {err}", file=sys.stderr)
+        return 3
+    print(json.dumps({"video": str(result.video), "frames": result.frames, "final_opening": result.final_opening,
+                      "still": None if result.still is None else str(result.still)}))
+    return 0
+
+
+def _import(cmd: ObjectImport) -> int:
+    from contactmimic.tasks.articulated.importers import import_object
+
+    report = import_object(cmd.path, joint=cmd.joint, handle=cmd.handle, out=cmd.out, cache=cmd.cache)
+    print(json.dumps(report))
+    return 0
+
+
+def _run(cmd) -> int:
     from contactmimic import registry
 
     if isinstance(cmd, ListTasks):
         for task_id in registry.task_ids():
             print(f"{task_id}\t{registry.get_task(task_id).description}")
         return 0
+    if isinstance(cmd, Render):
+        return _render(cmd)
+    if isinstance(cmd, ObjectImport):
+        return _import(cmd)
     bench = cmd
     if bench.num_envs < 1 or bench.num_threads < 1 or bench.steps < 1 or bench.rounds < 1:
         raise ConfigError("bench sim: --num-envs, --num-threads, --steps and --rounds must all be >= 1.")

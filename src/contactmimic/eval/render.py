@@ -10,13 +10,17 @@ from __future__ import annotations
 
 import logging
 import os
+import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
+if "mujoco" not in sys.modules:  # MuJoCo picks its GL backend when first imported
+    os.environ.setdefault("MUJOCO_GL", "egl")
 
-from contactmimic.errors import ConfigError, check
+import numpy as np  # noqa: E402
+
+from contactmimic.errors import ConfigError, check  # noqa: E402
 
 log = logging.getLogger(__name__)
 
@@ -35,13 +39,12 @@ class RenderResult:
 
 
 def _renderer(model, width: int, height: int):
-    os.environ.setdefault("MUJOCO_GL", "egl")
     import mujoco
 
     try:
         return mujoco.Renderer(model, height=height, width=width)
     except Exception as err:  # the GL backends raise assorted errors when no display/driver exists
-        raise RenderUnavailableError(f"cannot create an offscreen GL context (MUJOCO_GL={os.environ['MUJOCO_GL']}): "
+        raise RenderUnavailableError(f"cannot create an offscreen GL context (MUJOCO_GL={os.environ.get('MUJOCO_GL')}): "
                                 f"{err}. Install libegl1 libegl-mesa0 libgl1 and use MUJOCO_GL=egl.") from err
 
 
@@ -52,9 +55,9 @@ def _camera(model, data):
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
     wid = model.body("right_wrist").id
     cam.lookat[:] = 0.5 * data.xpos[wid] + 0.5 * np.array([0.2, 0.0, data.xpos[wid][2]])
-    cam.distance = 1.6
-    cam.azimuth = 215.0
-    cam.elevation = -20.0
+    cam.distance = 1.3
+    cam.azimuth = 35.0  # from the front-left of the object (the hand's side, -x), looking at it
+    cam.elevation = -25.0
     return cam
 
 
@@ -76,6 +79,7 @@ def write_mp4(frames: list[np.ndarray], path: Path, fps: int) -> None:
                     container.mux(packet)
             for packet in stream.encode():
                 container.mux(packet)
+        os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
