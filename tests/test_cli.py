@@ -34,7 +34,9 @@ def test_bench_sim_prints_one_json_object():
 
 def test_bad_task_id_lists_valid_choices(capsys):
     assert main(["bench", "sim", "pres", "--steps", "1"]) == 2
-    assert "Unknown task id 'pres'. Did you mean 'press'? Valid task ids: press." in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "Unknown task id 'pres'. Did you mean 'press'?" in err
+    assert "Valid task ids: open-dishwasher, " in err and "press." in err
 
 
 def test_unknown_command_lists_commands(capsys):

@@ -17,9 +17,9 @@ from dataclasses import dataclass
 # MuJoCo picks its GL backend when first imported; headless machines render through EGL
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import tyro  # noqa: E402
+import tyro
 
-from contactmimic.errors import ConfigError  # noqa: E402
+from contactmimic.errors import ConfigError
 
 
 @dataclass(frozen=True)

@@ -18,9 +18,9 @@ from pathlib import Path
 if "mujoco" not in sys.modules:  # MuJoCo picks its GL backend when first imported
     os.environ.setdefault("MUJOCO_GL", "egl")
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-from contactmimic.errors import ConfigError, check  # noqa: E402
+from contactmimic.errors import ConfigError, check
 
 log = logging.getLogger(__name__)
 
@@ -44,7 +44,8 @@ def _renderer(model, width: int, height: int):
     try:
         return mujoco.Renderer(model, height=height, width=width)
     except Exception as err:  # the GL backends raise assorted errors when no display/driver exists
-        raise RenderUnavailableError(f"cannot create an offscreen GL context (MUJOCO_GL={os.environ.get('MUJOCO_GL')}): "
+        backend = os.environ.get("MUJOCO_GL")
+        raise RenderUnavailableError(f"cannot create an offscreen GL context (MUJOCO_GL={backend}): "
                                 f"{err}. Install libegl1 libegl-mesa0 libgl1 and use MUJOCO_GL=egl.") from err
 
 

@@ -1,0 +1,231 @@
+"""Importers: foreign MJCF objects and GAPartNet / PartNet-Mobility folders become task objects that
+settle, load in the task and open under the demo; bad input fails clearly and leaves caches intact."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import mujoco
+import pytest
+import torch
+import trimesh
+from tests.partnet_fixture import write_partnet_folder
+
+from contactmimic.cli import main
+from contactmimic.envs.env import ContactEnv
+from contactmimic.errors import ConfigError
+from contactmimic.tasks.articulated import articulated_env_cfg
+from contactmimic.tasks.articulated.demo import compute_grasp, demo_trajectory
+from contactmimic.tasks.articulated.importers import import_mjcf, import_object
+from contactmimic.tasks.articulated.library import resolve_object
+from contactmimic.tasks.articulated.scene import OBJECT_PREFIX, articulated_spec
+from contactmimic.tasks.articulated.settle import settle_check
+from contactmimic.tasks.articulated.urdf import DecompositionCfg, import_partnet
+
+# A door from "another project": free base, degrees, collision classes, a floor plane, a visual
+# geom, and a handle marked only by a site.
+FOREIGN_DOOR = """
+<mujoco model="foreign_door">
+  <compiler angle="degree"/>
+  <default>
+    <default class="visual"><geom contype="0" conaffinity="0" group="2"/></default>
+    <default class="collision"><geom contype="1" conaffinity="1" group="3"/></default>
+  </default>
+  <worldbody>
+    <geom name="ground" type="plane" size="2 2 0.1"/>
+    <body name="cabinet" pos="0.3 0 0">
+      <freejoint name="root"/>
+      <geom class="collision" type="box" size="0.2 0.25 0.02" pos="0 0 0.02"/>
+      <geom class="collision" type="box" size="0.2 0.25 0.02" pos="0 0 0.58"/>
+      <geom class="collision" type="box" size="0.2 0.02 0.28" pos="0 0.23 0.3"/>
+      <geom class="collision" type="box" size="0.2 0.02 0.28" pos="0 -0.23 0.3"/>
+      <geom class="collision" type="box" size="0.02 0.25 0.28" pos="0.18 0 0.3"/>
+      <body name="door" pos="-0.21 0.25 0.3">
+        <joint name="door_hinge" type="hinge" axis="0 0 -1" range="0 70"/>
+        <geom class="collision" name="door_panel" type="box" size="0.01 0.245 0.28" pos="0 -0.25 0"/>
+        <geom class="visual" type="box" size="0.011 0.2 0.2" pos="0 -0.25 0" rgba="1 0 0 1"/>
+        <geom class="collision" name="post_a" type="capsule" size="0.006" fromto="-0.01 -0.4 0.06 -0.055 -0.4 0.06"/>
+        <geom class="collision" name="post_b" type="capsule" size="0.006" fromto="-0.01 -0.4 -0.06 -0.055 -0.4 -0.06"/>
+        <geom class="collision" name="bar" type="capsule" size="0.011" fromto="-0.055 -0.4 -0.07 -0.055 -0.4 0.07"/>
+        <site name="grip" pos="-0.055 -0.4 0" size="0.01"/>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+# No base at all: the drawer's body sits in the worldbody next to a separate static shell.
+BASELESS_DRAWER = """
+<mujoco model="baseless">
+  <worldbody>
+    <body name="shell" pos="0.25 0 0.3">
+      <geom type="box" size="0.25 0.3 0.02" pos="0 0 -0.15"/>
+    </body>
+    <body name="drawer" pos="0 0 0.3">
+      <joint name="slide" type="slide" axis="-1 0 0" range="0 0.4"/>
+      <geom name="front" type="box" size="0.01 0.28 0.12"/>
+      <geom name="tray" type="box" size="0.2 0.26 0.01" pos="0.2 0 -0.11"/>
+      <geom name="bar" type="capsule" size="0.012" fromto="-0.06 -0.07 0 -0.06 0.07 0"/>
+      <geom name="post0" type="capsule" size="0.007" fromto="-0.01 -0.07 0 -0.06 -0.07 0"/>
+      <geom name="post1" type="capsule" size="0.007" fromto="-0.01 0.07 0 -0.06 0.07 0"/>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+# A heavy door on a horizontal bottom hinge: gravity beats its friction loss, so it falls open.
+FALLING_DOOR = """
+<mujoco model="falling">
+  <compiler angle="radian"/>
+  <worldbody>
+    <body name="base"><geom type="box" size="0.2 0.3 0.02" pos="0.2 0 0.02"/>
+      <body name="flap" pos="0 0 0.05">
+        <joint name="flap_hinge" type="hinge" axis="0 -1 0" range="0 1.5"/>
+        <geom name="panel" type="box" size="0.01 0.3 0.3" pos="0 0 0.3" density="3000"/>
+        <geom name="bar" type="capsule" size="0.012" fromto="-0.06 -0.1 0.5 -0.06 0.1 0.5"/>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def _replay_opening(directory: Path) -> tuple[float, float]:
+    _, spec, info = resolve_object(str(directory))
+    grasp = compute_grasp(spec, info)
+    demo = demo_trajectory(spec, info, grasp)
+    model = articulated_spec(spec, info, grasp.mount).compile()
+    data = mujoco.MjData(model)
+    data.qpos[:] = grasp.qpos
+    data.ctrl[:] = grasp.ctrl
+    mujoco.mj_forward(model, data)
+    for frame in demo.hand_qpos:
+        data.ctrl[:] = frame
+        for _ in range(10):
+            mujoco.mj_step(model, data)
+    return float(data.qpos[model.jnt_qposadr[model.joint(OBJECT_PREFIX + info.joint).id]]), demo.opening
+
+
+def test_foreign_mjcf_imports_settles_and_opens(tmp_path):
+    src = tmp_path / "door.xml"
+    src.write_text(FOREIGN_DOOR)
+    summary = import_mjcf(src, joint="door_hinge", handle="grip", out=tmp_path / "door")
+    assert summary["joint_type"] == "revolute"
+    assert summary["range"] == pytest.approx([0.0, 70 * 3.141592653589793 / 180])  # degrees were read as such
+    assert summary["handle_geoms"] == ["bar"]  # the small geom at the site, not the door panel
+    assert "fixed the free base of body 'cabinet'" in summary["notes"]
+    _, spec, info = resolve_object(str(tmp_path / "door"))
+    assert settle_check(spec, info.joint, (0.0, info.demo_opening)).passed
+    final, opening = _replay_opening(tmp_path / "door")
+    assert final == pytest.approx(opening, rel=0.10)
+    # the task loads it as --object DIR
+    env = ContactEnv(articulated_env_cfg(object=str(tmp_path / "door"), num_envs=2, num_threads=1))
+    obs, reward, _, _ = env.step(torch.zeros(2, 51))
+    assert torch.isfinite(reward).all() and tuple(obs["actor"].shape) == (2, 118)
+    env.close()
+
+
+def test_baseless_mjcf_gets_a_fixed_root(tmp_path):
+    src = tmp_path / "drawer.xml"
+    src.write_text(BASELESS_DRAWER)
+    summary = import_mjcf(src, joint="slide", handle="bar", out=tmp_path / "drawer")
+    assert any("gathered 2 top-level bodies" in n for n in summary["notes"])
+    final, opening = _replay_opening(tmp_path / "drawer")
+    assert final == pytest.approx(opening, rel=0.10)
+
+
+def test_unstable_object_is_rejected_and_nothing_written(tmp_path):
+    src = tmp_path / "falling.xml"
+    src.write_text(FALLING_DOOR)
+    with pytest.raises(ConfigError, match="settle check"):
+        import_mjcf(src, joint="flap_hinge", handle="bar", out=tmp_path / "falling")
+    assert not (tmp_path / "falling").exists()
+    assert [p.name for p in tmp_path.iterdir()] == ["falling.xml"]
+
+
+def test_mjcf_import_errors_are_clear(tmp_path):
+    with pytest.raises(ConfigError, match="no such file"):
+        import_object(tmp_path / "missing.xml", joint="j", handle="h", out=tmp_path / "o")
+    src = tmp_path / "door.xml"
+    src.write_text(FOREIGN_DOOR)
+    with pytest.raises(ConfigError, match="door_hinge"):  # the valid joints are listed
+        import_mjcf(src, joint="hinge", handle="grip", out=tmp_path / "o")
+    with pytest.raises(ConfigError, match="grip"):
+        import_mjcf(src, joint="door_hinge", handle="gripp", out=tmp_path / "o")
+    (tmp_path / "keep").mkdir()
+    (tmp_path / "keep" / "notes.txt").write_text("mine")
+    with pytest.raises(ConfigError, match="refusing to overwrite"):
+        import_mjcf(src, joint="door_hinge", handle="grip", out=tmp_path / "keep")
+    assert (tmp_path / "keep" / "notes.txt").read_text() == "mine"
+
+
+@pytest.fixture(scope="module")
+def partnet(tmp_path_factory):
+    """A synthetic GAPartNet folder imported once into a fresh cache."""
+    root = tmp_path_factory.mktemp("partnet")
+    folder = write_partnet_folder(root / "cabinet")
+    cache = root / "cache"
+    summary = import_partnet(folder, joint="joint_0", handle="link_1", out=root / "object", cache=str(cache))
+    return root, folder, cache, summary
+
+
+def test_partnet_folder_imports_and_opens(partnet):
+    root, _, cache, summary = partnet
+    assert summary["joint_type"] == "prismatic" and summary["range"] == [0.0, 0.35]
+    assert summary["handle_category"] == "line_fixed_handle"
+    assert summary["part_mass_kg"] > 0
+    assert len(list(cache.glob("*.npz"))) == 3  # one decomposition per link with meshes
+    final, opening = _replay_opening(root / "object")
+    assert final == pytest.approx(opening, rel=0.10)
+
+
+def test_partnet_reimport_uses_the_cache(partnet, monkeypatch):
+    root, folder, cache, _ = partnet
+    import coacd
+
+    def fail(*args, **kwargs):
+        raise AssertionError("CoACD ran although the cache holds every link")
+
+    monkeypatch.setattr(coacd, "run_coacd", fail)
+    again = import_partnet(folder, joint="joint_0", handle="link_1", out=root / "object_again", cache=str(cache))
+    assert again["range"] == [0.0, 0.35]
+    a = json.loads((root / "object" / "object.json").read_text())
+    b = json.loads((root / "object_again" / "object.json").read_text())
+    assert a["handle_geoms"] == b["handle_geoms"] and a["part_geoms"] == b["part_geoms"]
+
+
+def test_partnet_errors_are_clear_and_leave_the_cache_intact(partnet, tmp_path):
+    _, folder, cache, _ = partnet
+    before = {p.name: p.read_bytes() for p in cache.iterdir()}
+    with pytest.raises(ConfigError, match="neither"):
+        import_object(tmp_path, joint="joint_0", handle="link_1", out=tmp_path / "o")  # a folder without URDF
+    with pytest.raises(ConfigError, match="joint_0"):  # lists the movable joints there are
+        import_partnet(folder, joint="joint_9", handle="link_1", out=tmp_path / "o", cache=str(cache))
+    flat = trimesh.Trimesh(vertices=[[0, 0, 0], [0.1, 0, 0], [0.1, 0.1, 0], [0, 0.1, 0]], faces=[[0, 1, 2], [0, 2, 3]])
+    bad = write_partnet_folder(tmp_path / "flat", handle_mesh=flat)
+    with pytest.raises(ConfigError, match=r"link 'link_1'"):
+        import_partnet(bad, joint="joint_0", handle="link_1", out=tmp_path / "o", cache=str(cache),
+                       cfg=DecompositionCfg())
+    (tmp_path / "missing").mkdir()
+    write_partnet_folder(tmp_path / "missing")
+    (tmp_path / "missing" / "textured_objs" / "drawer-0.obj").unlink()
+    with pytest.raises(ConfigError, match=r"drawer-0\.obj"):
+        import_partnet(tmp_path / "missing", joint="joint_0", handle="link_1", out=tmp_path / "o", cache=str(cache))
+    after = {p.name: p.read_bytes() for p in cache.iterdir()}
+    assert after.keys() >= before.keys()
+    assert all(after[k] == v for k, v in before.items())  # existing entries untouched
+    assert not [k for k in after if k.endswith(".tmp")]
+    assert not (tmp_path / "o").exists()
+
+
+def test_cli_object_import_prints_what_it_found(tmp_path, capsys):
+    src = tmp_path / "door.xml"
+    src.write_text(FOREIGN_DOOR)
+    assert main(["object", "import", str(src), "--joint", "door_hinge", "--handle", "grip",
+                 "--out", str(tmp_path / "obj")]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["joint_type"] == "revolute" and report["handle"] == "grip" and report["part_mass_kg"] > 0
+    assert main(["object", "import", str(tmp_path / "nope.xml"), "--joint", "j", "--handle", "h",
+                 "--out", str(tmp_path / "x")]) == 2
+    assert "no such file" in capsys.readouterr().err
