@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # before MuJoCo is first imported: it picks its GL backend then
+
 import mujoco
 import pytest
 

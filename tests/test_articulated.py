@@ -3,6 +3,7 @@ the task's success and detachment on hand-built states, its observation and acti
 
 from __future__ import annotations
 
+import json
 import math
 
 import mujoco
@@ -193,3 +194,22 @@ def test_bad_object_names_fail_clearly():
     with pytest.raises(ConfigError, match="success definition"):
         articulated_env_cfg(object="drawer_wide", success="half")
     assert math.isclose(DEFAULT_OBJECTS["door_left"].demo_opening, math.radians(60))
+
+
+def test_demo_export_round_trips(tmp_path):
+    from contactmimic.cli import main
+    from contactmimic.tasks.articulated.demo import DemoTrajectory
+
+    assert main(["demo", "export", "--out", str(tmp_path), "--objects", "door_left", "drawer_tall"]) == 0
+    index = json.loads((tmp_path / "index.json").read_text())
+    assert [d["object"] for d in index["demos"]] == ["door_left", "drawer_tall"]
+    assert index["joints"] == list(hand_mod.JOINT_NAMES)
+    demo = DemoTrajectory.load(tmp_path / "door_left.npz")
+    assert demo.hand_qpos.shape == (index["demos"][0]["frames"], 51)
+    assert demo.handle_quat.shape == (len(demo.part_q), 4)
+    np.testing.assert_allclose(np.linalg.norm(demo.handle_quat, axis=1), 1.0, atol=1e-9)
+    assert demo.part_q[0] == 0.0 and demo.part_q[-1] == pytest.approx(math.radians(60))
+    # the part turns about a fixed hinge, so the handle stays at a fixed distance from it
+    hinge_xy = np.array([-0.02, 0.225])  # door_left: hinge at x = -WALL, y = +width / 2
+    radius = np.linalg.norm(demo.handle_pos[:, :2] - hinge_xy, axis=1)
+    np.testing.assert_allclose(radius, radius[0], atol=1e-9)

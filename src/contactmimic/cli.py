@@ -4,6 +4,7 @@
     contactmimic bench sim TASK [--num-envs 64 --num-threads 2 --json]
     contactmimic render OBJECT --out FILE.mp4 [--still FILE.png]
     contactmimic object import PATH --joint NAME --handle NAME --out DIR
+    contactmimic demo export --out DIR [--objects NAME ...]
 """
 
 from __future__ import annotations
@@ -76,8 +77,23 @@ class ObjectImport:
     """Cache of convex decompositions (default: ~/.cache/contactmimic/coacd)."""
 
 
-COMMANDS: dict[tuple[str, ...], type] = {("list",): ListTasks, ("bench", "sim"): BenchSim, ("render",): Render,
-                                         ("object", "import"): ObjectImport}
+@dataclass(frozen=True)
+class DemoExport:
+    """Export the pure-geometry opening demos (hand qpos, part angle, handle pose per frame)."""
+
+    out: str
+    """Directory for <object>.npz files and index.json."""
+    objects: tuple[str, ...] = ()
+    """Default object names or imported directories (default: the seven default objects)."""
+
+
+COMMANDS: dict[tuple[str, ...], type] = {
+    ("list",): ListTasks,
+    ("bench", "sim"): BenchSim,
+    ("render",): Render,
+    ("object", "import"): ObjectImport,
+    ("demo", "export"): DemoExport,
+}
 """Subcommand words -> the dataclass tyro parses the rest of the command line into."""
 
 
@@ -127,6 +143,12 @@ def _run(cmd) -> int:
         return _render(cmd)
     if isinstance(cmd, ObjectImport):
         return _import(cmd)
+    if isinstance(cmd, DemoExport):
+        from contactmimic.tasks.articulated import DEFAULT_OBJECTS
+        from contactmimic.tasks.articulated.demo import export_demos
+
+        print(json.dumps(export_demos(list(cmd.objects) or list(DEFAULT_OBJECTS), cmd.out)))
+        return 0
     bench = cmd
     if bench.num_envs < 1 or bench.num_threads < 1 or bench.steps < 1 or bench.rounds < 1:
         raise ConfigError("bench sim: --num-envs, --num-threads, --steps and --rounds must all be >= 1.")

@@ -209,3 +209,26 @@ def _cached(key: str, builder) -> tuple[Grasp, DemoTrajectory]:
 def grasp_and_demo(key: str, builder) -> tuple[Grasp, DemoTrajectory]:
     """The (cached) grasp and demo of the object built by ``builder() -> (spec, info)``, keyed by ``key``."""
     return _cached(key, builder)
+
+
+def export_demos(objects: list[str], out: str | Path) -> dict:
+    """Write each object's demo as ``<name>.npz`` and an ``index.json`` listing them (atomically
+    per file); returns the index."""
+    from contactmimic.tasks.articulated.library import resolve_object
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    index = {"format": "contactmimic-demos", "version": 1, "dt": CONTROL_DT, "joints": list(hand_mod.JOINT_NAMES),
+             "demos": []}
+    for name in objects:
+        key, spec, info = resolve_object(name)
+        _, demo = grasp_and_demo(key, lambda spec=spec, info=info: (spec, info))
+        file = f"{info.name}.npz"
+        demo.save(out / file)
+        index["demos"].append({"object": name, "file": file, "frames": len(demo.part_q), "opening": demo.opening,
+                               "prismatic": info.prismatic})
+    fd, tmp = tempfile.mkstemp(dir=out, suffix=".json.tmp")
+    with os.fdopen(fd, "w") as f:
+        json.dump(index, f, indent=2)
+    os.replace(tmp, out / "index.json")
+    return index
