@@ -213,3 +213,20 @@ def test_demo_export_round_trips(tmp_path):
     hinge_xy = np.array([-0.02, 0.225])  # door_left: hinge at x = -WALL, y = +width / 2
     radius = np.linalg.norm(demo.handle_pos[:, :2] - hinge_xy, axis=1)
     np.testing.assert_allclose(radius, radius[0], atol=1e-9)
+
+
+def test_open_all_splits_worlds_over_the_seven_objects():
+    from contactmimic.envs.mixed import make_env
+    from contactmimic.registry import make_env_cfg
+
+    env = make_env(make_env_cfg("open-all", num_envs=9, num_threads=1))
+    assert env.sizes == [2, 2, 1, 1, 1, 1, 1] and env.num_envs == 9
+    assert env.object_index.tolist() == [0, 0, 1, 1, 2, 3, 4, 5, 6]
+    obs, rewards, dones, extras = env.step(torch.zeros(9, 51))
+    assert tuple(obs["history"].shape) == (9, 16, 102) and rewards.shape == (9,) and dones.shape == (9,)
+    assert extras["time_outs"].shape == (9,)
+    env.episode_length_buf = torch.arange(9)
+    assert env.envs[1].episode_length_buf.tolist() == [2, 3]
+    env.close()
+    with pytest.raises(ConfigError, match="at least the number of scenes"):
+        make_env_cfg("open-all", num_envs=3)

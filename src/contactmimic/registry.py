@@ -7,6 +7,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from contactmimic.envs.config import EnvCfg
+from contactmimic.envs.mixed import MixedEnvCfg
 from contactmimic.errors import unknown_name
 
 
@@ -14,12 +15,12 @@ from contactmimic.errors import unknown_name
 class TaskRecord:
     task_id: str
     description: str
-    env_cfg: Callable[..., EnvCfg]
+    env_cfg: Callable[..., EnvCfg | MixedEnvCfg]
     """Factory of a fresh env config; accepts at least ``num_envs``, ``num_threads`` and ``seed``."""
 
 
 def _records() -> dict[str, TaskRecord]:
-    from contactmimic.tasks.articulated import DEFAULT_OBJECTS, articulated_env_cfg
+    from contactmimic.tasks.articulated import DEFAULT_OBJECTS, articulated_env_cfg, articulated_mixed_cfg
     from contactmimic.tasks.press import press_env_cfg
 
     records = [
@@ -29,6 +30,8 @@ def _records() -> dict[str, TaskRecord]:
     for name, obj in DEFAULT_OBJECTS.items():
         description = f"51-DoF hand opens the {obj.kind} {name!r} from its grasp (DragMesh-2)"
         records.append(TaskRecord(f"open-{name}", description, functools.partial(articulated_env_cfg, object=name)))
+    records.append(TaskRecord("open-all", "51-DoF hand opens all seven default objects, worlds split evenly among them",
+                              articulated_mixed_cfg))
     return {r.task_id: r for r in records}
 
 
@@ -43,6 +46,6 @@ def get_task(task_id: str) -> TaskRecord:
     return records[task_id]
 
 
-def make_env_cfg(task_id: str, **overrides) -> EnvCfg:
+def make_env_cfg(task_id: str, **overrides) -> EnvCfg | MixedEnvCfg:
     """A fresh env config of ``task_id`` built with the factory's keyword ``overrides``."""
     return get_task(task_id).env_cfg(**overrides)

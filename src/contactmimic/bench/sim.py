@@ -31,7 +31,9 @@ import torch
 from mujoco import batch as mj_batch
 from mujoco import rollout as mj_rollout
 
+from contactmimic.envs.config import EnvCfg
 from contactmimic.envs.env import ContactEnv
+from contactmimic.errors import ConfigError
 from contactmimic.registry import make_env_cfg
 
 
@@ -129,6 +131,9 @@ def bench_sim(*, task: str, num_envs: int = 64, num_threads: int = 2, steps: int
               mechanisms: bool = True, seed: int = 0) -> dict:
     """Run the benchmark and return its JSON-ready result."""
     cfg = make_env_cfg(task, num_envs=num_envs, num_threads=num_threads, seed=seed)
+    if not isinstance(cfg, EnvCfg):
+        raise ConfigError(f"bench sim measures one scene against raw MuJoCo; {task!r} mixes several. "
+                          "Benchmark one of its single-object tasks instead.")
     env = ContactEnv(cfg)
     model, decimation = env.model, env.sim.decimation
     controls = _env_controls(env, seed + 1)

@@ -28,6 +28,7 @@ from contactmimic.envs.config import (
     Scene,
     TerminationTermCfg,
 )
+from contactmimic.envs.mixed import MixedEnvCfg, split_worlds
 from contactmimic.errors import ConfigError, check
 from contactmimic.sim.backend import SimCfg
 from contactmimic.tasks.articulated import mdp as task_mdp
@@ -125,6 +126,18 @@ def articulated_env_cfg(*, object: str = "drawer_wide", num_envs: int = 64, num_
         seed=seed,
         reward_per_second=False,
     )
+
+
+def articulated_mixed_cfg(*, num_envs: int = 70, num_threads: int | None = None, seed: int = 0,
+                          objects: tuple[str, ...] | None = None, **kwargs) -> MixedEnvCfg:
+    """The opening task over several objects (default: all seven), worlds split evenly among them."""
+    from contactmimic.tasks.articulated.objects import DEFAULT_OBJECTS
+
+    objects = tuple(objects or DEFAULT_OBJECTS)
+    sizes = split_worlds(num_envs, len(objects))
+    return MixedEnvCfg(parts=tuple(
+        (name, articulated_env_cfg(object=name, num_envs=n, num_threads=num_threads, seed=seed + i, **kwargs))
+        for i, (name, n) in enumerate(zip(objects, sizes, strict=True))))
 
 
 def with_fixed_damping(cfg: EnvCfg, scale: float) -> EnvCfg:
