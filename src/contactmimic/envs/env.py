@@ -153,6 +153,7 @@ class ContactEnv(VecEnv):
             extras["log"].update(self.reward_manager.reset(reset_ids, self.cfg.episode_length_s))
             extras["log"].update(self.termination_manager.reset(reset_ids))
             self._reset_worlds(reset_ids)
+            self.observation_manager.reset(reset_ids)
         self._obs = self.observation_manager.compute(reset_ids)
         return self._obs, rewards, dones, extras
 

@@ -67,6 +67,15 @@ class ObservationManager:
         frame = torch.cat(parts, dim=-1) if len(parts) > 1 else parts[0]  # (N, D)
         return frame if frame.dtype == torch.float32 else frame.float()
 
+    def reset(self, env_ids: torch.Tensor) -> None:
+        """Tell stateful terms (those with ``reset(env_ids)``) that these worlds start new episodes."""
+        seen = set()
+        for terms in self._groups.values():
+            for name, term, cfg in terms:
+                if id(cfg) not in seen:
+                    seen.add(id(cfg))
+                    _reset_terms([(name, term)], env_ids)
+
     def compute(self, reset_ids: torch.Tensor | None = None) -> TensorDict:
         """All groups now. Worlds in ``reset_ids`` start their history afresh from this frame."""
         out = {}

@@ -4,7 +4,7 @@ Observation groups (the study's): ``actor`` = hand joint positions (51, relative
 velocities (51, x0.1), handle pose (7), palm-to-handle vector and distance (4), part joint value
 and velocity (2), task features (3); ``history`` = the last K = 16 frames of PD tracking error
 (51) and action (51), (N, 16, 102); ``critic`` = actor + the true damping scale + hand-handle
-contact forces. Action: 51 increments in [-1, 1] x 0.05 rad (or m) on the PD targets.
+contact forces; ``pica`` = PICA's four targets over the last 5 steps (never a policy input). Action: 51 increments in [-1, 1] x 0.05 rad (or m) on the PD targets.
 
 Reward, per step (``reward_per_second=False``: the weights are the study's per-step values):
 palm approach -0.25 d + 0.10 exp(-5 d), opening progress +250 per unit of normalized opening,
@@ -98,13 +98,16 @@ def articulated_env_cfg(*, object: str = "drawer_wide", num_envs: int = 64, num_
                    "contact_force": ObsTermCfg(mdp.contact_forces, {"scale": 0.05})}
     history = {"tracking_error": ObsTermCfg(task_mdp.TrackingError, {"joints": JOINT_NAMES}),
                "last_action": ObsTermCfg(mdp.last_action)}
+    pica = {"targets": ObsTermCfg(task_mdp.PicaTargets, {"joint": joint, "opening": info.demo_opening,
+                                                         "joints": JOINT_NAMES, **palm})}
     return EnvCfg(
         scene=lambda: build_articulated_scene(object)[0],
         sim=sim,
         episode_length_s=EPISODE_STEPS * step_dt,
         actions=ActionCfg(scale=ACTION_STEP, clip=1.0, mode="delta"),
         observations={"actor": ObsGroupCfg(actor), "critic": ObsGroupCfg(critic),
-                      "history": ObsGroupCfg(history, history_length=history_length)},
+                      "history": ObsGroupCfg(history, history_length=history_length),
+                      "pica": ObsGroupCfg(pica)},
         rewards={
             "approach": RewardTermCfg(task_mdp.HandleApproach, palm, weight=1.0),
             "progress": RewardTermCfg(task_mdp.OpeningProgress, {"joint": joint, "opening": info.demo_opening},

@@ -14,6 +14,7 @@ from contactmimic.envs.config import (
     TerminationTermCfg,
 )
 from contactmimic.sim.backend import SimCfg
+from contactmimic.tasks.press.mdp import PressPicaTargets
 from contactmimic.tasks.press.scene import ACTUATORS, BLOCK_POS, JOINTS, PAD_TOP_Z, build_press_scene
 
 PAD_TOP = (BLOCK_POS[0], 0.0, PAD_TOP_Z)
@@ -45,6 +46,7 @@ def press_env_cfg(*, num_envs: int = 64, num_threads: int | None = None, history
             "actor": ObsGroupCfg(proprio),
             "critic": ObsGroupCfg(critic),
             "history": ObsGroupCfg(history, history_length=history_length),
+            "pica": ObsGroupCfg({"targets": ObsTermCfg(PressPicaTargets, {"joints": JOINTS})}),
         },
         rewards={
             "command_match": RewardTermCfg(mdp.contact_command_match, weight=1.0),
