@@ -5,6 +5,10 @@
     contactmimic render OBJECT --out FILE.mp4 [--still FILE.png]
     contactmimic object import PATH --joint NAME --handle NAME --out DIR
     contactmimic demo export --out DIR [--objects NAME ...]
+    contactmimic train TASK [--method pica] [--iterations 150] [--num-envs 64] [--resume RUN_DIR]
+    contactmimic eval --checkpoint PATH [--episodes 20] [--stochastic]
+    contactmimic export CHECKPOINT --onnx [--out FILE.onnx]
+    contactmimic bench train TASK [--num-envs 64] [--iterations 2] [--methods pica state_only ...]
 """
 
 from __future__ import annotations
@@ -87,7 +91,66 @@ class DemoExport:
     """Default object names or imported directories (default: the seven default objects)."""
 
 
+@dataclass(frozen=True)
+class Train:
+    """Train a policy with PPO (rsl_rl) on TASK; resume a run with --resume RUN_DIR (or a checkpoint)."""
+
+    task: tyro.conf.Positional[str]
+    method: str = "pica"
+    """pica, state_only, flat_history, gru, transformer, gla_no_pica, pica_no_gla."""
+    iterations: int = 150
+    """Total iterations of the run (a resumed run continues up to this count)."""
+    num_envs: int = 64
+    num_steps_per_env: int = 32
+    learning_rate: float = 3e-4
+    seed: int = 0
+    save_interval: int = 25
+    num_threads: int | None = None
+    runs: str = "runs"
+    """Root of the run directories."""
+    resume: str | None = None
+
+
+@dataclass(frozen=True)
+class Eval:
+    """Roll out a checkpoint's policy and print episode statistics as JSON (also saved in the run)."""
+
+    checkpoint: str
+    episodes: int = 20
+    num_envs: int = 16
+    stochastic: bool = False
+    """Sample actions instead of taking the mean."""
+    task: str | None = None
+    """Evaluate on another task than the one trained on (same observation and action shapes)."""
+
+
+@dataclass(frozen=True)
+class Export:
+    """Export a checkpoint's policy (history encoder included) with its metadata."""
+
+    checkpoint: tyro.conf.Positional[str]
+    onnx: bool = True
+    out: str | None = None
+
+
+@dataclass(frozen=True)
+class BenchTrain:
+    """Wall time per PPO iteration of each method on TASK, split into collection and update."""
+
+    task: tyro.conf.Positional[str]
+    num_envs: int = 64
+    iterations: int = 2
+    num_steps_per_env: int = 32
+    methods: tuple[str, ...] = ("state_only", "flat_history", "gru", "transformer", "gla_no_pica", "pica_no_gla",
+                                "pica")
+    num_threads: int | None = None
+
+
 COMMANDS: dict[tuple[str, ...], type] = {
+    ("train",): Train,
+    ("eval",): Eval,
+    ("export",): Export,
+    ("bench", "train"): BenchTrain,
     ("list",): ListTasks,
     ("bench", "sim"): BenchSim,
     ("render",): Render,
@@ -132,6 +195,49 @@ def _import(cmd: ObjectImport) -> int:
     return 0
 
 
+def _learning(cmd) -> int:
+    if isinstance(cmd, Train):
+        from contactmimic.rl.configs import TrainCfg
+        from contactmimic.rl.runner import train
+
+        cfg = TrainCfg(method=cmd.method, iterations=cmd.iterations, num_steps_per_env=cmd.num_steps_per_env,
+                       learning_rate=cmd.learning_rate, seed=cmd.seed, save_interval=cmd.save_interval)
+        if cmd.resume is None:
+            from contactmimic import registry
+
+            registry.get_task(cmd.task)
+        run_dir = train(cmd.task, cfg, num_envs=cmd.num_envs, num_threads=cmd.num_threads, runs_root=cmd.runs,
+                        resume=cmd.resume)
+        print(json.dumps({"run_dir": str(run_dir)}))
+        return 0
+    if isinstance(cmd, Eval):
+        from pathlib import Path
+
+        from contactmimic.rl.runner import evaluate
+
+        result = evaluate(cmd.checkpoint, episodes=cmd.episodes, num_envs=cmd.num_envs, stochastic=cmd.stochastic,
+                          task=cmd.task)
+        out = Path(cmd.checkpoint).parent / "eval"
+        out.mkdir(exist_ok=True)
+        stem = Path(cmd.checkpoint).stem + ("_stochastic" if cmd.stochastic else "_mean")
+        (out / f"{stem}.json").write_text(json.dumps(result, indent=2))
+        print(json.dumps(result))
+        return 0
+    if isinstance(cmd, Export):
+        from contactmimic.rl.export import export_onnx
+
+        if not cmd.onnx:
+            raise ConfigError("export: only --onnx is supported.")
+        print(json.dumps({"onnx": str(export_onnx(cmd.checkpoint, cmd.out))}))
+        return 0
+    from contactmimic.bench.train import bench_train
+
+    print(json.dumps(bench_train(task=cmd.task, num_envs=cmd.num_envs, iterations=cmd.iterations,
+                                 num_steps_per_env=cmd.num_steps_per_env, methods=cmd.methods,
+                                 num_threads=cmd.num_threads)))
+    return 0
+
+
 def _run(cmd) -> int:
     from contactmimic import registry
 
@@ -143,6 +249,8 @@ def _run(cmd) -> int:
         return _render(cmd)
     if isinstance(cmd, ObjectImport):
         return _import(cmd)
+    if isinstance(cmd, Train | Eval | Export | BenchTrain):
+        return _learning(cmd)
     if isinstance(cmd, DemoExport):
         from contactmimic.tasks.articulated import DEFAULT_OBJECTS
         from contactmimic.tasks.articulated.demo import export_demos

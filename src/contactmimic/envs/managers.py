@@ -51,6 +51,12 @@ class ObservationManager:
                 self._groups[group].append((name, built[id(term_cfg)], term_cfg))
         self._history_length = {g: cfg.history_length for g, cfg in groups.items()}
         self._history: dict[str, torch.Tensor] = {}
+        self._layout: dict[str, list[tuple[str, int]]] = {}
+
+    @property
+    def layout(self) -> dict[str, list[tuple[str, int]]]:
+        """Per group, its terms' names and widths in concatenation order (from the last compute)."""
+        return {g: list(v) for g, v in self._layout.items()}
 
     def _frame(self, group: str, cache: dict[int, torch.Tensor]) -> torch.Tensor:
         parts = []
@@ -64,6 +70,8 @@ class ObservationManager:
                     value = value.clamp(-cfg.clip, cfg.clip)
                 cache[id(cfg)] = value
             parts.append(value)
+        self._layout[group] = [(name, int(p.shape[-1])) for (name, _, _), p in zip(self._groups[group], parts,
+                                                                                   strict=True)]
         frame = torch.cat(parts, dim=-1) if len(parts) > 1 else parts[0]  # (N, D)
         return frame if frame.dtype == torch.float32 else frame.float()
 

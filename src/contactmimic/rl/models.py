@@ -36,7 +36,7 @@ class HistoryModel(MLPModel):
         groups = obs_groups[obs_set]
         self._history_group = history_group if encoder != "none" else None
         if self._history_group is not None:
-            if history_group not in obs.keys():
+            if history_group not in obs:
                 raise ConfigError(f"encoder {encoder!r} needs the observation group {history_group!r}; "
                                   f"the env has {sorted(obs.keys())}.")
             if obs[history_group].dim() != 3:
@@ -53,7 +53,8 @@ class HistoryModel(MLPModel):
                          obs_normalization, distribution_cfg)
         self.obs_groups = self._state_groups
         self.encoder_kind = encoder
-        self.state_encoder = MLP(self.obs_dim, state_feature_dim, list(state_dims), activation, last_activation=activation)
+        self.state_encoder = MLP(self.obs_dim, state_feature_dim, list(state_dims), activation,
+                                 last_activation=activation)
         self.history_encoder = encoder_module
         if self._history_group is not None:
             self.history_shape = (int(steps), int(feat))
@@ -84,7 +85,7 @@ class HistoryModel(MLPModel):
             features.append(self.history_encoder(self._history(obs)))
         latent = torch.cat(features, dim=-1) if len(features) > 1 else features[0]
         self.last_latent = latent
-        self.last_targets = obs[self.aux_target_group] if self.aux_target_group in obs.keys() else None
+        self.last_targets = obs.get(self.aux_target_group, None)
         return latent
 
     def aux_predictions(self, latent: torch.Tensor | None = None) -> torch.Tensor:

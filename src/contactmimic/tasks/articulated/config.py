@@ -4,7 +4,8 @@ Observation groups (the study's): ``actor`` = hand joint positions (51, relative
 velocities (51, x0.1), handle pose (7), palm-to-handle vector and distance (4), part joint value
 and velocity (2), task features (3); ``history`` = the last K = 16 frames of PD tracking error
 (51) and action (51), (N, 16, 102); ``critic`` = actor + the true damping scale + hand-handle
-contact forces; ``pica`` = PICA's four targets over the last 5 steps (never a policy input). Action: 51 increments in [-1, 1] x 0.05 rad (or m) on the PD targets.
+contact forces; ``pica`` = PICA's four targets over the last 5 steps (never a policy input).
+Action: 51 increments in [-1, 1] x 0.05 rad (or m) on the PD targets.
 
 Reward, per step (``reward_per_second=False``: the weights are the study's per-step values):
 palm approach -0.25 d + 0.10 exp(-5 d), opening progress +250 per unit of normalized opening,

@@ -1,0 +1,98 @@
+"""Training configs of every method of the DragMesh-2 comparison, as rsl_rl runner dicts.
+
+All methods share the PPO settings, the state encoder, the heads and the budget; they differ only
+in the history encoder and in whether PICA's losses are on:
+
+| method        | history encoder | PICA aux + bound |
+|---------------|-----------------|------------------|
+| pica          | gla             | yes              |
+| state_only    | none            | no               |
+| flat_history  | flat            | no               |
+| gru           | gru             | no               |
+| transformer   | transformer     | no               |
+| gla_no_pica   | gla             | no               |
+| pica_no_gla   | flat (MLP)      | yes              |
+
+Reference budget: 64 worlds, 32 steps per iteration, 150 iterations, lr 3e-4, adaptive KL.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, field
+
+from contactmimic.errors import check, unknown_name
+
+MODEL = "contactmimic.rl.models:HistoryModel"
+METHODS: dict[str, tuple[str, bool]] = {
+    "pica": ("gla", True),
+    "state_only": ("none", False),
+    "flat_history": ("flat", False),
+    "gru": ("gru", False),
+    "transformer": ("transformer", False),
+    "gla_no_pica": ("gla", False),
+    "pica_no_gla": ("flat", True),
+}
+
+
+@dataclass(frozen=True)
+class TrainCfg:
+    """What `contactmimic train` varies; everything else is the shared recipe below."""
+
+    method: str = "pica"
+    iterations: int = 150
+    num_steps_per_env: int = 32
+    learning_rate: float = 3e-4
+    seed: int = 0
+    save_interval: int = 25
+    fixed_std: float | None = math.exp(-2.0)
+    """Gaussian actor with this fixed standard deviation (the reference: log sigma = -2); None learns it."""
+    pica: dict = field(default_factory=dict)
+    """Overrides of ``PicaCfg`` (weight, warm-up, bound, mode)."""
+    hidden_dims: tuple[int, ...] = (256, 128)
+    num_learning_epochs: int = 5
+    num_mini_batches: int = 4
+    entropy_coef: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise unknown_name("method", self.method, METHODS)
+        check(self.iterations >= 1, f"iterations must be >= 1, got {self.iterations}.")
+        check(self.num_steps_per_env >= 1, f"num_steps_per_env must be >= 1, got {self.num_steps_per_env}.")
+        check(self.learning_rate > 0, f"learning_rate must be > 0, got {self.learning_rate}.")
+        check(self.save_interval >= 1, f"save_interval must be >= 1, got {self.save_interval}.")
+        check(self.fixed_std is None or self.fixed_std > 0, f"fixed_std must be > 0, got {self.fixed_std}.")
+
+
+def runner_cfg(cfg: TrainCfg, *, obs_groups: dict[str, list[str]] | None = None) -> dict:
+    """The rsl_rl ``OnPolicyRunner`` train config of ``cfg``."""
+    encoder, use_pica = METHODS[cfg.method]
+    if cfg.fixed_std is None:
+        distribution = {"class_name": "GaussianDistribution", "init_std": 1.0, "std_type": "scalar"}
+    else:
+        distribution = {"class_name": "GaussianDistribution", "init_std": cfg.fixed_std, "learn_std": False}
+    actor = {"class_name": MODEL, "hidden_dims": list(cfg.hidden_dims), "activation": "elu",
+             "obs_normalization": True, "encoder": encoder, "distribution_cfg": distribution,
+             "aux_outputs": 4 if use_pica else 0}
+    critic = {"class_name": MODEL, "hidden_dims": list(cfg.hidden_dims), "activation": "elu",
+              "obs_normalization": True, "encoder": encoder}
+    algorithm = {"class_name": "contactmimic.rl.pica:PicaPPO" if use_pica else "PPO",
+                 "learning_rate": cfg.learning_rate,
+                 "schedule": "adaptive", "desired_kl": 0.01, "num_learning_epochs": cfg.num_learning_epochs,
+                 "num_mini_batches": cfg.num_mini_batches, "clip_param": 0.2, "gamma": 0.99, "lam": 0.95,
+                 "value_loss_coef": 1.0, "entropy_coef": cfg.entropy_coef, "max_grad_norm": 1.0}
+    if use_pica:
+        algorithm["pica_cfg"] = dict(cfg.pica)
+    return copy.deepcopy({
+        "num_steps_per_env": cfg.num_steps_per_env,
+        "save_interval": cfg.save_interval,
+        "obs_groups": obs_groups or {"actor": ["actor", "history"], "critic": ["critic", "history"]},
+        "actor": actor,
+        "critic": critic,
+        "algorithm": algorithm,
+        "logger": "tensorboard",
+        "check_for_nan": True,
+        "seed": cfg.seed,
+        "method": cfg.method,
+    })
