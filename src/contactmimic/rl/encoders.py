@@ -35,9 +35,12 @@ class GRUHistory(nn.Module):
         self.gru = nn.GRU(input_dim, hidden, batch_first=True)
         self.output_dim = hidden
 
+    def per_step(self, history: torch.Tensor) -> torch.Tensor:
+        """(B, K, F) the feature after each step."""
+        return self.gru(history)[0]
+
     def forward(self, history: torch.Tensor) -> torch.Tensor:
-        out, _ = self.gru(history)
-        return out[:, -1]
+        return self.per_step(history)[:, -1]
 
 
 class TransformerHistory(nn.Module):
@@ -53,11 +56,14 @@ class TransformerHistory(nn.Module):
                              persistent=False)
         self.output_dim = d_model
 
-    def forward(self, history: torch.Tensor) -> torch.Tensor:
+    def per_step(self, history: torch.Tensor) -> torch.Tensor:
+        """(B, K, F) the feature of each step (attending to itself and earlier steps only)."""
         t = history.shape[1]
         x = self.embed(history) + self.position[:, -t:]
-        x = self.layer(x, src_mask=self.mask[:t, :t], is_causal=True)
-        return self.norm(x[:, -1])
+        return self.norm(self.layer(x, src_mask=self.mask[:t, :t], is_causal=True))
+
+    def forward(self, history: torch.Tensor) -> torch.Tensor:
+        return self.per_step(history)[:, -1]
 
 
 class GLAHistory(nn.Module):
@@ -72,14 +78,14 @@ class GLAHistory(nn.Module):
         self.out_norm = nn.LayerNorm(d_model)
         self.output_dim = d_model
 
-    def tokens(self, history: torch.Tensor) -> torch.Tensor:
-        """(B, K, d_model) every step's output (causal)."""
+    def per_step(self, history: torch.Tensor) -> torch.Tensor:
+        """(B, K, d_model) every step's feature (causal)."""
         x = self.embed(history)
         x = x + self.gla(self.norm1(x))
-        return x + self.mlp(self.norm2(x))
+        return self.out_norm(x + self.mlp(self.norm2(x)))
 
     def forward(self, history: torch.Tensor) -> torch.Tensor:
-        return self.out_norm(self.tokens(history)[:, -1])
+        return self.per_step(history)[:, -1]
 
 
 def build_encoder(kind: str, steps: int, input_dim: int, **cfg) -> nn.Module | None:

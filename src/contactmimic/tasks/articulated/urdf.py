@@ -16,6 +16,7 @@ so an interrupted or failed import never leaves a corrupt entry. ``coacd`` is im
 from __future__ import annotations
 
 import hashlib
+import importlib.util
 import json
 import logging
 import math
@@ -197,6 +198,13 @@ def _write_cache(path: Path, hulls: list[tuple[np.ndarray, np.ndarray]]) -> None
             os.unlink(tmp)
 
 
+def _import_onnxruntime_first() -> None:
+    """coacd 1.0.14 loaded before onnxruntime 1.32 makes onnxruntime's import crash the process;
+    the other order is safe, so load onnxruntime (when installed) before coacd."""
+    if importlib.util.find_spec("onnxruntime") is not None:
+        import onnxruntime  # noqa: F401
+
+
 def decompose(vertices: np.ndarray, faces: np.ndarray, *, what: str, cache: Path | None,
               cfg: DecompositionCfg | None = None) -> list[tuple[np.ndarray, np.ndarray]]:
     """Convex pieces (vertices, faces) of a mesh, from the cache when it has them."""
@@ -209,6 +217,7 @@ def decompose(vertices: np.ndarray, faces: np.ndarray, *, what: str, cache: Path
             hulls = _read_cache(entry)
             if hulls is not None:
                 return hulls
+    _import_onnxruntime_first()
     import coacd  # lazily: see the module docstring
 
     coacd.set_log_level("error")
