@@ -233,3 +233,83 @@ def test_ppo_learns_the_press_task(method, tmp_path):
     env.close()
     first, last = statistics.mean(means[:3]), statistics.mean(means[-3:])
     assert last > first + 0.8, (first, last)  # mean episode reward rose from ~0.1 to well above 1 in trials
+
+
+def test_gla_last_token_path_equals_the_full_sequence():
+    torch.manual_seed(0)
+    layer = GatedLinearAttention(d_model=64, num_heads=4, chunk_size=16).double()
+    x = torch.randn(5, 16, 64, dtype=torch.float64)
+    torch.testing.assert_close(layer.forward_last(x), layer(x)[:, -1], atol=1e-10, rtol=1e-9)
+    encoder = build_encoder("gla", 16, 102).double()
+    h = torch.randn(5, 16, 102, dtype=torch.float64)
+    torch.testing.assert_close(encoder(h), encoder.per_step(h)[:, -1], atol=1e-10, rtol=1e-9)
+
+
+def test_pica_gradient_hooks_equal_the_summed_loss():
+    """PicaPPO's hooked gradients equal those of L_ppo + lambda L_pica + beta L_bound by autograd."""
+    from contactmimic.rl.pica import PicaPPO
+
+    with contextlib.redirect_stdout(io.StringIO()):
+        from contactmimic.rl.runner import build
+
+        env, runner = build("press", TrainCfg(method="pica", num_steps_per_env=4), num_envs=6, num_threads=1)
+    alg = runner.alg
+    assert isinstance(alg, PicaPPO)
+    alg.iteration = 25  # mid warm-up: lambda = 0.005
+    obs = env.get_observations()
+    actor = alg.actor
+
+    def ppo_like_loss():
+        actions = actor(obs, stochastic_output=True)
+        return (actions.detach() * actor.distribution.mean).sum() * 0.1 + actor.distribution.mean.square().sum()
+
+    torch.manual_seed(0)
+    loss = ppo_like_loss()
+    alg.optimizer.zero_grad()  # the hook point PPO.update uses
+    loss.backward()
+    hooked = {n: p.grad.clone() for n, p in actor.named_parameters() if p.grad is not None}
+    torch.manual_seed(0)
+    loss = ppo_like_loss()
+    extra, _ = alg.aux_loss(actor.last_latent, actor.distribution.mean)
+    for p in actor.parameters():
+        p.grad = None
+    (loss + extra).backward()
+    for name, p in actor.named_parameters():
+        if p.grad is not None:
+            torch.testing.assert_close(hooked[name], p.grad, atol=1e-6, rtol=1e-5, msg=name)
+    assert any("aux_head" in n for n in hooked)
+    env.close()
+
+
+def test_fla_kernel_agrees_with_the_torch_path():
+    """Only where flash-linear-attention and CUDA are both present."""
+    pytest.importorskip("fla")
+    if not torch.cuda.is_available():
+        pytest.skip("flash-linear-attention needs CUDA")
+    torch.manual_seed(0)
+    layer = GatedLinearAttention(d_model=64, num_heads=4).cuda()
+    x = torch.randn(8, 16, 64, device="cuda")
+    q, k, v = layer._heads(layer.q_proj(x)), layer._heads(layer.k_proj(x)), layer._heads(layer.v_proj(x))
+    g = layer._heads(torch.nn.functional.logsigmoid(layer.gate_proj(x)) / 16.0)
+    torch.testing.assert_close(layer.mix(q, k, v, g), gla_chunked(q, k, v, g, 16), atol=1e-3, rtol=1e-3)
+
+
+def test_cli_train_then_eval(tmp_path, capsys):
+    import json
+
+    from contactmimic.cli import main
+
+    assert main(["train", "press", "--method", "state_only", "--iterations", "2", "--num-envs", "8",
+                 "--num-steps-per-env", "8", "--num-threads", "1", "--runs", str(tmp_path)]) == 0
+    run_dir = Path(json.loads(capsys.readouterr().out.strip().splitlines()[-1])["run_dir"])
+    config = json.loads((run_dir / "config.json").read_text())
+    assert config["task"] == "press" and config["train_cfg"]["method"] == "state_only"
+    assert "commit" in json.loads((run_dir / "git.json").read_text())
+    assert list(run_dir.glob("events.out.tfevents.*"))
+    ckpt = latest_checkpoint(run_dir)
+    assert main(["eval", "--checkpoint", str(ckpt), "--episodes", "4", "--num-envs", "4"]) == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert result["episodes"] == 4 and "rate_time_out" in result and result["mujoco_version"]
+    assert (run_dir / "eval" / f"{ckpt.stem}_mean.json").is_file()
+    assert main(["train", "press", "--method", "nope", "--runs", str(tmp_path)]) == 2
+    assert "pica" in capsys.readouterr().err

@@ -1,7 +1,8 @@
 """Training configs of every method of the DragMesh-2 comparison, as rsl_rl runner dicts.
 
-All methods share the PPO settings, the state encoder, the heads and the budget; they differ only
-in the history encoder and in whether PICA's losses are on:
+All methods share the PPO settings, the state encoder, the heads, the critic (privileged state, no
+history encoder) and the budget; they differ only in the actor's history encoder and in whether
+PICA's losses are on:
 
 | method        | history encoder | PICA aux + bound |
 |---------------|-----------------|------------------|
@@ -54,6 +55,9 @@ class TrainCfg:
     num_learning_epochs: int = 5
     num_mini_batches: int = 4
     entropy_coef: float = 0.0
+    critic_encoder: str = "none"
+    """The critic's history encoder, the same for every method: its ``critic`` group holds privileged
+    state (the true damping, contact forces), so it needs no history to estimate values."""
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -76,7 +80,7 @@ def runner_cfg(cfg: TrainCfg, *, obs_groups: dict[str, list[str]] | None = None)
              "obs_normalization": True, "encoder": encoder, "distribution_cfg": distribution,
              "aux_outputs": 4 if use_pica else 0}
     critic = {"class_name": MODEL, "hidden_dims": list(cfg.hidden_dims), "activation": "elu",
-              "obs_normalization": True, "encoder": encoder}
+              "obs_normalization": True, "encoder": cfg.critic_encoder}
     algorithm = {"class_name": "contactmimic.rl.pica:PicaPPO" if use_pica else "PPO",
                  "learning_rate": cfg.learning_rate,
                  "schedule": "adaptive", "desired_kl": 0.01, "num_learning_epochs": cfg.num_learning_epochs,

@@ -85,7 +85,10 @@ class GLAHistory(nn.Module):
         return self.out_norm(x + self.mlp(self.norm2(x)))
 
     def forward(self, history: torch.Tensor) -> torch.Tensor:
-        return self.per_step(history)[:, -1]
+        """(B, d_model) the last step's feature ``z_h``, computed for that step only (``per_step`` gives all)."""
+        x = self.embed(history)
+        last = x[:, -1] + self.gla.forward_last(self.norm1(x))
+        return self.out_norm(last + self.mlp(self.norm2(last)))
 
 
 def build_encoder(kind: str, steps: int, input_dim: int, **cfg) -> nn.Module | None:

@@ -67,6 +67,16 @@ def gla_chunked(q: torch.Tensor, k: torch.Tensor, v: torch.Tensor, log_alpha: to
     return torch.cat(outs, dim=2)
 
 
+def gla_last(q_last: torch.Tensor, k: torch.Tensor, v: torch.Tensor, log_alpha: torch.Tensor) -> torch.Tensor:
+    """The last output o_T (B, H, d_v) of the recurrence from a zero state, from the final state
+    S_T = sum_s (k_s * exp(b_T - b_s))^T v_s in one contraction: what a policy that reads only the
+    newest token needs, at a fraction of the cost of all T outputs. q_last: (B, H, d_k)."""
+    cum = torch.cumsum(log_alpha, dim=2)  # (B, H, T, d_k)
+    decay = torch.exp(cum[:, :, -1:] - cum)  # exp(b_T - b_s) <= 1
+    state = torch.einsum("bhsd,bhse->bhde", k * decay, v)
+    return torch.einsum("bhd,bhde->bhe", q_last, state) / math.sqrt(q_last.shape[-1])
+
+
 def _fla_available(x: torch.Tensor) -> bool:
     if not x.is_cuda:
         return False
@@ -112,6 +122,15 @@ class GatedLinearAttention(nn.Module):
                              scale=1.0 / math.sqrt(self.d_head), head_first=False)
             return o.transpose(1, 2)
         return gla_chunked(q, k, v, log_alpha, self.chunk_size)
+
+    def forward_last(self, x: torch.Tensor) -> torch.Tensor:
+        """(B, d_model) the output at the last step only (equal to ``forward(x)[:, -1]``)."""
+        k, v = self._heads(self.k_proj(x)), self._heads(self.v_proj(x))
+        last = x[:, -1:]
+        q = self._heads(self.q_proj(last))[:, :, 0]
+        log_alpha = self._heads(F.logsigmoid(self.gate_proj(x)) / GATE_LOGIT_NORMALIZER)
+        o = self.norm(gla_last(q, k, v, log_alpha))  # (B, H, d_v)
+        return self.out_proj(o.reshape(x.shape[0], self.d_model) * F.silu(self.out_gate(last[:, 0])))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         q, k, v = self._heads(self.q_proj(x)), self._heads(self.k_proj(x)), self._heads(self.v_proj(x))

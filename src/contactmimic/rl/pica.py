@@ -18,9 +18,12 @@ lambda ramps linearly from 0 at ``warmup_start`` to ``weight`` at ``warmup_end``
 
 How it plugs into rsl_rl: ``PicaPPO`` subclasses rsl_rl's PPO and leaves its update loop as it is.
 PPO's update calls ``optimizer.zero_grad()`` right before ``loss.backward()``; PicaPPO wraps that
-call to backpropagate the auxiliary loss of the same mini-batch (from the representation the actor
-kept in its forward pass) after zeroing. Both gradients then go through rsl_rl's clipping,
-multi-GPU reduction and step together, exactly as if they were one loss.
+call. After zeroing, it evaluates the auxiliary and bound losses of the same mini-batch on
+detached copies of the actor's representation and mean action (so only the small auxiliary heads
+are differentiated now), and hooks their gradients onto those two tensors: when PPO's backward
+reaches them, the hooks add the auxiliary gradients, and one backward pass through the encoder
+carries both. The result is exactly the gradient of the summed loss, and it goes through rsl_rl's
+clipping, multi-GPU reduction and step like PPO's own.
 """
 
 from __future__ import annotations
@@ -114,19 +117,18 @@ class PicaPPO(PPO):
         self._zero_grad = self.optimizer.zero_grad
         self.optimizer.zero_grad = self._zero_grad_then_aux  # type: ignore[method-assign]
 
-    def aux_loss(self) -> tuple[torch.Tensor, dict[str, float]]:
-        """The weighted PICA + bound loss of the actor's last forward pass, and its parts for logging."""
+    def aux_loss(self, latent: torch.Tensor, mean_actions: torch.Tensor) -> tuple[torch.Tensor, dict[str, float]]:
+        """The weighted PICA + bound loss of a representation and mean actions, and its parts for logging."""
         actor = self._raw_actor
         logs: dict[str, float] = {}
-        total = actor.distribution.mean.new_zeros(())
-        bound = bound_loss(actor.distribution.mean, self.pica.bound_threshold)
-        total = total + self.pica.bound_weight * bound
+        bound = bound_loss(mean_actions, self.pica.bound_threshold)
+        total = self.pica.bound_weight * bound
         logs["pica_bound"] = float(bound.detach())
         if self.pica.use_aux:
             target = actor.last_targets
             if target is None:
                 raise ConfigError(f"PicaPPO: the observations have no {self.pica.target_group!r} group.")
-            losses = pica_losses(actor.aux_predictions(), target.to(total.dtype), self.pica)
+            losses = pica_losses(actor.aux_predictions(latent), target.to(total.dtype), self.pica)
             aux = torch.stack(list(losses.values())).sum()
             lam = warmup_weight(self.iteration, self.pica)
             total = total + lam * aux
@@ -136,12 +138,18 @@ class PicaPPO(PPO):
 
     def _zero_grad_then_aux(self, set_to_none: bool = True) -> None:
         self._zero_grad(set_to_none=set_to_none)
-        if not torch.is_grad_enabled() or self._raw_actor.last_latent is None:
+        actor = self._raw_actor
+        latent = actor.last_latent
+        if not torch.is_grad_enabled() or latent is None or not latent.requires_grad:
             return
-        if not self._raw_actor.last_latent.requires_grad:
-            return
-        loss, logs = self.aux_loss()
-        loss.backward(retain_graph=True)  # PPO's loss.backward() follows on the same graph
+        mean = actor.distribution.mean
+        latent_d = latent.detach().requires_grad_(True)
+        mean_d = mean.detach().requires_grad_(True)
+        loss, logs = self.aux_loss(latent_d, mean_d)
+        loss.backward()  # the auxiliary heads' grads, and d loss / d latent, d loss / d mean
+        latent.register_hook(lambda g, extra=latent_d.grad: g + extra)
+        if mean.requires_grad:
+            mean.register_hook(lambda g, extra=mean_d.grad: g + extra)
         for key, value in logs.items():
             self._sums[key] += value
         self._count += 1
