@@ -43,7 +43,8 @@ def test_unknown_command_lists_commands(capsys):
     with pytest.raises(SystemExit) as exc:
         main(["trian"])
     assert exc.value.code == 2
-    assert "Commands: list, bench sim" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "unknown command 'trian'" in err and "Commands: train, eval, export, bench train, list, bench sim" in err
 
 
 def test_bad_config_value_is_rejected(capsys):
