@@ -25,7 +25,9 @@ test: install
 	$(PY) -m pytest -q tests
 
 demo: install
-	$(VENV)/bin/contactmimic bench sim press --num-envs 64 --json
+	# DragMesh-2 demo: train PICA and state-only PPO on a drawer and a door, evaluate them with the two
+	# baselines at damping x1/x2/x4, write runs/demo/report.md (table, plots, a video); about 10 min on 2 cores
+	MUJOCO_GL=egl $(VENV)/bin/contactmimic bench dragmesh --preset demo
 
 lint: install
 	$(VENV)/bin/ruff check src tests

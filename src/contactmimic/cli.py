@@ -9,6 +9,8 @@
     contactmimic eval --checkpoint PATH [--episodes 20] [--stochastic]
     contactmimic export CHECKPOINT --onnx [--out FILE.onnx]
     contactmimic bench train TASK [--num-envs 64] [--iterations 2] [--methods pica state_only ...]
+    contactmimic bench dragmesh [--preset full|demo] [--objects ...] [--seeds ...] [--out DIR]
+    contactmimic play --checkpoint PATH --object NAME [--damping 4] [--out FILE.mp4]
 """
 
 from __future__ import annotations
@@ -146,7 +148,37 @@ class BenchTrain:
     num_threads: int | None = None
 
 
+@dataclass(frozen=True)
+class BenchDragmesh:
+    """Train every method, evaluate with the baselines at damping x1/x2/x4, write JSON, report, video.
+    Re-running the same command continues an interrupted run."""
+
+    preset: str = "full"
+    """'full' (7 objects x 7 methods x 3 seeds, 150 iterations) or 'demo' (make demo)."""
+    objects: tuple[str, ...] | None = None
+    methods: tuple[str, ...] | None = None
+    seeds: tuple[int, ...] | None = None
+    iterations: int | None = None
+    num_envs: int | None = None
+    episodes: int | None = None
+    out: str | None = None
+    workers: int | None = None
+
+
+@dataclass(frozen=True)
+class Play:
+    """Render one episode of a trained policy to mp4, with the opening and contact force drawn on it."""
+
+    checkpoint: str
+    object: str
+    damping: float = 1.0
+    out: str = "play.mp4"
+    stochastic: bool = False
+
+
 COMMANDS: dict[tuple[str, ...], type] = {
+    ("bench", "dragmesh"): BenchDragmesh,
+    ("play",): Play,
     ("train",): Train,
     ("eval",): Eval,
     ("export",): Export,
@@ -251,6 +283,31 @@ def _run(cmd) -> int:
         return _import(cmd)
     if isinstance(cmd, Train | Eval | Export | BenchTrain):
         return _learning(cmd)
+    if isinstance(cmd, BenchDragmesh):
+        from contactmimic.bench.dragmesh import preset, run_dragmesh
+
+        cfg = preset(cmd.preset, objects=cmd.objects, methods=cmd.methods, seeds=cmd.seeds,
+                     iterations=cmd.iterations, num_envs=cmd.num_envs, episodes=cmd.episodes, out=cmd.out,
+                     workers=cmd.workers)
+        try:
+            written = run_dragmesh(cfg, command="contactmimic " + " ".join(sys.argv[1:]))
+        except KeyboardInterrupt:
+            print(f"contactmimic: interrupted; finished jobs are kept under {cfg.out} and the same command "
+                  "continues from them.", file=sys.stderr)
+            return 130
+        print(written.pop("table"))
+        print(json.dumps(written))
+        return 0
+    if isinstance(cmd, Play):
+        from contactmimic.eval.render import RenderUnavailableError, render_policy
+
+        try:
+            result = render_policy(cmd.checkpoint, cmd.object, cmd.out, damping=cmd.damping, stochastic=cmd.stochastic)
+        except RenderUnavailableError as err:
+            print(f"contactmimic: error: {err}", file=sys.stderr)
+            return 3
+        print(json.dumps({"video": str(result.video), "frames": result.frames, "final_opening": result.final_opening}))
+        return 0
     if isinstance(cmd, DemoExport):
         from contactmimic.tasks.articulated import DEFAULT_OBJECTS
         from contactmimic.tasks.articulated.demo import export_demos

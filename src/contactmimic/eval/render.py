@@ -133,3 +133,51 @@ def render_demo(object_name: str, out: str | Path, *, width: int = 640, height: 
     final = float(data.qpos[model.jnt_qposadr[model.joint(OBJECT_PREFIX + info.joint).id]])
     log.info("rendered %d frames of %s to %s", len(frames), object_name, out)
     return RenderResult(video=out, frames=len(frames), final_opening=final, still=still_path)
+
+
+def render_policy(checkpoint: str | Path, object_name: str, out: str | Path, *, damping: float = 1.0,
+                  width: int = 640, height: int = 360, fps: int = 25, stochastic: bool = False) -> RenderResult:
+    """One episode of a trained policy on ``object_name`` at ``damping`` x nominal, as an mp4 with
+    the opening fraction and the hand-handle contact force drawn on every frame."""
+    import mujoco
+    import torch
+    from PIL import Image, ImageDraw
+
+    from contactmimic.eval.articulated import make_eval_env
+    from contactmimic.rl.runner import actor_from_checkpoint
+    from contactmimic.tasks.articulated.scene import OBJECT_PREFIX
+
+    out = Path(out)
+    if out.suffix != ".mp4":
+        raise ConfigError(f"play: the output must be an .mp4 file, got {out}.")
+    env = make_eval_env(object_name, damping, 1, num_threads=1)
+    actor = actor_from_checkpoint(checkpoint, env)
+    info = env._articulated_info
+    data = mujoco.MjData(env.model)
+    renderer = _renderer(env.model, width, height)
+    joint = env.sensors.columns([f"jointpos:{OBJECT_PREFIX}{info.joint}"])[0]
+    handle = env.contact_sensor.spec.part_index("handle")
+    every = max(1, round(1.0 / (fps * env.step_dt)))
+    obs, frames, camera, done, t = env.get_observations(), [], None, False, 0
+    with torch.inference_mode():
+        while not done:
+            data.qpos[:] = env.sim.qpos[0].numpy()
+            mujoco.mj_forward(env.model, data)
+            if camera is None:
+                camera = _camera(env.model, data)
+            if t % every == 0:
+                renderer.update_scene(data, camera)
+                image = Image.fromarray(renderer.render())
+                opening = float(env.sensordata[0, joint]) / info.demo_opening
+                force = float(env.contact.forces[0, :, handle].sum())
+                ImageDraw.Draw(image).text((8, 8), f"{object_name}  damping x{damping:g}  t={t * env.step_dt:4.2f} s\n"
+                                           f"opening {opening:5.2f} of demo   handle force {force:6.1f} N",
+                                           fill=(255, 255, 255))
+                frames.append(np.asarray(image).copy())
+            obs, _, dones, _ = env.step(actor(obs, stochastic_output=stochastic))
+            done, t = bool(dones[0]), t + 1
+    renderer.close()
+    final = float(env.sensordata[0, joint])
+    env.close()
+    write_mp4(frames, out, fps)
+    return RenderResult(video=out, frames=len(frames), final_opening=final, still=None)

@@ -144,8 +144,11 @@ def build(task: str, cfg: TrainCfg, *, num_envs: int, num_threads: int | None = 
 
 
 def train(task: str, cfg: TrainCfg, *, num_envs: int = 64, num_threads: int | None = None,
-          runs_root: str | Path = "runs", resume: str | Path | None = None) -> Path:
-    """Train (or resume) and return the run directory."""
+          runs_root: str | Path = "runs", resume: str | Path | None = None, run_dir: str | Path | None = None) -> Path:
+    """Train (or resume) and return the run directory. ``run_dir``: use this directory, resuming
+    from its latest checkpoint if it has one (how benchmark sweeps continue after an interruption)."""
+    if run_dir is not None and Path(run_dir).is_dir() and list(Path(run_dir).glob("model_*.pt")):
+        resume = run_dir
     if resume is not None:
         resume = Path(resume)
         checkpoint = resume if resume.is_file() else latest_checkpoint(resume)
@@ -154,6 +157,10 @@ def train(task: str, cfg: TrainCfg, *, num_envs: int = 64, num_threads: int | No
         run = saved["run"]
         task, num_envs = run["task"], run["num_envs"]
         cfg = TrainCfg(**{**run["train_cfg"], "iterations": cfg.iterations})
+    elif run_dir is not None:
+        run_dir = Path(run_dir)
+        run_dir.mkdir(parents=True, exist_ok=True)
+        checkpoint = None
     else:
         run_dir = new_run_dir(runs_root, task, cfg.method, cfg.seed)
         checkpoint = None
@@ -172,6 +179,21 @@ def train(task: str, cfg: TrainCfg, *, num_envs: int = 64, num_threads: int | No
         runner.learn(remaining)
     env.close()
     return run_dir
+
+
+def actor_from_checkpoint(checkpoint: str | Path, env) -> torch.nn.Module:
+    """The trained actor of ``checkpoint``, built for ``env``'s observations, in eval mode."""
+    from rsl_rl.utils import resolve_class
+
+    data = load_checkpoint(checkpoint)
+    rcfg = runner_cfg(TrainCfg(**data["run"]["train_cfg"]))
+    actor_class, actor_cfg = resolve_class(rcfg["actor"])
+    actor = actor_class(env.get_observations(), rcfg["obs_groups"], "actor", env.num_actions, **actor_cfg)
+    try:
+        actor.load_state_dict(data["actor_state_dict"])
+    except RuntimeError as err:
+        raise ConfigError(f"checkpoint {checkpoint} does not fit this env's observations: {err}") from err
+    return actor.eval()
 
 
 def policy_from_checkpoint(checkpoint: str | Path, *, num_envs: int, num_threads: int | None = None,

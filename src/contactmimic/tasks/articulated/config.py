@@ -73,7 +73,7 @@ def build_articulated_scene(object_name: str) -> tuple[Scene, ObjectInfo]:
 def articulated_env_cfg(*, object: str = "drawer_wide", num_envs: int = 64, num_threads: int | None = None,
                         seed: int = 0, damping_range: tuple[float, float] = DAMPING_TRAIN,
                         history_length: int = HISTORY_LENGTH, success: str = "demo",
-                        privileged_critic: bool = True) -> EnvCfg:
+                        privileged_critic: bool = True, terminate_on_success: bool = True) -> EnvCfg:
     """A fresh config of the opening task on ``object`` (a default name or an imported directory)."""
     check(len(damping_range) == 2 and 0 < damping_range[0] <= damping_range[1],
           f"damping_range must be (low, high) with 0 < low <= high, got {damping_range}.")
@@ -116,13 +116,13 @@ def articulated_env_cfg(*, object: str = "drawer_wide", num_envs: int = 64, num_
             "action": RewardTermCfg(mdp.action_l2, weight=-0.002),
             "time": RewardTermCfg(mdp.alive, weight=-0.05),
             "detachment": RewardTermCfg(task_mdp.termination_flag, {"name": "detached"}, weight=-50.0),
-            "success": RewardTermCfg(task_mdp.termination_flag, {"name": "success"}, weight=100.0),
-        },
+        } | ({"success": RewardTermCfg(task_mdp.termination_flag, {"name": "success"}, weight=100.0)}
+             if terminate_on_success else {}),
         terminations={
             "time_out": TerminationTermCfg(mdp.time_out, time_out=True),
             "detached": TerminationTermCfg(task_mdp.Detached, palm | {"threshold": 0.10}),
-            "success": TerminationTermCfg(task_mdp.OpeningReached, {"joint": joint, "threshold": success_q}),
-        },
+        } | ({"success": TerminationTermCfg(task_mdp.OpeningReached, {"joint": joint, "threshold": success_q})}
+             if terminate_on_success else {}),
         events={
             "damping": EventTermCfg(mdp.RandomizeParam, {"param": "joint_damping", "names": (joint,),
                                                          "low": damping_range[0], "high": damping_range[1]}),

@@ -1,0 +1,209 @@
+"""The DragMesh-2 benchmark: train every learning method, evaluate them with the baselines over
+damping x1/x2/x4 (deterministic and stochastic), write the results JSON, the report and a video.
+
+Jobs are independent processes (training runs, then one evaluation job per object and damping
+level), run up to ``workers`` at a time, each on one physics thread. Every job writes its output
+atomically to a fixed place under ``out`` and is skipped when that output exists, so an interrupted
+run (Ctrl-C) keeps what it finished and continues where it stopped when started again; an
+interrupted training resumes from its last checkpoint.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import json
+import logging
+import multiprocessing
+import os
+import time
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+from contactmimic.errors import check, unknown_name
+
+log = logging.getLogger(__name__)
+LEARNED = ("pica", "state_only", "flat_history", "gru", "transformer", "gla_no_pica", "pica_no_gla")
+BASELINES = ("parallel_jaw", "tracking")
+ALL_OBJECTS = ("drawer_wide", "drawer_tall", "door_left", "door_right", "door_wide", "dishwasher", "microwave")
+
+
+@dataclass(frozen=True)
+class DragmeshCfg:
+    objects: tuple[str, ...] = ALL_OBJECTS
+    methods: tuple[str, ...] = LEARNED
+    baselines: tuple[str, ...] = BASELINES
+    seeds: tuple[int, ...] = (0, 1, 2)
+    iterations: int = 150
+    num_envs: int = 64
+    num_steps_per_env: int = 32
+    episodes: int = 20
+    damping_levels: tuple[float, ...] = (1.0, 2.0, 4.0)
+    out: str = "runs/dragmesh"
+    workers: int = 0
+    """Parallel jobs (0: the core count)."""
+    video: bool = True
+
+    def __post_init__(self) -> None:
+        for m in self.methods:
+            if m not in LEARNED:
+                raise unknown_name("learning method", m, LEARNED)
+        for b in self.baselines:
+            if b not in BASELINES:
+                raise unknown_name("baseline", b, BASELINES)
+        check(self.iterations >= 1 and self.episodes >= 1 and self.num_envs >= 1 and len(self.seeds) >= 1,
+              "iterations, episodes, num_envs and seeds must be positive.")
+
+
+PRESETS = {
+    "full": DragmeshCfg(),
+    "demo": DragmeshCfg(objects=("drawer_wide", "door_left"), methods=("pica", "state_only"), seeds=(0,),
+                        iterations=60, num_envs=32, num_steps_per_env=32, episodes=16, out="runs/demo"),
+}
+
+
+def train_dir(cfg: DragmeshCfg, obj: str, method: str, seed: int) -> Path:
+    return Path(cfg.out) / "train" / obj / f"{method}_s{seed}"
+
+
+def _train_job(cfg_dict: dict, obj: str, method: str, seed: int) -> str:
+    import contextlib
+    import io
+
+    from contactmimic.rl.configs import TrainCfg
+    from contactmimic.rl.runner import train
+
+    cfg = DragmeshCfg(**cfg_dict)
+    tcfg = TrainCfg(method=method, iterations=cfg.iterations, num_steps_per_env=cfg.num_steps_per_env, seed=seed,
+                    save_interval=max(1, cfg.iterations // 6))
+    with contextlib.redirect_stdout(io.StringIO()):  # rsl_rl prints a block per iteration
+        train(f"open-{obj}", tcfg, num_envs=cfg.num_envs, num_threads=1, run_dir=train_dir(cfg, obj, method, seed))
+    return f"train {method} {obj} s{seed}"
+
+
+def _trained(cfg: DragmeshCfg, obj: str, method: str, seed: int) -> bool:
+    from contactmimic.rl.runner import latest_checkpoint, load_checkpoint
+
+    run = train_dir(cfg, obj, method, seed)
+    if not run.is_dir() or not list(run.glob("model_*.pt")):
+        return False
+    return int(load_checkpoint(latest_checkpoint(run))["iter"]) >= cfg.iterations - 1
+
+
+def _policy_factories(cfg: DragmeshCfg) -> dict:
+    from contactmimic.baselines import ParallelJaw, TrajectoryTracking
+    from contactmimic.rl.runner import actor_from_checkpoint, latest_checkpoint
+    from contactmimic.tasks.articulated.demo import grasp_and_demo
+    from contactmimic.tasks.articulated.library import resolve_object
+
+    def learned(method):
+        def make(env, obj, seed):
+            actor = actor_from_checkpoint(latest_checkpoint(train_dir(cfg, obj, method, seed)), env)
+            return lambda env, obs, stochastic: actor(obs, stochastic_output=stochastic)
+        return make
+
+    def baseline(name):
+        def make(env, obj, seed):
+            key, spec, info = resolve_object(obj)
+            grasp, demo = grasp_and_demo(key, lambda: (spec, info))
+            if name == "parallel_jaw":
+                return ParallelJaw(env, grasp, info.handle_site)
+            return TrajectoryTracking(env, demo)
+        return make
+
+    return {**{m: learned(m) for m in cfg.methods}, **{b: baseline(b) for b in cfg.baselines}}
+
+
+def _eval_job(cfg_dict: dict, obj: str, damping: float) -> str:
+    import torch
+
+    from contactmimic.eval.articulated import MODES, evaluate, save_results
+
+    torch.set_num_threads(1)
+    cfg = DragmeshCfg(**cfg_dict)
+    factories = _policy_factories(cfg)
+    results = []
+    for name, factory in factories.items():
+        seeds = {name: list(cfg.seeds) if name in cfg.methods else [0]}
+        modes = MODES if name in cfg.methods else ("deterministic",)  # baselines ignore sampling
+        part = evaluate({name: factory}, seeds, [obj], episodes=cfg.episodes, damping_levels=(damping,),
+                        modes=modes, num_threads=1)
+        results += part["results"]
+    save_results({"results": results}, Path(cfg.out) / "eval" / f"{obj}_x{damping:g}.json")
+    return f"eval {obj} x{damping:g}"
+
+
+def _run_jobs(jobs: list[tuple], workers: int, label: str) -> None:
+    from tqdm import tqdm
+
+    if not jobs:
+        return
+    ctx = multiprocessing.get_context("spawn")
+    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        futures = [pool.submit(fn, *args) for fn, *args in jobs]
+        try:
+            with tqdm(total=len(futures), desc=label, unit="job") as bar:
+                for future in cf.as_completed(futures):
+                    bar.set_postfix_str(future.result())
+                    bar.update()
+        except KeyboardInterrupt:
+            for f in futures:
+                f.cancel()
+            raise
+
+
+def run_dragmesh(cfg: DragmeshCfg, *, command: str | None = None) -> dict:
+    """Run (or continue) the benchmark; returns paths of what it wrote."""
+    from contactmimic.eval.articulated import MODES, results_header, save_results, summarize
+    from contactmimic.eval.report import study_table, write_report
+
+    start = time.perf_counter()
+    workers = cfg.workers or os.cpu_count() or 1
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "config.json").write_text(json.dumps(asdict(cfg), indent=2))
+    cfg_dict = asdict(cfg)
+    train_jobs = [(_train_job, cfg_dict, o, m, s) for m in cfg.methods for o in cfg.objects for s in cfg.seeds
+                  if not _trained(cfg, o, m, s)]
+    _run_jobs(train_jobs, workers, "train")
+    eval_jobs = [(_eval_job, cfg_dict, o, d) for o in cfg.objects for d in cfg.damping_levels
+                 if not (out / "eval" / f"{o}_x{d:g}.json").is_file()]
+    _run_jobs(eval_jobs, workers, "eval")
+    results = []
+    for o in cfg.objects:
+        for d in cfg.damping_levels:
+            results += json.loads((out / "eval" / f"{o}_x{d:g}.json").read_text())["results"]
+    seeds = {m: list(cfg.seeds) for m in cfg.methods} | {b: [0] for b in cfg.baselines}
+    merged = results_header(episodes=cfg.episodes, damping_levels=cfg.damping_levels, modes=MODES, seeds=seeds,
+                            objects=list(cfg.objects))
+    merged |= {"results": results, "summary": summarize(results), "training": {
+        "iterations": cfg.iterations, "num_envs": cfg.num_envs, "num_steps_per_env": cfg.num_steps_per_env}}
+    results_path = save_results(merged, out / "results.json")
+    video = None
+    if cfg.video and cfg.methods:
+        video = _video(cfg, out)
+    wall = time.perf_counter() - start
+    report = write_report(results_path, out / "report.md", video=video, command=command, wall_s=wall)
+    return {"results": str(results_path), "report": str(report), "video": video, "wall_s": wall,
+            "table": study_table(merged)}
+
+
+def _video(cfg: DragmeshCfg, out: Path) -> str | None:
+    from contactmimic.eval.render import RenderUnavailableError, render_policy
+    from contactmimic.rl.runner import latest_checkpoint
+
+    method = cfg.methods[0]
+    obj = cfg.objects[0]
+    path = out / f"{method}_{obj}_x{max(cfg.damping_levels):g}.mp4"
+    try:
+        render_policy(latest_checkpoint(train_dir(cfg, obj, method, cfg.seeds[0])), obj, path,
+                      damping=max(cfg.damping_levels))
+    except RenderUnavailableError as err:
+        log.warning("no video: %s", err)
+        return None
+    return str(path)
+
+
+def preset(name: str, **overrides) -> DragmeshCfg:
+    if name not in PRESETS:
+        raise unknown_name("preset", name, PRESETS)
+    return replace(PRESETS[name], **{k: v for k, v in overrides.items() if v is not None})

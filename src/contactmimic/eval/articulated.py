@@ -1,0 +1,203 @@
+"""The DragMesh-2 evaluation protocol: methods x objects x damping x mode, N episodes each.
+
+Every episode starts from the reference grasp with the part's damping fixed at x1, x2 or x4 of
+nominal, and runs until detachment or the 300-step limit (success does not end an evaluation
+episode, so both definitions are observed). Per episode we record
+success by both definitions (the part passed half the demo's opening / half its joint range at any
+step), whether it ended by detachment, the final opening fraction (q / demo opening), the mean
+contact force between the hand and the handle, the action saturation (fraction of action
+components with |a| > 0.99, "clip0.99") and the length. Results are grouped by training seed and
+summarized with hierarchical bootstrap CIs (``stats.py``).
+
+A method is a policy ``policy(env, obs, stochastic) -> actions``: a trained checkpoint (one per
+seed) or a baseline (deterministic; its "seeds" are evaluation seeds).
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+import os
+import tempfile
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import torch
+
+from contactmimic.envs.env import ContactEnv
+from contactmimic.eval.stats import bootstrap_mean
+from contactmimic.tasks.articulated import articulated_env_cfg, with_fixed_damping
+from contactmimic.tasks.articulated.config import success_threshold
+from contactmimic.tasks.articulated.library import resolve_object
+from contactmimic.tasks.articulated.scene import OBJECT_PREFIX, TIMESTEP
+
+RESULTS_FORMAT = "contactmimic-dragmesh-eval/1"
+DAMPING_LEVELS = (1.0, 2.0, 4.0)
+MODES = ("deterministic", "stochastic")
+METRICS = ("success_demo", "success_range", "detached", "final_opening", "handle_force", "saturation", "length")
+
+Policy = Callable[[ContactEnv, object, bool], torch.Tensor]
+
+
+@dataclass(frozen=True)
+class Episode:
+    success_demo: bool
+    success_range: bool
+    detached: bool
+    final_opening: float
+    handle_force: float
+    saturation: float
+    length: int
+
+
+def run_episodes(env: ContactEnv, policy: Policy, *, stochastic: bool, seed: int) -> list[Episode]:
+    """One episode in every world of ``env`` (fresh, from the reference grasp); their outcomes."""
+    with torch.inference_mode():  # env tensors made in inference mode can only be updated in it
+        return _run_episodes(env, policy, stochastic=stochastic, seed=seed)
+
+
+def _run_episodes(env: ContactEnv, policy: Policy, *, stochastic: bool, seed: int) -> list[Episode]:
+    torch.manual_seed(seed)
+    env.generator.manual_seed(seed)
+    ids = torch.arange(env.num_envs)
+    env._reset_worlds(ids)
+    env.observation_manager.reset(ids)
+    obs = env.observation_manager.compute(ids)
+    info = env._articulated_info  # set by make_eval_env
+    joint_cols = env.sensors.columns([f"jointpos:{OBJECT_PREFIX}{info.joint}"])
+    demo_q, range_q = success_threshold(info, "demo"), success_threshold(info, "range")
+    handle = env.contact_sensor.spec.part_index("handle")
+    n = env.num_envs
+    alive = torch.ones(n, dtype=torch.bool)
+    best_q = torch.full((n,), -np.inf)
+    final_q = torch.zeros(n)
+    force_sum, saturated, steps = torch.zeros(n), torch.zeros(n), torch.zeros(n)
+    detached = torch.zeros(n, dtype=torch.bool)
+    while alive.any():
+        actions = policy(env, obs, stochastic)
+        saturated += torch.where(alive, (actions.abs() > 0.99).float().mean(dim=1), 0.0)
+        obs, _, dones, _ = env.step(actions)
+        steps += alive.float()
+        ended = dones & alive
+        detached |= ended & env.termination_manager.value("detached")
+        # a world that ended was reset inside step(): its state now is the next episode's, so
+        # its last measured opening and force are those of the step before
+        live = alive & ~ended
+        q = env.sensordata[:, joint_cols[0]]
+        best_q = torch.where(live, torch.maximum(best_q, q), best_q)
+        final_q = torch.where(live, q, final_q)
+        force_sum += torch.where(live, env.contact.forces[:, :, handle].sum(dim=1), 0.0)
+        alive &= ~dones
+    out = []
+    for i in range(n):
+        length = int(steps[i])
+        out.append(Episode(success_demo=bool(best_q[i] >= demo_q), success_range=bool(best_q[i] >= range_q),
+                           detached=bool(detached[i]), final_opening=float(final_q[i] / info.demo_opening),
+                           handle_force=float(force_sum[i] / max(length - 1, 1)),  # steps measured
+                           saturation=float(saturated[i] / max(length, 1)), length=length))
+    return out
+
+
+def make_eval_env(object_name: str, damping: float, episodes: int, num_threads: int | None = None) -> ContactEnv:
+    """The task with damping fixed and no success termination: episodes run to detachment or the
+    step limit, so both success definitions (either may be the stricter) are observed."""
+    cfg = articulated_env_cfg(object=object_name, num_envs=episodes, num_threads=num_threads,
+                              terminate_on_success=False)
+    cfg = with_fixed_damping(cfg, damping)
+    env = ContactEnv(cfg)
+    env._articulated_info = resolve_object(object_name)[2]
+    return env
+
+
+def summarize_episodes(by_seed: list[list[Episode]], *, seed: int = 0) -> dict:
+    """Bootstrap estimates of every metric over seeds and episodes."""
+    return {m: bootstrap_mean([[float(getattr(e, m)) for e in eps] for eps in by_seed], seed=seed).as_dict()
+            for m in METRICS}
+
+
+def summarize(results: list[dict]) -> dict:
+    """The top-level summary: per method, mode and damping, success by both definitions averaged
+    over objects (objects weighted equally), with CIs; and per method and mode the worst case over
+    the damping levels."""
+    summary: dict = {}
+    methods = sorted({r["method"] for r in results})
+    for method in methods:
+        summary[method] = {}
+        for mode in MODES:
+            rows = [r for r in results if r["method"] == method and r["mode"] == mode]
+            if not rows:
+                continue
+            per_damping = {}
+            for damping in sorted({r["damping"] for r in rows}):
+                cell = [r for r in rows if r["damping"] == damping]
+                entry = {}
+                for metric in ("success_demo", "success_range", "detached", "saturation"):
+                    # pool episodes per seed across objects, so each seed's group spans every object
+                    seeds = sorted({s for r in cell for s in r["episodes_by_seed"]})
+                    groups = [[e[metric] for r in cell for e in r["episodes_by_seed"].get(s, [])] for s in seeds]
+                    entry[metric] = bootstrap_mean(groups).as_dict()
+                per_damping[str(damping)] = entry
+            worst = min(per_damping.values(), key=lambda e: e["success_demo"]["mean"])
+            summary[method][mode] = {"by_damping": per_damping,
+                                     "worst_case_success_demo": worst["success_demo"]["mean"]}
+    return summary
+
+
+def evaluate(methods: dict[str, Callable[[ContactEnv, str, int], Policy]], seeds: dict[str, list[int]],
+             objects: list[str], *, episodes: int = 20, damping_levels=DAMPING_LEVELS, modes=MODES,
+             num_threads: int | None = None, progress: Callable[[str], None] | None = None) -> dict:
+    """Run the protocol. ``methods[name](env, object, seed)`` builds the policy of one training seed;
+    ``seeds[name]`` lists them. Returns the versioned results dict (see ``save_results``)."""
+    results = []
+    for obj in objects:
+        for damping in damping_levels:
+            env = make_eval_env(obj, damping, episodes, num_threads)
+            for name, factory in methods.items():
+                for mode in modes:
+                    by_seed = {}
+                    for seed in seeds[name]:
+                        policy = factory(env, obj, seed)
+                        eps = run_episodes(env, policy, stochastic=mode == "stochastic", seed=1000 + seed)
+                        by_seed[str(seed)] = [asdict(e) for e in eps]
+                    groups = [[Episode(**e) for e in v] for v in by_seed.values()]
+                    results.append({"method": name, "object": obj, "damping": damping, "mode": mode,
+                                    "metrics": summarize_episodes(groups), "episodes_by_seed": by_seed})
+                    if progress:
+                        progress(f"eval {name} {obj} x{damping:g} {mode}")
+            env.close()
+    return results_header(episodes=episodes, damping_levels=damping_levels, modes=modes, seeds=seeds,
+                          objects=objects) | {"summary": summarize(results), "results": results}
+
+
+def results_header(*, episodes: int, damping_levels, modes, seeds: dict, objects: list[str]) -> dict:
+    """The provenance fields of a results file."""
+    return {
+        "format": RESULTS_FORMAT,
+        "date": datetime.datetime.now().isoformat(timespec="seconds"),
+        "mujoco_version": mujoco.__version__, "torch_version": torch.__version__, "backend": "cpu",
+        "solver": {"timestep": TIMESTEP, "integrator": "implicitfast", "cone": "elliptic", "impratio": 10.0},
+        "success_definitions": {"demo": "part passes 50 % of the demo's scripted opening",
+                                "range": "part passes 50 % of its joint range"},
+        "episodes": episodes, "damping_levels": list(damping_levels), "modes": list(modes),
+        "seeds": seeds, "objects": list(objects),
+    }
+
+
+def save_results(results: dict, path: str | Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".json.tmp")
+    with os.fdopen(fd, "w") as f:
+        json.dump(results, f, indent=1)
+    os.replace(tmp, path)
+    return path
+
+
+def load_results(path: str | Path) -> dict:
+    data = json.loads(Path(path).read_text())
+    if data.get("format") != RESULTS_FORMAT:
+        raise ValueError(f"{path} is not a {RESULTS_FORMAT} file (format {data.get('format')!r}).")
+    return data

@@ -1,0 +1,126 @@
+"""The DragMesh-2 report: markdown tables and matplotlib plots from a saved results JSON.
+
+Rendering reads only the JSON, so a report can be remade (or restyled) without re-running anything.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from contactmimic.eval.articulated import MODES, load_results
+
+
+def _fmt(est: dict) -> str:
+    lo, hi = est["ci95"]
+    return f"{est['mean']:.2f} [{lo:.2f}, {hi:.2f}]"
+
+
+def study_table(results: dict) -> str:
+    """Methods x damping, deterministic and stochastic: success (demo definition), averaged over objects."""
+    levels = [str(float(d)) for d in results["damping_levels"]]
+    head = "| method | " + " | ".join(f"{m[:3]} x{float(d):g}" for m in MODES for d in levels) + " | worst (det) |"
+    sep = "|---|" + "---:|" * (len(levels) * len(MODES) + 1)
+    rows = [head, sep]
+    for method, modes in results["summary"].items():
+        cells = []
+        for mode in MODES:
+            by = modes.get(mode, {}).get("by_damping", {})
+            cells += [_fmt(by[d]["success_demo"]) if d in by else "-" for d in levels]
+        worst = modes.get("deterministic", {}).get("worst_case_success_demo")
+        rows.append(f"| {method} | " + " | ".join(cells) + f" | {'-' if worst is None else f'{worst:.2f}'} |")
+    return "\n".join(rows)
+
+
+def object_tables(results: dict) -> str:
+    out = []
+    for obj in results["objects"]:
+        out.append(f"### {obj}\n")
+        out.append("| method | mode | damping | success (demo) | success (range) | detached | final opening | "
+                   "handle force (N) | clip0.99 | length |")
+        out.append("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+        for r in results["results"]:
+            if r["object"] != obj:
+                continue
+            m = r["metrics"]
+            out.append(f"| {r['method']} | {r['mode'][:3]} | x{r['damping']:g} | {_fmt(m['success_demo'])} | "
+                       f"{_fmt(m['success_range'])} | {_fmt(m['detached'])} | {m['final_opening']['mean']:.2f} | "
+                       f"{m['handle_force']['mean']:.1f} | {m['saturation']['mean']:.3f} | "
+                       f"{m['length']['mean']:.0f} |")
+        out.append("")
+    return "\n".join(out)
+
+
+def plot(results: dict, out_dir: Path) -> list[Path]:
+    """Success versus damping per method (deterministic, with CIs); saturation and detachment bars."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    levels = [float(d) for d in results["damping_levels"]]
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for method, modes in results["summary"].items():
+        by = modes.get("deterministic", {}).get("by_damping", {})
+        xs = [d for d in levels if str(d) in by]
+        means = [by[str(d)]["success_demo"]["mean"] for d in xs]
+        lows = [means[i] - by[str(d)]["success_demo"]["ci95"][0] for i, d in enumerate(xs)]
+        highs = [by[str(d)]["success_demo"]["ci95"][1] - means[i] for i, d in enumerate(xs)]
+        ax.errorbar(xs, means, yerr=[lows, highs], marker="o", capsize=3, label=method)
+    ax.set_xscale("log", base=2)
+    ax.set_xticks(levels, [f"x{d:g}" for d in levels])
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_xlabel("joint damping multiplier")
+    ax.set_ylabel("success (half the demo's opening)")
+    ax.set_title("Deterministic success vs damping (95 % CI)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    success_png = out_dir / "success_vs_damping.png"
+    fig.savefig(success_png, dpi=120)
+    plt.close(fig)
+
+    methods = list(results["summary"])
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.5))
+    for ax, metric, title in ((axes[0], "saturation", "action saturation (clip0.99)"),
+                              (axes[1], "detached", "detachment rate")):
+        width = 0.8 / max(len(levels), 1)
+        for j, d in enumerate(levels):
+            vals = [results["summary"][m].get("deterministic", {}).get("by_damping", {}).get(str(d), {})
+                    .get(metric, {}).get("mean", 0.0) for m in methods]
+            ax.bar([i + j * width for i in range(len(methods))], vals, width, label=f"x{d:g}")
+        ax.set_xticks([i + width * (len(levels) - 1) / 2 for i in range(len(methods))], methods, rotation=30,
+                      ha="right", fontsize=8)
+        ax.set_title(title)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    bars_png = out_dir / "saturation_detachment.png"
+    fig.savefig(bars_png, dpi=120)
+    plt.close(fig)
+    return [success_png, bars_png]
+
+
+def write_report(results_path: str | Path, out: str | Path | None = None, *, video: str | None = None,
+                 command: str | None = None, wall_s: float | None = None) -> Path:
+    """Write ``report.md`` (and its plots) next to the results JSON, or to ``out``."""
+    results_path = Path(results_path)
+    results = load_results(results_path)
+    out = Path(out) if out is not None else results_path.parent / "report.md"
+    pngs = plot(results, out.parent)
+    lines = ["# DragMesh-2 benchmark report", ""]
+    if command:
+        lines += [f"Command: `{command}`", ""]
+    lines += [f"Date {results['date']}, MuJoCo {results['mujoco_version']}, torch {results['torch_version']}, "
+              f"backend {results['backend']}, solver {results['solver']}.",
+              f"Objects: {', '.join(results['objects'])}. Episodes per cell: {results['episodes']}. "
+              f"Seeds: {results['seeds']}.",
+              f"Success definitions: demo = {results['success_definitions']['demo']}; "
+              f"range = {results['success_definitions']['range']}.",
+              "Means with 95 % hierarchical bootstrap CIs over seeds and episodes." + (
+                  f" Wall time: {wall_s / 60:.1f} min." if wall_s else ""), "",
+              "## Success (demo definition), averaged over objects", "", study_table(results), "",
+              *[f"![{p.stem}]({p.name})" for p in pngs], ""]
+    if video:
+        lines += [f"Video: [{Path(video).name}]({Path(video).name})", ""]
+    lines += ["## Per object", "", object_tables(results)]
+    out.write_text("\n".join(lines))
+    return out
