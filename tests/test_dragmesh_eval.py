@@ -1,0 +1,97 @@
+"""The DragMesh-2 evaluation: statistics on synthetic outcomes, the report from a saved JSON, and the
+two baselines opening a nominal drawer through the protocol's own episode runner."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from contactmimic.eval.articulated import (
+    METRICS,
+    Episode,
+    make_eval_env,
+    results_header,
+    run_episodes,
+    save_results,
+    summarize,
+    summarize_episodes,
+)
+from contactmimic.eval.report import study_table, write_report
+from contactmimic.eval.stats import bootstrap_mean
+
+
+def test_bootstrap_on_known_rates():
+    rng = np.random.default_rng(0)
+    # three seeds of 200 episodes at a true success rate of 0.7
+    groups = [(rng.random(200) < 0.7).astype(float) for _ in range(3)]
+    est = bootstrap_mean(groups, replicates=4000, seed=1)
+    assert est.mean == pytest.approx(np.concatenate(groups).mean())
+    assert est.low < 0.7 < est.high
+    # the interval is about the binomial one, +-1.96 sqrt(p (1 - p) / n) = +-0.037 for n = 600
+    assert 0.04 < est.high - est.low < 0.12
+    # all successes: a point interval; one value: itself
+    assert bootstrap_mean([[1.0] * 20, [1.0] * 20]).as_dict() == {"mean": 1.0, "ci95": [1.0, 1.0], "n": 40}
+    assert bootstrap_mean([[0.25]]).mean == 0.25
+    # seeds that disagree widen the interval beyond what pooled episodes suggest
+    split = [[1.0] * 20, [0.0] * 20, [1.0] * 20]
+    wide = bootstrap_mean(split, seed=2)
+    assert wide.mean == pytest.approx(2 / 3) and wide.low == 0.0 and wide.high == 1.0
+
+
+def _episodes(rate: float, n: int, rng) -> list[Episode]:
+    return [Episode(success_demo=bool(rng.random() < rate), success_range=False, detached=False, final_opening=0.5,
+                    handle_force=3.0, saturation=0.01, length=300) for _ in range(n)]
+
+
+def _synthetic_results() -> dict:
+    rng = np.random.default_rng(0)
+    rates = {("pica", 1.0): 0.9, ("pica", 4.0): 0.6, ("state_only", 1.0): 0.8, ("state_only", 4.0): 0.3}
+    results = []
+    for (method, damping), rate in rates.items():
+        for obj in ("drawer_wide", "door_left"):
+            for mode in ("deterministic", "stochastic"):
+                by_seed = {str(s): [e.__dict__ for e in _episodes(rate, 100, rng)] for s in range(3)}
+                groups = [[Episode(**e) for e in v] for v in by_seed.values()]
+                results.append({"method": method, "object": obj, "damping": damping, "mode": mode,
+                                "metrics": summarize_episodes(groups), "episodes_by_seed": by_seed})
+    header = results_header(episodes=100, damping_levels=(1.0, 4.0), modes=("deterministic", "stochastic"),
+                            seeds={"pica": [0, 1, 2], "state_only": [0, 1, 2]}, objects=["drawer_wide", "door_left"])
+    return header | {"results": results, "summary": summarize(results)}
+
+
+def test_summary_recovers_known_rates_and_report_renders(tmp_path):
+    data = _synthetic_results()
+    summary = data["summary"]
+    for (method, damping), rate in {("pica", 1.0): 0.9, ("pica", 4.0): 0.6, ("state_only", 4.0): 0.3}.items():
+        est = summary[method]["deterministic"]["by_damping"][str(damping)]["success_demo"]
+        assert est["mean"] == pytest.approx(rate, abs=0.05)
+        assert est["ci95"][0] <= est["mean"] <= est["ci95"][1] and est["n"] == 600
+    assert summary["pica"]["deterministic"]["worst_case_success_demo"] == pytest.approx(0.6, abs=0.05)
+    assert set(data["results"][0]["metrics"]) == set(METRICS)
+    path = save_results(data, tmp_path / "results.json")
+    report = write_report(path, video="demo.mp4", command="contactmimic bench dragmesh --preset demo", wall_s=90)
+    text = report.read_text()
+    assert "| pica |" in text and "| state_only |" in text and "det x4" in text
+    assert "![success_vs_damping](success_vs_damping.png)" in text and (tmp_path / "success_vs_damping.png").is_file()
+    assert (tmp_path / "saturation_detachment.png").stat().st_size > 0
+    assert "### drawer_wide" in text and "### door_left" in text
+    assert study_table(json.loads(path.read_text())).count("\n") == 3  # header, rule, two methods
+
+
+@pytest.mark.parametrize("baseline", ["parallel_jaw", "tracking"])
+def test_baselines_open_a_nominal_drawer(baseline):
+    from contactmimic.baselines import ParallelJaw, TrajectoryTracking
+    from contactmimic.tasks.articulated.demo import grasp_and_demo
+    from contactmimic.tasks.articulated.library import resolve_object
+
+    key, spec, info = resolve_object("drawer_wide")
+    grasp, demo = grasp_and_demo(key, lambda: (spec, info))
+    env = make_eval_env("drawer_wide", 1.0, episodes=2, num_threads=1)
+    policy = ParallelJaw(env, grasp, info.handle_site) if baseline == "parallel_jaw" else TrajectoryTracking(env, demo)
+    episodes = run_episodes(env, policy, stochastic=False, seed=0)
+    env.close()
+    assert all(e.success_demo and e.success_range and not e.detached for e in episodes)
+    assert all(e.final_opening > 0.9 and e.handle_force > 0.5 for e in episodes)
+    assert all(e.length == 300 for e in episodes)  # evaluation episodes run to the step limit
