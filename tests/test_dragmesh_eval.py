@@ -4,6 +4,7 @@ two baselines opening a nominal drawer through the protocol's own episode runner
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -93,5 +94,30 @@ def test_baselines_open_a_nominal_drawer(baseline):
     episodes = run_episodes(env, policy, stochastic=False, seed=0)
     env.close()
     assert all(e.success_demo and e.success_range and not e.detached for e in episodes)
-    assert all(e.final_opening > 0.9 and e.handle_force > 0.5 for e in episodes)
-    assert all(e.length == 300 for e in episodes)  # evaluation episodes run to the step limit
+    # ended at the stricter threshold: half the drawer's range, 0.252 m of the demo's 0.454 m
+    assert all(e.final_opening == pytest.approx(0.252 / 0.454, abs=0.01) and e.handle_force > 0.5 for e in episodes)
+    assert all(e.length < 300 for e in episodes)  # they end at success (the stricter definition)
+
+
+@pytest.mark.slow
+def test_bench_dragmesh_end_to_end_and_continues(tmp_path):
+    """A tiny full pipeline: train, evaluate with baselines, results, report; a second run skips
+    every finished job and rebuilds the same results."""
+    import time
+
+    from contactmimic.bench.dragmesh import DragmeshCfg, run_dragmesh
+
+    cfg = DragmeshCfg(objects=("drawer_wide",), methods=("state_only",), seeds=(0,), iterations=2, num_envs=8,
+                      num_steps_per_env=16, episodes=4, damping_levels=(1.0, 4.0), out=str(tmp_path / "dm"),
+                      workers=2, video=False)
+    written = run_dragmesh(cfg)
+    results = json.loads((tmp_path / "dm" / "results.json").read_text())
+    assert set(results["summary"]) == {"state_only", "parallel_jaw", "tracking"}
+    assert set(results["summary"]["state_only"]) == {"deterministic", "stochastic"}
+    assert set(results["summary"]["tracking"]) == {"deterministic"}  # baselines do not sample
+    assert results["summary"]["tracking"]["deterministic"]["by_damping"]["1.0"]["success_demo"]["mean"] == 1.0
+    assert "| state_only |" in written["table"] and (tmp_path / "dm" / "report.md").is_file()
+    start = time.perf_counter()
+    again = run_dragmesh(cfg)
+    assert time.perf_counter() - start < 20  # nothing retrained or re-evaluated
+    assert json.loads(Path(again["results"]).read_text())["results"] == results["results"]

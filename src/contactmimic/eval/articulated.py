@@ -1,10 +1,12 @@
 """The DragMesh-2 evaluation protocol: methods x objects x damping x mode, N episodes each.
 
 Every episode starts from the reference grasp with the part's damping fixed at x1, x2 or x4 of
-nominal, and runs until detachment or the 300-step limit (success does not end an evaluation
-episode, so both definitions are observed). Per episode we record
+nominal, and runs until success by the stricter of the two definitions, detachment, or the
+300-step limit (as in training, where success ends the episode; ending at the stricter threshold
+lets both definitions be observed). Per episode we record
 success by both definitions (the part passed half the demo's opening / half its joint range at any
-step), whether it ended by detachment, the final opening fraction (q / demo opening), the mean
+step), whether it ended by detachment before reaching success (a detachment failure), the final
+opening fraction (q / demo opening), the mean
 contact force between the hand and the handle, the action saturation (fraction of action
 components with |a| > 0.99, "clip0.99") and the length. Results are grouped by training seed and
 summarized with hierarchical bootstrap CIs (``stats.py``).
@@ -69,6 +71,7 @@ def _run_episodes(env: ContactEnv, policy: Policy, *, stochastic: bool, seed: in
     info = env._articulated_info  # set by make_eval_env
     joint_cols = env.sensors.columns([f"jointpos:{OBJECT_PREFIX}{info.joint}"])
     demo_q, range_q = success_threshold(info, "demo"), success_threshold(info, "range")
+    strict_q = env._strict_success_q
     handle = env.contact_sensor.spec.part_index("handle")
     n = env.num_envs
     alive = torch.ones(n, dtype=torch.bool)
@@ -82,13 +85,18 @@ def _run_episodes(env: ContactEnv, policy: Policy, *, stochastic: bool, seed: in
         obs, _, dones, _ = env.step(actions)
         steps += alive.float()
         ended = dones & alive
-        detached |= ended & env.termination_manager.value("detached")
+        # a detachment is a failure only before the part reached success (training episodes end at
+        # success, so a policy may let go afterwards; that is not a failure to open)
+        detached |= ended & env.termination_manager.value("detached") & (best_q < demo_q)
         # a world that ended was reset inside step(): its state now is the next episode's, so
         # its last measured opening and force are those of the step before
         live = alive & ~ended
         q = env.sensordata[:, joint_cols[0]]
         best_q = torch.where(live, torch.maximum(best_q, q), best_q)
         final_q = torch.where(live, q, final_q)
+        succeeded = ended & env.termination_manager.value("success")  # passed the stricter threshold
+        best_q = torch.where(succeeded, torch.clamp(best_q, min=strict_q), best_q)
+        final_q = torch.where(succeeded, torch.clamp(final_q, min=strict_q), final_q)
         force_sum += torch.where(live, env.contact.forces[:, :, handle].sum(dim=1), 0.0)
         alive &= ~dones
     out = []
@@ -102,13 +110,14 @@ def _run_episodes(env: ContactEnv, policy: Policy, *, stochastic: bool, seed: in
 
 
 def make_eval_env(object_name: str, damping: float, episodes: int, num_threads: int | None = None) -> ContactEnv:
-    """The task with damping fixed and no success termination: episodes run to detachment or the
-    step limit, so both success definitions (either may be the stricter) are observed."""
-    cfg = articulated_env_cfg(object=object_name, num_envs=episodes, num_threads=num_threads,
-                              terminate_on_success=False)
-    cfg = with_fixed_damping(cfg, damping)
-    env = ContactEnv(cfg)
-    env._articulated_info = resolve_object(object_name)[2]
+    """The task with damping fixed, ending at success by the stricter of the two definitions, so an
+    evaluation episode ends as a training episode does and both definitions are observed."""
+    info = resolve_object(object_name)[2]
+    strict = max(("demo", "range"), key=lambda d: success_threshold(info, d))
+    cfg = articulated_env_cfg(object=object_name, num_envs=episodes, num_threads=num_threads, success=strict)
+    env = ContactEnv(with_fixed_damping(cfg, damping))
+    env._articulated_info = info
+    env._strict_success_q = success_threshold(info, strict)
     return env
 
 
@@ -192,6 +201,7 @@ def save_results(results: dict, path: str | Path) -> Path:
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".json.tmp")
     with os.fdopen(fd, "w") as f:
         json.dump(results, f, indent=1)
+    os.chmod(tmp, 0o644)
     os.replace(tmp, path)
     return path
 
