@@ -91,6 +91,8 @@ def plot(results: dict, out_dir: Path) -> list[Path]:
         ax.set_xticks([i + width * (len(levels) - 1) / 2 for i in range(len(methods))], methods, rotation=30,
                       ha="right", fontsize=8)
         ax.set_title(title)
+        if metric == "detached":
+            ax.set_ylim(0.0, 1.0)
         ax.legend(fontsize=7)
     fig.tight_layout()
     bars_png = out_dir / "saturation_detachment.png"
