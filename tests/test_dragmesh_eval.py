@@ -104,6 +104,7 @@ def test_bench_dragmesh_end_to_end_and_continues(tmp_path):
     """A tiny full pipeline: train, evaluate with baselines, results, report; a second run skips
     every finished job and rebuilds the same results."""
     import time
+    from dataclasses import replace
 
     from contactmimic.bench.dragmesh import DragmeshCfg, run_dragmesh
 
@@ -121,3 +122,10 @@ def test_bench_dragmesh_end_to_end_and_continues(tmp_path):
     again = run_dragmesh(cfg)
     assert time.perf_counter() - start < 20  # nothing retrained or re-evaluated
     assert json.loads(Path(again["results"]).read_text())["results"] == results["results"]
+    # one policy over several objects (open-all restricted to the benchmark's objects)
+    both = replace(cfg, objects=("drawer_wide", "door_left"), over_all=True, out=str(tmp_path / "all"),
+                   baselines=(), damping_levels=(1.0,), num_envs=4)
+    run_dragmesh(both)
+    assert [p.name for p in (tmp_path / "all" / "train").iterdir()] == ["all"]
+    merged = json.loads((tmp_path / "all" / "results.json").read_text())
+    assert {r["object"] for r in merged["results"]} == {"drawer_wide", "door_left"}

@@ -163,6 +163,8 @@ class BenchDragmesh:
     episodes: int | None = None
     out: str | None = None
     workers: int | None = None
+    over_all: bool | None = None
+    """One policy per method and seed trained over all objects (open-all) instead of one per object."""
 
 
 @dataclass(frozen=True)
@@ -288,7 +290,7 @@ def _run(cmd) -> int:
 
         cfg = preset(cmd.preset, objects=cmd.objects, methods=cmd.methods, seeds=cmd.seeds,
                      iterations=cmd.iterations, num_envs=cmd.num_envs, episodes=cmd.episodes, out=cmd.out,
-                     workers=cmd.workers)
+                     workers=cmd.workers, over_all=cmd.over_all)
         try:
             written = run_dragmesh(cfg, command="contactmimic " + " ".join(sys.argv[1:]))
         except KeyboardInterrupt:

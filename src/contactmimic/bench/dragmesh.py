@@ -42,6 +42,9 @@ class DragmeshCfg:
     workers: int = 0
     """Parallel jobs (0: the core count)."""
     video: bool = True
+    over_all: bool = False
+    """Train one policy per method and seed over all the objects (``open-all``, worlds split evenly)
+    instead of one per object: 7x fewer trainings; every object is evaluated with that policy."""
 
     def __post_init__(self) -> None:
         for m in self.methods:
@@ -62,7 +65,12 @@ PRESETS = {
 
 
 def train_dir(cfg: DragmeshCfg, obj: str, method: str, seed: int) -> Path:
-    return Path(cfg.out) / "train" / obj / f"{method}_s{seed}"
+    """Where the policy that ``obj`` is evaluated with was trained."""
+    return Path(cfg.out) / "train" / ("all" if cfg.over_all else obj) / f"{method}_s{seed}"
+
+
+def _train_units(cfg: DragmeshCfg) -> list[str]:
+    return ["all"] if cfg.over_all else list(cfg.objects)
 
 
 def _train_job(cfg_dict: dict, obj: str, method: str, seed: int) -> str:
@@ -75,15 +83,18 @@ def _train_job(cfg_dict: dict, obj: str, method: str, seed: int) -> str:
     cfg = DragmeshCfg(**cfg_dict)
     tcfg = TrainCfg(method=method, iterations=cfg.iterations, num_steps_per_env=cfg.num_steps_per_env, seed=seed,
                     save_interval=max(1, cfg.iterations // 6))
+    task = "open-all" if obj == "all" else f"open-{obj}"
+    run_dir = Path(cfg.out) / "train" / obj / f"{method}_s{seed}"
+    overrides = {"objects": tuple(cfg.objects)} if obj == "all" else None
     with contextlib.redirect_stdout(io.StringIO()):  # rsl_rl prints a block per iteration
-        train(f"open-{obj}", tcfg, num_envs=cfg.num_envs, num_threads=1, run_dir=train_dir(cfg, obj, method, seed))
+        train(task, tcfg, num_envs=cfg.num_envs, num_threads=1, run_dir=run_dir, task_overrides=overrides)
     return f"train {method} {obj} s{seed}"
 
 
 def _trained(cfg: DragmeshCfg, obj: str, method: str, seed: int) -> bool:
     from contactmimic.rl.runner import latest_checkpoint, load_checkpoint
 
-    run = train_dir(cfg, obj, method, seed)
+    run = Path(cfg.out) / "train" / obj / f"{method}_s{seed}"
     if not run.is_dir() or not list(run.glob("model_*.pt")):
         return False
     return int(load_checkpoint(latest_checkpoint(run))["iter"]) >= cfg.iterations - 1
@@ -162,7 +173,7 @@ def run_dragmesh(cfg: DragmeshCfg, *, command: str | None = None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     (out / "config.json").write_text(json.dumps(asdict(cfg), indent=2))
     cfg_dict = asdict(cfg)
-    train_jobs = [(_train_job, cfg_dict, o, m, s) for m in cfg.methods for o in cfg.objects for s in cfg.seeds
+    train_jobs = [(_train_job, cfg_dict, o, m, s) for m in cfg.methods for o in _train_units(cfg) for s in cfg.seeds
                   if not _trained(cfg, o, m, s)]
     _run_jobs(train_jobs, workers, "train")
     eval_jobs = [(_eval_job, cfg_dict, o, d) for o in cfg.objects for d in cfg.damping_levels

@@ -134,18 +134,21 @@ def new_run_dir(root: str | Path, task: str, method: str, seed: int) -> Path:
 
 
 def build(task: str, cfg: TrainCfg, *, num_envs: int, num_threads: int | None = None,
-          log_dir: Path | None = None, run_info: dict | None = None) -> tuple[object, ContactRunner]:
-    """The env and the runner of a training config (nothing trained yet)."""
+          log_dir: Path | None = None, run_info: dict | None = None,
+          task_overrides: dict | None = None) -> tuple[object, ContactRunner]:
+    """The env and the runner of a training config (nothing trained yet). ``task_overrides`` go to
+    the task's config factory (e.g. ``objects`` of ``open-all``)."""
     seed_everything(cfg.seed)
     threads = {} if num_threads is None else {"num_threads": num_threads}
-    env = make_env(make_env_cfg(task, num_envs=num_envs, seed=cfg.seed, **threads))
+    env = make_env(make_env_cfg(task, num_envs=num_envs, seed=cfg.seed, **threads, **(task_overrides or {})))
     runner = ContactRunner(env, runner_cfg(cfg), log_dir=None if log_dir is None else str(log_dir),
                            run_info=run_info)
     return env, runner
 
 
 def train(task: str, cfg: TrainCfg, *, num_envs: int = 64, num_threads: int | None = None,
-          runs_root: str | Path = "runs", resume: str | Path | None = None, run_dir: str | Path | None = None) -> Path:
+          runs_root: str | Path = "runs", resume: str | Path | None = None, run_dir: str | Path | None = None,
+          task_overrides: dict | None = None) -> Path:
     """Train (or resume) and return the run directory. ``run_dir``: use this directory, resuming
     from its latest checkpoint if it has one (how benchmark sweeps continue after an interruption)."""
     if run_dir is not None and Path(run_dir).is_dir() and list(Path(run_dir).glob("model_*.pt")):
@@ -157,6 +160,7 @@ def train(task: str, cfg: TrainCfg, *, num_envs: int = 64, num_threads: int | No
         run_dir = checkpoint.parent
         run = saved["run"]
         task, num_envs = run["task"], run["num_envs"]
+        task_overrides = run.get("task_overrides")
         cfg = TrainCfg(**{**run["train_cfg"], "iterations": cfg.iterations})
     elif run_dir is not None:
         run_dir = Path(run_dir)
@@ -165,8 +169,9 @@ def train(task: str, cfg: TrainCfg, *, num_envs: int = 64, num_threads: int | No
     else:
         run_dir = new_run_dir(runs_root, task, cfg.method, cfg.seed)
         checkpoint = None
-    run_info = {"task": task, "num_envs": num_envs, "train_cfg": asdict(cfg)}
-    env, runner = build(task, cfg, num_envs=num_envs, num_threads=num_threads, log_dir=run_dir, run_info=run_info)
+    run_info = {"task": task, "num_envs": num_envs, "train_cfg": asdict(cfg), "task_overrides": task_overrides or {}}
+    env, runner = build(task, cfg, num_envs=num_envs, num_threads=num_threads, log_dir=run_dir, run_info=run_info,
+                        task_overrides=task_overrides)
     runner.add_git_repo_to_log(__file__)
     if checkpoint is None:
         _write_json(run_dir / "config.json", {**run_info, "runner": runner.cfg, "mujoco_version": mujoco.__version__,
@@ -203,7 +208,9 @@ def policy_from_checkpoint(checkpoint: str | Path, *, num_envs: int, num_threads
     data = load_checkpoint(checkpoint)
     run = data["run"]
     cfg = TrainCfg(**run["train_cfg"])
-    env, runner = build(task or run["task"], cfg, num_envs=num_envs, num_threads=num_threads, run_info=run)
+    overrides = run.get("task_overrides") if task is None else None
+    env, runner = build(task or run["task"], cfg, num_envs=num_envs, num_threads=num_threads, run_info=run,
+                        task_overrides=overrides)
     runner.load(str(checkpoint))
     return env, runner, data
 
