@@ -229,3 +229,16 @@ def test_cli_object_import_prints_what_it_found(tmp_path, capsys):
     assert main(["object", "import", str(tmp_path / "nope.xml"), "--joint", "j", "--handle", "h",
                  "--out", str(tmp_path / "x")]) == 2
     assert "no such file" in capsys.readouterr().err
+
+
+def test_target_joint_defaults_to_the_largest_motion(tmp_path):
+    """A cabinet with a short drawer (0.1 m) and a door whose handle travels 0.4 x 1.2 rad: the door."""
+    two = FOREIGN_DOOR.replace(
+        '<body name="door" pos="-0.21 0.25 0.3">',
+        '<body name="tray" pos="-0.1 0 0.5"><joint name="tray_slide" type="slide" axis="-1 0 0" range="0 0.1"/>'
+        '<geom type="box" size="0.1 0.2 0.02"/></body>\n<body name="door" pos="-0.21 0.25 0.3">')
+    src = tmp_path / "two.xml"
+    src.write_text(two)
+    summary = import_mjcf(src, joint=None, handle="grip", out=tmp_path / "o")
+    assert summary["joint"] == "door_hinge"
+    assert any("largest motion range" in n for n in summary["notes"])

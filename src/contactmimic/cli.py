@@ -73,12 +73,13 @@ class ObjectImport:
 
     path: tyro.conf.Positional[str]
     """An MJCF .xml file, or a folder with mobility_annotation_gapartnet.urdf or mobility.urdf."""
-    joint: str
-    """The target joint (a name in the MJCF, or a URDF joint name)."""
     handle: str
     """The handle: a geom, body or site name (MJCF), or a URDF link name."""
     out: str
     """Directory to write the object to (object.xml, object.json, meshes)."""
+    joint: str | None = None
+    """The target joint (a name in the MJCF, or a URDF joint name); default: the part with the
+    largest motion range."""
     cache: str | None = None
     """Cache of convex decompositions (default: ~/.cache/contactmimic/coacd)."""
 

@@ -188,9 +188,34 @@ def _body_spec(spec: mujoco.MjSpec, name: str) -> mujoco.MjsBody:
     raise ConfigError(f"object import: body {name!r} vanished while normalizing.")
 
 
-def prepare_object(spec: mujoco.MjSpec, *, name: str, joint: str, handle: str, damping: float = NOMINAL_DAMPING,
+def largest_motion_joint(model: mujoco.MjModel) -> str:
+    """The hinge or slide joint whose part moves the most over its range: the range itself for a
+    slide (m), the range times the farthest geom of the moved subtree from the axis for a hinge."""
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    best, best_travel = None, -1.0
+    for j in range(model.njnt):
+        if int(model.jnt_type[j]) not in MOVABLE:
+            continue
+        span = float(model.jnt_range[j, 1] - model.jnt_range[j, 0]) if model.jnt_limited[j] else 0.5
+        if int(model.jnt_type[j]) == int(mujoco.mjtJoint.mjJNT_HINGE):
+            moved = _subtree_bodies(model, int(model.jnt_bodyid[j]))
+            axis, anchor = data.xaxis[j], data.xanchor[j]
+            reach = [np.linalg.norm(np.cross(axis, data.geom_xpos[g] - anchor)) for g in range(model.ngeom)
+                     if model.geom_bodyid[g] in moved]
+            span *= max(reach, default=0.0)
+        if span > best_travel:
+            best, best_travel = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j), span
+    if best is None:
+        raise ConfigError("object import: the object has no hinge or slide joint to open.")
+    return best
+
+
+def prepare_object(spec: mujoco.MjSpec, *, name: str, joint: str | None, handle: str,
+                   damping: float = NOMINAL_DAMPING,
                    frictionloss: float = NOMINAL_FRICTIONLOSS) -> tuple[mujoco.MjSpec, ObjectInfo, dict]:
-    """Normalize ``spec`` (see the module docstring) and annotate it; raises ConfigError on bad input."""
+    """Normalize ``spec`` (see the module docstring) and annotate it; raises ConfigError on bad input.
+    ``joint=None`` picks the part with the largest motion range (``largest_motion_joint``)."""
     spec, notes = _normalize_root(spec)
     try:
         with warnings.catch_warnings():
@@ -198,6 +223,9 @@ def prepare_object(spec: mujoco.MjSpec, *, name: str, joint: str, handle: str, d
             model = spec.compile()
     except Exception as err:
         raise ConfigError(f"object import: the object does not compile: {err}") from err
+    if joint is None:
+        joint = largest_motion_joint(model)
+        notes.append(f"picked joint {joint!r}: the largest motion range")
     jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint)
     if jid < 0 or int(model.jnt_type[jid]) not in MOVABLE:
         raise unknown_name("target joint (hinge or slide)", joint, _joint_names(model))
@@ -329,7 +357,7 @@ def _mesh_assets(spec: mujoco.MjSpec, source_dir: Path) -> dict[str, bytes]:
     return assets
 
 
-def import_mjcf(path: str | Path, *, joint: str, handle: str, out: str | Path, **dynamics) -> dict:
+def import_mjcf(path: str | Path, *, joint: str | None, handle: str, out: str | Path, **dynamics) -> dict:
     """Import a standalone MJCF articulated object; returns the summary the CLI prints."""
     path = Path(path)
     spec = _load_mjcf(path)
@@ -340,7 +368,8 @@ def import_mjcf(path: str | Path, *, joint: str, handle: str, out: str | Path, *
     return summary
 
 
-def import_object(path: str | Path, *, joint: str, handle: str, out: str | Path, cache: str | None = None) -> dict:
+def import_object(path: str | Path, *, joint: str | None, handle: str, out: str | Path,
+                  cache: str | None = None) -> dict:
     """Import an MJCF file or a GAPartNet / PartNet-Mobility folder (picked by what ``path`` is)."""
     path = Path(path)
     if path.is_dir():

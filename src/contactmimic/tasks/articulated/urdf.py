@@ -310,7 +310,7 @@ def build_spec(folder: Path, *, up: str = "y", scale: float = 1.0, cache: Path |
     return spec, joints, annotations
 
 
-def import_partnet(folder: str | Path, *, joint: str, handle: str, out: str | Path, cache: str | None = None,
+def import_partnet(folder: str | Path, *, joint: str | None, handle: str, out: str | Path, cache: str | None = None,
                    up: str = "y", scale: float = 1.0, cfg: DecompositionCfg | None = None) -> dict:
     """Import a GAPartNet / PartNet-Mobility folder; ``handle`` is a link name. Returns the summary."""
     from contactmimic.tasks.articulated.importers import prepare_object, write_object
@@ -319,7 +319,7 @@ def import_partnet(folder: str | Path, *, joint: str, handle: str, out: str | Pa
     urdf = find_urdf(folder)
     links, joints = parse_urdf(urdf)
     movable = [j.name for j in joints if j.type in ("revolute", "continuous", "prismatic")]
-    if joint not in movable:
+    if joint is not None and joint not in movable:  # None: prepare_object picks the largest motion
         raise unknown_name(f"movable joint in {urdf.name}", joint, movable)
     if handle not in links:
         raise unknown_name(f"handle link in {urdf.name}", handle, list(links))
