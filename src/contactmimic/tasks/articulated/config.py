@@ -34,7 +34,7 @@ from contactmimic.errors import ConfigError, check
 from contactmimic.sim.backend import SimCfg
 from contactmimic.tasks.articulated import mdp as task_mdp
 from contactmimic.tasks.articulated.demo import grasp_and_demo
-from contactmimic.tasks.articulated.hand import JOINT_NAMES, PALM_SITE
+from contactmimic.tasks.articulated.hand import JOINT_NAMES, PALM_SITE, HandCfg
 from contactmimic.tasks.articulated.library import resolve_object
 from contactmimic.tasks.articulated.objects import ObjectInfo
 from contactmimic.tasks.articulated.scene import OBJECT_PREFIX, TIMESTEP, articulated_spec, hand_contact_spec
@@ -60,11 +60,11 @@ def success_threshold(info: ObjectInfo, definition: str) -> float:
     return info.range[0] + 0.5 * (info.range[1] - info.range[0])
 
 
-def build_articulated_scene(object_name: str) -> tuple[Scene, ObjectInfo]:
+def build_articulated_scene(object_name: str, hand: HandCfg | None = None) -> tuple[Scene, ObjectInfo]:
     """The compiled scene of one object with the reference grasp as keyframe 0 (qpos and ctrl)."""
     key, spec, info = resolve_object(object_name)
-    grasp, _ = grasp_and_demo(key, lambda: (spec, info))
-    scene = articulated_spec(spec, info, grasp.mount)
+    grasp, _ = grasp_and_demo(key, lambda: (spec, info), hand)
+    scene = articulated_spec(spec, info, grasp.mount, hand)
     scene.add_key(name="grasp", qpos=grasp.qpos.tolist(), ctrl=grasp.ctrl.tolist())
     model: mujoco.MjModel = scene.compile()
     return Scene(model=model, contact=hand_contact_spec(info), actuators=JOINT_NAMES), info
@@ -73,11 +73,12 @@ def build_articulated_scene(object_name: str) -> tuple[Scene, ObjectInfo]:
 def articulated_env_cfg(*, object: str = "drawer_wide", num_envs: int = 64, num_threads: int | None = None,
                         seed: int = 0, damping_range: tuple[float, float] = DAMPING_TRAIN,
                         history_length: int = HISTORY_LENGTH, success: str = "demo",
-                        privileged_critic: bool = True, terminate_on_success: bool = True) -> EnvCfg:
+                        privileged_critic: bool = True, terminate_on_success: bool = True,
+                        hand: HandCfg | None = None) -> EnvCfg:
     """A fresh config of the opening task on ``object`` (a default name or an imported directory)."""
     check(len(damping_range) == 2 and 0 < damping_range[0] <= damping_range[1],
           f"damping_range must be (low, high) with 0 < low <= high, got {damping_range}.")
-    _, info = build_articulated_scene(object)
+    _, info = build_articulated_scene(object, hand)
     success_q = success_threshold(info, success)
     joint = OBJECT_PREFIX + info.joint
     handle = OBJECT_PREFIX + info.handle_site
@@ -102,7 +103,7 @@ def articulated_env_cfg(*, object: str = "drawer_wide", num_envs: int = 64, num_
     pica = {"targets": ObsTermCfg(task_mdp.PicaTargets, {"joint": joint, "opening": info.demo_opening,
                                                          "joints": JOINT_NAMES, **palm})}
     return EnvCfg(
-        scene=lambda: build_articulated_scene(object)[0],
+        scene=lambda: build_articulated_scene(object, hand)[0],
         sim=sim,
         episode_length_s=EPISODE_STEPS * step_dt,
         actions=ActionCfg(scale=ACTION_STEP, clip=1.0, mode="delta"),

@@ -15,7 +15,6 @@ controllers, with the part free and only contact to move it, must open the part;
 
 from __future__ import annotations
 
-import functools
 import json
 import os
 import tempfile
@@ -199,16 +198,18 @@ def demo_trajectory(object_spec: mujoco.MjSpec, info: ObjectInfo, grasp: Grasp, 
                           handle_quat=handle_quat, opening=opening)
 
 
-@functools.lru_cache(maxsize=32)
-def _cached(key: str, builder) -> tuple[Grasp, DemoTrajectory]:
-    spec, info = builder()
-    grasp = compute_grasp(spec, info)
-    return grasp, demo_trajectory(spec, info, grasp)
+_CACHE: dict[tuple[str, HandCfg], tuple[Grasp, DemoTrajectory]] = {}
 
 
-def grasp_and_demo(key: str, builder) -> tuple[Grasp, DemoTrajectory]:
-    """The (cached) grasp and demo of the object built by ``builder() -> (spec, info)``, keyed by ``key``."""
-    return _cached(key, builder)
+def grasp_and_demo(key: str, builder, hand: HandCfg | None = None) -> tuple[Grasp, DemoTrajectory]:
+    """The grasp and demo of the object built by ``builder() -> (spec, info)``, cached per process
+    by (``key``, hand config): every env, baseline and render of one object shares one grasp."""
+    hand = hand or HandCfg()
+    if (key, hand) not in _CACHE:
+        spec, info = builder()
+        grasp = compute_grasp(spec, info, hand)
+        _CACHE[(key, hand)] = (grasp, demo_trajectory(spec, info, grasp))
+    return _CACHE[(key, hand)]
 
 
 def export_demos(objects: list[str], out: str | Path) -> dict:
