@@ -1,0 +1,124 @@
+"""The Unitree G1 (29 DoF), built with ``mujoco.MjSpec`` from the facts table shipped with the
+package (``data/g1_29dof_facts.json``; origin and licence in ``data/README.md``).
+
+Why from a table: the official MJCF needs its meshes, which cannot be fetched here; the table holds
+every number that defines the robot's dynamics (bodies, inertials, joints, primitive collision
+geoms, motor facts), so the rebuilt model is the same robot for physics (33.341 kg; the table's
+README states it matches the source's body placement to 1e-6 m).
+
+Actuators are PD position servos with the table's stiffness and damping (armature-based:
+stiffness = armature (2 pi 10 Hz)^2, damping = 2 x 2.0 x armature x 2 pi 10 Hz) and effort limits,
+named as their joints, in the table's joint order (the order motion files use). Collision: robot
+geoms have contype 1 and conaffinity 2, so they touch the floor and props but never each other.
+Physics at 200 Hz (5 ms) under a 50 Hz policy.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+from importlib import resources
+
+import mujoco
+import numpy as np
+
+from contactmimic.errors import ConfigError
+
+TIMESTEP = 0.005
+DECIMATION = 4
+ROBOT_CONTYPE, ROBOT_CONAFFINITY = 1, 2
+ROOT_JOINT = "floating_base_joint"
+_GEOM_TYPES = {"sphere": mujoco.mjtGeom.mjGEOM_SPHERE, "capsule": mujoco.mjtGeom.mjGEOM_CAPSULE,
+               "box": mujoco.mjtGeom.mjGEOM_BOX, "cylinder": mujoco.mjtGeom.mjGEOM_CYLINDER}
+
+
+@functools.cache
+def g1_facts() -> dict:
+    """The facts table (parsed once)."""
+    text = resources.files("contactmimic.tasks.humanoid").joinpath("data/g1_29dof_facts.json").read_text()
+    return json.loads(text)
+
+
+def joint_order() -> list[str]:
+    """The 29 actuated joints in the table's (and motion files') order."""
+    return list(g1_facts()["joint_order"])
+
+
+def body_names() -> list[str]:
+    return [b["name"] for b in g1_facts()["bodies"]]
+
+
+def add_g1(spec: mujoco.MjSpec, parent: mujoco.MjsBody | None = None, *, facts: dict | None = None) -> mujoco.MjsBody:
+    """Build the G1 into ``spec`` under ``parent`` (default: the worldbody) with its actuators;
+    returns the ``pelvis`` body."""
+    facts = facts or g1_facts()
+    parent = parent or spec.worldbody
+    built: dict[str, mujoco.MjsBody] = {}
+    actuated = {}
+    for body in facts["bodies"]:
+        up = parent if body["parent"] is None else built.get(body["parent"])
+        if up is None:
+            raise ConfigError(f"G1 facts: body {body['name']!r} comes before its parent {body['parent']!r}.")
+        inertial = body["inertial"]
+        b = up.add_body(name=body["name"], pos=body["pos"], quat=body["quat"], mass=inertial["mass"],
+                        ipos=inertial["pos"], iquat=inertial["quat"], inertia=inertial["diaginertia"],
+                        explicitinertial=True)
+        built[body["name"]] = b
+        for joint in body["joints"]:
+            if joint["type"] == "free":
+                b.add_freejoint(name=joint["name"])
+                continue
+            motor = joint.get("actuator", {})
+            b.add_joint(name=joint["name"], type=mujoco.mjtJoint.mjJNT_HINGE, axis=joint["axis"], pos=joint["pos"],
+                        range=joint["range"], limited=bool(joint.get("limited", True)),
+                        frictionloss=joint.get("frictionloss", 0.0), damping=joint.get("damping", 0.0),
+                        armature=motor.get("armature", 0.0))
+            if motor:
+                actuated[joint["name"]] = (motor, joint["range"])
+        for geom in body.get("collision_geoms", []):
+            if geom["type"] not in _GEOM_TYPES:
+                raise ConfigError(f"G1 facts: geom {geom['name']!r} has unsupported type {geom['type']!r}.")
+            b.add_geom(name=geom["name"], type=_GEOM_TYPES[geom["type"]], size=geom["size"], pos=geom["pos"],
+                       quat=geom["quat"], friction=geom["friction"], contype=ROBOT_CONTYPE,
+                       conaffinity=ROBOT_CONAFFINITY, condim=3, rgba=[0.7, 0.7, 0.75, 1.0])
+        for site in body.get("sites", []):
+            b.add_site(name=site["name"], pos=site["pos"], quat=site["quat"], size=[0.01, 0, 0])
+    for name in facts["joint_order"]:
+        if name not in actuated:
+            raise ConfigError(f"G1 facts: joint {name!r} of the joint order has no actuator facts.")
+        motor, rng = actuated[name]
+        kp, kd, effort = motor["stiffness"], motor["damping"], motor["effort_limit"]
+        spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                          gaintype=mujoco.mjtGain.mjGAIN_FIXED, biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+                          gainprm=[kp] + [0] * 9, biasprm=[0, -kp, -kd] + [0] * 7,
+                          ctrllimited=True, ctrlrange=rng, forcelimited=True, forcerange=[-effort, effort])
+    return built[facts["bodies"][0]["name"]]
+
+
+def home_qpos(model: mujoco.MjModel) -> np.ndarray:
+    """(nq,) the home keyframe of the table for ``model`` (other joints, e.g. props', at qpos0)."""
+    facts = g1_facts()
+    qpos = model.qpos0.copy()
+    root = model.jnt_qposadr[model.joint(ROOT_JOINT).id]
+    qpos[root:root + 3] = facts["home_keyframe"]["root_pos"]
+    qpos[root + 3:root + 7] = [1.0, 0.0, 0.0, 0.0]
+    for name, value in facts["home_keyframe"]["joint_pos"].items():
+        qpos[model.jnt_qposadr[model.joint(name).id]] = value
+    return qpos
+
+
+def home_ctrl(model: mujoco.MjModel) -> np.ndarray:
+    """(nu,) PD targets holding the home pose, in actuator (joint-order) order."""
+    qpos = home_qpos(model)
+    return np.array([qpos[model.jnt_qposadr[model.actuator_trnid[i, 0]]] for i in range(model.nu)])
+
+
+def g1_spec(*, timestep: float = TIMESTEP, floor: bool = True) -> mujoco.MjSpec:
+    """A scene with the G1 (and a floor), its ``home`` keyframe added."""
+    from contactmimic.sim.spec import scene_spec
+
+    spec = scene_spec(timestep=timestep, name="g1", floor=floor)
+    add_g1(spec)
+    model = spec.compile()
+    spec.add_key(name="home", qpos=home_qpos(model).tolist(), ctrl=home_ctrl(model).tolist())
+    return spec
