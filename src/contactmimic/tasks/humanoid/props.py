@@ -1,0 +1,103 @@
+"""Parametric props for human-object interaction clips: chair, table, whiteboard, box.
+
+Each prop is one rigid body (fixed, or free with ``free=True``) whose geoms are named by part, so
+contact sensing speaks of ``seat``, ``backrest``, ``legs``, ``top``, ``board``, ``frame``, ``box``.
+Frame of every prop: origin on the floor under its centre, +x its front (a chair faces +x: one sits
+down moving toward -x), z up; the clip's object pose places that frame. Dimensions in metres.
+
+Collision bits: props have contype 2 and conaffinity 1, so they touch the robot (contype 1,
+conaffinity 2) and the floor but not each other.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+
+from contactmimic.errors import check, unknown_name
+
+PROP_CONTYPE, PROP_CONAFFINITY = 2, 1
+KINDS = ("chair", "table", "whiteboard", "box")
+
+
+@dataclass(frozen=True)
+class PropCfg:
+    kind: str
+    name: str = ""
+    """Body name (default: the kind)."""
+    width: float = 0.45
+    """Extent along y."""
+    depth: float = 0.45
+    """Extent along x."""
+    height: float = 0.45
+    """Seat height (chair), top height (table), board bottom height (whiteboard), box height."""
+    backrest_height: float = 0.45
+    """Chair only: backrest height above the seat."""
+    board_height: float = 0.9
+    """Whiteboard only: board height."""
+    thickness: float = 0.04
+    mass: float = 5.0
+    friction: float = 0.8
+    free: bool = False
+    """A free body (a box to lift) instead of one fixed to the world."""
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise unknown_name("prop kind", self.kind, KINDS)
+        for field in ("width", "depth", "height", "thickness", "mass", "friction"):
+            check(getattr(self, field) > 0, f"PropCfg.{field} must be > 0, got {getattr(self, field)}.")
+        check(self.thickness < min(self.width, self.depth), "PropCfg.thickness must be below width and depth.")
+
+    @property
+    def body_name(self) -> str:
+        return self.name or self.kind
+
+
+def part_geoms(cfg: PropCfg) -> dict[str, tuple[str, ...]]:
+    """Part name -> geom names of a prop (the contact spec's ``parts``)."""
+    n = cfg.body_name
+    legs = tuple(f"{n}/leg{i}" for i in range(4))
+    return {"chair": {"seat": (f"{n}/seat",), "backrest": (f"{n}/backrest",), "legs": legs},
+            "table": {"top": (f"{n}/top",), "legs": legs},
+            "whiteboard": {"board": (f"{n}/board",), "frame": (f"{n}/frame0", f"{n}/frame1")},
+            "box": {"box": (f"{n}/box",)}}[cfg.kind]
+
+
+def add_prop(spec: mujoco.MjSpec, cfg: PropCfg, *, pos=(0.0, 0.0, 0.0), quat=(1.0, 0.0, 0.0, 0.0)) -> mujoco.MjsBody:
+    """Add the prop's body to ``spec``'s worldbody at ``pos``/``quat``; returns the body."""
+    body = spec.worldbody.add_body(name=cfg.body_name, pos=list(pos), quat=list(quat))
+    if cfg.free:
+        body.add_freejoint(name=f"{cfg.body_name}/free")
+    boxes = _boxes(cfg)
+    volume = sum(8 * hx * hy * hz for _, _, (hx, hy, hz) in boxes)
+    for name, center, half in boxes:
+        body.add_geom(name=f"{cfg.body_name}/{name}", type=mujoco.mjtGeom.mjGEOM_BOX, pos=list(center),
+                      size=list(half), density=cfg.mass / volume, friction=[cfg.friction, 0.005, 0.0001],
+                      contype=PROP_CONTYPE, conaffinity=PROP_CONAFFINITY, condim=3, rgba=[0.6, 0.45, 0.3, 1.0])
+    return body
+
+
+def _legs(cfg: PropCfg, top_z: float) -> list:
+    t, hx, hy = cfg.thickness, cfg.depth / 2, cfg.width / 2
+    return [(f"leg{i}", (sx * (hx - t / 2), sy * (hy - t / 2), top_z / 2), (t / 2, t / 2, top_z / 2))
+            for i, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1)))]
+
+
+def _boxes(cfg: PropCfg) -> list[tuple[str, tuple[float, float, float], tuple[float, float, float]]]:
+    """(part geom, centre, half sizes) in the prop frame."""
+    t, hx, hy = cfg.thickness, cfg.depth / 2, cfg.width / 2
+    if cfg.kind == "chair":
+        seat_z = cfg.height - t / 2
+        return [("seat", (0.0, 0.0, seat_z), (hx, hy, t / 2)),
+                ("backrest", (-hx + t / 2, 0.0, cfg.height + cfg.backrest_height / 2),
+                 (t / 2, hy, cfg.backrest_height / 2)),
+                *_legs(cfg, cfg.height - t)]
+    if cfg.kind == "table":
+        return [("top", (0.0, 0.0, cfg.height - t / 2), (hx, hy, t / 2)), *_legs(cfg, cfg.height - t)]
+    if cfg.kind == "whiteboard":  # a board on two posts at its sides, facing +x
+        top = cfg.height + cfg.board_height
+        return [("board", (0.0, 0.0, cfg.height + cfg.board_height / 2), (t / 2, hy, cfg.board_height / 2)),
+                ("frame0", (0.0, hy + t / 2, top / 2), (t / 2, t / 2, top / 2)),
+                ("frame1", (0.0, -hy - t / 2, top / 2), (t / 2, t / 2, top / 2))]
+    return [("box", (0.0, 0.0, cfg.height / 2), (hx, hy, cfg.height / 2))]
