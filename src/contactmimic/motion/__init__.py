@@ -1,0 +1,1 @@
+"""Motion clips: the schema, importers, labels (robot-agnostic; sits below tasks/)."""

@@ -1,0 +1,115 @@
+"""Motion clips: schema round trips, importers map by name and fail clearly on bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from contactmimic.errors import ConfigError
+from contactmimic.motion.clip import MotionClip, clip_arrays_equal
+from contactmimic.motion.importers import Robot, clip_from_joints, import_beyondmimic, import_lafan_csv, import_motion
+from contactmimic.tasks.humanoid.g1 import g1_spec
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return Robot.from_model(g1_spec().compile())
+
+
+def _synthetic(robot, frames=40, fps=50.0) -> MotionClip:
+    t = np.arange(frames) / fps
+    root_pos = np.stack([0.3 * t, 0 * t, 0.78 + 0.02 * np.sin(2 * t)], axis=1)
+    yaw = 0.5 * t
+    root_quat = np.stack([np.cos(yaw / 2), 0 * t, 0 * t, np.sin(yaw / 2)], axis=1)
+    joints = 0.2 * np.sin(np.outer(t, np.linspace(1, 3, len(robot.joint_names))))
+    return clip_from_joints(robot, fps=fps, root_pos=root_pos, root_quat=root_quat, joint_pos=joints,
+                            joint_names=robot.joint_names, source="synthetic")
+
+
+def test_clip_save_load_round_trip(robot, tmp_path):
+    clip = _synthetic(robot)
+    assert clip.body_names[0] == "pelvis" and len(clip.body_names) == 30
+    np.testing.assert_allclose(clip.body_pos_w[:, 0], clip.root_pos, atol=1e-12)  # FK puts the pelvis at the root
+    loaded = MotionClip.load(clip.save(tmp_path / "c.npz"))
+    assert clip_arrays_equal(clip, loaded)
+    assert not list(tmp_path.glob("*.tmp"))
+
+
+def test_fk_velocities_match_motion(robot):
+    clip = _synthetic(robot)
+    np.testing.assert_allclose(clip.body_lin_vel_w[5:-5, 0, 0], 0.3, atol=1e-6)  # root moves at 0.3 m/s in x
+    np.testing.assert_allclose(clip.body_ang_vel_w[:-1, 0, 2], 0.5, atol=1e-6)  # and yaws at 0.5 rad/s
+
+
+def _write_beyondmimic(path, clip: MotionClip, **extra):
+    np.savez(path, joint_pos=clip.joint_pos, joint_vel=clip.joint_vel, body_pos_w=clip.body_pos_w,
+             body_quat_w=clip.body_quat_w, body_lin_vel_w=clip.body_lin_vel_w, body_ang_vel_w=clip.body_ang_vel_w,
+             fps=np.array([clip.fps]), **extra)
+
+
+def test_beyondmimic_export_then_import_is_identity(robot, tmp_path):
+    clip = _synthetic(robot)
+    _write_beyondmimic(tmp_path / "bm.npz", clip)
+    back, report = import_beyondmimic(tmp_path / "bm.npz", robot)
+    for name in ("root_pos", "root_quat", "joint_pos", "joint_vel", "body_pos_w", "body_quat_w"):
+        np.testing.assert_allclose(getattr(back, name), getattr(clip, name), atol=1e-12, err_msg=name)
+    assert report.dropped_bodies == [] and report.mapped_joints == 29
+
+
+def test_beyondmimic_names_are_mapped_not_positions(robot, tmp_path):
+    clip = _synthetic(robot)
+    perm = np.random.default_rng(0).permutation(29)
+    names = np.array(robot.joint_names)[perm]
+    extra_bodies = [*robot.body_names, "left_rubber_hand", "head_link"]  # bodies the model lacks
+    pad = np.zeros((clip.num_frames, 2, 3))
+    quat_pad = np.tile([1.0, 0, 0, 0], (clip.num_frames, 2, 1))
+    np.savez(tmp_path / "names.npz", joint_pos=clip.joint_pos[:, perm], joint_names=names, fps=np.array([50.0]),
+             body_names=np.array(extra_bodies), body_pos_w=np.concatenate([clip.body_pos_w, pad], 1),
+             body_quat_w=np.concatenate([clip.body_quat_w, quat_pad], 1),
+             body_lin_vel_w=np.concatenate([clip.body_lin_vel_w, pad], 1),
+             body_ang_vel_w=np.concatenate([clip.body_ang_vel_w, pad], 1))
+    back, report = import_motion(tmp_path / "names.npz", robot)
+    np.testing.assert_allclose(back.joint_pos, clip.joint_pos, atol=1e-12)
+    assert report.dropped_bodies == ["left_rubber_hand", "head_link"]
+    np.testing.assert_allclose(back.body_pos_w, clip.body_pos_w, atol=1e-12)
+
+
+def test_root_in_joint_pos_and_bad_files_fail_clearly(robot, tmp_path):
+    clip = _synthetic(robot)
+    both = np.concatenate([clip.root_pos, clip.root_quat, clip.joint_pos], axis=1)
+    np.savez(tmp_path / "root.npz", joint_pos=both, fps=np.array([50.0]))
+    back, report = import_beyondmimic(tmp_path / "root.npz", robot)
+    np.testing.assert_allclose(back.body_pos_w, clip.body_pos_w, atol=1e-9)
+    assert "body poses by forward kinematics" in report.derived
+    # xyzw quaternions read as wxyz are still unit: the schema cannot see that; non-unit ones it rejects
+    bad = clip.with_(root_quat=clip.root_quat * 1.1)
+    with pytest.raises(ConfigError, match="non-unit quaternions"):
+        bad.validate()
+    with pytest.raises(ConfigError, match="non-finite"):
+        clip.with_(joint_pos=np.where(np.arange(29) == 3, np.nan, clip.joint_pos)).validate()
+    with pytest.raises(ConfigError, match="shape"):
+        clip.with_(joint_vel=clip.joint_vel[:-1]).validate()
+    np.savez(tmp_path / "names.npz", joint_pos=clip.joint_pos, fps=np.array([50.0]),
+             joint_names=np.array(["knee", *robot.joint_names[1:]]), body_pos_w=clip.body_pos_w,
+             body_quat_w=clip.body_quat_w)
+    with pytest.raises(ConfigError, match="knee"):
+        import_beyondmimic(tmp_path / "names.npz", robot)
+    with pytest.raises(ConfigError, match="no such file"):
+        import_motion(tmp_path / "nope.npz", robot)
+    with pytest.raises(ConfigError, match="unsupported"):
+        import_motion(tmp_path / "x.bvh", robot)
+
+
+def test_lafan_csv_resampled_with_slerp(robot, tmp_path):
+    clip = _synthetic(robot, frames=31, fps=30.0)  # 1 s at 30 fps
+    xyzw = clip.root_quat[:, [1, 2, 3, 0]]
+    np.savetxt(tmp_path / "walk.csv", np.concatenate([clip.root_pos, xyzw, clip.joint_pos], axis=1), delimiter=",")
+    back, _ = import_lafan_csv(tmp_path / "walk.csv", robot)
+    assert back.fps == 50.0 and back.num_frames == 51
+    np.testing.assert_allclose(back.root_quat[0], clip.root_quat[0], atol=1e-12)
+    np.testing.assert_allclose(back.root_quat[-1], clip.root_quat[-1], atol=1e-12)
+    yaw = 2 * np.arctan2(back.root_quat[:, 3], back.root_quat[:, 0])
+    np.testing.assert_allclose(yaw, 0.5 * np.arange(51) / 50, atol=1e-9)  # slerp of a constant-rate yaw is exact
+    np.savetxt(tmp_path / "short.csv", np.zeros((3, 10)), delimiter=",")
+    with pytest.raises(ConfigError, match="columns"):
+        import_lafan_csv(tmp_path / "short.csv", robot)
