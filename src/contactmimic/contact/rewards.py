@@ -1,0 +1,38 @@
+"""CONTACTMimic's contact rewards, as pure functions of label maps and distances (N, B, P), so they
+can be checked by hand and reused by any task.
+
+- **label matching** r_lm = (TPR + TNR) / 2 over the (body, part) pairs of each world, with the
+  sparse variant TPR - lambda FPR for motions with few contacts. Where a world has no commanded
+  contact (TPR undefined) its TPR counts as 1, and where every pair is commanded its TNR counts as
+  1 (FPR as 0): nothing could have been done differently there.
+- **contact distance** r_cd = mean over commanded pairs of exp(-d^2 / sigma^2), d the distance from
+  the body to its reference contact point on the part, minus ``penalty`` x (margin - d') for every
+  non-commanded pair whose body comes within ``margin`` of the part (d' its distance), summed.
+"""
+
+from __future__ import annotations
+
+import torch
+
+
+def label_matching(measured: torch.Tensor, commanded: torch.Tensor, *, sparse_lambda: float | None = None
+                   ) -> torch.Tensor:
+    """(N,) r_lm of bool maps (N, B, P); ``sparse_lambda`` switches to TPR - lambda FPR."""
+    m, c = measured.flatten(1).float(), commanded.flatten(1).float()
+    pos, neg = c.sum(1), (1 - c).sum(1)
+    tp, fp = (m * c).sum(1), (m * (1 - c)).sum(1)
+    tpr = torch.where(pos > 0, tp / pos.clamp(min=1), torch.ones_like(pos))
+    fpr = torch.where(neg > 0, fp / neg.clamp(min=1), torch.zeros_like(neg))
+    if sparse_lambda is not None:
+        return tpr - sparse_lambda * fpr
+    return 0.5 * (tpr + (1 - fpr))
+
+
+def contact_distance(to_reference: torch.Tensor, to_part: torch.Tensor, commanded: torch.Tensor, *,
+                     sigma: float = 0.2, margin: float = 0.05, penalty: float = 1.0) -> torch.Tensor:
+    """(N,) r_cd. ``to_reference`` (N, B, P): distance of each body to its reference contact point
+    on the part; ``to_part`` (N, B, P): distance of each body to the part; ``commanded`` (N, B, P) bool."""
+    c = commanded.float()
+    pull = (torch.exp(-to_reference.square() / sigma**2) * c).flatten(1).sum(1) / c.flatten(1).sum(1).clamp(min=1)
+    close = (margin - to_part).clamp(min=0) * (1 - c)
+    return pull - penalty * close.flatten(1).sum(1)
