@@ -5,8 +5,8 @@ signed distance between each logical contact body (its links' geoms) and each ob
 geoms) is the smallest ``mj_geomDistance`` over the pairs. A pair is in contact when that distance
 falls below ``on_distance`` (default 1 cm) and stays in contact until it rises above
 ``off_distance`` (hysteresis: no flicker at the threshold); gaps shorter than ``min_frames`` are
-closed, then contacts shorter than it are removed. The point on the part nearest the body is kept per frame, for the
-contact-distance reward.
+closed, then contacts shorter than it are removed. The point on the part nearest the body is kept
+per frame, for the contact-distance reward.
 """
 
 from __future__ import annotations
