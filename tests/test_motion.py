@@ -113,3 +113,18 @@ def test_lafan_csv_resampled_with_slerp(robot, tmp_path):
     np.savetxt(tmp_path / "short.csv", np.zeros((3, 10)), delimiter=",")
     with pytest.raises(ConfigError, match="columns"):
         import_lafan_csv(tmp_path / "short.csv", robot)
+
+
+def test_cli_motion_import(robot, tmp_path, capsys):
+    import json
+
+    from contactmimic.cli import main
+
+    clip = _synthetic(robot, frames=31, fps=30.0)
+    rows = np.concatenate([clip.root_pos, clip.root_quat[:, [1, 2, 3, 0]], clip.joint_pos], axis=1)
+    np.savetxt(tmp_path / "walk.csv", rows, delimiter=",")
+    assert main(["motion", "import", str(tmp_path / "walk.csv"), "--out", str(tmp_path / "walk.npz")]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["source_format"] == "lafan-csv" and report["frames"] == 51 and report["dropped_bodies"] == []
+    assert MotionClip.load(tmp_path / "walk.npz").num_frames == 51
+    assert main(["motion", "import", str(tmp_path / "nope.csv"), "--out", str(tmp_path / "x.npz")]) == 2

@@ -11,6 +11,7 @@
     contactmimic bench train TASK [--num-envs 64] [--iterations 2] [--methods pica state_only ...]
     contactmimic bench dragmesh [--preset full|demo] [--objects ...] [--seeds ...] [--out DIR]
     contactmimic play --checkpoint PATH --object NAME [--damping 4] [--out FILE.mp4]
+    contactmimic motion import FILE --out CLIP.npz
 """
 
 from __future__ import annotations
@@ -179,7 +180,17 @@ class Play:
     stochastic: bool = False
 
 
+@dataclass(frozen=True)
+class MotionImport:
+    """Convert a motion file (BeyondMimic/mjlab .npz, LAFAN-style G1 .csv) into a contactmimic clip."""
+
+    path: tyro.conf.Positional[str]
+    out: str
+    """The clip to write (.npz)."""
+
+
 COMMANDS: dict[tuple[str, ...], type] = {
+    ("motion", "import"): MotionImport,
     ("bench", "dragmesh"): BenchDragmesh,
     ("play",): Play,
     ("train",): Train,
@@ -300,6 +311,18 @@ def _run(cmd) -> int:
             return 130
         print(written.pop("table"))
         print(json.dumps(written))
+        return 0
+    if isinstance(cmd, MotionImport):
+        from dataclasses import asdict
+
+        from contactmimic.motion.importers import Robot, import_motion
+        from contactmimic.tasks.humanoid.g1 import g1_spec
+
+        if not cmd.out.endswith(".npz"):
+            raise ConfigError(f"motion import: --out must be an .npz file, got {cmd.out}.")
+        clip, report = import_motion(cmd.path, Robot.from_model(g1_spec().compile()))
+        clip.save(cmd.out)
+        print(json.dumps({"out": cmd.out, "duration_s": clip.duration, **asdict(report)}))
         return 0
     if isinstance(cmd, Play):
         from contactmimic.eval.render import RenderUnavailableError, render_policy
