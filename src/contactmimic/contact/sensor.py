@@ -39,8 +39,10 @@ class ContactSensor:
         self.num_parts = len(spec.parts)
         index = SensorIndex(model)
         pairs = spec.pairs()
-        self._force_cols = index.columns([contact_sensor_name(link, g) for _, _, link, g in pairs])
-        self._force_cols = self._force_cols.reshape(len(pairs), CONTACT_WIDTH)[:, 1:].to(device)  # (K, 3)
+        cols = index.columns([contact_sensor_name(link, g) for _, _, link, g in pairs])
+        cols = cols.reshape(len(pairs), CONTACT_WIDTH)
+        self._found_cols = cols[:, 0].to(device)  # (K,): how many contacts MuJoCo found for the pair
+        self._force_cols = cols[:, 1:].to(device)  # (K, 3)
         measured = [i for i, (_, p, _, _) in enumerate(pairs) if spec.measures_distance(p)]
         self._dist_cols = index.columns([distance_sensor_name(pairs[i][2], pairs[i][3]) for i in measured]).to(device)
         flat = torch.tensor([b * self.num_parts + p for b, p, _, _ in pairs], dtype=torch.long, device=device)
@@ -60,6 +62,14 @@ class ContactSensor:
         """(N, K) net contact force norm of every (link, part geom) pair, in ``spec.pairs()`` order."""
         force_pairs = sensordata[:, self._force_cols]  # (N, K, 3)
         return torch.linalg.vector_norm(force_pairs, dim=-1)
+
+    def found(self, sensordata: torch.Tensor) -> torch.Tensor:
+        """(N, B, P) bool: MuJoCo has a contact between the body and the part (they touch or
+        penetrate), whatever force the solver gave it. In a kinematic replay, where forces are not
+        those of a physical motion, this is the simulator's view of contact to compare labels with."""
+        n = sensordata.shape[0]
+        found = (sensordata[:, self._found_cols] > 0).to(torch.float32) @ self._assign[torch.float32]
+        return (found > 0).reshape(n, self.num_bodies, self.num_parts)
 
     def read(self, sensordata: torch.Tensor) -> ContactState:
         """Decode ``sensordata (N, nsensordata)``, float32 or float64, into a ``ContactState``."""
