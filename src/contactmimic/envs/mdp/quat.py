@@ -1,0 +1,41 @@
+"""Batched quaternion helpers in torch (wxyz, unit): what tracking terms need, nothing more."""
+
+from __future__ import annotations
+
+import torch
+
+
+def mul(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    aw, ax, ay, az = a.unbind(-1)
+    bw, bx, by, bz = b.unbind(-1)
+    return torch.stack([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+                        aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw], dim=-1)
+
+
+def conj(q: torch.Tensor) -> torch.Tensor:
+    return q * torch.tensor([1.0, -1.0, -1.0, -1.0], dtype=q.dtype, device=q.device)
+
+
+def rotate(q: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
+    """v rotated by q (broadcasting over leading dims)."""
+    w, u = q[..., :1], q[..., 1:]
+    t = 2.0 * torch.cross(u, v, dim=-1)
+    return v + w * t + torch.cross(u, t, dim=-1)
+
+
+def rotate_inverse(q: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
+    return rotate(conj(q), v)
+
+
+def yaw(q: torch.Tensor) -> torch.Tensor:
+    """The heading-only part of q (rotation about world z)."""
+    w, x, y, z = q.unbind(-1)
+    angle = torch.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    zero = torch.zeros_like(angle)
+    return torch.stack([torch.cos(angle / 2), zero, zero, torch.sin(angle / 2)], dim=-1)
+
+
+def angle_between(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    """The rotation angle (rad, in [0, pi]) from a to b."""
+    d = mul(conj(a), b)
+    return 2 * torch.atan2(d[..., 1:].norm(dim=-1), d[..., 0].abs())

@@ -1,0 +1,106 @@
+"""Config factory of the CONTACTMimic tracking task on the built-in sitting clip (``sit-chair``).
+
+BeyondMimic-style tracking (anchor ``torso_link``, 14 tracked bodies) with the contact command of
+the clip's labels, as DESIGN.md and the humanoid issue describe. Actor: reference joints (58),
+anchor error (9), joint positions and velocities (58), last action (29), the contact command with
++-0.1 noise (36); critic adds the true contact labels. Rewards (rates, x control period): anchor
+position and orientation (0.5, std 0.3 / 0.4), body positions and orientations relative to the
+anchor (1.0, std 0.3 / 0.4), body linear and angular velocities (1.0, std 1.0 / 3.14), action rate
+(-0.1), joint limits (-10), contact label matching (4.0) and contact proximity (3.0);
+``contact=False`` drops the command and the contact terms (the keypoint-only baseline).
+
+Not yet in: undesired-contact penalty, adaptive start sampling, domain randomization and pushes,
+the exact contact-distance reward to reference contact points (the proximity term uses the seat's
+distance sensors instead): see docs/humanoid.md.
+"""
+
+from __future__ import annotations
+
+import mujoco
+
+from contactmimic.envs import mdp
+from contactmimic.envs.config import (
+    ActionCfg,
+    EnvCfg,
+    EventTermCfg,
+    ObsGroupCfg,
+    ObsTermCfg,
+    RewardTermCfg,
+    Scene,
+    TerminationTermCfg,
+)
+from contactmimic.sim.backend import SimCfg
+from contactmimic.sim.spec import add_joint_sensors
+from contactmimic.tasks.humanoid import mdp as hmdp
+from contactmimic.tasks.humanoid.clips import chair_scene_spec, sitting_clip
+from contactmimic.tasks.humanoid.g1 import DECIMATION, TIMESTEP, home_ctrl, home_qpos, joint_order
+
+
+def _frame_sensors(spec: mujoco.MjSpec, bodies) -> None:
+    kinds = (("framepos", mujoco.mjtSensor.mjSENS_FRAMEPOS), ("framequat", mujoco.mjtSensor.mjSENS_FRAMEQUAT),
+             ("framelinvel", mujoco.mjtSensor.mjSENS_FRAMELINVEL),
+             ("frameangvel", mujoco.mjtSensor.mjSENS_FRAMEANGVEL))
+    for body in bodies:
+        for kind, stype in kinds:
+            spec.add_sensor(name=f"{kind}:{body}", type=stype, objtype=mujoco.mjtObj.mjOBJ_XBODY, objname=body)
+
+
+def build_sit_scene() -> Scene:
+    spec, contact = chair_scene_spec()
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    add_joint_sensors(spec, joint_order())
+    _frame_sensors(spec, hmdp.TRACKED_BODIES)
+    model = spec.compile()
+    spec.add_key(name="home", qpos=home_qpos(model).tolist(), ctrl=home_ctrl(model).tolist())
+    return Scene(model=spec.compile(), contact=contact, actuators=tuple(joint_order()))
+
+
+def sit_env_cfg(*, num_envs: int = 64, num_threads: int | None = None, seed: int = 0, contact: bool = True) -> EnvCfg:
+    threads = {} if num_threads is None else {"num_threads": num_threads}
+    sim = SimCfg(num_envs=num_envs, decimation=DECIMATION, timestep=TIMESTEP, **threads)
+    step_dt = DECIMATION * TIMESTEP
+    clip = sitting_clip()
+    joints = tuple(joint_order())
+    actor = {
+        "reference": ObsTermCfg(hmdp.reference_joints),
+        "anchor_error": ObsTermCfg(hmdp.AnchorError),
+        "joint_pos": ObsTermCfg(mdp.JointPos, {"joints": joints}),
+        "joint_vel": ObsTermCfg(mdp.JointVel, {"joints": joints}, scale=0.05),
+        "last_action": ObsTermCfg(mdp.last_action),
+    }
+    if contact:
+        actor["contact_command"] = ObsTermCfg(hmdp.NoisyContactCommand, {"noise": 0.1})
+    critic = dict(actor) | {"contact_labels": ObsTermCfg(mdp.contact_labels)}
+    track = lambda kind, std, w: RewardTermCfg(hmdp.TrackingReward, {"kind": kind, "std": std}, weight=w)  # noqa: E731
+    rewards = {
+        "anchor_pos": track("anchor_pos", 0.3, 0.5),
+        "anchor_ori": track("anchor_ori", 0.4, 0.5),
+        "body_pos": track("body_pos", 0.3, 1.0),
+        "body_ori": track("body_ori", 0.4, 1.0),
+        "body_lin_vel": track("body_lin_vel", 1.0, 1.0),
+        "body_ang_vel": track("body_ang_vel", 3.14, 1.0),
+        "action_rate": RewardTermCfg(mdp.action_rate_l2, weight=-0.1),
+        "joint_limits": RewardTermCfg(mdp.JointPosLimits, {"joints": joints}, weight=-10.0),
+    }
+    if contact:
+        rewards |= {"contact_match": RewardTermCfg(hmdp.contact_label_matching, weight=4.0),
+                    "contact_proximity": RewardTermCfg(hmdp.contact_proximity, weight=3.0)}
+    return EnvCfg(
+        scene=build_sit_scene,
+        sim=sim,
+        episode_length_s=clip.duration + 10 * step_dt,
+        actions=ActionCfg(scale=0.25),
+        observations={"actor": ObsGroupCfg(actor), "critic": ObsGroupCfg(critic)},
+        rewards=rewards,
+        terminations={
+            "motion_end": TerminationTermCfg(hmdp.motion_ended, time_out=True),
+            "anchor": TerminationTermCfg(hmdp.AnchorTermination, {"height": 0.25, "gravity": 0.8}),
+            "end_effector": TerminationTermCfg(hmdp.EndEffectorTermination, {"height": 0.25}),
+        },
+        events={
+            "motion": EventTermCfg(hmdp.MotionReference, {"clip": sitting_clip}, mode="startup"),
+            "start": EventTermCfg(hmdp.ResetToReference),
+            "advance": EventTermCfg(hmdp.advance_motion, mode="interval", interval_s=step_dt),
+        },
+        seed=seed,
+    )

@@ -1,0 +1,63 @@
+"""The CONTACTMimic tracking task on the built-in sitting clip: reference-state starts track
+perfectly, clocks and contact commands follow the clip, terminations fire on large errors."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from contactmimic.envs.env import ContactEnv
+from contactmimic.registry import make_env_cfg
+from contactmimic.tasks.humanoid import mdp as hmdp
+from contactmimic.tasks.humanoid.config import sit_env_cfg
+
+
+@pytest.fixture(scope="module")
+def env():
+    from dataclasses import replace
+
+    cfg = sit_env_cfg(num_envs=3, num_threads=1)
+    start = replace(cfg.events["start"], params={"pos_noise": 0.0, "joint_noise": 0.0})
+    env = ContactEnv(replace(cfg, events=dict(cfg.events) | {"start": start}))
+    yield env
+    env.close()
+
+
+def test_observations_and_contact_command(env):
+    obs = env.get_observations()
+    assert tuple(obs["actor"].shape) == (3, 58 + 9 + 58 + 29 + 36)
+    assert tuple(obs["critic"].shape) == (3, 190 + 36)
+    labels = env.motion.labels[env.motion.time]
+    assert torch.equal(env.commands["contact"], labels)
+
+
+def test_reference_state_start_tracks_the_reference(env):
+    env._reset_worlds(torch.arange(3))
+    for kind in ("anchor_pos", "anchor_ori", "body_pos", "body_ori"):
+        err = hmdp.TrackingReward(env, kind, 0.3).error(env)
+        assert err.abs().max() < 1e-6, kind  # posed exactly at the reference
+    vel = hmdp.TrackingReward(env, "body_lin_vel", 1.0).error(env)
+    assert vel.max() < 1e-3  # velocities from the clip's finite differences
+    assert not hmdp.AnchorTermination(env)(env).any() and not hmdp.EndEffectorTermination(env)(env).any()
+
+
+def test_clock_advances_and_terminations_fire(env):
+    env._reset_worlds(torch.arange(3))
+    t0 = env.motion.time.clone()
+    env.step(torch.zeros(3, 29))
+    assert torch.equal(env.motion.time, (t0 + 1).clamp(max=env.motion.num_frames - 1))
+    assert torch.equal(env.commands["contact"], env.motion.labels[env.motion.time])
+    ids = torch.arange(3)
+    qpos = env.sim.qpos.clone()
+    qpos[:, 2] -= 0.3  # the whole robot 0.3 m below its reference
+    env.sim.reset(ids, qpos=qpos, qvel=torch.zeros_like(env.sim.qvel), ctrl=env.sim.ctrl.clone())
+    env.sensordata.copy_(env.sim.sensordata)
+    assert hmdp.AnchorTermination(env, height=0.25)(env).all()
+    assert hmdp.EndEffectorTermination(env, height=0.25)(env).all()
+    env.motion.time[:] = env.motion.num_frames - 1
+    assert hmdp.motion_ended(env).all()
+
+
+def test_keypoint_only_baseline_drops_the_contact_terms():
+    cfg = make_env_cfg("sit-chair", num_envs=2, contact=False)
+    assert "contact_match" not in cfg.rewards and "contact_command" not in cfg.observations["actor"].terms
