@@ -126,6 +126,12 @@ class ContactRunner(OnPolicyRunner):
         return data.get("infos") or {}
 
 
+def obs_groups_of(env) -> dict[str, list[str]]:
+    """The observation sets of the env's groups: actor and critic, each with the history if any."""
+    history = ["history"] if "history" in env.get_observations().keys() else []  # noqa: SIM118 (TensorDict)
+    return {"actor": ["actor", *history], "critic": ["critic", *history]}
+
+
 def new_run_dir(root: str | Path, task: str, method: str, seed: int) -> Path:
     stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S-%f")
     run_dir = Path(root) / task / f"{stamp}_{method}_s{seed}"
@@ -141,7 +147,8 @@ def build(task: str, cfg: TrainCfg, *, num_envs: int, num_threads: int | None = 
     seed_everything(cfg.seed)
     threads = {} if num_threads is None else {"num_threads": num_threads}
     env = make_env(make_env_cfg(task, num_envs=num_envs, seed=cfg.seed, **threads, **(task_overrides or {})))
-    runner = ContactRunner(env, runner_cfg(cfg), log_dir=None if log_dir is None else str(log_dir),
+    runner = ContactRunner(env, runner_cfg(cfg, obs_groups=obs_groups_of(env)),
+                           log_dir=None if log_dir is None else str(log_dir),
                            run_info=run_info)
     return env, runner
 
@@ -192,7 +199,7 @@ def actor_from_checkpoint(checkpoint: str | Path, env) -> torch.nn.Module:
     from rsl_rl.utils import resolve_class
 
     data = load_checkpoint(checkpoint)
-    rcfg = runner_cfg(TrainCfg(**data["run"]["train_cfg"]))
+    rcfg = runner_cfg(TrainCfg(**data["run"]["train_cfg"]), obs_groups=obs_groups_of(env))
     actor_class, actor_cfg = resolve_class(rcfg["actor"])
     actor = actor_class(env.get_observations(), rcfg["obs_groups"], "actor", env.num_actions, **actor_cfg)
     try:

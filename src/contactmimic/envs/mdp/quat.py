@@ -12,8 +12,14 @@ def mul(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
                         aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw], dim=-1)
 
 
+_CONJ = {}
+
+
 def conj(q: torch.Tensor) -> torch.Tensor:
-    return q * torch.tensor([1.0, -1.0, -1.0, -1.0], dtype=q.dtype, device=q.device)
+    key = (q.dtype, q.device)
+    if key not in _CONJ:
+        _CONJ[key] = torch.tensor([1.0, -1.0, -1.0, -1.0], dtype=q.dtype, device=q.device)
+    return q * _CONJ[key]
 
 
 def rotate(q: torch.Tensor, v: torch.Tensor) -> torch.Tensor:

@@ -118,25 +118,42 @@ class ResetToReference:
 
 
 class BodyFrames:
-    """Robot poses and velocities of the tracked bodies from frame sensors: (N, B, 3|4)."""
+    """Robot poses and velocities of the tracked bodies from frame sensors: (N, B, 3|4).
+
+    Several terms read the same frames every step; the gathered tensors are cached on the env until
+    ``sensordata`` changes (torch's version counter of the tensor moves with every copy into it).
+    """
 
     def __init__(self, env: Any, bodies: Sequence[str] = TRACKED_BODIES) -> None:
         idx = env.sensors
-        self._pos = idx.columns([f"framepos:{b}" for b in bodies])
-        self._quat = idx.columns([f"framequat:{b}" for b in bodies])
-        self._lin = idx.columns([f"framelinvel:{b}" for b in bodies])
-        self._ang = idx.columns([f"frameangvel:{b}" for b in bodies])
+        kinds = ("framepos", "framequat", "framelinvel", "frameangvel")
+        self._cols = idx.columns([f"{k}:{b}" for k in kinds for b in bodies])
+        self._key = tuple(bodies)
         self.count = len(bodies)
 
     def get(self, env: Any) -> tuple[torch.Tensor, ...]:
-        n, b, s = env.num_envs, self.count, env.sensordata
-        return (s[:, self._pos].view(n, b, 3), s[:, self._quat].view(n, b, 4), s[:, self._lin].view(n, b, 3),
-                s[:, self._ang].view(n, b, 3))
+        cache = env.__dict__.setdefault("_body_frames_cache", {})
+        version = env.sensordata._version
+        hit = cache.get(self._key)
+        if hit is not None and hit[0] == version:
+            return hit[1]
+        n, b = env.num_envs, self.count
+        flat = env.sensordata[:, self._cols]
+        pos, q, lin, ang = torch.split(flat, [3 * b, 4 * b, 3 * b, 3 * b], dim=1)
+        out = (pos.view(n, b, 3), q.view(n, b, 4), lin.view(n, b, 3), ang.view(n, b, 3))
+        cache[self._key] = (version, out)
+        return out
 
 
 def _reference(env: Any) -> tuple[torch.Tensor, ...]:
-    m, t = env.motion, env.motion.time
-    return m.body_pos[t], m.body_quat[t], m.body_lin_vel[t], m.body_ang_vel[t]
+    """The reference poses and velocities at each world's frame (cached until the clocks move)."""
+    m = env.motion
+    version = m.time._version
+    if getattr(m, "_cache_version", None) != version:
+        t = m.time
+        m._cache = (m.body_pos[t], m.body_quat[t], m.body_lin_vel[t], m.body_ang_vel[t])
+        m._cache_version = version
+    return m._cache
 
 
 def _relative_to_anchor(pos, q, anchor: int) -> tuple[torch.Tensor, torch.Tensor]:
@@ -159,24 +176,28 @@ class TrackingReward(BodyFrames):
         self.kind, self.std = kind, std
 
     def error(self, env: Any) -> torch.Tensor:
+        return self.errors(env)[self.kind]
+
+    def errors(self, env: Any) -> dict[str, torch.Tensor]:
+        """All six squared errors (N,), computed once per step and shared by the six terms."""
+        m = env.motion
+        stamp = (env.sensordata._version, m.time._version)
+        cached = getattr(m, "_errors", None)
+        if cached is not None and cached[0] == stamp:
+            return cached[1]
         pos, q, lin, ang = self.get(env)
         rpos, rq, rlin, rang = _reference(env)
-        a = env.motion.anchor
-        if self.kind == "anchor_pos":
-            return (pos[:, a] - rpos[:, a]).square().sum(-1)
-        if self.kind == "anchor_ori":
-            return quat.angle_between(q[:, a], rq[:, a]).square()
-        if self.kind == "body_pos":
-            p, _ = _relative_to_anchor(pos, q, a)
-            rp, _ = _relative_to_anchor(rpos, rq, a)
-            return (p - rp).square().sum(-1).mean(-1)
-        if self.kind == "body_ori":
-            _, o = _relative_to_anchor(pos, q, a)
-            _, ro = _relative_to_anchor(rpos, rq, a)
-            return quat.angle_between(o, ro).square().mean(-1)
-        if self.kind == "body_lin_vel":
-            return (lin - rlin).square().sum(-1).mean(-1)
-        return (ang - rang).square().sum(-1).mean(-1)
+        a = m.anchor
+        p, o = _relative_to_anchor(pos, q, a)
+        rp, ro = _relative_to_anchor(rpos, rq, a)
+        out = {"anchor_pos": (pos[:, a] - rpos[:, a]).square().sum(-1),
+               "anchor_ori": quat.angle_between(q[:, a], rq[:, a]).square(),
+               "body_pos": (p - rp).square().sum(-1).mean(-1),
+               "body_ori": quat.angle_between(o, ro).square().mean(-1),
+               "body_lin_vel": (lin - rlin).square().sum(-1).mean(-1),
+               "body_ang_vel": (ang - rang).square().sum(-1).mean(-1)}
+        m._errors = (stamp, out)
+        return out
 
     def __call__(self, env: Any) -> torch.Tensor:
         return torch.exp(-self.error(env) / self.std**2)
