@@ -36,7 +36,7 @@ def test_bad_task_id_lists_valid_choices(capsys):
     assert main(["bench", "sim", "pres", "--steps", "1"]) == 2
     err = capsys.readouterr().err
     assert "Unknown task id 'pres'. Did you mean 'press'?" in err
-    assert "Valid task ids: open-all, open-dishwasher, " in err and "press." in err
+    assert "Valid task ids: open-all, open-dishwasher, " in err and "press, sit-chair." in err
 
 
 def test_unknown_command_lists_commands(capsys):
