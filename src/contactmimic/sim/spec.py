@@ -35,6 +35,13 @@ def scene_spec(*, timestep: float = 0.005, name: str = "scene", floor: bool = Tr
     return spec
 
 
+def rotation_to_quat(rot) -> list[float]:
+    """wxyz quaternion of a 3x3 rotation matrix (MjSpec takes orientations as quaternions)."""
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rot, dtype=float).reshape(9))
+    return quat.tolist()
+
+
 def attach(scene: mujoco.MjSpec, child: mujoco.MjSpec, *, prefix: str, pos: Sequence[float] = (0, 0, 0),
            quat: Sequence[float] = (1, 0, 0, 0)) -> mujoco.MjsBody:
     """Attach the bodies of ``child``'s worldbody to ``scene`` at ``pos``/``quat`` (wxyz), names

@@ -38,6 +38,7 @@ import mujoco
 import numpy as np
 
 from contactmimic.errors import check
+from contactmimic.sim.spec import rotation_to_quat
 
 SIDE = "right"
 FINGERS = ("index", "middle", "ring", "pinky", "thumb")
@@ -138,12 +139,6 @@ class HandCfg:
             check(getattr(self, name) > 0, f"HandCfg.{name} must be > 0, got {getattr(self, name)}.")
 
 
-def _quat_from_rotation(rot: np.ndarray) -> list[float]:
-    quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rot).reshape(9))
-    return quat.tolist()
-
-
 def _rot(axis: str, angle: float) -> np.ndarray:
     c, s = math.cos(angle), math.sin(angle)
     return {"x": np.array([[1, 0, 0], [0, c, -s], [0, s, c]]),
@@ -182,7 +177,7 @@ def _add_finger(spec: mujoco.MjSpec, palm: mujoco.MjsBody, finger: str, cfg: Han
         radii = [r * hl for r in THUMB_RADIUS_RATIOS]
         ranges = THUMB_RANGES
         base = [0.12 * hl, 0.5 * PALM_BREADTH_RATIO * hl * 0.8, -0.25 * PALM_THICKNESS_RATIO * hl]
-        quat = _quat_from_rotation(_rot("z", THUMB_BASE_YAW) @ _rot("x", THUMB_BASE_ROLL))
+        quat = rotation_to_quat(_rot("z", THUMB_BASE_YAW) @ _rot("x", THUMB_BASE_ROLL))
     else:
         lengths = [r * hl for r in ratios[1:]]
         radii = [r * hl for r in RADIUS_RATIOS]

@@ -33,6 +33,7 @@ import mujoco
 import numpy as np
 
 from contactmimic.errors import ConfigError, unknown_name
+from contactmimic.sim.spec import rotation_to_quat
 from contactmimic.tasks.articulated.library import OBJECT_JSON, OBJECT_XML, info_to_json
 from contactmimic.tasks.articulated.objects import (
     NOMINAL_DAMPING,
@@ -175,12 +176,6 @@ def _handle_frame(points: np.ndarray, opening_dir: np.ndarray, joint_axis: np.nd
     return center, rot, float(np.clip(thickness / 2, 0.005, 0.03))
 
 
-def _quat(rot: np.ndarray) -> list[float]:
-    quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rot).reshape(9))
-    return quat.tolist()
-
-
 def _body_spec(spec: mujoco.MjSpec, name: str) -> mujoco.MjsBody:
     for body in spec.bodies:
         if body.name == name:
@@ -276,7 +271,7 @@ def prepare_object(spec: mujoco.MjSpec, *, name: str, joint: str | None, handle:
     body_pos, body_rot = data.xpos[handle_body], data.xmat[handle_body].reshape(3, 3)
     site_name = HANDLE_SITE if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, HANDLE_SITE) < 0 else "cm_handle"
     _body_spec(spec, body_name).add_site(name=site_name, pos=(body_rot.T @ (center - body_pos)).tolist(),
-                                         quat=_quat(body_rot.T @ rot), size=[0.01, 0, 0])
+                                         quat=rotation_to_quat(body_rot.T @ rot), size=[0.01, 0, 0])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         model = spec.compile()
@@ -294,7 +289,7 @@ def prepare_object(spec: mujoco.MjSpec, *, name: str, joint: str | None, handle:
     opening = min(REVOLUTE_DEMO_OPENING if revolute else PRISMATIC_DEMO_OPENING, 0.9 * span)
     extent = (points - center) @ rot
     box = HandleBox(center=tuple(center.tolist()), half_size=tuple((0.5 * np.ptp(extent, axis=0)).tolist()),
-                    quat=tuple(_quat(rot)))
+                    quat=tuple(rotation_to_quat(rot)))
     info = ObjectInfo(name=name, kind="revolute" if revolute else "prismatic", joint=joint, prismatic=not revolute,
                       range=(lo, hi), demo_opening=opening, damping=damping, frictionloss=frictionloss,
                       part_geoms=part_names, handle_geoms=handle_names, body_geoms=body_names,

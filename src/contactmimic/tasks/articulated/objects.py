@@ -32,6 +32,7 @@ import mujoco
 import numpy as np
 
 from contactmimic.errors import check, unknown_name
+from contactmimic.sim.spec import rotation_to_quat
 
 KINDS = ("drawer", "door", "dishwasher", "microwave")
 JOINT = "part_joint"
@@ -214,12 +215,6 @@ def _handle(part: mujoco.MjsBody, cfg: HandleCfg, face_center: np.ndarray, width
     return names, center, rot
 
 
-def _rotation_to_quat(rot: np.ndarray) -> list[float]:
-    quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rot, dtype=float).reshape(9))
-    return quat.tolist()
-
-
 def object_spec(cfg: ObjectCfg) -> tuple[mujoco.MjSpec, ObjectInfo]:
     """The object as an ``MjSpec`` (one root body ``body`` fixed to its parent) and its annotation."""
     spec = mujoco.MjSpec()
@@ -273,13 +268,13 @@ def object_spec(cfg: ObjectCfg) -> tuple[mujoco.MjSpec, ObjectInfo]:
         face_center = np.array([0.0, 0.0, h / 2])
         width_axis, height_axis = ey, ez
     handle_geoms, center, rot = _handle(part, cfg.handle, face_center, width_axis, height_axis, density)
-    part.add_site(name=HANDLE_SITE, pos=center.tolist(), quat=_rotation_to_quat(rot), size=[0.01, 0, 0])
+    part.add_site(name=HANDLE_SITE, pos=center.tolist(), quat=rotation_to_quat(rot), size=[0.01, 0, 0])
 
     part_origin = np.asarray(part.pos, dtype=float)
     half_along = cfg.handle.length / 2
     box = HandleBox(center=tuple((part_origin + center).tolist()),
                     half_size=(cfg.handle.standoff / 2 + cfg.handle.radius, half_along, cfg.handle.radius),
-                    quat=tuple(_rotation_to_quat(rot)))
+                    quat=tuple(rotation_to_quat(rot)))
     info = ObjectInfo(name=cfg.name, kind=cfg.kind, joint=JOINT, prismatic=cfg.prismatic, range=cfg.range,
                       demo_opening=cfg.demo_opening, damping=cfg.damping, frictionloss=cfg.frictionloss,
                       part_geoms=tuple(part_geoms), handle_geoms=tuple(handle_geoms), body_geoms=tuple(body_geoms),

@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 
 from contactmimic.contact.spec import ContactSpec, add_contact_sensors
-from contactmimic.sim.spec import add_joint_sensors, attach, scene_spec
+from contactmimic.sim.spec import add_joint_sensors, attach, rotation_to_quat, scene_spec
 from contactmimic.tasks.articulated import hand as hand_mod
 from contactmimic.tasks.articulated.hand import FINGERS, HandCfg, finger_links
 from contactmimic.tasks.articulated.objects import ObjectInfo
@@ -41,9 +41,7 @@ class Mount:
 
     @property
     def quat(self) -> list[float]:
-        quat = np.zeros(4)
-        mujoco.mju_mat2Quat(quat, np.ascontiguousarray(self.rot).reshape(9))
-        return quat.tolist()
+        return rotation_to_quat(self.rot)
 
 
 def object_frames(object_spec: mujoco.MjSpec, info: ObjectInfo,

@@ -30,6 +30,7 @@ import mujoco
 import numpy as np
 
 from contactmimic.errors import ConfigError, unknown_name
+from contactmimic.sim.spec import rotation_to_quat
 
 log = logging.getLogger(__name__)
 URDF_NAMES = ("mobility_annotation_gapartnet.urdf", "mobility.urdf")
@@ -236,12 +237,6 @@ def decompose(vertices: np.ndarray, faces: np.ndarray, *, what: str, cache: Path
     return hulls
 
 
-def _quat(rot: np.ndarray) -> list[float]:
-    quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rot).reshape(9))
-    return quat.tolist()
-
-
 def build_spec(folder: Path, *, up: str = "y", scale: float = 1.0, cache: Path | None = DEFAULT_CACHE,
                cfg: DecompositionCfg | None = None) -> tuple[mujoco.MjSpec, list[UrdfJoint], dict[str, str]]:
     """The object as an MjSpec (bodies named by link), its URDF joints and each link's annotation."""
@@ -262,7 +257,7 @@ def build_spec(folder: Path, *, up: str = "y", scale: float = 1.0, cache: Path |
     spec.compiler.degree = False
     spec.modelname = folder.name
     up_rot = np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]]) if up == "y" else np.eye(3)
-    root_body = spec.worldbody.add_body(name=roots[0], quat=_quat(up_rot))
+    root_body = spec.worldbody.add_body(name=roots[0], quat=rotation_to_quat(up_rot))
     bodies = {roots[0]: root_body}
     pending = list(joints)
     while pending:
@@ -271,7 +266,7 @@ def build_spec(folder: Path, *, up: str = "y", scale: float = 1.0, cache: Path |
             if joint.parent not in bodies:
                 continue
             body = bodies[joint.parent].add_body(name=joint.child, pos=(joint.xyz * scale).tolist(),
-                                                 quat=_quat(_rpy_to_matrix(joint.rpy)))
+                                                 quat=rotation_to_quat(_rpy_to_matrix(joint.rpy)))
             axis = joint.axis / max(np.linalg.norm(joint.axis), 1e-12)
             if joint.type in ("revolute", "continuous", "prismatic"):
                 kind = mujoco.mjtJoint.mjJNT_SLIDE if joint.type == "prismatic" else mujoco.mjtJoint.mjJNT_HINGE
