@@ -1,4 +1,5 @@
-"""The G1 rebuilt from the shipped facts table: mass, joint order, home pose, actuators, standing."""
+"""The G1 rebuilt from the shipped facts table: mass, joint order, home pose, actuators, standing
+(why joint PD alone cannot, and that it does with the ankle balance feedback)."""
 
 from __future__ import annotations
 
@@ -6,7 +7,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from contactmimic.tasks.humanoid.g1 import g1_facts, g1_spec, joint_order
+from contactmimic.errors import ConfigError
+from contactmimic.tasks.humanoid.balance import AnkleBalance, stability_margin
+from contactmimic.tasks.humanoid.g1 import DECIMATION, g1_facts, g1_spec, joint_order
 
 
 @pytest.fixture(scope="module")
@@ -45,28 +48,46 @@ def test_home_pose_stands_on_the_floor(model):
     np.testing.assert_allclose(data.ctrl, data.qpos[7:], atol=1e-12)
 
 
-def _stand(model, seconds: float, gain_scale: float = 1.0) -> float:
+def _stand(model, seconds: float, balance: AnkleBalance | None = None) -> tuple[float, float]:
+    """Lowest pelvis height and largest centre-of-mass offset from the feet over ``seconds``."""
     data = mujoco.MjData(model)
-    gain, bias = model.actuator_gainprm.copy(), model.actuator_biasprm.copy()
-    try:
-        model.actuator_gainprm[:, 0] *= gain_scale
-        model.actuator_biasprm[:, 1] *= gain_scale
-        mujoco.mj_resetDataKeyframe(model, data, 0)
-        lowest = data.qpos[2]
-        for _ in range(round(seconds / model.opt.timestep)):
-            mujoco.mj_step(model, data)
-            lowest = min(lowest, data.qpos[2])
-        return float(lowest)
-    finally:
-        model.actuator_gainprm[:], model.actuator_biasprm[:] = gain, bias
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    mujoco.mj_forward(model, data)
+    lowest, worst = data.qpos[2], 0.0
+    probe = AnkleBalance(model)
+    for step in range(round(seconds / model.opt.timestep)):
+        if balance is not None and step % DECIMATION == 0:
+            data.ctrl[:] = balance.ctrl(data)
+        mujoco.mj_step(model, data)
+        lowest, worst = min(lowest, data.qpos[2]), max(worst, float(np.linalg.norm(probe.offset(data))))
+    return float(lowest), worst
 
 
-def test_stands_with_stiffer_pd(model):
-    assert _stand(model, 5.0, gain_scale=10.0) > 0.75  # the structure, contacts and home pose hold
+def test_pd_alone_cannot_hold_the_ankle_mode(model):
+    # the physical reason the table's gains alone do not stand: gravity's tipping stiffness about the
+    # ankles (M g h) is several times the two ankle-pitch servos' stiffness
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    mujoco.mj_forward(model, data)
+    margin = stability_margin(model, data)
+    assert margin["ankle_stiffness"] == pytest.approx(2 * 28.5012462)
+    assert margin["com_height_above_ankle"] == pytest.approx(0.635, abs=0.01)
+    assert margin["gravity_stiffness"] == pytest.approx(33.341 * 9.81 * margin["com_height_above_ankle"], rel=1e-3)
+    assert margin["gravity_stiffness"] > 3 * margin["ankle_stiffness"]
+    # and so, from the home keyframe (centre of mass ahead of the ankles), open-loop PD falls
+    lowest, _ = _stand(model, 3.0)
+    assert lowest < 0.3
 
 
-@pytest.mark.xfail(strict=True, reason="Known gap: with the table's gains the rebuilt G1 tips forward within about "
-                   "2 s (the table's README says it stands). It stands with hip, knee and ankle gains x10, not with "
-                   "any one of those groups stiffened alone. Unresolved; see the issue note.")
-def test_stands_for_5_s_under_the_tables_pd(model):
-    assert _stand(model, 5.0) > 0.7
+def test_stands_for_5_s_under_the_tables_pd_with_ankle_balance(model):
+    lowest, worst = _stand(model, 5.0, AnkleBalance(model))
+    home_height = g1_facts()["home_keyframe"]["root_pos"][2]
+    assert lowest > home_height - 0.03  # upright: the pelvis sags by less than 3 cm (the knees' PD sag)
+    assert worst < 0.05  # the centre of mass stays over the feet (it starts 3.4 cm ahead of their middle)
+
+
+def test_ankle_balance_rejects_a_model_without_the_g1():
+    spec = mujoco.MjSpec()
+    spec.worldbody.add_body(name="b", mass=1.0, inertia=[1, 1, 1]).add_joint(name="j")
+    with pytest.raises(ConfigError, match="ankle actuators"):
+        AnkleBalance(spec.compile())
