@@ -120,3 +120,24 @@ def test_bad_names_list_the_valid_choices():
         PROBE_CONTACT.body_index("hand")
     with pytest.raises(ConfigError, match="force_threshold must be >= 0"):
         ContactSpec(bodies={"p": ("probe",)}, parts={"pad": ("pad",)}, force_threshold=-1.0)
+
+
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_numpy_and_torch_decoding_agree(dtype):
+    # the sitting scene: 12 bodies x 3 parts, several links per body and geoms per part, distance
+    # sensors on some parts only (the cases the reductions exist for)
+    from contactmimic.tasks.humanoid.clips import chair_scene_spec
+
+    spec, contact = chair_scene_spec()
+    model = spec.compile()
+    sensor = ContactSensor(model, contact)
+    assert not sensor._one_to_one
+    gen = torch.Generator().manual_seed(0)
+    data = torch.randn(64, model.nsensordata, generator=gen, dtype=dtype) * 2.0
+    data[data.abs() < 0.5] = 0.0  # exact zeros, as for pairs out of contact
+    fast, slow = sensor._read_numpy(data.numpy()), sensor._read_torch(data)
+    assert torch.equal(fast.labels, slow.labels)
+    torch.testing.assert_close(fast.forces, slow.forces)
+    torch.testing.assert_close(fast.distances, slow.distances, equal_nan=True)
+    assert fast.distances.isnan().any() and not fast.distances.isnan().all()
+    assert sensor.read(data).labels.dtype == torch.bool

@@ -45,3 +45,23 @@ def angle_between(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
     """The rotation angle (rad, in [0, pi]) from a to b."""
     d = mul(conj(a), b)
     return 2 * torch.atan2(d[..., 1:].norm(dim=-1), d[..., 0].abs())
+
+
+def angle_between_chord(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    """The rotation angle (rad, in [0, pi]) from unit a to unit b, from the chord between them.
+
+    Same value as ``angle_between`` for unit quaternions in about a third of the tensor operations,
+    and as precise near zero (the chord is computed from differences, not from a dot product near 1):
+    the shorter of |a - b| and |a + b| is 2 sin(angle / 4).
+    """
+    chord = torch.minimum((a - b).norm(dim=-1), (a + b).norm(dim=-1))
+    return 4.0 * torch.asin((0.5 * chord).clamp(max=1.0))
+
+
+def to_matrix(q: torch.Tensor) -> torch.Tensor:
+    """(..., 3, 3) rotation matrices of unit quaternions (..., 4)."""
+    w, x, y, z = q.unbind(-1)
+    xx, yy, zz, xy, xz, yz, wx, wy, wz = x * x, y * y, z * z, x * y, x * z, y * z, w * x, w * y, w * z
+    return torch.stack([1 - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy),
+                        2 * (xy + wz), 1 - 2 * (xx + zz), 2 * (yz - wx),
+                        2 * (xz - wy), 2 * (yz + wx), 1 - 2 * (xx + yy)], dim=-1).unflatten(-1, (3, 3))

@@ -63,7 +63,7 @@ def sit_env_cfg(*, num_envs: int = 64, num_threads: int | None = None, seed: int
     joints = tuple(joint_order())
     actor = {
         "reference": ObsTermCfg(hmdp.reference_joints),
-        "anchor_error": ObsTermCfg(hmdp.AnchorError),
+        "anchor_error": ObsTermCfg(hmdp.anchor_error),
         "joint_pos": ObsTermCfg(mdp.JointPos, {"joints": joints}),
         "joint_vel": ObsTermCfg(mdp.JointVel, {"joints": joints}, scale=0.05),
         "last_action": ObsTermCfg(mdp.last_action),

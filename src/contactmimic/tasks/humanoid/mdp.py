@@ -10,7 +10,6 @@ come from sensors: frame position, orientation and velocities of the anchor and 
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from typing import Any
 
 import mujoco
@@ -20,13 +19,9 @@ from contactmimic.contact.rewards import contact_distance, label_matching
 from contactmimic.envs.mdp import quat
 from contactmimic.errors import ConfigError
 from contactmimic.motion.clip import MotionClip
+from contactmimic.tasks.humanoid.tracking import END_EFFECTORS, ERROR_KINDS, TRACKED_BODIES, tracking_state
 
 ANCHOR = "torso_link"
-TRACKED_BODIES = ("pelvis", "left_hip_roll_link", "left_knee_link", "left_ankle_roll_link", "right_hip_roll_link",
-                  "right_knee_link", "right_ankle_roll_link", "torso_link", "left_shoulder_roll_link",
-                  "left_elbow_link", "left_wrist_yaw_link", "right_shoulder_roll_link", "right_elbow_link",
-                  "right_wrist_yaw_link")
-END_EFFECTORS = ("left_ankle_roll_link", "right_ankle_roll_link", "left_wrist_yaw_link", "right_wrist_yaw_link")
 
 
 class MotionState:
@@ -48,6 +43,8 @@ class MotionState:
         self.body_lin_vel, self.body_ang_vel = f(clip.body_lin_vel_w[:, rows]), f(clip.body_ang_vel_w[:, rows])
         self.root_lin_vel, self.root_ang_vel = f(clip.body_lin_vel_w[:, 0]), f(clip.body_ang_vel_w[:, 0])
         self.anchor = TRACKED_BODIES.index(ANCHOR)
+        self.anchor_rot = quat.to_matrix(self.body_quat[:, self.anchor])  # (F, 3, 3)
+        self.end_effectors = torch.tensor([TRACKED_BODIES.index(b) for b in END_EFFECTORS])
         self.labels = torch.as_tensor(clip.contact_labels, dtype=torch.bool)
         self.time = torch.zeros(env.num_envs, dtype=torch.long)
         """(N,) each world's current frame of the clip."""
@@ -117,122 +114,46 @@ class ResetToReference:
         _publish(env)
 
 
-class BodyFrames:
-    """Robot poses and velocities of the tracked bodies from frame sensors: (N, B, 3|4).
-
-    Several terms read the same frames every step; the gathered tensors are cached on the env until
-    ``sensordata`` changes (torch's version counter of the tensor moves with every copy into it).
-    """
-
-    def __init__(self, env: Any, bodies: Sequence[str] = TRACKED_BODIES) -> None:
-        idx = env.sensors
-        kinds = ("framepos", "framequat", "framelinvel", "frameangvel")
-        self._cols = idx.columns([f"{k}:{b}" for k in kinds for b in bodies])
-        self._key = tuple(bodies)
-        self.count = len(bodies)
-
-    def get(self, env: Any) -> tuple[torch.Tensor, ...]:
-        cache = env.__dict__.setdefault("_body_frames_cache", {})
-        version = env.sensordata._version
-        hit = cache.get(self._key)
-        if hit is not None and hit[0] == version:
-            return hit[1]
-        n, b = env.num_envs, self.count
-        flat = env.sensordata[:, self._cols]
-        pos, q, lin, ang = torch.split(flat, [3 * b, 4 * b, 3 * b, 3 * b], dim=1)
-        out = (pos.view(n, b, 3), q.view(n, b, 4), lin.view(n, b, 3), ang.view(n, b, 3))
-        cache[self._key] = (version, out)
-        return out
-
-
-def _reference(env: Any) -> tuple[torch.Tensor, ...]:
-    """The reference poses and velocities at each world's frame (cached until the clocks move)."""
-    m = env.motion
-    version = m.time._version
-    if getattr(m, "_cache_version", None) != version:
-        t = m.time
-        m._cache = (m.body_pos[t], m.body_quat[t], m.body_lin_vel[t], m.body_ang_vel[t])
-        m._cache_version = version
-    return m._cache
-
-
-def _relative_to_anchor(pos, q, anchor: int) -> tuple[torch.Tensor, torch.Tensor]:
-    """Body positions and orientations in the anchor's heading frame (yaw only)."""
-    heading = quat.yaw(q[:, anchor]).unsqueeze(1).expand_as(q)
-    rel = quat.rotate_inverse(heading, pos - pos[:, anchor:anchor + 1])
-    return rel, quat.mul(quat.conj(heading), q)
-
-
-class TrackingReward(BodyFrames):
+class TrackingReward:
     """exp(-err^2 / std^2) of one tracking error: ``kind`` in anchor_pos, anchor_ori, body_pos,
-    body_ori, body_lin_vel, body_ang_vel (body terms relative to the anchor, averaged over bodies)."""
+    body_ori, body_lin_vel, body_ang_vel (body terms relative to the anchor, averaged over bodies).
+    The six terms share one ``tracking_state`` per step."""
 
-    KINDS = ("anchor_pos", "anchor_ori", "body_pos", "body_ori", "body_lin_vel", "body_ang_vel")
+    KINDS = ERROR_KINDS
 
     def __init__(self, env: Any, kind: str, std: float) -> None:
         if kind not in self.KINDS:
             raise ConfigError(f"TrackingReward kind must be one of {self.KINDS}, got {kind!r}.")
-        super().__init__(env)
         self.kind, self.std = kind, std
 
     def error(self, env: Any) -> torch.Tensor:
-        return self.errors(env)[self.kind]
-
-    def errors(self, env: Any) -> dict[str, torch.Tensor]:
-        """All six squared errors (N,), computed once per step and shared by the six terms."""
-        m = env.motion
-        stamp = (env.sensordata._version, m.time._version)
-        cached = getattr(m, "_errors", None)
-        if cached is not None and cached[0] == stamp:
-            return cached[1]
-        pos, q, lin, ang = self.get(env)
-        rpos, rq, rlin, rang = _reference(env)
-        a = m.anchor
-        p, o = _relative_to_anchor(pos, q, a)
-        rp, ro = _relative_to_anchor(rpos, rq, a)
-        out = {"anchor_pos": (pos[:, a] - rpos[:, a]).square().sum(-1),
-               "anchor_ori": quat.angle_between(q[:, a], rq[:, a]).square(),
-               "body_pos": (p - rp).square().sum(-1).mean(-1),
-               "body_ori": quat.angle_between(o, ro).square().mean(-1),
-               "body_lin_vel": (lin - rlin).square().sum(-1).mean(-1),
-               "body_ang_vel": (ang - rang).square().sum(-1).mean(-1)}
-        m._errors = (stamp, out)
-        return out
+        """(N,) the squared error."""
+        return tracking_state(env).errors[self.kind]
 
     def __call__(self, env: Any) -> torch.Tensor:
         return torch.exp(-self.error(env) / self.std**2)
 
 
-class AnchorTermination(BodyFrames):
+class AnchorTermination:
     """The anchor's height error above ``height`` m, or its orientation error (gravity direction in
     the anchor frame, robot vs reference, norm of the difference) above ``gravity``."""
 
     def __init__(self, env: Any, height: float = 0.25, gravity: float = 0.8) -> None:
-        super().__init__(env)
         self.height, self.gravity = height, gravity
 
     def __call__(self, env: Any) -> torch.Tensor:
-        pos, q, _, _ = self.get(env)
-        rpos, rq, _, _ = _reference(env)
-        a = env.motion.anchor
-        down = torch.tensor([0.0, 0.0, -1.0])
-        g = quat.rotate_inverse(q[:, a], down.expand(env.num_envs, 3))
-        rg = quat.rotate_inverse(rq[:, a], down.expand(env.num_envs, 3))
-        return ((pos[:, a, 2] - rpos[:, a, 2]).abs() > self.height) | ((g - rg).norm(dim=-1) > self.gravity)
+        state = tracking_state(env)
+        return (state.anchor_height_error > self.height) | (state.gravity_error > self.gravity)
 
 
-class EndEffectorTermination(BodyFrames):
+class EndEffectorTermination:
     """Any end effector's height error above ``height`` m."""
 
     def __init__(self, env: Any, height: float = 0.25) -> None:
-        super().__init__(env)
-        self._ee = torch.tensor([TRACKED_BODIES.index(b) for b in END_EFFECTORS])
         self.height = height
 
     def __call__(self, env: Any) -> torch.Tensor:
-        pos, _, _, _ = self.get(env)
-        rpos, _, _, _ = _reference(env)
-        return ((pos[:, self._ee, 2] - rpos[:, self._ee, 2]).abs() > self.height).any(dim=1)
+        return (tracking_state(env).end_effector_height_error > self.height).any(dim=1)
 
 
 def motion_ended(env: Any) -> torch.Tensor:
@@ -257,19 +178,10 @@ def reference_joints(env: Any) -> torch.Tensor:
     return torch.cat([m.joint_pos[m.time], m.joint_vel[m.time] * 0.1], dim=1)
 
 
-class AnchorError(BodyFrames):
+def anchor_error(env: Any) -> torch.Tensor:
     """(N, 9) the reference anchor's position (3) and orientation (first two rotation columns, 6)
     in the robot anchor's frame."""
-
-    def __call__(self, env: Any) -> torch.Tensor:
-        pos, q, _, _ = self.get(env)
-        rpos, rq, _, _ = _reference(env)
-        a = env.motion.anchor
-        rel_pos = quat.rotate_inverse(q[:, a], rpos[:, a] - pos[:, a])
-        rel_q = quat.mul(quat.conj(q[:, a]), rq[:, a])
-        ex = quat.rotate(rel_q, torch.tensor([1.0, 0.0, 0.0]).expand(env.num_envs, 3))
-        ey = quat.rotate(rel_q, torch.tensor([0.0, 1.0, 0.0]).expand(env.num_envs, 3))
-        return torch.cat([rel_pos, ex, ey], dim=1)
+    return tracking_state(env).anchor_observation
 
 
 class NoisyContactCommand:

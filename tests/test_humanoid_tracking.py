@@ -1,0 +1,95 @@
+"""The fast tracking geometry (``tasks/humanoid/tracking.py``) against the direct quaternion formulas
+(BeyondMimic's definitions written with ``quat.mul``/``rotate``/``yaw``), on random robot states."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+
+from contactmimic.envs.env import ContactEnv
+from contactmimic.envs.mdp import quat
+from contactmimic.tasks.humanoid.config import sit_env_cfg
+from contactmimic.tasks.humanoid.tracking import BodyFrames, compute_tracking_state
+
+
+def _slow_state(env):
+    """The reference formulas: heading frames by yaw quaternions, errors by quaternion products."""
+    m = env.motion
+    pos, q, lin, ang = BodyFrames(env).get(env)
+    t, a = m.time, m.anchor
+    rpos, rq, rlin, rang = m.body_pos[t], m.body_quat[t], m.body_lin_vel[t], m.body_ang_vel[t]
+
+    def relative(p, o):
+        heading = quat.yaw(o[:, a]).unsqueeze(1).expand_as(o)
+        return quat.rotate_inverse(heading, p - p[:, a:a + 1]), quat.mul(quat.conj(heading), o)
+
+    p, o = relative(pos, q)
+    rp, ro = relative(rpos, rq)
+    errors = {"anchor_pos": (pos[:, a] - rpos[:, a]).square().sum(-1),
+              "anchor_ori": quat.angle_between(q[:, a], rq[:, a]).square(),
+              "body_pos": (p - rp).square().sum(-1).mean(-1),
+              "body_ori": quat.angle_between(o, ro).square().mean(-1),
+              "body_lin_vel": (lin - rlin).square().sum(-1).mean(-1),
+              "body_ang_vel": (ang - rang).square().sum(-1).mean(-1)}
+    down = torch.tensor([0.0, 0.0, -1.0]).expand(env.num_envs, 3)
+    gravity = (quat.rotate_inverse(q[:, a], down) - quat.rotate_inverse(rq[:, a], down)).norm(dim=-1)
+    rel_q = quat.mul(quat.conj(q[:, a]), rq[:, a])
+    obs = torch.cat([quat.rotate_inverse(q[:, a], rpos[:, a] - pos[:, a]),
+                     quat.rotate(rel_q, torch.tensor([1.0, 0.0, 0.0]).expand(env.num_envs, 3)),
+                     quat.rotate(rel_q, torch.tensor([0.0, 1.0, 0.0]).expand(env.num_envs, 3))], dim=1)
+    return errors, gravity, obs
+
+
+@pytest.fixture(scope="module")
+def env():
+    env = ContactEnv(sit_env_cfg(num_envs=16, num_threads=1, seed=3))
+    yield env
+    env.close()
+
+
+def test_fast_geometry_matches_the_quaternion_formulas(env):
+    gen = torch.Generator().manual_seed(0)
+    for _ in range(3):
+        # random actions drive the robots away from their references (some fall, some are reset)
+        for _ in range(10):
+            env.step(torch.rand(16, 29, generator=gen) * 2 - 1)
+        # and a random yaw of the whole robot, so heading differences cover the circle
+        qpos = env.sim.qpos.clone()
+        yaw = torch.rand(16, generator=gen, dtype=torch.float64) * 2 * math.pi - math.pi
+        turn = torch.stack([torch.cos(yaw / 2), 0 * yaw, 0 * yaw, torch.sin(yaw / 2)], dim=-1)
+        qpos[:, 3:7] = quat.mul(turn, qpos[:, 3:7])
+        env.sim.reset(torch.arange(16), qpos=qpos, qvel=env.sim.qvel.clone(), ctrl=env.sim.ctrl.clone())
+        env.sensordata.copy_(env.sim.sensordata)
+        fast = compute_tracking_state(env, BodyFrames(env))
+        errors, gravity, obs = _slow_state(env)
+        assert float(fast.errors["body_pos"].max()) > 0.01 and float(fast.errors["body_ori"].max()) > 0.01
+        for kind, value in errors.items():
+            torch.testing.assert_close(fast.errors[kind], value, atol=2e-5, rtol=1e-4, msg=kind)
+        torch.testing.assert_close(fast.gravity_error, gravity, atol=1e-5, rtol=1e-5)
+        torch.testing.assert_close(fast.anchor_observation, obs, atol=1e-5, rtol=1e-5)
+
+
+def test_chord_angle_matches_the_product_angle():
+    gen = torch.Generator().manual_seed(1)
+    a = torch.nn.functional.normalize(torch.randn(1000, 4, generator=gen, dtype=torch.float64), dim=-1)
+    b = torch.nn.functional.normalize(torch.randn(1000, 4, generator=gen, dtype=torch.float64), dim=-1)
+    torch.testing.assert_close(quat.angle_between_chord(a, b), quat.angle_between(a, b))
+    torch.testing.assert_close(quat.angle_between_chord(a, -a), torch.zeros(1000, dtype=torch.float64))
+    # precise for tiny angles, where a dot-product formula (acos near 1) is not
+    tiny = torch.tensor([[math.cos(5e-7), math.sin(5e-7), 0.0, 0.0]], dtype=torch.float32)
+    one = torch.tensor([[1.0, 0.0, 0.0, 0.0]])
+    assert quat.angle_between_chord(one, tiny).item() == pytest.approx(1e-6, rel=1e-3)
+
+
+def test_to_matrix_matches_mujoco():
+    import mujoco
+    import numpy as np
+
+    gen = torch.Generator().manual_seed(2)
+    q = torch.nn.functional.normalize(torch.randn(20, 4, generator=gen, dtype=torch.float64), dim=-1)
+    expected = np.zeros((20, 9))
+    for i in range(20):
+        mujoco.mju_quat2Mat(expected[i], q[i].numpy())
+    torch.testing.assert_close(quat.to_matrix(q).reshape(20, 9), torch.from_numpy(expected))
