@@ -1,5 +1,6 @@
-"""The fast tracking geometry (``tasks/humanoid/tracking.py``) against the direct quaternion formulas
-(BeyondMimic's definitions written with ``quat.mul``/``rotate``/``yaw``), on random robot states."""
+"""The fast tracking geometry (``tasks/humanoid/tracking.py``: the compiled CPU pass and the torch
+path) against the direct quaternion formulas (BeyondMimic's definitions written with
+``quat.mul``/``rotate``/``yaw``), on random robot states."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ import torch
 from contactmimic.envs.env import ContactEnv
 from contactmimic.envs.mdp import quat
 from contactmimic.tasks.humanoid.config import sit_env_cfg
-from contactmimic.tasks.humanoid.tracking import BodyFrames, compute_tracking_state
+from contactmimic.tasks.humanoid.tracking import BodyFrames, _kernel_state, _torch_state
 
 
 def _slow_state(env):
@@ -62,13 +63,13 @@ def test_fast_geometry_matches_the_quaternion_formulas(env):
         qpos[:, 3:7] = quat.mul(turn, qpos[:, 3:7])
         env.sim.reset(torch.arange(16), qpos=qpos, qvel=env.sim.qvel.clone(), ctrl=env.sim.ctrl.clone())
         env.sensordata.copy_(env.sim.sensordata)
-        fast = compute_tracking_state(env, BodyFrames(env))
         errors, gravity, obs = _slow_state(env)
-        assert float(fast.errors["body_pos"].max()) > 0.01 and float(fast.errors["body_ori"].max()) > 0.01
-        for kind, value in errors.items():
-            torch.testing.assert_close(fast.errors[kind], value, atol=2e-5, rtol=1e-4, msg=kind)
-        torch.testing.assert_close(fast.gravity_error, gravity, atol=1e-5, rtol=1e-5)
-        torch.testing.assert_close(fast.anchor_observation, obs, atol=1e-5, rtol=1e-5)
+        for fast in (_kernel_state(env, BodyFrames(env)), _torch_state(env, BodyFrames(env))):  # CPU, other devices
+            assert float(fast.errors["body_pos"].max()) > 0.01 and float(fast.errors["body_ori"].max()) > 0.01
+            for kind, value in errors.items():
+                torch.testing.assert_close(fast.errors[kind], value, atol=2e-5, rtol=1e-4, msg=kind)
+            torch.testing.assert_close(fast.gravity_error, gravity, atol=1e-5, rtol=1e-5)
+            torch.testing.assert_close(fast.anchor_observation, obs, atol=1e-5, rtol=1e-5)
 
 
 def test_chord_angle_matches_the_product_angle():

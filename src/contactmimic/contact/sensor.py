@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import mujoco
+import numba
 import numpy as np
 import torch
 
@@ -58,12 +59,11 @@ class ContactSensor:
         self._assign = {torch.float64: assign, torch.float32: assign.float()}  # (K, B * P) 0/1, per dtype
         # one pair per cell, in cell order (one link, one geom each): the reductions are the identity
         self._one_to_one = flat.tolist() == list(range(cells)) and len(measured) == len(pairs)
-        # numpy twins for the CPU path; distances reduce by a padded gather: cell c takes the minimum
-        # over columns _dist_gather[c] of [pair distances..., cutoff, NaN] (cutoff pads, NaN = unmeasured)
+        # index arrays for the compiled CPU path; distances reduce by a padded gather: cell c takes the
+        # minimum over entries _dist_gather[c] of [pair distances..., cutoff, NaN] (cutoff pads, NaN = unmeasured)
         self._force_cols_np = self._force_cols.cpu().numpy()
+        self._pair_to_cell_np = flat.cpu().numpy()
         self._dist_cols_np = self._dist_cols.cpu().numpy()
-        self._assign_np = {np.dtype(np.float64): assign.cpu().numpy(),
-                           np.dtype(np.float32): assign.float().cpu().numpy()}
         cell_pairs = [[] for _ in range(cells)]
         for k, cell in enumerate(self._dist_to_cell.tolist()):
             cell_pairs[cell].append(k)
@@ -87,29 +87,22 @@ class ContactSensor:
     def read(self, sensordata: torch.Tensor) -> ContactState:
         """Decode ``sensordata (N, nsensordata)``, float32 or float64, into a ``ContactState``.
 
-        On CPU the decoding runs in numpy on a view of the same memory (a few numpy operations cost
-        about a fifth of their torch equivalents at these sizes: 0.15 ms against 0.7 ms for 64
-        worlds x 180 pairs); elsewhere in torch. Both give the same values (tests/test_contact.py)."""
+        On CPU the decoding is one compiled pass (numba) over a view of the same memory: at these
+        sizes torch's per-operation cost dominates (0.7 ms for 64 worlds x 180 pairs, against about
+        0.03 ms); elsewhere it runs in torch. Both give the same values (tests/test_contact.py)."""
         if sensordata.device.type == "cpu" and not sensordata.requires_grad:
             return self._read_numpy(sensordata.numpy())
         return self._read_torch(sensordata)
 
     def _read_numpy(self, sensordata: np.ndarray) -> ContactState:
-        n = sensordata.shape[0]
+        n, cells = sensordata.shape[0], self.num_bodies * self.num_parts
+        forces = np.empty((n, cells), sensordata.dtype)
+        labels = np.empty((n, cells), np.bool_)
+        distances = np.empty((n, cells), sensordata.dtype)
+        _decode(sensordata, self._force_cols_np, self._pair_to_cell_np, self._dist_cols_np, self._dist_gather,
+                float(self.spec.force_threshold), float(self.spec.distance_cutoff), forces, labels, distances)
         shape = (n, self.num_bodies, self.num_parts)
-        force_xyz = sensordata[:, self._force_cols_np]  # (N, K, 3)
-        force_pairs = np.sqrt(np.einsum("nki,nki->nk", force_xyz, force_xyz))
-        dist_pairs = sensordata[:, self._dist_cols_np]  # (N, K_d)
         f = torch.from_numpy
-        if self._one_to_one:
-            return ContactState(labels=f(force_pairs > self.spec.force_threshold).reshape(shape),
-                                forces=f(force_pairs).reshape(shape), distances=f(dist_pairs).reshape(shape))
-        assign = self._assign_np[force_pairs.dtype]
-        forces = force_pairs @ assign
-        labels = ((force_pairs > self.spec.force_threshold).astype(assign.dtype) @ assign) > 0
-        extended = np.concatenate([dist_pairs, np.full((n, 1), self.spec.distance_cutoff, dist_pairs.dtype),
-                                   np.full((n, 1), np.nan, dist_pairs.dtype)], axis=1)
-        distances = extended[:, self._dist_gather].min(axis=-1)  # (N, B * P)
         return ContactState(labels=f(labels).reshape(shape), forces=f(forces).reshape(shape),
                             distances=f(distances).reshape(shape))
 
@@ -128,3 +121,35 @@ class ContactSensor:
         distances = self._dist_fill.to(dist_pairs.dtype).expand(n, -1).clone()
         distances = distances.scatter_reduce(1, self._dist_to_cell.expand(n, -1), dist_pairs, reduce="amin")
         return ContactState(labels=labels, forces=forces, distances=distances.reshape(shape))
+
+
+@numba.njit(cache=True)
+def _decode(sensordata, force_cols, pair_to_cell, dist_cols, dist_gather, threshold, cutoff, forces, labels,
+            distances):  # pragma: no cover - compiled; tested against ContactSensor._read_torch
+    """Per world: pair force norms summed into cells (OR of pairs above ``threshold`` for labels),
+    and each cell's smallest pair distance (with the cutoff; NaN where the cell has none)."""
+    n, k_pairs = sensordata.shape[0], force_cols.shape[0]
+    pad, unmeasured = dist_cols.shape[0], dist_cols.shape[0] + 1
+    for i in range(n):
+        forces[i, :] = 0.0
+        labels[i, :] = False
+        for k in range(k_pairs):
+            norm = 0.0
+            for axis in range(3):
+                value = sensordata[i, force_cols[k, axis]]
+                norm += value * value
+            norm = np.sqrt(norm)
+            cell = pair_to_cell[k]
+            forces[i, cell] += norm
+            if norm > threshold:
+                labels[i, cell] = True
+        for c in range(dist_gather.shape[0]):
+            if dist_gather[c, 0] == unmeasured:
+                distances[i, c] = np.nan
+                continue
+            best = cutoff
+            for m in range(dist_gather.shape[1]):
+                j = dist_gather[c, m]
+                if j != pad and sensordata[i, dist_cols[j]] < best:
+                    best = sensordata[i, dist_cols[j]]
+            distances[i, c] = best

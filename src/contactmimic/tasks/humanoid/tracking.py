@@ -2,14 +2,16 @@
 anchor's observation and the termination quantities, computed once per step and shared by every term.
 
 Why its own module, in this form: the terms of the tracking task read the same frames of the same
-bodies, and at 64 worlds x 14 bodies each torch operation costs more in dispatch (about 5 us) than
+bodies, and at 64 worlds x 14 bodies each torch operation costs more in dispatch (5-30 us here) than
 in arithmetic. Written with quaternion products (``quat.mul``, ``rotate``, ``yaw``) the six errors,
-the anchor observation and the terminations took about 300 operations a step, a quarter of the
-env's own cost. Here the robot's anchor orientation becomes a matrix once; errors relative to the
-anchor's heading use the identity |H1^-1 a - H2^-1 b| = |a - H1 H2^-1 b| (and its quaternion
-analogue), so only one rotation about z, by the heading difference, is applied to the reference;
-orientation errors use the chord between quaternions. ``tests/test_humanoid_tracking.py`` checks
-every quantity against the direct quaternion formulas.
+the anchor observation and the terminations took about 300 operations and 2 ms a step, a quarter of
+the env's own cost. Errors relative to the anchor's heading use the identity
+|H1^-1 a - H2^-1 b| = |a - H1 H2^-1 b| (and its quaternion analogue), so only one rotation about z,
+by the heading difference, is applied to the reference; orientation errors use the chord between
+quaternions. On CPU the whole computation is one compiled pass (numba: no library offers these
+BeyondMimic quantities, and numpy array operations still cost 5-10 us each); on other devices the
+same formulas run as torch operations. ``tests/test_humanoid_tracking.py`` checks both against the
+direct quaternion formulas.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import numba
 import numpy as np
 import torch
 
@@ -31,7 +34,6 @@ END_EFFECTORS = ("left_ankle_roll_link", "right_ankle_roll_link", "left_wrist_ya
 ERROR_KINDS = ("anchor_pos", "anchor_ori", "body_pos", "body_ori", "body_lin_vel", "body_ang_vel")
 
 _FLIP_SIGN = torch.tensor([-1.0, -1.0, 1.0, 1.0])  # z (x) q = flip(q) * this, for the unit z quaternion
-_FLIP_SIGN_NP = _FLIP_SIGN.numpy().astype(np.float32)
 
 
 class BodyFrames:
@@ -84,10 +86,10 @@ def _heading_difference(rot_robot: torch.Tensor, rot_ref: torch.Tensor) -> tuple
 
 
 def compute_tracking_state(env: Any, frames: BodyFrames) -> TrackingState:
-    """The tracking geometry now, without caching (``tracking_state`` caches it): in numpy on CPU,
-    in torch on other devices."""
+    """The tracking geometry now, without caching (``tracking_state`` caches it): one compiled
+    pass on CPU, torch operations on other devices."""
     if env.sensordata.device.type == "cpu":
-        return _numpy_state(env, frames)
+        return _kernel_state(env, frames)
     return _torch_state(env, frames)
 
 
@@ -125,59 +127,90 @@ def _torch_state(env: Any, frames: BodyFrames) -> TrackingState:
                          anchor_observation=local.transpose(1, 2).reshape(n, 9))
 
 
-def _matrix_np(q: np.ndarray) -> np.ndarray:
-    """(..., 3, 3) rotation matrices of unit quaternions (..., 4), as ``quat.to_matrix``."""
-    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    xx, yy, zz, xy, xz, yz, wx, wy, wz = x * x, y * y, z * z, x * y, x * z, y * z, w * x, w * y, w * z
-    out = np.empty((*q.shape[:-1], 3, 3), dtype=q.dtype)
-    out[..., 0, 0], out[..., 0, 1], out[..., 0, 2] = 1 - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy)
-    out[..., 1, 0], out[..., 1, 1], out[..., 1, 2] = 2 * (xy + wz), 1 - 2 * (xx + zz), 2 * (yz - wx)
-    out[..., 2, 0], out[..., 2, 1], out[..., 2, 2] = 2 * (xz - wy), 2 * (yz + wx), 1 - 2 * (xx + yy)
-    return out
+@numba.njit(cache=True, fastmath=False)
+def _tracking_kernel(pos, q, lin, ang, clip_pos, clip_quat, clip_lin, clip_ang, clip_anchor_rot, time, a, ee,
+                     errors, height, gravity, ee_height, obs):  # pragma: no cover - compiled; tested via _kernel_state
+    """One pass over worlds and bodies; the reference of world i is frame ``time[i]`` of the clip
+    arrays (F, B, .). Writes (N, 6) errors, (N,) anchor height and gravity errors, (N, E)
+    end-effector height errors and (N, 9) anchor observations. Float64 inside."""
+    n, b = pos.shape[0], pos.shape[1]
+    rot = np.empty((3, 3))
+    for i in range(n):
+        f = time[i]
+        rpos, rq, rlin, rang, rot_ref = clip_pos[f], clip_quat[f], clip_lin[f], clip_ang[f], clip_anchor_rot[f]
+        w, x, y, z = q[i, a, 0], q[i, a, 1], q[i, a, 2], q[i, a, 3]
+        rot[0, 0], rot[0, 1], rot[0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)
+        rot[1, 0], rot[1, 1], rot[1, 2] = 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)
+        rot[2, 0], rot[2, 1], rot[2, 2] = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
+        h1x, h1y, h2x, h2y = rot[0, 0], rot[1, 0], rot_ref[0, 0], rot_ref[1, 0]
+        norm = max(np.sqrt((h1x * h1x + h1y * h1y) * (h2x * h2x + h2y * h2y)), 1e-9)
+        cos, sin = (h1x * h2x + h1y * h2y) / norm, (h1y * h2x - h1x * h2y) / norm
+        half_cos = np.sqrt(max((1 + cos) * 0.5, 0.0))
+        half_sin = np.sqrt(max((1 - cos) * 0.5, 0.0))
+        if sin < 0 or (sin == 0 and np.signbit(sin)):
+            half_sin = -half_sin
+        body_pos = body_ori = body_lin = body_ang = 0.0
+        for j in range(b):
+            rx, ry, rz = rpos[j, 0] - rpos[a, 0], rpos[j, 1] - rpos[a, 1], rpos[j, 2] - rpos[a, 2]
+            ex = pos[i, j, 0] - pos[i, a, 0] - (cos * rx - sin * ry)
+            ey = pos[i, j, 1] - pos[i, a, 1] - (sin * rx + cos * ry)
+            ez = pos[i, j, 2] - pos[i, a, 2] - rz
+            body_pos += ex * ex + ey * ey + ez * ez
+            tw = half_cos * rq[j, 0] - half_sin * rq[j, 3]
+            tx = half_cos * rq[j, 1] - half_sin * rq[j, 2]
+            ty = half_cos * rq[j, 2] + half_sin * rq[j, 1]
+            tz = half_cos * rq[j, 3] + half_sin * rq[j, 0]
+            angle = _chord_angle(q[i, j, 0], q[i, j, 1], q[i, j, 2], q[i, j, 3], tw, tx, ty, tz)
+            body_ori += angle * angle
+            for k in range(3):
+                dl, da = lin[i, j, k] - rlin[j, k], ang[i, j, k] - rang[j, k]
+                body_lin += dl * dl
+                body_ang += da * da
+        dx, dy, dz = rpos[a, 0] - pos[i, a, 0], rpos[a, 1] - pos[i, a, 1], rpos[a, 2] - pos[i, a, 2]
+        angle = _chord_angle(q[i, a, 0], q[i, a, 1], q[i, a, 2], q[i, a, 3],
+                             rq[a, 0], rq[a, 1], rq[a, 2], rq[a, 3])
+        errors[i, 0], errors[i, 1] = dx * dx + dy * dy + dz * dz, angle * angle
+        errors[i, 2], errors[i, 3], errors[i, 4], errors[i, 5] = body_pos / b, body_ori / b, body_lin / b, body_ang / b
+        height[i] = abs(dz)
+        g = 0.0
+        for k in range(3):
+            dg = rot_ref[2, k] - rot[2, k]
+            g += dg * dg
+        gravity[i] = np.sqrt(g)
+        for e in range(ee.shape[0]):
+            ee_height[i, e] = abs(pos[i, ee[e], 2] - rpos[ee[e], 2])
+        for r in range(3):  # R^T [d, ref x axis, ref y axis]
+            obs[i, r] = rot[0, r] * dx + rot[1, r] * dy + rot[2, r] * dz
+            obs[i, 3 + r] = rot[0, r] * rot_ref[0, 0] + rot[1, r] * rot_ref[1, 0] + rot[2, r] * rot_ref[2, 0]
+            obs[i, 6 + r] = rot[0, r] * rot_ref[0, 1] + rot[1, r] * rot_ref[1, 1] + rot[2, r] * rot_ref[2, 1]
 
 
-def _chord_angle_np(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """As ``quat.angle_between_chord``."""
-    chord = np.minimum(np.sqrt(np.square(a - b).sum(-1)), np.sqrt(np.square(a + b).sum(-1)))
-    return 4.0 * np.arcsin(np.minimum(0.5 * chord, 1.0))
+@numba.njit(cache=True, inline="always")
+def _chord_angle(aw, ax, ay, az, bw, bx, by, bz):  # pragma: no cover - compiled
+    minus = np.sqrt((aw - bw) ** 2 + (ax - bx) ** 2 + (ay - by) ** 2 + (az - bz) ** 2)
+    plus = np.sqrt((aw + bw) ** 2 + (ax + bx) ** 2 + (ay + by) ** 2 + (az + bz) ** 2)
+    return 4.0 * np.arcsin(min(0.5 * min(minus, plus), 1.0))
 
 
-def _numpy_state(env: Any, frames: BodyFrames) -> TrackingState:
-    """The same quantities as ``_torch_state`` with numpy on CPU views of the same memory: at these
-    sizes a numpy operation costs a quarter of a torch one (1.5 us against 5-30 us here), so this
-    path takes about 0.7 ms a step where the torch one takes 1.8 ms (64 worlds)."""
+def _kernel_state(env: Any, frames: BodyFrames) -> TrackingState:
+    """The same quantities as ``_torch_state``, from one compiled pass (numba) over CPU views of
+    the same memory: about 0.14 ms a step for 64 worlds (most of it gathering the sensor columns and
+    wrapping the outputs), against 1.0-1.4 ms for the torch operations and 0.7 ms for the same
+    formulas as numpy array operations (each costs 5-10 us here)."""
     m = env.motion
-    n, a, t = env.num_envs, m.anchor, m.time.numpy()
+    n, t = env.num_envs, m.time.numpy()
     pos, q, lin, ang = frames.get_numpy(env)
-    rpos, rq, rlin, rang = (x.numpy()[t] for x in (m.body_pos, m.body_quat, m.body_lin_vel, m.body_ang_vel))
-    rot, rot_ref = _matrix_np(q[:, a]), m.anchor_rot.numpy()[t]
-    h1, h2 = rot[:, :2, 0], rot_ref[:, :2, 0]
-    norm = np.maximum(np.sqrt(np.square(h1).sum(-1) * np.square(h2).sum(-1)), 1e-9)
-    cos = (h1 * h2).sum(-1) / norm
-    sin = (h1[:, 1] * h2[:, 0] - h1[:, 0] * h2[:, 1]) / norm
-    rel, rel_ref = pos - pos[:, a:a + 1], rpos - rpos[:, a:a + 1]
-    x_ref = cos[:, None] * rel_ref[..., 0] - sin[:, None] * rel_ref[..., 1]
-    y_ref = sin[:, None] * rel_ref[..., 0] + cos[:, None] * rel_ref[..., 1]
-    body_pos = (np.square(rel[..., 0] - x_ref) + np.square(rel[..., 1] - y_ref)
-                + np.square(rel[..., 2] - rel_ref[..., 2])).mean(-1)
-    half_cos = np.sqrt(np.maximum((1 + cos) * 0.5, 0.0))
-    half_sin = np.copysign(np.sqrt(np.maximum((1 - cos) * 0.5, 0.0)), sin)
-    turned = half_cos[:, None, None] * rq + half_sin[:, None, None] * (rq[..., ::-1] * _FLIP_SIGN_NP)
-    errors = {"anchor_pos": np.square(pos[:, a] - rpos[:, a]).sum(-1),
-              "anchor_ori": np.square(_chord_angle_np(q[:, a], rq[:, a])),
-              "body_pos": body_pos,
-              "body_ori": np.square(_chord_angle_np(q, turned)).mean(-1),
-              "body_lin_vel": np.square(lin - rlin).sum(-1).mean(-1),
-              "body_ang_vel": np.square(ang - rang).sum(-1).mean(-1)}
-    gravity_error = np.sqrt(np.square(rot_ref[:, 2] - rot[:, 2]).sum(-1))
-    local = rot.transpose(0, 2, 1) @ np.stack([rpos[:, a] - pos[:, a], rot_ref[:, :, 0], rot_ref[:, :, 1]], axis=-1)
     ee = m.end_effectors.numpy()
+    errors = np.empty((n, len(ERROR_KINDS)), np.float32)
+    height, gravity = np.empty(n, np.float32), np.empty(n, np.float32)
+    ee_height, obs = np.empty((n, len(ee)), np.float32), np.empty((n, 9), np.float32)
+    _tracking_kernel(pos, q, lin, ang, m.body_pos.numpy(), m.body_quat.numpy(), m.body_lin_vel.numpy(),
+                     m.body_ang_vel.numpy(), m.anchor_rot.numpy(), t, m.anchor, ee,
+                     errors, height, gravity, ee_height, obs)
     f = torch.from_numpy
-    return TrackingState(errors={k: f(np.ascontiguousarray(v)) for k, v in errors.items()},
-                         anchor_height_error=f(np.abs(pos[:, a, 2] - rpos[:, a, 2])),
-                         gravity_error=f(gravity_error),
-                         end_effector_height_error=f(np.abs(pos[:, ee, 2] - rpos[:, ee, 2])),
-                         anchor_observation=f(np.ascontiguousarray(local.transpose(0, 2, 1)).reshape(n, 9)))
+    return TrackingState(errors={k: f(errors[:, i].copy()) for i, k in enumerate(ERROR_KINDS)},
+                         anchor_height_error=f(height), gravity_error=f(gravity),
+                         end_effector_height_error=f(ee_height), anchor_observation=f(obs))
 
 
 def tracking_state(env: Any) -> TrackingState:
