@@ -10,6 +10,7 @@ from contactmimic.envs.env import ContactEnv
 from contactmimic.registry import make_env_cfg
 from contactmimic.tasks.humanoid import mdp as hmdp
 from contactmimic.tasks.humanoid.config import sit_env_cfg
+from contactmimic.tasks.humanoid.tracking import tracking_state
 
 
 @pytest.fixture(scope="module")
@@ -36,6 +37,14 @@ def test_reference_state_start_tracks_the_reference(env):
     for kind in ("anchor_pos", "anchor_ori", "body_pos", "body_ori"):
         err = hmdp.TrackingReward(env, kind, 0.3).error(env)
         assert err.abs().max() < 1e-6, kind  # posed exactly at the reference
+    # posed at the reference, a commanded body's contact point is its reference gap from the part's
+    # (labels stay on up to the 2 cm off-distance), so r_cd's pull is nearly 1
+    commanded = env.commands["contact"]
+    assert commanded.any()
+    to_reference = tracking_state(env).contact_point_distance
+    assert to_reference[commanded].max() < 0.02
+    with_contact = commanded.flatten(1).any(dim=1)
+    assert hmdp.ContactDistanceReward(env)(env)[with_contact].min() > 0.99
     vel = hmdp.TrackingReward(env, "body_lin_vel", 1.0).error(env)
     assert vel.max() < 1e-3  # velocities from the clip's finite differences
     assert not hmdp.AnchorTermination(env)(env).any() and not hmdp.EndEffectorTermination(env)(env).any()

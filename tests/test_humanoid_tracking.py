@@ -64,7 +64,10 @@ def test_fast_geometry_matches_the_quaternion_formulas(env):
         env.sim.reset(torch.arange(16), qpos=qpos, qvel=env.sim.qvel.clone(), ctrl=env.sim.ctrl.clone())
         env.sensordata.copy_(env.sim.sensordata)
         errors, gravity, obs = _slow_state(env)
-        for fast in (_kernel_state(env, BodyFrames(env)), _torch_state(env, BodyFrames(env))):  # CPU, other devices
+        compiled, torch_path = _kernel_state(env, BodyFrames(env)), _torch_state(env, BodyFrames(env))
+        torch.testing.assert_close(compiled.contact_point_distance, torch_path.contact_point_distance,
+                                   atol=1e-5, rtol=1e-5)
+        for fast in (compiled, torch_path):  # CPU, other devices
             assert float(fast.errors["body_pos"].max()) > 0.01 and float(fast.errors["body_ori"].max()) > 0.01
             for kind, value in errors.items():
                 torch.testing.assert_close(fast.errors[kind], value, atol=2e-5, rtol=1e-4, msg=kind)

@@ -9,6 +9,11 @@ Arrays (T frames at ``fps``; quaternions wxyz, world frame, SI units):
     body_lin_vel_w (T, B, 3), body_ang_vel_w (T, B, 3)
     object_pos_w (T, O, 3), object_quat_w (T, O, 4)        ``object_names`` (O may be 0)
     contact_labels (T, C, P) bool                          ``contact_body_names`` x ``part_names``
+    contact_points_w (T, C, P, 3)                          optional: the point of the part nearest
+                                                           the body (world frame; fixed objects)
+    contact_points_b (T, C, P, 3)                          optional: the point of the body nearest
+                                                           the part, in the frame of the body's
+                                                           ``contact_frame_links`` link
 
 plus ``schema_version``, ``quat_order`` ("wxyz"), ``source`` and ``license``. Readers map by name,
 never by position (``joint_index``); validation rejects non-unit quaternions (the usual sign of
@@ -32,7 +37,9 @@ SCHEMA_VERSION = 1
 QUAT_ORDER = "wxyz"
 UNIT_TOLERANCE = 1e-3
 ARRAYS = ("root_pos", "root_quat", "joint_pos", "joint_vel", "body_pos_w", "body_quat_w", "body_lin_vel_w",
-          "body_ang_vel_w", "object_pos_w", "object_quat_w", "contact_labels")
+          "body_ang_vel_w", "object_pos_w", "object_quat_w", "contact_labels", "contact_points_w", "contact_points_b")
+OPTIONAL_ARRAYS = ("contact_points_w", "contact_points_b")
+"""Arrays a file may lack (written by earlier versions of the same schema); they load as empty."""
 
 
 def _empty(*shape: int) -> np.ndarray:
@@ -58,6 +65,10 @@ class MotionClip:
     contact_body_names: tuple[str, ...] = ()
     part_names: tuple[str, ...] = ()
     contact_labels: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 0), dtype=bool))
+    contact_frame_links: tuple[str, ...] = ()
+    """Per contact body, the robot link whose frame holds ``contact_points_b`` (empty without points)."""
+    contact_points_w: np.ndarray = field(default_factory=lambda: _empty(0, 0, 0, 3))
+    contact_points_b: np.ndarray = field(default_factory=lambda: _empty(0, 0, 0, 3))
     source: str = ""
     license: str = ""
 
@@ -91,6 +102,12 @@ class MotionClip:
             expected |= {"object_pos_w": (t, o, 3), "object_quat_w": (t, o, 4)}
         if self.contact_body_names or self.part_names:
             expected["contact_labels"] = (t, len(self.contact_body_names), len(self.part_names))
+        if self.contact_frame_links or self.contact_points_w.size or self.contact_points_b.size:
+            c, p = len(self.contact_body_names), len(self.part_names)
+            if len(self.contact_frame_links) != c:
+                raise ConfigError(f"motion clip contact_frame_links has {len(self.contact_frame_links)} links for "
+                                  f"{c} contact bodies; give one link per body with contact points.")
+            expected |= {"contact_points_w": (t, c, p, 3), "contact_points_b": (t, c, p, 3)}
         for name, shape in expected.items():
             value = getattr(self, name)
             if tuple(value.shape) != shape:
@@ -125,7 +142,8 @@ class MotionClip:
         meta = {"schema_version": SCHEMA_VERSION, "quat_order": QUAT_ORDER, "fps": self.fps,
                 "joint_names": list(self.joint_names), "body_names": list(self.body_names),
                 "object_names": list(self.object_names), "contact_body_names": list(self.contact_body_names),
-                "part_names": list(self.part_names), "source": self.source, "license": self.license}
+                "part_names": list(self.part_names), "contact_frame_links": list(self.contact_frame_links),
+                "source": self.source, "license": self.license}
         fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz.tmp")
         try:
             with os.fdopen(fd, "wb") as f:
@@ -150,9 +168,10 @@ class MotionClip:
             if meta.get("schema_version") != SCHEMA_VERSION or meta.get("quat_order") != QUAT_ORDER:
                 raise ConfigError(f"{path}: schema {meta.get('schema_version')} / {meta.get('quat_order')} is not "
                                   f"{SCHEMA_VERSION} / {QUAT_ORDER}.")
-            arrays = {k: data[k] for k in ARRAYS}
+            arrays = {k: data[k] for k in ARRAYS if k in data or k not in OPTIONAL_ARRAYS}
         names = {k: tuple(meta[k]) for k in ("joint_names", "body_names", "object_names", "contact_body_names",
                                               "part_names")}
+        names["contact_frame_links"] = tuple(meta.get("contact_frame_links", ()))
         return cls(fps=float(meta["fps"]), source=meta["source"], license=meta["license"], **names,
                    **arrays).validate()
 

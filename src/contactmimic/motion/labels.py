@@ -87,17 +87,49 @@ def body_geoms(model: mujoco.MjModel, links: Sequence[str]) -> list[int]:
     return out
 
 
-def contact_distances(model: mujoco.MjModel, qpos_frames: np.ndarray, bodies: Mapping[str, Sequence[str]],
-                      parts: Mapping[str, Sequence[str]], search_distance: float = 0.3
-                      ) -> tuple[np.ndarray, np.ndarray]:
-    """(T, B, P) smallest signed distances and (T, B, P, 3) nearest points on the part, for each
-    frame's full ``qpos`` (robot and objects)."""
+@dataclass(frozen=True)
+class ContactGeometry:
+    """Per frame and (body, part): the smallest signed distance and the two nearest points."""
+
+    distances: np.ndarray
+    """(T, B, P) m, at most the search distance."""
+    part_points_w: np.ndarray
+    """(T, B, P, 3) the point of the part nearest the body, world frame."""
+    body_points_w: np.ndarray
+    """(T, B, P, 3) the point of the body nearest the part, world frame."""
+
+    def body_points_in(self, model: mujoco.MjModel, qpos_frames: np.ndarray, frame_links: Sequence[str]) -> np.ndarray:
+        """(T, B, P, 3) ``body_points_w`` in the frame of each body's ``frame_links`` link."""
+        check(len(frame_links) == self.distances.shape[1],
+              f"body_points_in: {len(frame_links)} frame links for {self.distances.shape[1]} bodies.")
+        ids = []
+        for link in frame_links:
+            b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, link)
+            if b < 0:
+                raise ConfigError(f"labels: no robot link {link!r} in the model.")
+            ids.append(b)
+        data = mujoco.MjData(model)
+        out = np.zeros_like(self.body_points_w)
+        for i, qpos in enumerate(qpos_frames):
+            data.qpos[:] = qpos
+            mujoco.mj_kinematics(model, data)
+            for j, b in enumerate(ids):
+                rot = data.xmat[b].reshape(3, 3)
+                out[i, j] = (self.body_points_w[i, j] - data.xpos[b]) @ rot  # R^T (p - x), row-vector form
+        return out
+
+
+def contact_geometry(model: mujoco.MjModel, qpos_frames: np.ndarray, bodies: Mapping[str, Sequence[str]],
+                     parts: Mapping[str, Sequence[str]], search_distance: float = 0.3) -> ContactGeometry:
+    """Distances and nearest points of every logical body (its links' geoms) to every part (its
+    geoms), for each frame's full ``qpos`` (robot and objects)."""
     data = mujoco.MjData(model)
     body_g = [body_geoms(model, links) for links in bodies.values()]
     part_g = [_geom_ids(model, geoms, "part") for geoms in parts.values()]
     t = len(qpos_frames)
     dist = np.full((t, len(body_g), len(part_g)), search_distance)
-    points = np.zeros((t, len(body_g), len(part_g), 3))
+    part_points = np.zeros((t, len(body_g), len(part_g), 3))
+    body_points = np.zeros((t, len(body_g), len(part_g), 3))
     fromto = np.zeros(6)
     for i, qpos in enumerate(qpos_frames):
         data.qpos[:] = qpos
@@ -109,8 +141,16 @@ def contact_distances(model: mujoco.MjModel, qpos_frames: np.ndarray, bodies: Ma
                         d = mujoco.mj_geomDistance(model, data, g1, g2, search_distance, fromto)
                         if d < dist[i, b, p]:
                             dist[i, b, p] = d
-                            points[i, b, p] = fromto[3:]
-    return dist, points
+                            body_points[i, b, p], part_points[i, b, p] = fromto[:3], fromto[3:]
+    return ContactGeometry(distances=dist, part_points_w=part_points, body_points_w=body_points)
+
+
+def contact_distances(model: mujoco.MjModel, qpos_frames: np.ndarray, bodies: Mapping[str, Sequence[str]],
+                      parts: Mapping[str, Sequence[str]], search_distance: float = 0.3
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """(T, B, P) smallest signed distances and (T, B, P, 3) nearest points on the part (world)."""
+    geometry = contact_geometry(model, qpos_frames, bodies, parts, search_distance)
+    return geometry.distances, geometry.part_points_w
 
 
 def derive_labels(distances: np.ndarray, cfg: LabelCfg | None = None) -> np.ndarray:

@@ -3,7 +3,8 @@
 ``sitting_clip``: the G1 stands 0.35 m in front of a chair, sits down on it over 2 s (thighs level,
 shanks vertical, arms reaching forward) and stays seated 2 s; 50 fps; the chair's seat top at
 0.32 m, so the seated pelvis and hips rest on it. Contact labels are derived from the geometry
-(``motion.labels``), per logical contact body and chair part.
+(``motion.labels``), per logical contact body and chair part, with the nearest points on the part
+(world) and on the body (in its frame link) for the contact-distance reward.
 """
 
 from __future__ import annotations
@@ -16,9 +17,9 @@ import numpy as np
 from contactmimic.contact.spec import ContactSpec, add_contact_sensors
 from contactmimic.motion.clip import MotionClip
 from contactmimic.motion.importers import Robot, clip_from_joints
-from contactmimic.motion.labels import contact_distances, derive_labels
+from contactmimic.motion.labels import contact_geometry, derive_labels
 from contactmimic.sim.spec import scene_spec
-from contactmimic.tasks.humanoid.contact_bodies import CONTACT_BODIES
+from contactmimic.tasks.humanoid.contact_bodies import CONTACT_BODIES, CONTACT_FRAME_LINKS
 from contactmimic.tasks.humanoid.g1 import add_g1, home_qpos
 from contactmimic.tasks.humanoid.props import PropCfg, add_prop, part_geoms
 
@@ -61,7 +62,8 @@ def sitting_clip() -> MotionClip:
     qpos = sitting_qpos(model)
     robot = Robot.from_model(model)
     adr = np.array([model.jnt_qposadr[model.joint(n).id] for n in robot.joint_names])
-    dist, _ = contact_distances(model, qpos, contact.bodies, contact.parts)
+    geometry = contact_geometry(model, qpos, contact.bodies, contact.parts)
+    frame_links = tuple(CONTACT_FRAME_LINKS[b] for b in contact.bodies)
     clip = clip_from_joints(robot, fps=FPS, root_pos=qpos[:, :3], root_quat=qpos[:, 3:7], joint_pos=qpos[:, adr],
                             joint_names=robot.joint_names, source="contactmimic built-in synthetic sitting clip",
                             license="Apache-2.0")
@@ -70,4 +72,6 @@ def sitting_clip() -> MotionClip:
     chair_quat = np.tile([1.0, 0.0, 0.0, 0.0], (t, 1, 1))
     return clip.with_(object_names=("chair",), object_pos_w=chair_pos, object_quat_w=chair_quat,
                       contact_body_names=tuple(contact.bodies), part_names=tuple(contact.parts),
-                      contact_labels=derive_labels(dist)).validate()
+                      contact_labels=derive_labels(geometry.distances), contact_frame_links=frame_links,
+                      contact_points_w=geometry.part_points_w,
+                      contact_points_b=geometry.body_points_in(model, qpos, frame_links)).validate()

@@ -84,7 +84,7 @@ def sit_env_cfg(*, num_envs: int = 64, num_threads: int | None = None, seed: int
     }
     if contact:
         rewards |= {"contact_match": RewardTermCfg(hmdp.contact_label_matching, weight=4.0),
-                    "contact_proximity": RewardTermCfg(hmdp.contact_proximity, weight=3.0)}
+                    "contact_distance": RewardTermCfg(hmdp.ContactDistanceReward, weight=3.0)}
     return EnvCfg(
         scene=build_sit_scene,
         sim=sim,

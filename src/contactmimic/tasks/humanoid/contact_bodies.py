@@ -20,3 +20,12 @@ CONTACT_BODIES: dict[str, tuple[str, ...]] = {
                          f"{side}_wrist_yaw_link") for side in ("left", "right")},
 }
 """Logical body -> G1 links, in a fixed order (the B axis of every label map)."""
+
+CONTACT_FRAME_LINKS: dict[str, str] = {
+    "pelvis": "pelvis", "torso": "torso_link",
+    **{f"{side}_{body}": f"{side}_{link}" for side in ("left", "right")
+       for body, link in (("hip", "hip_roll_link"), ("knee", "knee_link"), ("ankle", "ankle_roll_link"),
+                          ("shoulder", "shoulder_roll_link"), ("wrist", "wrist_yaw_link"))},
+}
+"""Logical body -> the link whose frame carries its contact points (one of the tracked bodies, so
+the env already reads its pose every step)."""

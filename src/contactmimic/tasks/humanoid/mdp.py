@@ -46,6 +46,17 @@ class MotionState:
         self.anchor_rot = quat.to_matrix(self.body_quat[:, self.anchor])  # (F, 3, 3)
         self.end_effectors = torch.tensor([TRACKED_BODIES.index(b) for b in END_EFFECTORS])
         self.labels = torch.as_tensor(clip.contact_labels, dtype=torch.bool)
+        c, p = len(clip.contact_body_names), len(clip.part_names)
+        if clip.contact_points_w.size:
+            missing = [link for link in clip.contact_frame_links if link not in TRACKED_BODIES]
+            if missing:
+                raise ConfigError(f"the clip's contact frame links {missing} are not tracked bodies {TRACKED_BODIES}.")
+            self.contact_links = torch.tensor([TRACKED_BODIES.index(link) for link in clip.contact_frame_links])
+            self.contact_points_w, self.contact_points_b = f(clip.contact_points_w), f(clip.contact_points_b)
+        else:  # no contact points: the contact-distance reward is unavailable (``contact_distance_reward`` says so)
+            self.contact_links = torch.zeros(0, dtype=torch.long)
+            self.contact_points_w = self.contact_points_b = torch.zeros(self.num_frames, 0, p, 3)
+        self.has_contact_points = bool(clip.contact_points_w.size) and c > 0
         self.time = torch.zeros(env.num_envs, dtype=torch.long)
         """(N,) each world's current frame of the clip."""
 
@@ -165,11 +176,22 @@ def contact_label_matching(env: Any, sparse_lambda: float | None = None) -> torc
     return label_matching(env.contact.labels, env.commands["contact"], sparse_lambda=sparse_lambda)
 
 
-def contact_proximity(env: Any, sigma: float = 0.2, margin: float = 0.05) -> torch.Tensor:
-    """r_cd with the part distances from the distance sensors standing in for the distance to the
-    reference contact point (parts without distance sensors count as far)."""
-    d = torch.nan_to_num(env.contact.distances, nan=1.0)
-    return contact_distance(d.clamp(min=0.0), d, env.commands["contact"], sigma=sigma, margin=margin)
+class ContactDistanceReward:
+    """r_cd: each commanded body's reference contact point (carried by its frame link) pulled toward
+    the reference contact point on the commanded part (Gaussian, ``sigma``), minus a linear penalty
+    for each non-commanded body within ``margin`` of a part (distances from the scene's distance
+    sensors; parts without them count as far)."""
+
+    def __init__(self, env: Any, sigma: float = 0.2, margin: float = 0.05) -> None:
+        if not env.motion.has_contact_points:
+            raise ConfigError("the contact-distance reward needs a clip with contact points (contact_points_w/_b, "
+                              "derived at import when the clip has objects); this clip has none.")
+        self.sigma, self.margin = sigma, margin
+
+    def __call__(self, env: Any) -> torch.Tensor:
+        to_reference = tracking_state(env).contact_point_distance
+        to_part = torch.nan_to_num(env.contact.distances, nan=1.0).clamp(min=0.0)
+        return contact_distance(to_reference, to_part, env.commands["contact"], sigma=self.sigma, margin=self.margin)
 
 
 def reference_joints(env: Any) -> torch.Tensor:

@@ -74,6 +74,9 @@ class TrackingState:
     anchor_observation: torch.Tensor
     """(N, 9) the reference anchor's position (3) and first two rotation columns (6) in the robot
     anchor's frame."""
+    contact_point_distance: torch.Tensor
+    """(N, C, P) distance (m) from each contact body's reference contact point (carried by its frame
+    link) to the reference contact point on each part; (N, 0, 0) when the clip has no contact points."""
 
 
 def _heading_difference(rot_robot: torch.Tensor, rot_ref: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -121,18 +124,25 @@ def _torch_state(env: Any, frames: BodyFrames) -> TrackingState:
     gravity_error = (rot_ref[:, 2] - rot[:, 2]).norm(dim=-1)
     local = rot.transpose(1, 2) @ torch.stack([rpos[:, a] - pos[:, a], rot_ref[:, :, 0], rot_ref[:, :, 1]], dim=-1)
     ee = m.end_effectors
+    links = m.contact_links
+    points_b, points_w = m.contact_points_b.index_select(0, t), m.contact_points_w.index_select(0, t)  # (N, C, P, 3)
+    link_q = q[:, links].unsqueeze(2).expand(*points_b.shape[:3], 4)
+    contact_point_distance = (quat.rotate(link_q, points_b) + pos[:, links].unsqueeze(2) - points_w).norm(dim=-1)
     return TrackingState(errors=errors, anchor_height_error=(pos[:, a, 2] - rpos[:, a, 2]).abs(),
                          gravity_error=gravity_error,
                          end_effector_height_error=(pos[:, ee, 2] - rpos[:, ee, 2]).abs(),
-                         anchor_observation=local.transpose(1, 2).reshape(n, 9))
+                         anchor_observation=local.transpose(1, 2).reshape(n, 9),
+                         contact_point_distance=contact_point_distance)
 
 
 @numba.njit(cache=True, fastmath=False)
 def _tracking_kernel(pos, q, lin, ang, clip_pos, clip_quat, clip_lin, clip_ang, clip_anchor_rot, time, a, ee,
-                     errors, height, gravity, ee_height, obs):  # pragma: no cover - compiled; tested via _kernel_state
+                     links, clip_points_b, clip_points_w, errors, height, gravity, ee_height, obs,
+                     point_distance):  # pragma: no cover - compiled; tested via _kernel_state
     """One pass over worlds and bodies; the reference of world i is frame ``time[i]`` of the clip
     arrays (F, B, .). Writes (N, 6) errors, (N,) anchor height and gravity errors, (N, E)
-    end-effector height errors and (N, 9) anchor observations. Float64 inside."""
+    end-effector height errors, (N, 9) anchor observations and (N, C, P) contact point distances.
+    Float64 inside."""
     n, b = pos.shape[0], pos.shape[1]
     rot = np.empty((3, 3))
     for i in range(n):
@@ -179,6 +189,18 @@ def _tracking_kernel(pos, q, lin, ang, clip_pos, clip_quat, clip_lin, clip_ang, 
         gravity[i] = np.sqrt(g)
         for e in range(ee.shape[0]):
             ee_height[i, e] = abs(pos[i, ee[e], 2] - rpos[ee[e], 2])
+        for c in range(links.shape[0]):  # contact points: the body's, carried by its link, to the part's
+            j = links[c]
+            w, x, y, z = q[i, j, 0], q[i, j, 1], q[i, j, 2], q[i, j, 3]
+            for p in range(clip_points_b.shape[2]):
+                u, v, s = clip_points_b[f, c, p, 0], clip_points_b[f, c, p, 1], clip_points_b[f, c, p, 2]
+                px = pos[i, j, 0] + (1 - 2 * (y * y + z * z)) * u + 2 * (x * y - w * z) * v + 2 * (x * z + w * y) * s
+                py = pos[i, j, 1] + 2 * (x * y + w * z) * u + (1 - 2 * (x * x + z * z)) * v + 2 * (y * z - w * x) * s
+                pz = pos[i, j, 2] + 2 * (x * z - w * y) * u + 2 * (y * z + w * x) * v + (1 - 2 * (x * x + y * y)) * s
+                dx2 = px - clip_points_w[f, c, p, 0]
+                dy2 = py - clip_points_w[f, c, p, 1]
+                dz2 = pz - clip_points_w[f, c, p, 2]
+                point_distance[i, c, p] = np.sqrt(dx2 * dx2 + dy2 * dy2 + dz2 * dz2)
         for r in range(3):  # R^T [d, ref x axis, ref y axis]
             obs[i, r] = rot[0, r] * dx + rot[1, r] * dy + rot[2, r] * dz
             obs[i, 3 + r] = rot[0, r] * rot_ref[0, 0] + rot[1, r] * rot_ref[1, 0] + rot[2, r] * rot_ref[2, 0]
@@ -204,13 +226,16 @@ def _kernel_state(env: Any, frames: BodyFrames) -> TrackingState:
     errors = np.empty((n, len(ERROR_KINDS)), np.float32)
     height, gravity = np.empty(n, np.float32), np.empty(n, np.float32)
     ee_height, obs = np.empty((n, len(ee)), np.float32), np.empty((n, 9), np.float32)
+    points_b, points_w = m.contact_points_b.numpy(), m.contact_points_w.numpy()
+    point_distance = np.empty((n, points_b.shape[1], points_b.shape[2]), np.float32)
     _tracking_kernel(pos, q, lin, ang, m.body_pos.numpy(), m.body_quat.numpy(), m.body_lin_vel.numpy(),
-                     m.body_ang_vel.numpy(), m.anchor_rot.numpy(), t, m.anchor, ee,
-                     errors, height, gravity, ee_height, obs)
+                     m.body_ang_vel.numpy(), m.anchor_rot.numpy(), t, m.anchor, ee, m.contact_links.numpy(),
+                     points_b, points_w, errors, height, gravity, ee_height, obs, point_distance)
     f = torch.from_numpy
     return TrackingState(errors={k: f(errors[:, i].copy()) for i, k in enumerate(ERROR_KINDS)},
                          anchor_height_error=f(height), gravity_error=f(gravity),
-                         end_effector_height_error=f(ee_height), anchor_observation=f(obs))
+                         end_effector_height_error=f(ee_height), anchor_observation=f(obs),
+                         contact_point_distance=f(point_distance))
 
 
 def tracking_state(env: Any) -> TrackingState:
