@@ -128,3 +128,26 @@ def test_cli_motion_import(robot, tmp_path, capsys):
     assert report["source_format"] == "lafan-csv" and report["frames"] == 51 and report["dropped_bodies"] == []
     assert MotionClip.load(tmp_path / "walk.npz").num_frames == 51
     assert main(["motion", "import", str(tmp_path / "nope.csv"), "--out", str(tmp_path / "x.npz")]) == 2
+
+
+def test_contact_points_round_trip_and_older_files_load(tmp_path):
+    import json
+
+    from contactmimic.tasks.humanoid.clips import sitting_clip
+
+    clip = sitting_clip()
+    assert clip.contact_points_w.shape == (clip.num_frames, 12, 3, 3) and len(clip.contact_frame_links) == 12
+    loaded = MotionClip.load(clip.save(tmp_path / "sit.npz"))
+    assert clip_arrays_equal(clip, loaded) and loaded.contact_frame_links == clip.contact_frame_links
+    # a file written before contact points existed (same schema, no such arrays) still loads, without them
+    with np.load(tmp_path / "sit.npz") as data:
+        arrays = {k: data[k] for k in data.files if not k.startswith("contact_points")}
+    meta = json.loads(str(arrays["meta"]))
+    del meta["contact_frame_links"]
+    arrays["meta"] = np.array(json.dumps(meta))
+    np.savez(tmp_path / "old.npz", **arrays)
+    old = MotionClip.load(tmp_path / "old.npz")
+    assert old.contact_points_w.size == 0 and old.contact_frame_links == ()
+    # points without one frame link per contact body fail clearly
+    with pytest.raises(ConfigError, match="contact_frame_links"):
+        clip.with_(contact_frame_links=clip.contact_frame_links[:3]).validate()
