@@ -7,6 +7,7 @@ import pytest
 import torch
 
 from contactmimic.envs.env import ContactEnv
+from contactmimic.errors import ConfigError
 from contactmimic.registry import make_env_cfg
 from contactmimic.tasks.humanoid import mdp as hmdp
 from contactmimic.tasks.humanoid.config import sit_env_cfg
@@ -70,3 +71,32 @@ def test_clock_advances_and_terminations_fire(env):
 def test_keypoint_only_baseline_drops_the_contact_terms():
     cfg = make_env_cfg("sit-chair", num_envs=2, contact=False)
     assert "contact_match" not in cfg.rewards and "contact_command" not in cfg.observations["actor"].terms
+
+
+def test_undesired_contacts_count_links_off_the_command(env):
+    term = hmdp.UndesiredContacts(env)
+    from contactmimic.tasks.humanoid.clips import START_X
+    from contactmimic.tasks.humanoid.g1 import home_qpos
+
+    stand = torch.as_tensor(home_qpos(env.model))
+    stand[0] = START_X  # the clip's first frame: standing in front of the chair, only the feet touch
+    qpos = stand.repeat(3, 1)
+    ids = torch.arange(3)
+    env.sim.reset(ids, qpos=qpos, qvel=torch.zeros_like(env.sim.qvel), ctrl=env.sim.ctrl.clone())
+    env.sensordata.copy_(env.sim.sensordata)
+    env.commands["contact"][:] = False
+    assert term(env).tolist() == [0.0, 0.0, 0.0]
+    # sunk 0.55 m into the floor: both shins (knee links) touch it, wanted by no command
+    qpos[1, 2] -= 0.55
+    env.sim.reset(ids, qpos=qpos, qvel=torch.zeros_like(env.sim.qvel), ctrl=env.sim.ctrl.clone())
+    env.sensordata.copy_(env.sim.sensordata)
+    counts = term(env)
+    assert counts.tolist() == [0.0, 2.0, 0.0]
+    # commanding every body to touch makes those same contacts wanted
+    env.commands["contact"][:] = True
+    assert term(env).tolist() == [0.0, 0.0, 0.0]
+
+
+def test_undesired_contacts_needs_its_sensors(env):
+    with pytest.raises(ConfigError, match="link contact sensors"):
+        hmdp.UndesiredContacts(env, links=["left_ankle_roll_link"])

@@ -122,3 +122,20 @@ def add_contact_sensors(spec: mujoco.MjSpec, contact: ContactSpec) -> None:
         spec.add_sensor(name=distance_sensor_name(link, geom), type=mujoco.mjtSensor.mjSENS_GEOMDIST,
                         objtype=mujoco.mjtObj.mjOBJ_BODY, objname=link,
                         reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=geom, cutoff=contact.distance_cutoff)
+
+
+def link_contact_sensor_name(link: str) -> str:
+    return f"linkcontact:{link}"
+
+
+def add_link_contact_sensors(spec: mujoco.MjSpec, links) -> None:
+    """One ``contact`` sensor per link matching *any* contact of its geoms (floor and objects alike;
+    robot geoms never collide with each other): the net force on the link, for penalties such as
+    BeyondMimic's undesired contacts. Names ``linkcontact:<link>``, data ``found force`` as above."""
+    body_names = {b.name for b in spec.bodies}
+    data_bits = (1 << int(mujoco.mjtConDataField.mjCONDATA_FOUND)) | (1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE))
+    for link in links:
+        if link not in body_names:
+            raise unknown_name("robot link", link, sorted(n for n in body_names if n != "world"))
+        spec.add_sensor(name=link_contact_sensor_name(link), type=mujoco.mjtSensor.mjSENS_CONTACT,
+                        objtype=mujoco.mjtObj.mjOBJ_BODY, objname=link, intprm=[data_bits, _REDUCE_NETFORCE, 1])

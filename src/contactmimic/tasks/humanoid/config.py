@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import mujoco
 
+from contactmimic.contact.spec import add_link_contact_sensors
 from contactmimic.envs import mdp
 from contactmimic.envs.config import (
     ActionCfg,
@@ -33,7 +34,7 @@ from contactmimic.sim.backend import SimCfg
 from contactmimic.sim.spec import add_joint_sensors
 from contactmimic.tasks.humanoid import mdp as hmdp
 from contactmimic.tasks.humanoid.clips import chair_scene_spec, sitting_clip
-from contactmimic.tasks.humanoid.g1 import DECIMATION, TIMESTEP, home_ctrl, home_qpos, joint_order
+from contactmimic.tasks.humanoid.g1 import DECIMATION, TIMESTEP, collision_links, home_ctrl, home_qpos, joint_order
 
 
 def _frame_sensors(spec: mujoco.MjSpec, bodies) -> None:
@@ -48,6 +49,7 @@ def _frame_sensors(spec: mujoco.MjSpec, bodies) -> None:
 def build_sit_scene() -> Scene:
     spec, contact = chair_scene_spec()
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    add_link_contact_sensors(spec, [link for link in collision_links() if link not in hmdp.ALLOWED_CONTACT_LINKS])
     add_joint_sensors(spec, joint_order())
     _frame_sensors(spec, hmdp.TRACKED_BODIES)
     model = spec.compile()
@@ -81,6 +83,7 @@ def sit_env_cfg(*, num_envs: int = 64, num_threads: int | None = None, seed: int
         "body_ang_vel": track("body_ang_vel", 3.14, 1.0),
         "action_rate": RewardTermCfg(mdp.action_rate_l2, weight=-0.1),
         "joint_limits": RewardTermCfg(mdp.JointPosLimits, {"joints": joints}, weight=-10.0),
+        "undesired_contacts": RewardTermCfg(hmdp.UndesiredContacts, weight=-0.1),
     }
     if contact:
         rewards |= {"contact_match": RewardTermCfg(hmdp.contact_label_matching, weight=4.0),

@@ -48,6 +48,11 @@ def body_names() -> list[str]:
     return [b["name"] for b in g1_facts()["bodies"]]
 
 
+def collision_links() -> list[str]:
+    """The links that carry collision geoms in the table (the others can never touch anything)."""
+    return [b["name"] for b in g1_facts()["bodies"] if b.get("collision_geoms")]
+
+
 def add_g1(spec: mujoco.MjSpec, parent: mujoco.MjsBody | None = None, *, facts: dict | None = None) -> mujoco.MjsBody:
     """Build the G1 into ``spec`` under ``parent`` (default: the worldbody) with its actuators;
     returns the ``pelvis`` body."""

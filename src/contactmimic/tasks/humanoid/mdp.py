@@ -10,12 +10,14 @@ come from sensors: frame position, orientation and velocities of the anchor and 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import mujoco
 import torch
 
 from contactmimic.contact.rewards import contact_distance, label_matching
+from contactmimic.contact.spec import link_contact_sensor_name
 from contactmimic.envs.mdp import quat
 from contactmimic.errors import ConfigError
 from contactmimic.motion.clip import MotionClip
@@ -192,6 +194,42 @@ class ContactDistanceReward:
         to_reference = tracking_state(env).contact_point_distance
         to_part = torch.nan_to_num(env.contact.distances, nan=1.0).clamp(min=0.0)
         return contact_distance(to_reference, to_part, env.commands["contact"], sigma=self.sigma, margin=self.margin)
+
+
+ALLOWED_CONTACT_LINKS = ("left_ankle_roll_link", "right_ankle_roll_link", "left_wrist_yaw_link", "right_wrist_yaw_link")
+"""Links whose contacts are never undesired (feet and hands), as in BeyondMimic."""
+
+
+class UndesiredContacts:
+    """The number of robot links (other than ``ALLOWED_CONTACT_LINKS``) touching anything with more
+    than ``threshold`` N, not counting a link whose logical contact body is commanded to touch some
+    part now (sitting on the seat is wanted, not undesired). Reads the ``linkcontact:<link>``
+    sensors of ``contact.spec.add_link_contact_sensors``; ``links`` defaults to all of them."""
+
+    def __init__(self, env: Any, threshold: float = 1.0, links: Sequence[str] | None = None) -> None:
+        prefix = "linkcontact:"
+        available = [n[len(prefix):] for n in env.sensors.names if n.startswith(prefix)]
+        links = list(available if links is None else links)
+        missing = [link for link in links if link not in available]
+        if missing or not links:
+            raise ConfigError(f"UndesiredContacts needs link contact sensors for {missing or 'some links'}; the scene "
+                              f"has them for {available} (add them with add_link_contact_sensors).")
+        cols = env.sensors.columns([link_contact_sensor_name(link) for link in links]).view(len(links), -1)
+        self._force_cols = cols[:, 1:4].flatten()
+        self.threshold, self._count = threshold, len(links)
+        # each link's logical contact body (its column of the command), or the extra always-False column
+        bodies = list(env.contact_sensor.spec.bodies.items()) if env.contact_sensor is not None else []
+        owner = {link: i for i, (_, members) in enumerate(bodies) for link in members}
+        self._body_of_link = torch.tensor([owner.get(link, len(bodies)) for link in links])
+
+    def __call__(self, env: Any) -> torch.Tensor:
+        force = env.sensordata.index_select(1, self._force_cols).view(env.num_envs, self._count, 3).norm(dim=-1)
+        touching = force > self.threshold  # (N, L)
+        command = env.commands.get("contact")
+        if command is not None:
+            wanted = torch.cat([command.any(dim=-1), torch.zeros(env.num_envs, 1, dtype=torch.bool)], dim=1)
+            touching &= ~wanted[:, self._body_of_link]
+        return touching.sum(dim=1).float()
 
 
 def reference_joints(env: Any) -> torch.Tensor:
