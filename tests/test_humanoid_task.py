@@ -100,3 +100,33 @@ def test_undesired_contacts_count_links_off_the_command(env):
 def test_undesired_contacts_needs_its_sensors(env):
     with pytest.raises(ConfigError, match="link contact sensors"):
         hmdp.UndesiredContacts(env, links=["left_ankle_roll_link"])
+
+
+def test_domain_randomization_and_pushes(env):
+    from contactmimic.sim.backend import WorldParam
+
+    model = env.model
+    floor = model.geom("floor").id
+    friction = env.sim.get_param(WorldParam.GEOM_FRICTION)[:, floor, 0]
+    assert bool(((friction >= 0.3) & (friction <= 1.6)).all()) and len(set(friction.tolist())) == 3
+    pelvis = model.body("pelvis").id
+    mass = env.sim.get_param(WorldParam.BODY_MASS)[:, pelvis] / model.body_mass[pelvis]
+    assert bool(((mass >= 0.9) & (mass <= 1.1)).all()) and len(set(mass.tolist())) == 3
+    knee = model.jnt_dofadr[model.joint("left_knee_joint").id]
+    loss = env.sim.get_param(WorldParam.JOINT_FRICTIONLOSS)[:, knee]
+    assert bool(((loss >= 0.0) & (loss <= 0.3)).all()) and float(model.dof_frictionloss[knee]) == 0.0
+    # each world's next push is 1-3 s away, and a push changes the root velocity, not the pose
+    left = env.event_manager._time_left["push"]
+    assert bool(((left > 0) & (left <= 3.0)).all())
+    push = [t for n, t, _ in env.event_manager._by_mode["interval"] if n == "push"][0]
+    env._reset_worlds(torch.arange(3))
+    qpos, qvel = env.sim.qpos.clone(), env.sim.qvel.clone()
+    push(env, torch.tensor([1]))
+    dv = env.sim.qvel - qvel
+    assert torch.equal(env.sim.qpos, qpos) and dv[[0, 2]].abs().max() == 0
+    assert dv[1, :6].abs().max() > 0 and bool((dv[1, :3].abs() <= torch.tensor([0.5, 0.5, 0.2]) + 1e-9).all())
+
+
+def test_without_randomization_the_model_is_nominal():
+    cfg = sit_env_cfg(num_envs=2, num_threads=1, randomize=False)
+    assert not {"link_masses", "push"} & set(cfg.events)

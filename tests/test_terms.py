@@ -72,3 +72,12 @@ def test_action_terms_by_hand():
     env = SimpleNamespace(actions=torch.tensor([[1.0, 2.0]]), prev_actions=torch.tensor([[0.0, 4.0]]))
     assert mdp.action_l2(env).tolist() == [5.0]
     assert mdp.action_rate_l2(env).tolist() == [5.0]
+
+
+def test_interval_ranges_are_checked():
+    from contactmimic.envs.config import EventTermCfg
+    from contactmimic.envs.mdp import PushRoot
+
+    EventTermCfg(PushRoot, mode="interval", interval_s=(1.0, 3.0))
+    with pytest.raises(ConfigError, match="low <= high"):
+        EventTermCfg(PushRoot, mode="interval", interval_s=(3.0, 1.0))

@@ -77,8 +77,9 @@ class TerminationTermCfg(TermCfg):
 class EventTermCfg(TermCfg):
     mode: Literal["startup", "reset", "interval"] = "reset"
     """When the event runs: once at construction, at every reset of a world, or every interval_s."""
-    interval_s: float | None = None
-    """Seconds between runs of an interval event."""
+    interval_s: float | tuple[float, float] | None = None
+    """Seconds between runs of an interval event; a (low, high) pair draws each world's next
+    interval uniformly (e.g. pushes every 1-3 s)."""
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -86,7 +87,11 @@ class EventTermCfg(TermCfg):
               f"Event mode must be one of 'startup', 'reset', 'interval', got {self.mode!r}.")
         check((self.mode == "interval") == (self.interval_s is not None),
               "Event interval_s must be set exactly when mode is 'interval'.")
-        check(self.interval_s is None or self.interval_s > 0, f"interval_s must be > 0, got {self.interval_s}.")
+        if isinstance(self.interval_s, tuple):
+            check(len(self.interval_s) == 2 and 0 < self.interval_s[0] <= self.interval_s[1],
+                  f"interval_s as a range must be (low, high) with 0 < low <= high, got {self.interval_s}.")
+        else:
+            check(self.interval_s is None or self.interval_s > 0, f"interval_s must be > 0, got {self.interval_s}.")
 
 
 @dataclass(frozen=True)

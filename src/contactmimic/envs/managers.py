@@ -181,18 +181,26 @@ class EventManager:
         self._by_mode: dict[str, list] = {"startup": [], "reset": [], "interval": []}
         for name, cfg in terms.items():
             self._by_mode[cfg.mode].append((name, build_term(env, name, cfg), cfg))
-        self._time_left = {name: torch.full((env.num_envs,), cfg.interval_s, device=env.device)
-                           for name, _, cfg in self._by_mode["interval"]}
+        self._intervals = {name: cfg.interval_s for name, _, cfg in self._by_mode["interval"]}
+        self._time_left = {name: self._draw(name, env.num_envs) for name in self._intervals}
+
+    def _draw(self, name: str, count: int) -> torch.Tensor:
+        """(count,) seconds to each world's next run of interval event ``name``."""
+        interval = self._intervals[name]
+        if isinstance(interval, tuple):
+            low, high = interval
+            return low + (high - low) * torch.rand(count, generator=self._env.generator).to(self._env.device)
+        return torch.full((count,), float(interval), device=self._env.device)
 
     def apply(self, mode: str, env_ids: torch.Tensor) -> None:
         for _, term, _ in self._by_mode[mode]:
             term(self._env, env_ids)
 
     def step(self, dt: float) -> None:
-        for name, term, cfg in self._by_mode["interval"]:
+        for name, term, _ in self._by_mode["interval"]:
             left = self._time_left[name]
             left -= dt
             due = torch.nonzero(left <= 0).flatten()
             if due.numel():
-                left[due] = cfg.interval_s
+                left[due] = self._draw(name, due.numel())
                 term(self._env, due)

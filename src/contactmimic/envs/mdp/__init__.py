@@ -4,7 +4,7 @@ Terms that only read the env are functions; terms that resolve names to ids once
 Names are resolved at construction and wrong names fail there, listing the valid ones.
 """
 
-from contactmimic.envs.mdp.events import RandomizeParam, ResetJointsUniform, SampleContactCommand
+from contactmimic.envs.mdp.events import PushRoot, RandomizeParam, ResetJointsUniform, SampleContactCommand
 from contactmimic.envs.mdp.observations import (
     BodyPosition,
     JointPos,
@@ -33,6 +33,7 @@ __all__ = [
     "JointPos",
     "JointPosLimits",
     "JointVel",
+    "PushRoot",
     "RandomizeParam",
     "ResetJointsUniform",
     "SampleContactCommand",

@@ -53,18 +53,24 @@ _PARAM_OBJECTS = {
 
 
 class RandomizeParam:
-    """Sets ``param`` of the named objects to nominal x U(low, high), per world, at each call.
+    """Sets ``param`` of the named objects to nominal x U(low, high) (``operation="scale"``) or to
+    U(low, high) itself (``"set"``, for parameters whose nominal is 0, such as joint friction), per
+    world, at each call.
 
     The nominal value is the compiled model's, so repeated resets do not compound. For joint
     parameters the names are joints (all their DoFs change); for geoms and bodies, their names.
     """
 
-    def __init__(self, env: Any, param: str, names: Sequence[str], low: float, high: float) -> None:
+    def __init__(self, env: Any, param: str, names: Sequence[str], low: float, high: float,
+                 operation: str = "scale") -> None:
         by_name = {p.name.lower(): p for p in WorldParam}
         if param not in by_name:
             raise unknown_name("world parameter", param, by_name)
+        if operation not in ("scale", "set"):
+            raise ConfigError(f"RandomizeParam operation must be 'scale' or 'set', got {operation!r}.")
         if not 0 <= low <= high:
             raise ConfigError(f"RandomizeParam: need 0 <= low <= high, got {low}, {high}.")
+        self._operation = operation
         self._param = by_name[param]
         model = env.model
         kind = _PARAM_OBJECTS[self._param]
@@ -82,8 +88,33 @@ class RandomizeParam:
     def __call__(self, env: Any, env_ids: torch.Tensor) -> None:
         n = env_ids.numel()
         scale_shape = (n, len(self._index)) + (1,) * (self._nominal.dim() - 1)
-        scale = _uniform(env, scale_shape, self._low, self._high)
-        env.sim.set_param(self._param, self._nominal.unsqueeze(0) * scale, env_ids=env_ids, index=self._index)
+        draw = _uniform(env, scale_shape, self._low, self._high)
+        values = self._nominal.unsqueeze(0) * draw if self._operation == "scale" else draw.expand(
+            n, *self._nominal.shape).clone()
+        env.sim.set_param(self._param, values, env_ids=env_ids, index=self._index)
+
+
+class PushRoot:
+    """Interval event: adds a random velocity to the free root of ``joint`` (BeyondMimic's pushes):
+    linear (world frame, m/s) U(-linear, linear) per axis, angular (body frame, rad/s)
+    U(-angular, angular) per axis. The worlds keep their positions and controls."""
+
+    def __init__(self, env: Any, joint: str, linear: Sequence[float] = (0.5, 0.5, 0.2),
+                 angular: Sequence[float] = (0.52, 0.52, 0.78)) -> None:
+        jid = _ids(env.model, mujoco.mjtObj.mjOBJ_JOINT, env.model.njnt, [joint], "joint")[0]
+        if env.model.jnt_type[jid] != mujoco.mjtJoint.mjJNT_FREE:
+            raise ConfigError(f"PushRoot: joint {joint!r} is not a free joint.")
+        self._dof = int(env.model.jnt_dofadr[jid])
+        self._range = torch.tensor([*linear, *angular], dtype=torch.float64)
+        if self._range.numel() != 6 or bool((self._range < 0).any()):
+            raise ConfigError(f"PushRoot: linear and angular need 3 non-negative values each, got {linear}, {angular}.")
+
+    def __call__(self, env: Any, env_ids: torch.Tensor) -> None:
+        qvel = env.sim.qvel[env_ids].clone()
+        push = (torch.rand(env_ids.numel(), 6, generator=env.generator, dtype=torch.float64) * 2 - 1) * self._range
+        qvel[:, self._dof:self._dof + 6] += push
+        env.sim.reset(env_ids, qpos=env.sim.qpos[env_ids].clone(), qvel=qvel, ctrl=env.sim.ctrl[env_ids].clone())
+        env.sensordata.copy_(env.sim.sensordata)
 
 
 class SampleContactCommand:

@@ -33,8 +33,18 @@ from contactmimic.envs.config import (
 from contactmimic.sim.backend import SimCfg
 from contactmimic.sim.spec import add_joint_sensors
 from contactmimic.tasks.humanoid import mdp as hmdp
-from contactmimic.tasks.humanoid.clips import chair_scene_spec, sitting_clip
-from contactmimic.tasks.humanoid.g1 import DECIMATION, TIMESTEP, collision_links, home_ctrl, home_qpos, joint_order
+from contactmimic.tasks.humanoid.clips import CHAIR, chair_scene_spec, sitting_clip
+from contactmimic.tasks.humanoid.g1 import (
+    DECIMATION,
+    ROOT_JOINT,
+    TIMESTEP,
+    body_names,
+    collision_links,
+    home_ctrl,
+    home_qpos,
+    joint_order,
+)
+from contactmimic.tasks.humanoid.props import part_geoms
 
 
 def _frame_sensors(spec: mujoco.MjSpec, bodies) -> None:
@@ -57,7 +67,24 @@ def build_sit_scene() -> Scene:
     return Scene(model=spec.compile(), contact=contact, actuators=tuple(joint_order()))
 
 
-def sit_env_cfg(*, num_envs: int = 64, num_threads: int | None = None, seed: int = 0, contact: bool = True) -> EnvCfg:
+def randomization_events(chair_geoms) -> dict[str, EventTermCfg]:
+    """Domain randomization of the tracking task: per world at startup, link masses x U(0.9, 1.1),
+    joint friction U(0, 0.3) N m, floor friction x U(0.3, 1.6) (nominal 1: the issue's 0.3-1.6),
+    the chair's friction x U(0.5, 1.5); and pushes of the root every U(1, 3) s (BeyondMimic's
+    velocity ranges). The chair is fixed, so its mass has no effect and is left alone."""
+    rand = lambda **p: EventTermCfg(mdp.RandomizeParam, p, mode="startup")  # noqa: E731
+    return {
+        "link_masses": rand(param="body_mass", names=tuple(body_names()), low=0.9, high=1.1),
+        "joint_friction": rand(param="joint_frictionloss", names=tuple(joint_order()), low=0.0, high=0.3,
+                               operation="set"),
+        "floor_friction": rand(param="geom_friction", names=("floor",), low=0.3, high=1.6),
+        "chair_friction": rand(param="geom_friction", names=tuple(chair_geoms), low=0.5, high=1.5),
+        "push": EventTermCfg(mdp.PushRoot, {"joint": ROOT_JOINT}, mode="interval", interval_s=(1.0, 3.0)),
+    }
+
+
+def sit_env_cfg(*, num_envs: int = 64, num_threads: int | None = None, seed: int = 0, contact: bool = True,
+                randomize: bool = True) -> EnvCfg:
     threads = {} if num_threads is None else {"num_threads": num_threads}
     sim = SimCfg(num_envs=num_envs, decimation=DECIMATION, timestep=TIMESTEP, **threads)
     step_dt = DECIMATION * TIMESTEP
@@ -104,6 +131,6 @@ def sit_env_cfg(*, num_envs: int = 64, num_threads: int | None = None, seed: int
             "motion": EventTermCfg(hmdp.MotionReference, {"clip": sitting_clip}, mode="startup"),
             "start": EventTermCfg(hmdp.ResetToReference),
             "advance": EventTermCfg(hmdp.advance_motion, mode="interval", interval_s=step_dt),
-        },
+        } | (randomization_events([g for geoms in part_geoms(CHAIR).values() for g in geoms]) if randomize else {}),
         seed=seed,
     )
