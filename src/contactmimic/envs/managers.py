@@ -144,6 +144,8 @@ class TerminationManager:
         self._env = env
         self._terms = [(n, build_term(env, n, t), t.time_out) for n, t in terms.items()]
         self._counts = {n: torch.zeros(env.num_envs, dtype=torch.bool, device=env.device) for n, _, _ in self._terms}
+        self.terminated = torch.zeros(env.num_envs, dtype=torch.bool, device=env.device)
+        """(N,) bool: the last compute's terminations (time-outs excluded); all False before the first step."""
 
     def compute(self) -> tuple[torch.Tensor, torch.Tensor]:
         """(terminated, time_outs), each (N,) bool."""
@@ -159,6 +161,7 @@ class TerminationManager:
                 time_outs |= value
             else:
                 terminated |= value
+        self.terminated = terminated
         return terminated, time_outs
 
     def value(self, name: str) -> torch.Tensor:

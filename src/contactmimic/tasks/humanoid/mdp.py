@@ -21,6 +21,7 @@ from contactmimic.contact.spec import link_contact_sensor_name
 from contactmimic.envs.mdp import quat
 from contactmimic.errors import ConfigError
 from contactmimic.motion.clip import MotionClip
+from contactmimic.tasks.humanoid.sampling import DEFAULT_ADAPTIVE, AdaptiveCfg, AdaptiveSampler
 from contactmimic.tasks.humanoid.tracking import END_EFFECTORS, ERROR_KINDS, TRACKED_BODIES, tracking_state
 
 ANCHOR = "torso_link"
@@ -38,7 +39,7 @@ class MotionState:
             raise ConfigError(f"the clip lacks tracked bodies {missing}.")
         rows = [clip.body_names.index(b) for b in TRACKED_BODIES]
         f = lambda x: torch.as_tensor(x, dtype=torch.float32)  # noqa: E731
-        self.num_frames = clip.num_frames
+        self.num_frames, self.fps = clip.num_frames, clip.fps
         self.root_pos, self.root_quat = f(clip.root_pos), f(clip.root_quat)
         self.joint_pos, self.joint_vel = f(clip.joint_pos[:, cols]), f(clip.joint_vel[:, cols])
         self.body_pos, self.body_quat = f(clip.body_pos_w[:, rows]), f(clip.body_quat_w[:, rows])
@@ -93,10 +94,13 @@ def advance_motion(env: Any, env_ids: torch.Tensor) -> None:
 
 
 class ResetToReference:
-    """Reset event: start each world at a frame drawn uniformly from the clip (all but the last
-    ``margin_frames``), in the reference state plus uniform noise on the root and joints."""
+    """Reset event: start each world at a frame of the clip (all but the last ``margin_frames``),
+    in the reference state plus uniform noise on the root and joints. Frames are drawn by
+    ``AdaptiveSampler`` (per-bin failure rate, BeyondMimic) unless ``adaptive`` is None (uniform).
+    Worlds that end by a termination (not a time-out) count as failures at their current frame."""
 
-    def __init__(self, env: Any, pos_noise: float = 0.02, joint_noise: float = 0.05, margin_frames: int = 10) -> None:
+    def __init__(self, env: Any, pos_noise: float = 0.02, joint_noise: float = 0.05, margin_frames: int = 10,
+                 adaptive: AdaptiveCfg | None = DEFAULT_ADAPTIVE) -> None:
         model = env.model
         free = next(j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE)
         self._root_q, self._root_v = int(model.jnt_qposadr[free]), int(model.jnt_dofadr[free])
@@ -104,12 +108,20 @@ class ResetToReference:
         self._joint_q = torch.tensor([int(model.jnt_qposadr[j]) for j in joints])
         self._joint_v = torch.tensor([int(model.jnt_dofadr[j]) for j in joints])
         self._pos_noise, self._joint_noise, self._margin = pos_noise, joint_noise, margin_frames
+        m = env.motion
+        self.sampler = None if adaptive is None else AdaptiveSampler(
+            m.num_frames, m.fps, max(m.num_frames - margin_frames, 1), adaptive)
 
     def __call__(self, env: Any, env_ids: torch.Tensor) -> None:
         m = env.motion
         n = env_ids.numel()
         high = max(m.num_frames - self._margin, 1)
-        start = torch.randint(0, high, (n,), generator=env.generator)
+        if self.sampler is None:
+            start = torch.randint(0, high, (n,), generator=env.generator)
+        else:
+            failed = env.termination_manager.terminated[env_ids]
+            self.sampler.record(m.time[env_ids][failed])
+            start = self.sampler.sample(n, env.generator)
         m.time[env_ids] = start
         def noise(scale: float, *shape: int) -> torch.Tensor:
             return (torch.rand(shape, generator=env.generator, dtype=torch.float64) * 2 - 1) * scale
