@@ -151,3 +151,46 @@ def test_contact_points_round_trip_and_older_files_load(tmp_path):
     # points without one frame link per contact body fail clearly
     with pytest.raises(ConfigError, match="contact_frame_links"):
         clip.with_(contact_frame_links=clip.contact_frame_links[:3]).validate()
+
+
+def _gmr_file(path, clip, fps=None, **extra):
+    import pickle
+
+    data = {"fps": fps or clip.fps, "root_pos": clip.root_pos, "root_rot": clip.root_quat[:, [1, 2, 3, 0]],
+            "dof_pos": clip.joint_pos, "local_body_pos": None, "link_body_list": None} | extra
+    with open(path, "wb") as f:
+        pickle.dump(data, f)
+    return path
+
+
+def test_gmr_pkl_round_trip_and_resampling(robot, tmp_path):
+    clip = _synthetic(robot, frames=31, fps=50.0)
+    imported, report = import_motion(_gmr_file(tmp_path / "m.pkl", clip), robot)
+    assert report.source_format == "gmr-pkl" and clip_arrays_equal(clip.with_(source=imported.source), imported,
+                                                                   atol=1e-9)
+    # the same samples read as 30 fps: 1 s of motion, resampled to 51 frames at 50 fps
+    slow, report = import_motion(_gmr_file(tmp_path / "s.pkl", clip, fps=30.0), robot)
+    assert slow.num_frames == 51 and slow.fps == 50.0 and any("30 -> 50" in d for d in report.derived)
+    np.testing.assert_allclose(slow.joint_pos[-1], clip.joint_pos[-1], atol=1e-12)
+
+
+def test_gmr_pkl_bad_files_fail_clearly(robot, tmp_path):
+    import os
+    import pickle
+
+    clip = _synthetic(robot, frames=10)
+    with pytest.raises(ConfigError, match="expected"):
+        import_motion(_gmr_file(tmp_path / "short.pkl", clip, dof_pos=clip.joint_pos[:, :20]), robot)
+    with pytest.raises(ConfigError, match="lacks"):
+        with open(tmp_path / "nokeys.pkl", "wb") as f:
+            pickle.dump({"fps": 30}, f)
+        import_motion(tmp_path / "nokeys.pkl", robot)
+
+    class Evil:
+        def __reduce__(self):
+            return (os.system, ("echo pwned",))
+
+    with open(tmp_path / "evil.pkl", "wb") as f:
+        pickle.dump({"fps": 30, "x": Evil()}, f)
+    with pytest.raises(ConfigError, match="not loaded"):
+        import_motion(tmp_path / "evil.pkl", robot)

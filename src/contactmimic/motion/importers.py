@@ -6,6 +6,8 @@
   ``object_pos_w`` / ``object_quat_w``. Bodies the robot lacks are dropped and reported.
 - Unitree LAFAN-style G1 ``.csv``: no header; per row root xyz, root quaternion **xyzw**, then the
   joints in the robot's order; 30 fps, resampled to 50 fps (linear, slerp for the root).
+- GMR ``.pkl`` (``motion/gmr.py``): ``fps``, ``root_pos``, ``root_rot`` (xyzw), ``dof_pos`` in the
+  robot's order; resampled to 50 fps the same way.
 
 Everything maps by name. Where a format lacks body poses or velocities, forward kinematics of the
 robot model (``mj_kinematics`` per frame) fills them, and velocities are finite differences. The
@@ -239,26 +241,39 @@ def import_lafan_csv(path: str | Path, robot: Robot, *, fps_in: float = 30.0, fp
     if np.abs(norms - 1).max() > 1e-3:
         raise ConfigError(f"motion import: {path.name} root quaternions are not unit (norms {norms.min():.3f}.."
                           f"{norms.max():.3f}).")
-    t_in = np.arange(len(rows)) / fps_in
-    t_out = np.arange(0.0, t_in[-1] + 1e-9, 1.0 / fps_out)
-    idx = np.clip(np.searchsorted(t_in, t_out, side="right") - 1, 0, len(rows) - 2)
-    s = (t_out - t_in[idx]) * fps_in
-    lerp = lambda x: x[idx] + (x[idx + 1] - x[idx]) * s[:, None]  # noqa: E731
-    clip = clip_from_joints(robot, fps=fps_out, root_pos=lerp(root_pos),
-                            root_quat=slerp(root_quat[idx], root_quat[idx + 1], s), joint_pos=lerp(joints),
-                            joint_names=robot.joint_names, source=f"lafan-csv:{path.name}")
+    clip = resampled_clip(robot, root_pos, root_quat, joints, fps_in=fps_in, fps_out=fps_out,
+                          source=f"lafan-csv:{path.name}")
     return clip, ImportReport("lafan-csv", clip.num_frames, fps_out, n,
                               derived=[f"resampled {fps_in:g} -> {fps_out:g} fps (slerp for the root)",
                                        "body poses by forward kinematics", "velocities by finite differences"])
 
 
+def resampled_clip(robot: Robot, root_pos: np.ndarray, root_quat: np.ndarray, joints: np.ndarray, *, fps_in: float,
+                   fps_out: float, source: str) -> MotionClip:
+    """A clip at ``fps_out`` from root poses (wxyz) and joints (the robot's order) at ``fps_in``:
+    linear interpolation, slerp for the root orientation, then forward kinematics."""
+    t_in = np.arange(len(root_pos)) / fps_in
+    t_out = np.arange(0.0, t_in[-1] + 1e-9, 1.0 / fps_out)
+    idx = np.clip(np.searchsorted(t_in, t_out, side="right") - 1, 0, len(root_pos) - 2)
+    s = (t_out - t_in[idx]) * fps_in
+    lerp = lambda x: x[idx] + (x[idx + 1] - x[idx]) * s[:, None]  # noqa: E731
+    return clip_from_joints(robot, fps=fps_out, root_pos=lerp(root_pos),
+                            root_quat=slerp(root_quat[idx], root_quat[idx + 1], s), joint_pos=lerp(joints),
+                            joint_names=robot.joint_names, source=source)
+
+
 def import_motion(path: str | Path, robot: Robot) -> tuple[MotionClip, ImportReport]:
-    """Import by file type: ``.npz`` (BeyondMimic/mjlab, or an already converted clip), ``.csv`` (LAFAN)."""
+    """Import by file type: ``.npz`` (BeyondMimic/mjlab, or an already converted clip), ``.csv`` (LAFAN),
+    ``.pkl`` (GMR)."""
     path = Path(path)
-    if path.suffix in (".csv", ".npz") and not path.is_file():
+    if path.suffix in (".csv", ".npz", ".pkl") and not path.is_file():
         raise ConfigError(f"motion import: no such file {path}.")
     if path.suffix == ".csv":
         return import_lafan_csv(path, robot)
+    if path.suffix == ".pkl":
+        from contactmimic.motion.gmr import import_gmr_pkl
+
+        return import_gmr_pkl(path, robot)
     if path.suffix == ".npz":
         with np.load(path, allow_pickle=False) as data:
             is_clip = "meta" in data.files
@@ -267,4 +282,4 @@ def import_motion(path: str | Path, robot: Robot) -> tuple[MotionClip, ImportRep
             return clip, ImportReport("contactmimic-clip", clip.num_frames, clip.fps, len(clip.joint_names))
         return import_beyondmimic(path, robot)
     raise ConfigError(f"motion import: unsupported file type {path.suffix!r}; supported: .npz (BeyondMimic/mjlab), "
-                      ".csv (LAFAN-style G1).")
+                      ".csv (LAFAN-style G1), .pkl (GMR).")
