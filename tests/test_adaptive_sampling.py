@@ -53,7 +53,7 @@ def test_reset_event_records_terminated_worlds():
 
     env = ContactEnv(sit_env_cfg(num_envs=4, num_threads=1, randomize=False))
     try:
-        start = [t for n, t, _ in env.event_manager._by_mode["reset"] if n == "start"][0]
+        start = next(t for n, t, _ in env.event_manager._by_mode["reset"] if n == "start")
         sampler = start.sampler
         assert sampler is not None and float(sampler.failures.sum()) == 0.0
         env.motion.time[:] = torch.tensor([5, 60, 120, 170])

@@ -118,7 +118,7 @@ def test_domain_randomization_and_pushes(env):
     # each world's next push is 1-3 s away, and a push changes the root velocity, not the pose
     left = env.event_manager._time_left["push"]
     assert bool(((left > 0) & (left <= 3.0)).all())
-    push = [t for n, t, _ in env.event_manager._by_mode["interval"] if n == "push"][0]
+    push = next(t for n, t, _ in env.event_manager._by_mode["interval"] if n == "push")
     env._reset_worlds(torch.arange(3))
     qpos, qvel = env.sim.qpos.clone(), env.sim.qvel.clone()
     push(env, torch.tensor([1]))

@@ -182,11 +182,16 @@ class Play:
 
 @dataclass(frozen=True)
 class MotionImport:
-    """Convert a motion file (BeyondMimic/mjlab .npz, LAFAN-style G1 .csv) into a contactmimic clip."""
+    """Convert a motion file (BeyondMimic/mjlab .npz, LAFAN-style G1 .csv, GMR .pkl) into a contactmimic
+    clip; with props, derive its contact labels and contact points from the geometry."""
 
     path: tyro.conf.Positional[str]
     out: str
     """The clip to write (.npz)."""
+    prop: tuple[str, ...] = ()
+    """Props the motion interacts with, each KIND[:field=value,...][@x,y,z]: a parametric chair, table,
+    whiteboard or box (PropCfg fields, e.g. chair:height=0.32,depth=0.3), placed at x,y,z unless the
+    file carries that object's poses (name = kind unless name=... is given)."""
 
 
 COMMANDS: dict[tuple[str, ...], type] = {
@@ -321,6 +326,12 @@ def _run(cmd) -> int:
         if not cmd.out.endswith(".npz"):
             raise ConfigError(f"motion import: --out must be an .npz file, got {cmd.out}.")
         clip, report = import_motion(cmd.path, Robot.from_model(g1_spec().compile()))
+        if cmd.prop:
+            from contactmimic.tasks.humanoid.scene import label_clip, label_summary, parse_prop
+
+            parsed = [parse_prop(text) for text in cmd.prop]
+            clip = label_clip(clip, [p for p, _ in parsed], {p.body_name: at for p, at in parsed if at is not None})
+            report.derived.append(label_summary(clip))
         clip.save(cmd.out)
         print(json.dumps({"out": cmd.out, "duration_s": clip.duration, **asdict(report)}))
         return 0

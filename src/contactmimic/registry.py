@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import functools
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 from contactmimic.envs.config import EnvCfg
 from contactmimic.envs.mixed import MixedEnvCfg
-from contactmimic.errors import unknown_name
+from contactmimic.errors import ConfigError, unknown_name
 
 
 @dataclass(frozen=True)
@@ -36,7 +38,32 @@ def _records() -> dict[str, TaskRecord]:
                               "(CONTACTMimic)", sit_env_cfg))
     records.append(TaskRecord("open-all", "51-DoF hand opens all seven default objects, worlds split evenly among them",
                               articulated_mixed_cfg))
+    records += _motion_records()
     return {r.task_id: r for r in records}
+
+
+MOTIONS_ENV = "CONTACTMIMIC_MOTIONS"
+"""Environment variable: motion sets to register, directories of clip files separated by ``os.pathsep``."""
+
+
+def _motion_records() -> list[TaskRecord]:
+    """``track-<clip>`` for every clip file (``*.npz``) of every motion set in ``$CONTACTMIMIC_MOTIONS``,
+    and ``track-set-<directory>`` for each set (worlds split among its clips)."""
+    from contactmimic.tasks.humanoid.config import tracking_env_cfg, tracking_set_cfg
+
+    records = []
+    for entry in filter(None, os.environ.get(MOTIONS_ENV, "").split(os.pathsep)):
+        folder = Path(entry)
+        if not folder.is_dir():
+            raise ConfigError(f"{MOTIONS_ENV}: {folder} is not a directory of motion clips.")
+        clips = sorted(folder.glob("*.npz"))
+        for clip in clips:
+            records.append(TaskRecord(f"track-{clip.stem}", f"G1 tracks the clip {clip} under its contact command",
+                                      functools.partial(tracking_env_cfg, clip)))
+        if clips:
+            records.append(TaskRecord(f"track-set-{folder.name}", f"G1 tracks the {len(clips)} clips of {folder}, "
+                                      "worlds split evenly among them", functools.partial(tracking_set_cfg, clips)))
+    return records
 
 
 def task_ids() -> list[str]:

@@ -15,7 +15,9 @@ Arrays (T frames at ``fps``; quaternions wxyz, world frame, SI units):
                                                            the part, in the frame of the body's
                                                            ``contact_frame_links`` link
 
-plus ``schema_version``, ``quat_order`` ("wxyz"), ``source`` and ``license``. Readers map by name,
+plus ``schema_version``, ``quat_order`` ("wxyz"), ``source``, ``license`` and, optionally,
+``object_geometry`` (per object name, the parameters that rebuild it, e.g. a parametric prop's
+kind and dimensions: what a task needs to put the object in its scene). Readers map by name,
 never by position (``joint_index``); validation rejects non-unit quaternions (the usual sign of
 xyzw data read as wxyz), non-finite values, inconsistent shapes and names the robot lacks, each
 with a message that says which.
@@ -65,6 +67,8 @@ class MotionClip:
     contact_body_names: tuple[str, ...] = ()
     part_names: tuple[str, ...] = ()
     contact_labels: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 0), dtype=bool))
+    object_geometry: dict = field(default_factory=dict)
+    """Object name -> JSON-serialisable parameters that rebuild the object (e.g. a prop's kind and sizes)."""
     contact_frame_links: tuple[str, ...] = ()
     """Per contact body, the robot link whose frame holds ``contact_points_b`` (empty without points)."""
     contact_points_w: np.ndarray = field(default_factory=lambda: _empty(0, 0, 0, 3))
@@ -102,6 +106,10 @@ class MotionClip:
             expected |= {"object_pos_w": (t, o, 3), "object_quat_w": (t, o, 4)}
         if self.contact_body_names or self.part_names:
             expected["contact_labels"] = (t, len(self.contact_body_names), len(self.part_names))
+        unknown_objects = sorted(set(self.object_geometry) - set(self.object_names))
+        if unknown_objects:
+            raise ConfigError(f"motion clip object_geometry names {unknown_objects}, which are not among its objects "
+                              f"{list(self.object_names)}.")
         if self.contact_frame_links or self.contact_points_w.size or self.contact_points_b.size:
             c, p = len(self.contact_body_names), len(self.part_names)
             if len(self.contact_frame_links) != c:
@@ -143,6 +151,7 @@ class MotionClip:
                 "joint_names": list(self.joint_names), "body_names": list(self.body_names),
                 "object_names": list(self.object_names), "contact_body_names": list(self.contact_body_names),
                 "part_names": list(self.part_names), "contact_frame_links": list(self.contact_frame_links),
+                "object_geometry": self.object_geometry,
                 "source": self.source, "license": self.license}
         fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz.tmp")
         try:
@@ -172,6 +181,7 @@ class MotionClip:
         names = {k: tuple(meta[k]) for k in ("joint_names", "body_names", "object_names", "contact_body_names",
                                               "part_names")}
         names["contact_frame_links"] = tuple(meta.get("contact_frame_links", ()))
+        names["object_geometry"] = dict(meta.get("object_geometry", {}))
         return cls(fps=float(meta["fps"]), source=meta["source"], license=meta["license"], **names,
                    **arrays).validate()
 

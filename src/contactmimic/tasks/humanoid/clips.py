@@ -14,14 +14,12 @@ import functools
 import mujoco
 import numpy as np
 
-from contactmimic.contact.spec import ContactSpec, add_contact_sensors
+from contactmimic.contact.spec import ContactSpec
 from contactmimic.motion.clip import MotionClip
 from contactmimic.motion.importers import Robot, clip_from_joints
-from contactmimic.motion.labels import contact_geometry, derive_labels
-from contactmimic.sim.spec import scene_spec
-from contactmimic.tasks.humanoid.contact_bodies import CONTACT_BODIES, CONTACT_FRAME_LINKS
-from contactmimic.tasks.humanoid.g1 import add_g1, home_qpos
-from contactmimic.tasks.humanoid.props import PropCfg, add_prop, part_geoms
+from contactmimic.tasks.humanoid.g1 import home_qpos
+from contactmimic.tasks.humanoid.props import PropCfg
+from contactmimic.tasks.humanoid.scene import label_clip, tracking_scene_spec
 
 SIT_POSE = {"hip_pitch": -1.55, "knee": 1.55, "ankle_pitch": 0.0, "shoulder_pitch": -0.9, "elbow": 0.6}
 SIT_ROOT_Z = 0.462
@@ -33,12 +31,7 @@ FPS = 50.0
 
 def chair_scene_spec() -> tuple[mujoco.MjSpec, ContactSpec]:
     """G1 and the chair, with the contact sensors of 12 bodies x the chair's 3 parts."""
-    spec = scene_spec(timestep=0.005, name="g1_chair")
-    add_g1(spec)
-    add_prop(spec, CHAIR, pos=CHAIR_POS)
-    contact = ContactSpec(bodies=dict(CONTACT_BODIES), parts=part_geoms(CHAIR), distance_parts=("seat",))
-    add_contact_sensors(spec, contact)
-    return spec, contact
+    return tracking_scene_spec([CHAIR], [(np.asarray(CHAIR_POS), np.array([1.0, 0.0, 0.0, 0.0]))])
 
 
 def sitting_qpos(model: mujoco.MjModel, frames: int = 200, descent: int = 100) -> np.ndarray:
@@ -57,21 +50,12 @@ def sitting_qpos(model: mujoco.MjModel, frames: int = 200, descent: int = 100) -
 
 @functools.cache
 def sitting_clip() -> MotionClip:
-    spec, contact = chair_scene_spec()
+    spec, _ = chair_scene_spec()
     model = spec.compile()
     qpos = sitting_qpos(model)
     robot = Robot.from_model(model)
     adr = np.array([model.jnt_qposadr[model.joint(n).id] for n in robot.joint_names])
-    geometry = contact_geometry(model, qpos, contact.bodies, contact.parts)
-    frame_links = tuple(CONTACT_FRAME_LINKS[b] for b in contact.bodies)
     clip = clip_from_joints(robot, fps=FPS, root_pos=qpos[:, :3], root_quat=qpos[:, 3:7], joint_pos=qpos[:, adr],
                             joint_names=robot.joint_names, source="contactmimic built-in synthetic sitting clip",
                             license="Apache-2.0")
-    t = clip.num_frames
-    chair_pos = np.tile(np.asarray(CHAIR_POS, dtype=float), (t, 1, 1))
-    chair_quat = np.tile([1.0, 0.0, 0.0, 0.0], (t, 1, 1))
-    return clip.with_(object_names=("chair",), object_pos_w=chair_pos, object_quat_w=chair_quat,
-                      contact_body_names=tuple(contact.bodies), part_names=tuple(contact.parts),
-                      contact_labels=derive_labels(geometry.distances), contact_frame_links=frame_links,
-                      contact_points_w=geometry.part_points_w,
-                      contact_points_b=geometry.body_points_in(model, qpos, frame_links)).validate()
+    return label_clip(clip, [CHAIR], {CHAIR.body_name: CHAIR_POS})

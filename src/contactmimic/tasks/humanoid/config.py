@@ -16,6 +16,9 @@ distance sensors instead): see docs/humanoid.md.
 
 from __future__ import annotations
 
+import functools
+from pathlib import Path
+
 import mujoco
 
 from contactmimic.contact.spec import add_link_contact_sensors
@@ -30,10 +33,13 @@ from contactmimic.envs.config import (
     Scene,
     TerminationTermCfg,
 )
+from contactmimic.envs.mixed import MixedEnvCfg, split_worlds
+from contactmimic.errors import check
+from contactmimic.motion.clip import MotionClip
 from contactmimic.sim.backend import SimCfg
 from contactmimic.sim.spec import add_joint_sensors
 from contactmimic.tasks.humanoid import mdp as hmdp
-from contactmimic.tasks.humanoid.clips import CHAIR, chair_scene_spec, sitting_clip
+from contactmimic.tasks.humanoid.clips import sitting_clip
 from contactmimic.tasks.humanoid.g1 import (
     DECIMATION,
     ROOT_JOINT,
@@ -45,6 +51,7 @@ from contactmimic.tasks.humanoid.g1 import (
     joint_order,
 )
 from contactmimic.tasks.humanoid.props import part_geoms
+from contactmimic.tasks.humanoid.scene import clip_props, tracking_scene_spec
 
 
 def _frame_sensors(spec: mujoco.MjSpec, bodies) -> None:
@@ -56,8 +63,26 @@ def _frame_sensors(spec: mujoco.MjSpec, bodies) -> None:
             spec.add_sensor(name=f"{kind}:{body}", type=stype, objtype=mujoco.mjtObj.mjOBJ_XBODY, objname=body)
 
 
-def build_sit_scene() -> Scene:
-    spec, contact = chair_scene_spec()
+def _clip_of(source) -> MotionClip:
+    """A clip from a MotionClip, a zero-argument factory, or a clip file path (loaded once)."""
+    if isinstance(source, MotionClip):
+        return source
+    if callable(source):
+        return source()
+    return _load_clip(str(source))
+
+
+@functools.cache
+def _load_clip(path: str) -> MotionClip:
+    return MotionClip.load(path).validate(joint_names=joint_order())
+
+
+def build_tracking_scene(clip_source) -> Scene:
+    """G1 + the clip's props at their first-frame poses, with every sensor the tracking terms read."""
+    clip = _clip_of(clip_source)
+    props = clip_props(clip)
+    poses = [(clip.object_pos_w[0, o], clip.object_quat_w[0, o]) for o in range(len(props))]
+    spec, contact = tracking_scene_spec(props, poses)
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     add_link_contact_sensors(spec, [link for link in collision_links() if link not in hmdp.ALLOWED_CONTACT_LINKS])
     add_joint_sensors(spec, joint_order())
@@ -67,28 +92,47 @@ def build_sit_scene() -> Scene:
     return Scene(model=spec.compile(), contact=contact, actuators=tuple(joint_order()))
 
 
-def randomization_events(chair_geoms) -> dict[str, EventTermCfg]:
+def randomization_events(props) -> dict[str, EventTermCfg]:
     """Domain randomization of the tracking task: per world at startup, link masses x U(0.9, 1.1),
     joint friction U(0, 0.3) N m, floor friction x U(0.3, 1.6) (nominal 1: the issue's 0.3-1.6),
-    the chair's friction x U(0.5, 1.5); and pushes of the root every U(1, 3) s (BeyondMimic's
-    velocity ranges). The chair is fixed, so its mass has no effect and is left alone."""
+    the props' friction x U(0.5, 1.5) and, for free props, their mass x U(0.7, 1.3) (a fixed prop's
+    mass has no effect); and pushes of the root every U(1, 3) s (BeyondMimic's velocity ranges)."""
     rand = lambda **p: EventTermCfg(mdp.RandomizeParam, p, mode="startup")  # noqa: E731
-    return {
+    events = {
         "link_masses": rand(param="body_mass", names=tuple(body_names()), low=0.9, high=1.1),
         "joint_friction": rand(param="joint_frictionloss", names=tuple(joint_order()), low=0.0, high=0.3,
                                operation="set"),
         "floor_friction": rand(param="geom_friction", names=("floor",), low=0.3, high=1.6),
-        "chair_friction": rand(param="geom_friction", names=tuple(chair_geoms), low=0.5, high=1.5),
         "push": EventTermCfg(mdp.PushRoot, {"joint": ROOT_JOINT}, mode="interval", interval_s=(1.0, 3.0)),
     }
+    geoms = tuple(g for prop in props for part in part_geoms(prop).values() for g in part)
+    if geoms:
+        events["prop_friction"] = rand(param="geom_friction", names=geoms, low=0.5, high=1.5)
+    free = tuple(prop.body_name for prop in props if prop.free)
+    if free:
+        events["prop_mass"] = rand(param="body_mass", names=free, low=0.7, high=1.3)
+    return events
 
 
 def sit_env_cfg(*, num_envs: int = 64, num_threads: int | None = None, seed: int = 0, contact: bool = True,
                 randomize: bool = True) -> EnvCfg:
+    """The built-in sitting clip onto the chair (task ``sit-chair``)."""
+    return tracking_env_cfg(sitting_clip, num_envs=num_envs, num_threads=num_threads, seed=seed, contact=contact,
+                            randomize=randomize)
+
+
+def tracking_env_cfg(clip, *, num_envs: int = 64, num_threads: int | None = None, seed: int = 0,
+                     contact: bool = True, randomize: bool = True, episode_length_s: float | None = None) -> EnvCfg:
+    """The tracking task of one clip (a MotionClip, a zero-argument factory of one, or a clip file).
+
+    ``contact=False`` (or a clip without props) is the keypoint-only baseline: no contact command,
+    no contact rewards. Episodes end at the clip's last frame; ``episode_length_s`` (default: the
+    clip's duration plus 10 steps) bounds them otherwise."""
     threads = {} if num_threads is None else {"num_threads": num_threads}
     sim = SimCfg(num_envs=num_envs, decimation=DECIMATION, timestep=TIMESTEP, **threads)
     step_dt = DECIMATION * TIMESTEP
-    clip = sitting_clip()
+    loaded = _clip_of(clip)
+    contact = contact and bool(loaded.object_names) and bool(loaded.contact_body_names)
     joints = tuple(joint_order())
     actor = {
         "reference": ObsTermCfg(hmdp.reference_joints),
@@ -99,7 +143,7 @@ def sit_env_cfg(*, num_envs: int = 64, num_threads: int | None = None, seed: int
     }
     if contact:
         actor["contact_command"] = ObsTermCfg(hmdp.NoisyContactCommand, {"noise": 0.1})
-    critic = dict(actor) | {"contact_labels": ObsTermCfg(mdp.contact_labels)}
+    critic = dict(actor) | ({"contact_labels": ObsTermCfg(mdp.contact_labels)} if loaded.object_names else {})
     track = lambda kind, std, w: RewardTermCfg(hmdp.TrackingReward, {"kind": kind, "std": std}, weight=w)  # noqa: E731
     rewards = {
         "anchor_pos": track("anchor_pos", 0.3, 0.5),
@@ -116,9 +160,9 @@ def sit_env_cfg(*, num_envs: int = 64, num_threads: int | None = None, seed: int
         rewards |= {"contact_match": RewardTermCfg(hmdp.contact_label_matching, weight=4.0),
                     "contact_distance": RewardTermCfg(hmdp.ContactDistanceReward, weight=3.0)}
     return EnvCfg(
-        scene=build_sit_scene,
+        scene=functools.partial(build_tracking_scene, clip),
         sim=sim,
-        episode_length_s=clip.duration + 10 * step_dt,
+        episode_length_s=episode_length_s or loaded.duration + 10 * step_dt,
         actions=ActionCfg(scale=0.25),
         observations={"actor": ObsGroupCfg(actor), "critic": ObsGroupCfg(critic)},
         rewards=rewards,
@@ -128,9 +172,26 @@ def sit_env_cfg(*, num_envs: int = 64, num_threads: int | None = None, seed: int
             "end_effector": TerminationTermCfg(hmdp.EndEffectorTermination, {"height": 0.25}),
         },
         events={
-            "motion": EventTermCfg(hmdp.MotionReference, {"clip": sitting_clip}, mode="startup"),
+            "motion": EventTermCfg(hmdp.MotionReference, {"clip": functools.partial(_clip_of, clip)}, mode="startup"),
             "start": EventTermCfg(hmdp.ResetToReference),
             "advance": EventTermCfg(hmdp.advance_motion, mode="interval", interval_s=step_dt),
-        } | (randomization_events([g for geoms in part_geoms(CHAIR).values() for g in geoms]) if randomize else {}),
+        } | (randomization_events(clip_props(loaded)) if randomize else {}),
         seed=seed,
     )
+
+
+def tracking_set_cfg(clips, *, num_envs: int = 64, num_threads: int | None = None, seed: int = 0,
+                     contact: bool = True, randomize: bool = True) -> MixedEnvCfg:
+    """One task over a motion set: the worlds split evenly among the clip files ``clips`` (their
+    props must give the same contact parts, so the command has one shape); episodes are bounded by
+    the longest clip, each ends at its own clip's last frame."""
+    clips = [str(c) for c in clips]
+    check(len(clips) >= 1, "a motion set needs at least one clip.")
+    longest = max(_clip_of(c).duration for c in clips) + 10 * DECIMATION * TIMESTEP
+    sizes = split_worlds(num_envs, len(clips))
+    names = [Path(c).stem for c in clips]
+    check(len(set(names)) == len(names), f"clip names in a motion set must be unique, got {names}.")
+    return MixedEnvCfg(parts=tuple(
+        (name, tracking_env_cfg(c, num_envs=n, num_threads=num_threads, seed=seed + i, contact=contact,
+                                randomize=randomize, episode_length_s=longest))
+        for i, (name, c, n) in enumerate(zip(names, clips, sizes, strict=True))))

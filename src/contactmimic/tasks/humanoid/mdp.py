@@ -21,6 +21,7 @@ from contactmimic.contact.spec import link_contact_sensor_name
 from contactmimic.envs.mdp import quat
 from contactmimic.errors import ConfigError
 from contactmimic.motion.clip import MotionClip
+from contactmimic.tasks.humanoid.g1 import ROOT_JOINT
 from contactmimic.tasks.humanoid.sampling import DEFAULT_ADAPTIVE, AdaptiveCfg, AdaptiveSampler
 from contactmimic.tasks.humanoid.tracking import END_EFFECTORS, ERROR_KINDS, TRACKED_BODIES, tracking_state
 
@@ -49,6 +50,8 @@ class MotionState:
         self.anchor_rot = quat.to_matrix(self.body_quat[:, self.anchor])  # (F, 3, 3)
         self.end_effectors = torch.tensor([TRACKED_BODIES.index(b) for b in END_EFFECTORS])
         self.labels = torch.as_tensor(clip.contact_labels, dtype=torch.bool)
+        self.object_names = clip.object_names
+        self.object_pos, self.object_quat = f(clip.object_pos_w), f(clip.object_quat_w)
         c, p = len(clip.contact_body_names), len(clip.part_names)
         if clip.contact_points_w.size:
             missing = [link for link in clip.contact_frame_links if link not in TRACKED_BODIES]
@@ -102,8 +105,13 @@ class ResetToReference:
     def __init__(self, env: Any, pos_noise: float = 0.02, joint_noise: float = 0.05, margin_frames: int = 10,
                  adaptive: AdaptiveCfg | None = DEFAULT_ADAPTIVE) -> None:
         model = env.model
-        free = next(j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE)
-        self._root_q, self._root_v = int(model.jnt_qposadr[free]), int(model.jnt_dofadr[free])
+        free = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
+        root = model.joint(ROOT_JOINT).id
+        self._root_q, self._root_v = int(model.jnt_qposadr[root]), int(model.jnt_dofadr[root])
+        # free props (``<object>/free``) start at the clip's object pose of the start frame
+        names = env.motion.object_names
+        self._props = [(names.index(model.joint(j).name[:-len("/free")]), int(model.jnt_qposadr[j]))
+                       for j in free if j != root and model.joint(j).name[:-len("/free")] in names]
         joints = [int(model.actuator_trnid[i, 0]) for i in env.actuator_ids.tolist()]
         self._joint_q = torch.tensor([int(model.jnt_qposadr[j]) for j in joints])
         self._joint_v = torch.tensor([int(model.jnt_dofadr[j]) for j in joints])
@@ -135,6 +143,9 @@ class ResetToReference:
         v[:, self._root_v + 3:self._root_v + 6] = quat.rotate_inverse(m.root_quat[start],
                                                                        m.root_ang_vel[start]).double()
         v[:, self._joint_v] = m.joint_vel[start].double()
+        for obj, adr in self._props:
+            q[:, adr:adr + 3] = m.object_pos[start, obj].double()
+            q[:, adr + 3:adr + 7] = m.object_quat[start, obj].double()
         env.reset_ctrl[:, env.actuator_ids] = q[:, self._joint_q]
         _publish(env)
 
