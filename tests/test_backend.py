@@ -180,3 +180,21 @@ def test_refresh_sensors_describe_the_new_state(model):
                                            backend.ctrl[world].numpy())
         mujoco.mj_forward(model, d)
         np.testing.assert_allclose(backend.sensordata[world].numpy(), d.sensordata, atol=1e-6)
+
+
+def test_add_velocity_pushes_only_the_named_worlds(model):
+    backend = CpuBackend(model, SimCfg(num_envs=3, num_threads=1))
+    try:
+        qpos, qvel = backend.qpos.clone(), backend.qvel.clone()
+        delta = torch.zeros(1, model.nv, dtype=torch.float64)
+        delta[0, 0] = 0.7
+        backend.add_velocity(torch.tensor([1]), delta)
+        assert torch.equal(backend.qpos, qpos)
+        torch.testing.assert_close(backend.qvel - qvel, torch.cat([torch.zeros(1, model.nv), delta,
+                                                                   torch.zeros(1, model.nv)]).double())
+        backend.step()
+        assert torch.equal(backend.qpos[0], backend.qpos[2]) and not torch.equal(backend.qpos[0], backend.qpos[1])
+        with pytest.raises(ConfigError, match="shape"):
+            backend.add_velocity(torch.tensor([0, 1]), delta)
+    finally:
+        backend.close()

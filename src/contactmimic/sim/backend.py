@@ -124,6 +124,12 @@ class PhysicsBackend(ABC):
         with controls ``ctrl (n, nu)`` (zero when None), and recompute their sensors."""
 
     @abstractmethod
+    def add_velocity(self, env_ids: torch.Tensor, delta_qvel: torch.Tensor) -> None:
+        """Add ``delta_qvel (n, nv)`` to the velocities of worlds ``env_ids`` mid-episode (a push):
+        positions, controls and solver state stay; ``sensordata`` keeps the last step's values
+        (the push acts from the next step on)."""
+
+    @abstractmethod
     def get_param(self, param: WorldParam) -> torch.Tensor:
         """(num_envs, *field_shape) a copy of every world's value of ``param``."""
 

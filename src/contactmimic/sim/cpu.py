@@ -128,6 +128,19 @@ class CpuBackend(PhysicsBackend):
         self._warnings_seen[ids] = self._instability_counts()[ids]
         self._refresh_sensordata()
 
+    def add_velocity(self, env_ids: torch.Tensor, delta_qvel: torch.Tensor) -> None:
+        ids = _as_ids(env_ids, self.num_envs)
+        if ids.size == 0:
+            return
+        delta = delta_qvel.detach().cpu().double().numpy()
+        check(delta.shape == (len(ids), self.model.nv),
+              f"add_velocity: delta_qvel must have shape ({len(ids)}, {self.model.nv}), got {delta.shape}.")
+        check(bool(np.isfinite(delta).all()), "add_velocity: delta_qvel must be finite.")
+        self._qvel_np[ids] += delta
+        # the batch continues its next step from the stages computed at the end of the last one:
+        # recompute the position and velocity stages of these worlds for their new velocity
+        self._batch.forward(ids, stage=int(mujoco.mjtStage.mjSTAGE_VEL))
+
     # -- per-world parameters ---------------------------------------------------------------------
 
     def get_param(self, param: WorldParam) -> torch.Tensor:

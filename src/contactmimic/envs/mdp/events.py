@@ -97,7 +97,8 @@ class RandomizeParam:
 class PushRoot:
     """Interval event: adds a random velocity to the free root of ``joint`` (BeyondMimic's pushes):
     linear (world frame, m/s) U(-linear, linear) per axis, angular (body frame, rad/s)
-    U(-angular, angular) per axis. The worlds keep their positions and controls."""
+    U(-angular, angular) per axis, through ``sim.add_velocity``: positions, controls and this
+    step's sensor readings stay, the push acts from the next step on."""
 
     def __init__(self, env: Any, joint: str, linear: Sequence[float] = (0.5, 0.5, 0.2),
                  angular: Sequence[float] = (0.52, 0.52, 0.78)) -> None:
@@ -110,11 +111,10 @@ class PushRoot:
             raise ConfigError(f"PushRoot: linear and angular need 3 non-negative values each, got {linear}, {angular}.")
 
     def __call__(self, env: Any, env_ids: torch.Tensor) -> None:
-        qvel = env.sim.qvel[env_ids].clone()
+        delta = torch.zeros(env_ids.numel(), env.model.nv, dtype=torch.float64)
         push = (torch.rand(env_ids.numel(), 6, generator=env.generator, dtype=torch.float64) * 2 - 1) * self._range
-        qvel[:, self._dof:self._dof + 6] += push
-        env.sim.reset(env_ids, qpos=env.sim.qpos[env_ids].clone(), qvel=qvel, ctrl=env.sim.ctrl[env_ids].clone())
-        env.sensordata.copy_(env.sim.sensordata)
+        delta[:, self._dof:self._dof + 6] = push
+        env.sim.add_velocity(env_ids, delta)
 
 
 class SampleContactCommand:
