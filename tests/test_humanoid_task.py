@@ -7,6 +7,7 @@ import pytest
 import torch
 
 from contactmimic.envs.env import ContactEnv
+from contactmimic.envs.mdp import quat
 from contactmimic.errors import ConfigError
 from contactmimic.registry import make_env_cfg
 from contactmimic.tasks.humanoid import mdp as hmdp
@@ -28,7 +29,7 @@ def env():
 def test_observations_and_contact_command(env):
     obs = env.get_observations()
     assert tuple(obs["actor"].shape) == (3, 58 + 9 + 58 + 29 + 36)
-    assert tuple(obs["critic"].shape) == (3, 190 + 36)
+    assert tuple(obs["critic"].shape) == (3, 190 + 3 + 36)  # + base linear velocity, true contact labels
     labels = env.motion.labels[env.motion.time]
     assert torch.equal(env.commands["contact"], labels)
 
@@ -48,6 +49,9 @@ def test_reference_state_start_tracks_the_reference(env):
     assert hmdp.ContactDistanceReward(env)(env)[with_contact].min() > 0.99
     vel = hmdp.TrackingReward(env, "body_lin_vel", 1.0).error(env)
     assert vel.max() < 1e-3  # velocities from the clip's finite differences
+    m, t = env.motion, env.motion.time
+    expected = quat.rotate_inverse(m.root_quat[t], m.root_lin_vel[t])  # the critic's base velocity, body frame
+    torch.testing.assert_close(hmdp.root_lin_vel_b(env), expected, atol=1e-4, rtol=1e-4)
     assert not hmdp.AnchorTermination(env)(env).any() and not hmdp.EndEffectorTermination(env)(env).any()
 
 

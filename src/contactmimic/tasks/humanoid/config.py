@@ -1,17 +1,16 @@
-"""Config factory of the CONTACTMimic tracking task on the built-in sitting clip (``sit-chair``).
+"""Config factories of the CONTACTMimic tracking task: one clip (``tracking_env_cfg``; ``sit-chair``
+is the built-in sitting clip) or a motion set (``tracking_set_cfg``, worlds split among clips).
 
 BeyondMimic-style tracking (anchor ``torso_link``, 14 tracked bodies) with the contact command of
 the clip's labels, as DESIGN.md and the humanoid issue describe. Actor: reference joints (58),
 anchor error (9), joint positions and velocities (58), last action (29), the contact command with
-+-0.1 noise (36); critic adds the true contact labels. Rewards (rates, x control period): anchor
-position and orientation (0.5, std 0.3 / 0.4), body positions and orientations relative to the
-anchor (1.0, std 0.3 / 0.4), body linear and angular velocities (1.0, std 1.0 / 3.14), action rate
-(-0.1), joint limits (-10), contact label matching (4.0) and contact proximity (3.0);
-``contact=False`` drops the command and the contact terms (the keypoint-only baseline).
-
-Not yet in: undesired-contact penalty, adaptive start sampling, domain randomization and pushes,
-the exact contact-distance reward to reference contact points (the proximity term uses the seat's
-distance sensors instead): see docs/humanoid.md.
++-0.1 noise (36); critic adds the base linear velocity (3) and the true contact labels (36).
+Rewards (rates, x control period): anchor position and orientation (0.5, std 0.3 / 0.4), body
+positions and orientations relative to the anchor (1.0, std 0.3 / 0.4), body linear and angular
+velocities (1.0, std 1.0 / 3.14), action rate (-0.1), joint limits (-10), undesired contacts
+(-0.1), contact label matching (4.0) and contact distance (3.0); ``contact=False`` drops the
+command and the contact terms (the keypoint-only baseline). Starts by adaptive sampling; domain
+randomization and pushes unless ``randomize=False``. See docs/humanoid.md.
 """
 
 from __future__ import annotations
@@ -122,12 +121,14 @@ def sit_env_cfg(*, num_envs: int = 64, num_threads: int | None = None, seed: int
 
 
 def tracking_env_cfg(clip, *, num_envs: int = 64, num_threads: int | None = None, seed: int = 0,
-                     contact: bool = True, randomize: bool = True, episode_length_s: float | None = None) -> EnvCfg:
+                     contact: bool = True, randomize: bool = True, episode_length_s: float | None = None,
+                     sparse_lambda: float | None = None) -> EnvCfg:
     """The tracking task of one clip (a MotionClip, a zero-argument factory of one, or a clip file).
 
     ``contact=False`` (or a clip without props) is the keypoint-only baseline: no contact command,
     no contact rewards. Episodes end at the clip's last frame; ``episode_length_s`` (default: the
-    clip's duration plus 10 steps) bounds them otherwise."""
+    clip's duration plus 10 steps) bounds them otherwise. ``sparse_lambda`` switches label matching
+    to its sparse variant TPR - lambda FPR, for motions with few contacts."""
     threads = {} if num_threads is None else {"num_threads": num_threads}
     sim = SimCfg(num_envs=num_envs, decimation=DECIMATION, timestep=TIMESTEP, **threads)
     step_dt = DECIMATION * TIMESTEP
@@ -143,7 +144,9 @@ def tracking_env_cfg(clip, *, num_envs: int = 64, num_threads: int | None = None
     }
     if contact:
         actor["contact_command"] = ObsTermCfg(hmdp.NoisyContactCommand, {"noise": 0.1})
-    critic = dict(actor) | ({"contact_labels": ObsTermCfg(mdp.contact_labels)} if loaded.object_names else {})
+    critic = dict(actor) | {"base_lin_vel": ObsTermCfg(hmdp.root_lin_vel_b)}
+    if loaded.object_names:
+        critic["contact_labels"] = ObsTermCfg(mdp.contact_labels)
     track = lambda kind, std, w: RewardTermCfg(hmdp.TrackingReward, {"kind": kind, "std": std}, weight=w)  # noqa: E731
     rewards = {
         "anchor_pos": track("anchor_pos", 0.3, 0.5),
@@ -157,7 +160,8 @@ def tracking_env_cfg(clip, *, num_envs: int = 64, num_threads: int | None = None
         "undesired_contacts": RewardTermCfg(hmdp.UndesiredContacts, weight=-0.1),
     }
     if contact:
-        rewards |= {"contact_match": RewardTermCfg(hmdp.contact_label_matching, weight=4.0),
+        rewards |= {"contact_match": RewardTermCfg(hmdp.contact_label_matching, {"sparse_lambda": sparse_lambda},
+                                                   weight=4.0),
                     "contact_distance": RewardTermCfg(hmdp.ContactDistanceReward, weight=3.0)}
     return EnvCfg(
         scene=functools.partial(build_tracking_scene, clip),

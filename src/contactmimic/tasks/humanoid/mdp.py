@@ -23,7 +23,13 @@ from contactmimic.errors import ConfigError
 from contactmimic.motion.clip import MotionClip
 from contactmimic.tasks.humanoid.g1 import ROOT_JOINT
 from contactmimic.tasks.humanoid.sampling import DEFAULT_ADAPTIVE, AdaptiveCfg, AdaptiveSampler
-from contactmimic.tasks.humanoid.tracking import END_EFFECTORS, ERROR_KINDS, TRACKED_BODIES, tracking_state
+from contactmimic.tasks.humanoid.tracking import (
+    END_EFFECTORS,
+    ERROR_KINDS,
+    TRACKED_BODIES,
+    BodyFrames,
+    tracking_state,
+)
 
 ANCHOR = "torso_link"
 
@@ -198,7 +204,18 @@ def motion_ended(env: Any) -> torch.Tensor:
 
 
 def contact_label_matching(env: Any, sparse_lambda: float | None = None) -> torch.Tensor:
+    """r_lm = (TPR + TNR) / 2 of the measured labels against the command, or TPR - lambda FPR."""
     return label_matching(env.contact.labels, env.commands["contact"], sparse_lambda=sparse_lambda)
+
+
+def root_lin_vel_b(env: Any) -> torch.Tensor:
+    """(N, 3) the pelvis's linear velocity in its own frame (privileged: a real robot estimates it)."""
+    frames = getattr(env.motion, "_frames", None)
+    if frames is None:
+        frames = env.motion._frames = BodyFrames(env)
+    _, q, lin, _ = frames.get(env)
+    pelvis = TRACKED_BODIES.index("pelvis")
+    return quat.rotate_inverse(q[:, pelvis], lin[:, pelvis])
 
 
 class ContactDistanceReward:
