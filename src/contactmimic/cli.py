@@ -194,7 +194,15 @@ class MotionImport:
     file carries that object's poses (name = kind unless name=... is given)."""
 
 
+@dataclass(frozen=True)
+class DatasetValidate:
+    """Check a LeRobotDataset v3.0 visual-tactile dataset; prints every problem found (exit 1 if any)."""
+
+    path: tyro.conf.Positional[str]
+
+
 COMMANDS: dict[tuple[str, ...], type] = {
+    ("dataset", "validate"): DatasetValidate,
     ("motion", "import"): MotionImport,
     ("bench", "dragmesh"): BenchDragmesh,
     ("play",): Play,
@@ -317,6 +325,12 @@ def _run(cmd) -> int:
         print(written.pop("table"))
         print(json.dumps(written))
         return 0
+    if isinstance(cmd, DatasetValidate):
+        from contactmimic.tactile.validate import validate
+
+        report = validate(cmd.path)
+        print(json.dumps(report, indent=1))
+        return 0 if report["ok"] else 1
     if isinstance(cmd, MotionImport):
         from dataclasses import asdict
 

@@ -11,7 +11,6 @@ from __future__ import annotations
 import logging
 import os
 import sys
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,6 +20,7 @@ if "mujoco" not in sys.modules:  # MuJoCo picks its GL backend when first import
 import numpy as np
 
 from contactmimic.errors import ConfigError, check
+from contactmimic.video import write_mp4
 
 log = logging.getLogger(__name__)
 
@@ -60,31 +60,6 @@ def _camera(model, data):
     cam.azimuth = 35.0  # from the front-left of the object (the hand's side, -x), looking at it
     cam.elevation = -25.0
     return cam
-
-
-def write_mp4(frames: list[np.ndarray], path: Path, fps: int) -> None:
-    """Encode RGB frames (H, W, 3) uint8 as H.264 mp4, atomically (temporary file, then rename)."""
-    import av
-
-    check(len(frames) > 0, "write_mp4: no frames.")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".mp4.tmp")
-    os.close(fd)
-    try:
-        with av.open(tmp, mode="w", format="mp4") as container:
-            stream = container.add_stream("libx264", rate=fps)
-            stream.height, stream.width = frames[0].shape[:2]
-            stream.pix_fmt = "yuv420p"
-            for frame in frames:
-                for packet in stream.encode(av.VideoFrame.from_ndarray(frame, format="rgb24")):
-                    container.mux(packet)
-            for packet in stream.encode():
-                container.mux(packet)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def render_demo(object_name: str, out: str | Path, *, width: int = 640, height: int = 360, fps: int = 25,
