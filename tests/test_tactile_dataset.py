@@ -181,3 +181,22 @@ def test_cli_validate(written, tmp_path, capsys):
     capsys.readouterr()
     assert main(["dataset", "validate", str(root)]) == 1
     assert "is missing" in capsys.readouterr().out
+
+
+def test_views_of_an_episode_and_the_dataset(written, tmp_path):
+    from contactmimic.tactile.layout import TaxelLayout
+    from contactmimic.tactile.viz import episode_video, save_frame_heatmap, summary_plot
+    from contactmimic.video import count_mp4_frames
+
+    root, episodes = written
+    ds = Dataset.open(root)
+    video = episode_video(ds, 3, tmp_path / "ep3.mp4")
+    assert count_mp4_frames(video) == 12
+    png = save_frame_heatmap(TaxelLayout.vendor(), episodes[0]["observation.tactile.left"][0],
+                             episodes[0]["observation.tactile.right"][0], episodes[0]["observation.tactile_carpet"][0],
+                             tmp_path / "frame.png")
+    assert png.stat().st_size > 1000
+    curves = summary_plot(ds, tmp_path / "summary.png")
+    assert set(curves) == set(TASKS) and (tmp_path / "summary.png").is_file()
+    # uniform random readings: every task's mean intensity is about one half
+    assert all(abs(np.mean(c) - 0.5) < 0.02 for c in curves.values())

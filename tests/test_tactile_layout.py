@@ -69,3 +69,17 @@ def test_layout_file_round_trip_and_bad_layouts(layout, tmp_path):
     (tmp_path / "bad.json").write_text("{}")
     with pytest.raises(ConfigError, match="regions"):
         TaxelLayout.load(tmp_path / "bad.json")
+
+
+def test_unfolded_hand_places_every_taxel_once(layout):
+    from contactmimic.tactile.viz import colorize, compose_frame, unfold
+
+    values = np.arange(1062, dtype=float)
+    canvas = unfold(layout, values)
+    placed = canvas[~np.isnan(canvas)]
+    np.testing.assert_array_equal(np.sort(placed), values)  # every taxel exactly once
+    assert np.array_equal(unfold(layout, values, "left"), canvas[:, ::-1], equal_nan=True)
+    image = colorize(canvas, vmax=1061, scale=3)
+    assert image.shape == (canvas.shape[0] * 3, canvas.shape[1] * 3, 3) and image.dtype == np.uint8
+    frame = compose_frame(layout, values, values, np.ones((4, 6)), (np.zeros((48, 64, 3), np.uint8),) * 2)
+    assert frame.shape[0] % 2 == 0 and frame.shape[1] % 2 == 0 and frame.shape[1] >= 128
