@@ -201,8 +201,36 @@ class DatasetValidate:
     path: tyro.conf.Positional[str]
 
 
+@dataclass(frozen=True)
+class DatasetSynth:
+    """Simulate a visual-tactile dataset: towel and sponge, strong and weak pressure, N episodes each."""
+
+    out: str
+    episodes: int = 2
+    """Episodes per task (4 tasks: Towel/Sponge x Strong/Weak)."""
+    seconds: float = 4.0
+    render: bool = True
+    """Render the egocentric and third-person cameras (needs offscreen GL)."""
+    width: int = 848
+    height: int = 480
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class DatasetView:
+    """Render an episode (cameras and tactile heatmaps) to mp4, and the dataset's per-task tactile summary."""
+
+    path: tyro.conf.Positional[str]
+    episode: int = 0
+    out: str = "episode.mp4"
+    summary: str | None = None
+    """Also write the per-task tactile-intensity plot (PNG) here."""
+
+
 COMMANDS: dict[tuple[str, ...], type] = {
     ("dataset", "validate"): DatasetValidate,
+    ("dataset", "synth"): DatasetSynth,
+    ("dataset", "view"): DatasetView,
     ("motion", "import"): MotionImport,
     ("bench", "dragmesh"): BenchDragmesh,
     ("play",): Play,
@@ -324,6 +352,22 @@ def _run(cmd) -> int:
             return 130
         print(written.pop("table"))
         print(json.dumps(written))
+        return 0
+    if isinstance(cmd, DatasetSynth):
+        from contactmimic.tactile.synth import SynthCfg, synth_dataset
+
+        cfg = SynthCfg(seconds=cmd.seconds, render=cmd.render, width=cmd.width, height=cmd.height)
+        print(json.dumps(synth_dataset(cmd.out, cmd.episodes, cfg, seed=cmd.seed)))
+        return 0
+    if isinstance(cmd, DatasetView):
+        from contactmimic.tactile.dataset import Dataset
+        from contactmimic.tactile.viz import episode_video, summary_plot
+
+        ds = Dataset.open(cmd.path)
+        result = {"video": str(episode_video(ds, cmd.episode, cmd.out))}
+        if cmd.summary:
+            result["summary"] = {"plot": cmd.summary, "intensity_by_task": summary_plot(ds, cmd.summary)}
+        print(json.dumps(result))
         return 0
     if isinstance(cmd, DatasetValidate):
         from contactmimic.tactile.validate import validate

@@ -1,4 +1,5 @@
-"""mp4 video files through PyAV: atomic H.264 writing and frame reading (renders and datasets)."""
+"""Offscreen rendering and mp4 video files through PyAV: atomic H.264 writing and frame reading
+(renders, policy videos, datasets)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,22 @@ from pathlib import Path
 import numpy as np
 
 from contactmimic.errors import ConfigError, check
+
+
+class RenderUnavailableError(RuntimeError):
+    """No OpenGL context could be created (install libegl1 libegl-mesa0 libgl1, use MUJOCO_GL=egl)."""
+
+
+def make_renderer(model, width: int, height: int):
+    """A ``mujoco.Renderer``, or RenderUnavailableError saying how to get offscreen GL."""
+    import mujoco
+
+    try:
+        return mujoco.Renderer(model, height=height, width=width)
+    except Exception as err:  # the GL backends raise assorted errors when no display/driver exists
+        backend = os.environ.get("MUJOCO_GL")
+        raise RenderUnavailableError(f"cannot create an offscreen GL context (MUJOCO_GL={backend}): "
+                                     f"{err}. Install libegl1 libegl-mesa0 libgl1 and use MUJOCO_GL=egl.") from err
 
 
 def write_mp4(frames: list[np.ndarray], path: Path, fps: int) -> None:

@@ -20,13 +20,10 @@ if "mujoco" not in sys.modules:  # MuJoCo picks its GL backend when first import
 import numpy as np
 
 from contactmimic.errors import ConfigError, check
+from contactmimic.video import make_renderer as _renderer
 from contactmimic.video import write_mp4
 
 log = logging.getLogger(__name__)
-
-
-class RenderUnavailableError(RuntimeError):
-    """No OpenGL context could be created (install libegl1 libegl-mesa0 libgl1, use MUJOCO_GL=egl)."""
 
 
 @dataclass(frozen=True)
@@ -36,17 +33,6 @@ class RenderResult:
     final_opening: float
     """The part joint's value at the end of the physical replay."""
     still: Path | None
-
-
-def _renderer(model, width: int, height: int):
-    import mujoco
-
-    try:
-        return mujoco.Renderer(model, height=height, width=width)
-    except Exception as err:  # the GL backends raise assorted errors when no display/driver exists
-        backend = os.environ.get("MUJOCO_GL")
-        raise RenderUnavailableError(f"cannot create an offscreen GL context (MUJOCO_GL={backend}): "
-                                f"{err}. Install libegl1 libegl-mesa0 libgl1 and use MUJOCO_GL=egl.") from err
 
 
 def _camera(model, data):
