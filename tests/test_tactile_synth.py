@@ -35,8 +35,10 @@ def test_tiny_synthetic_dataset_validates(tiny):
     ds = Dataset.open(root)
     assert set(ds.tasks) == {"Towel Strong", "Towel Weak", "Sponge Strong", "Sponge Weak"}
     episode = ds.episode(0)
-    assert episode["observation.tactile.left"].shape == (36, 1062) and episode["observation.tactile.left"].dtype == np.uint16
-    assert episode["observation.state"].shape == (36, 18) and episode["observation.tactile_carpet"].shape == (36, 16, 16)
+    left = episode["observation.tactile.left"]
+    assert left.shape == (36, 1062) and left.dtype == np.uint16
+    assert episode["observation.state"].shape == (36, 18)
+    assert episode["observation.tactile_carpet"].shape == (36, 16, 16)
 
 
 def test_strong_pressure_shows_in_the_touch_signal(tiny):

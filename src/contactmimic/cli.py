@@ -227,7 +227,19 @@ class DatasetView:
     """Also write the per-task tactile-intensity plot (PNG) here."""
 
 
+@dataclass(frozen=True)
+class BenchDataset:
+    """Frames/s of the visual-tactile generator (with and without rendering) and of the reader, as JSON."""
+
+    seconds: float = 2.0
+    """Episode length for the generator without rendering (4 episodes: each task once)."""
+    render_seconds: float = 1.0
+    width: int = 848
+    height: int = 480
+
+
 COMMANDS: dict[tuple[str, ...], type] = {
+    ("bench", "dataset"): BenchDataset,
     ("dataset", "validate"): DatasetValidate,
     ("dataset", "synth"): DatasetSynth,
     ("dataset", "view"): DatasetView,
@@ -352,6 +364,12 @@ def _run(cmd) -> int:
             return 130
         print(written.pop("table"))
         print(json.dumps(written))
+        return 0
+    if isinstance(cmd, BenchDataset):
+        from contactmimic.bench.dataset import bench_dataset
+
+        print(json.dumps(bench_dataset(seconds=cmd.seconds, render_seconds=cmd.render_seconds, width=cmd.width,
+                                       height=cmd.height)))
         return 0
     if isinstance(cmd, DatasetSynth):
         from contactmimic.tactile.synth import SynthCfg, synth_dataset
