@@ -20,8 +20,10 @@ if "mujoco" not in sys.modules:  # MuJoCo picks its GL backend when first import
 import numpy as np
 
 from contactmimic.errors import ConfigError, check
+from contactmimic.video import RenderUnavailableError, write_mp4
 from contactmimic.video import make_renderer as _renderer
-from contactmimic.video import write_mp4
+
+__all__ = ["RenderResult", "RenderUnavailableError", "render_demo", "render_policy"]
 
 log = logging.getLogger(__name__)
 
