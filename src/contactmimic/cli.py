@@ -238,7 +238,23 @@ class BenchDataset:
     height: int = 480
 
 
+@dataclass(frozen=True)
+class BenchAct:
+    """ACT-Dense against ACT-Sparse on a visual-tactile dataset: held-out action MAE and t-SNE silhouettes."""
+
+    dataset: tyro.conf.Positional[str]
+    out: str = "runs/act"
+    steps: int = 1000
+    eval_every: int = 250
+    seeds: tuple[int, ...] = (0, 1, 2)
+    tactile: str = "image"
+    """image (touch as an extra view through the backbone) or token."""
+    study: bool = False
+    """The study's full configuration (848 x 480, chunk 100, 100K steps: a GPU run) instead of the CPU one."""
+
+
 COMMANDS: dict[tuple[str, ...], type] = {
+    ("bench", "act"): BenchAct,
     ("bench", "dataset"): BenchDataset,
     ("dataset", "validate"): DatasetValidate,
     ("dataset", "synth"): DatasetSynth,
@@ -364,6 +380,15 @@ def _run(cmd) -> int:
             return 130
         print(written.pop("table"))
         print(json.dumps(written))
+        return 0
+    if isinstance(cmd, BenchAct):
+        from dataclasses import replace as _replace
+
+        from contactmimic.tactile.bench import CPU_CONFIG, STUDY_CONFIG, run_act_bench
+
+        base = STUDY_CONFIG if cmd.study else _replace(CPU_CONFIG, steps=cmd.steps, eval_every=cmd.eval_every)
+        result = run_act_bench(cmd.dataset, cmd.out, _replace(base, seeds=tuple(cmd.seeds), tactile=cmd.tactile))
+        print(json.dumps({"out": cmd.out, "summary": result["summary"]}))
         return 0
     if isinstance(cmd, BenchDataset):
         from contactmimic.bench.dataset import bench_dataset

@@ -1,0 +1,231 @@
+"""``contactmimic bench act DATASET``: the dataset study's benchmark, ACT-Dense (all 2,124 taxels)
+against ACT-Sparse (42 pooled values), on an episode-level 80 / 20 split per task, over seeds.
+
+For each input (dense, sparse) and seed: train ACT (``act_train.train_act``) evaluating the held-out
+action MAE every ``eval_every`` steps; at the end, MAE per task and overall (raw and normalized
+units, with the mean-action baseline), and the tactile embeddings of the held-out frames (the
+backbone's pooled features of the tactile view) projected with t-SNE (scikit-learn) and scored by
+silhouette by task and by pressure level, so "clearer clustering" is a number. Means over seeds
+with 95 % CIs (t distribution). Writes ``results.json``, ``report.md`` and plots (training curves,
+t-SNE maps) into the output directory.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from contactmimic.errors import check
+from contactmimic.tactile.act import ACTConfig, ACTPolicy
+from contactmimic.tactile.act_train import ChunkData, split_episodes, train_act
+
+log = logging.getLogger(__name__)
+INPUTS = ("dense", "sparse")
+
+
+@dataclass(frozen=True)
+class ActBenchCfg:
+    steps: int = 1000
+    eval_every: int = 250
+    batch_size: int = 16
+    lr: float = 3e-4
+    seeds: tuple[int, ...] = (0, 1, 2)
+    train_fraction: float = 0.8
+    image_size: tuple[int, int] = (64, 96)
+    chunk_size: int = 8
+    d_model: int = 64
+    backbone_width: int = 8
+    tactile: str = "image"
+    """How touch enters ACT (image or token)."""
+
+    def __post_init__(self) -> None:
+        check(self.steps >= 1 and 1 <= self.eval_every <= self.steps, "ActBenchCfg needs 1 <= eval_every <= steps.")
+        check(len(self.seeds) >= 1, "ActBenchCfg needs at least one seed.")
+        check(self.tactile in ("image", "token"), f"ActBenchCfg.tactile must be image or token, got {self.tactile!r}.")
+
+
+CPU_CONFIG = ActBenchCfg()
+"""Small images, a narrow model, a thousand steps: minutes on 2 CPU cores."""
+STUDY_CONFIG = ActBenchCfg(steps=100_000, eval_every=20_000, batch_size=8, lr=1e-5, image_size=(480, 848),
+                           chunk_size=100, d_model=512, backbone_width=64)
+"""The study's configuration (848 x 480 inputs, chunk 100, 100K steps, evaluation every 20K): a GPU run."""
+
+
+def _ci95(values: list[float]) -> tuple[float, float | None, float | None]:
+    """Mean and 95 % CI (t distribution) over seeds; no interval from a single seed."""
+    v = np.asarray(values, dtype=float)
+    if len(v) < 2:
+        return float(v.mean()), None, None
+    from scipy import stats
+
+    half = float(stats.t.ppf(0.975, len(v) - 1) * v.std(ddof=1) / math.sqrt(len(v)))
+    return float(v.mean()), float(v.mean() - half), float(v.mean() + half)
+
+
+@torch.no_grad()
+def tactile_embeddings(policy: ACTPolicy, data: ChunkData) -> np.ndarray:
+    """(frames, d_model) the backbone's spatially pooled features of the tactile view (image fusion)
+    or the tactile token (token fusion)."""
+    policy.eval()
+    out = []
+    for start in range(0, data.num_frames, 64):
+        index = torch.arange(start, min(start + 64, data.num_frames))
+        raw = data.tactile[index]
+        if policy.cfg.tactile == "image":
+            feats = policy.feature_proj(policy.backbone(policy.tactile_image(raw)))
+            out.append(feats.mean(dim=(2, 3)))
+        else:
+            x = policy.tactile_image.pooled(raw) if policy.cfg.sparse else raw.float() / 4095.0
+            out.append(policy.tactile_proj(x))
+    policy.train()
+    return torch.cat(out).numpy()
+
+
+def _per_task_mae(policy: ACTPolicy, data: ChunkData) -> dict[str, float]:
+    from contactmimic.tactile.act_train import evaluate_mae
+
+    tasks = np.asarray(data.tasks)
+    out = {}
+    for task in sorted(set(data.tasks)):
+        frames = torch.from_numpy(np.flatnonzero(tasks == task))
+        sub = _Subset(data, frames)
+        out[task] = evaluate_mae(policy, sub)["mae"]
+    return out
+
+
+class _Subset:
+    """The frames ``index`` of a ChunkData, with the same batching (for per-task evaluation)."""
+
+    def __init__(self, data: ChunkData, index: torch.Tensor) -> None:
+        self._data, self._index = data, index
+        self.num_frames, self.action_norm = len(index), data.action_norm
+
+    def batch(self, rows: torch.Tensor) -> dict:
+        return self._data.batch(self._index[rows])
+
+
+def run_act_bench(dataset_root: str | Path, out: str | Path, cfg: ActBenchCfg = CPU_CONFIG) -> dict:
+    from sklearn.manifold import TSNE
+    from sklearn.metrics import silhouette_score
+
+    from contactmimic.tactile.dataset import Dataset
+
+    ds = Dataset.open(dataset_root)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    features = ds.info["features"]
+    cams = [k for k, f in features.items() if f["dtype"] == "video"]
+    state_dim, action_dim = features["observation.state"]["shape"][0], features["action"]["shape"][0]
+    runs = []
+    for seed in cfg.seeds:
+        train_ids, test_ids = split_episodes(ds, cfg.train_fraction, seed=seed)
+        for name in INPUTS:
+            act_cfg = ACTConfig(state_dim=state_dim, action_dim=action_dim, num_cameras=len(cams),
+                                image_size=cfg.image_size, chunk_size=cfg.chunk_size, d_model=cfg.d_model,
+                                n_heads=4, backbone_width=cfg.backbone_width, tactile=cfg.tactile,
+                                sparse=name == "sparse")
+            train = ChunkData(ds, train_ids, act_cfg)
+            test = ChunkData(ds, test_ids, act_cfg, state_norm=train.state_norm, action_norm=train.action_norm)
+            policy, curve = train_act(act_cfg, train, test, steps=cfg.steps, batch_size=cfg.batch_size, lr=cfg.lr,
+                                      eval_every=cfg.eval_every, seed=seed)
+            emb = tactile_embeddings(policy, test)
+            xy = TSNE(n_components=2, perplexity=min(30.0, (len(emb) - 1) / 3), random_state=seed,
+                      init="pca").fit_transform(emb)
+            tasks = np.asarray(test.tasks)
+            pressure = np.asarray([t.split()[-1] for t in test.tasks])
+            run = {"input": name, "seed": seed, "train_episodes": train_ids, "test_episodes": test_ids,
+                   "curve": curve, "final": curve[-1], "mae_by_task": _per_task_mae(policy, test),
+                   "silhouette_task": float(silhouette_score(xy, tasks)),
+                   "silhouette_pressure": float(silhouette_score(xy, pressure))}
+            np.savez(out / f"tsne_{name}_s{seed}.npz", xy=xy, tasks=tasks, pressure=pressure)
+            runs.append(run)
+            log.info("ACT %s seed %d: mae %.4f (mean action %.4f), silhouette task %.3f pressure %.3f", name, seed,
+                     run["final"]["mae"], run["final"]["mean_action_mae"], run["silhouette_task"],
+                     run["silhouette_pressure"])
+    summary = {}
+    for name in INPUTS:
+        mine = [r for r in runs if r["input"] == name]
+        summary[name] = {key: _ci95([r["final"][key] for r in mine]) for key in
+                         ("mae", "mae_normalized", "mean_action_mae", "steps_per_s")}
+        summary[name] |= {key: _ci95([r[key] for r in mine]) for key in ("silhouette_task", "silhouette_pressure")}
+        tasks = sorted(mine[0]["mae_by_task"])
+        summary[name]["mae_by_task"] = {t: _ci95([r["mae_by_task"][t] for r in mine]) for t in tasks}
+    result = {"benchmark": "act", "dataset": str(dataset_root), "episodes": len(ds.episodes),
+              "frames": ds.info["total_frames"], "cameras": cams, "config": asdict(cfg), "summary": summary,
+              "runs": runs}
+    (out / "results.json").write_text(json.dumps(result, indent=1))
+    _plots(result, out)
+    (out / "report.md").write_text(render_report(result))
+    return result
+
+
+def _plots(result: dict, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for run in result["runs"]:
+        steps = [p["step"] for p in run["curve"]]
+        ax.plot(steps, [p["mae"] for p in run["curve"]], color="C0" if run["input"] == "dense" else "C1",
+                alpha=0.8, label=f"{run['input']} (seed {run['seed']})")
+    base = np.mean([r["final"]["mean_action_mae"] for r in result["runs"]])
+    ax.axhline(base, color="grey", linestyle="--", label="mean action")
+    ax.set_xlabel("training step")
+    ax.set_ylabel("held-out action MAE (raw units)")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "curves.png", dpi=100)
+    plt.close(fig)
+    seed = result["runs"][0]["seed"]
+    fig, axes = plt.subplots(2, 2, figsize=(9, 8))
+    for col, name in enumerate(INPUTS):
+        data = np.load(out / f"tsne_{name}_s{seed}.npz")
+        for row, key in enumerate(("tasks", "pressure")):
+            ax = axes[row, col]
+            for i, label in enumerate(sorted(set(data[key]))):
+                sel = data[key] == label
+                ax.scatter(data["xy"][sel, 0], data["xy"][sel, 1], s=6, color=f"C{i}", label=label)
+            ax.set_title(f"ACT-{name.capitalize()}: by {'task' if key == 'tasks' else 'pressure'}")
+            ax.legend(fontsize=7)
+            ax.set_xticks([])
+            ax.set_yticks([])
+    fig.tight_layout()
+    fig.savefig(out / "tsne.png", dpi=100)
+    plt.close(fig)
+
+
+def render_report(result: dict) -> str:
+    def fmt(v):
+        mean, lo, hi = v
+        return f"{mean:.4f}" if lo is None else f"{mean:.4f} [{lo:.4f}, {hi:.4f}]"
+
+    s = result["summary"]
+    seeds = result["config"]["seeds"]
+    lines = [f"# ACT benchmark: dense versus sparse touch ({result['episodes']} episodes, {result['frames']} frames, "
+             f"seeds {seeds})", "",
+             "Means over seeds with 95 % CIs (t distribution). MAE: held-out action mean absolute error over every "
+             "frame's full chunk (raw action units); silhouette of the t-SNE map of the held-out frames' tactile "
+             "embeddings, by task and by pressure level (higher = clearer clusters).", "",
+             "| input | MAE | MAE (normalized) | mean-action MAE | silhouette by task | silhouette by pressure | "
+             "train steps/s |", "|---|---|---|---|---|---|---|"]
+    for name in INPUTS:
+        r = s[name]
+        lines.append(f"| ACT-{name.capitalize()} | {fmt(r['mae'])} | {fmt(r['mae_normalized'])} | "
+                     f"{fmt(r['mean_action_mae'])} | {fmt(r['silhouette_task'])} | {fmt(r['silhouette_pressure'])} | "
+                     f"{r['steps_per_s'][0]:.1f} |")
+    lines += ["", "MAE by task:", "", "| task | ACT-Dense | ACT-Sparse |", "|---|---|---|"]
+    for task in s["dense"]["mae_by_task"]:
+        lines.append(f"| {task} | {fmt(s['dense']['mae_by_task'][task])} | {fmt(s['sparse']['mae_by_task'][task])} |")
+    lines += ["", "![held-out MAE during training](curves.png)", "", "![t-SNE of tactile embeddings](tsne.png)", "",
+              f"Configuration: `{json.dumps(result['config'])}`."]
+    return "\n".join(lines) + "\n"
+
+
