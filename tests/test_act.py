@@ -90,14 +90,21 @@ def test_config_errors():
         _cfg(num_cameras=0, tactile="token")
 
 
-@pytest.mark.slow
-def test_tiny_training_beats_the_mean_action(tmp_path):
-    from contactmimic.tactile.act_train import ChunkData, split_episodes, train_act
-    from contactmimic.tactile.dataset import Dataset
+@pytest.fixture(scope="module")
+def tiny_dataset(tmp_path_factory):
     from contactmimic.tactile.synth import SynthCfg, synth_dataset
 
-    synth_dataset(tmp_path / "d", 4, SynthCfg(seconds=1.2, render=False), seed=0)
-    ds = Dataset.open(tmp_path / "d")
+    root = tmp_path_factory.mktemp("act") / "d"
+    synth_dataset(root, 4, SynthCfg(seconds=1.2, render=False), seed=0)
+    return root
+
+
+@pytest.mark.slow
+def test_tiny_training_beats_the_mean_action(tiny_dataset):
+    from contactmimic.tactile.act_train import ChunkData, split_episodes, train_act
+    from contactmimic.tactile.dataset import Dataset
+
+    ds = Dataset.open(tiny_dataset)
     train_ids, test_ids = split_episodes(ds, 0.75, seed=0)  # 3 / 1 episodes of each task
     assert len(train_ids) == 12 and len(test_ids) == 4 and not set(train_ids) & set(test_ids)
     cfg = _cfg(num_cameras=0, image_size=(64, 96), chunk_size=8, tactile="image")
@@ -110,3 +117,27 @@ def test_tiny_training_beats_the_mean_action(tmp_path):
     assert final["mae"] < 0.6 * final["mean_action_mae"], curve
     assert final["mae_normalized"] < 0.75 * final["mean_action_mae_normalized"], curve
     assert final["mae"] < curve[0]["mae"], curve
+
+
+@pytest.mark.slow
+def test_bench_act_reports_dense_and_sparse(tiny_dataset, tmp_path):
+    import json
+
+    from contactmimic.tactile.bench import ActBenchCfg, run_act_bench
+
+    cfg = ActBenchCfg(steps=20, eval_every=10, seeds=(0, 1), train_fraction=0.75, d_model=32)
+    result = run_act_bench(tiny_dataset, tmp_path / "r", cfg)
+    assert json.loads((tmp_path / "r/results.json").read_text())["summary"].keys() == {"dense", "sparse"}
+    assert len(result["runs"]) == 4 and all(len(r["curve"]) == 2 for r in result["runs"])
+    for name in ("dense", "sparse"):
+        mean, lo, hi = result["summary"][name]["mae"]
+        assert lo <= mean <= hi  # an interval over the two seeds
+        assert -1 <= result["summary"][name]["silhouette_task"][0] <= 1
+        assert set(result["summary"][name]["mae_by_task"]) == {"Towel Strong", "Towel Weak", "Sponge Strong",
+                                                                "Sponge Weak"}
+    # the two inputs differ only in the tactile image's content: same episodes per seed
+    by_seed = {(r["input"], r["seed"]): r["test_episodes"] for r in result["runs"]}
+    assert by_seed[("dense", 0)] == by_seed[("sparse", 0)] and by_seed[("dense", 0)] != by_seed[("dense", 1)]
+    report = (tmp_path / "r/report.md").read_text()
+    assert "ACT-Dense" in report and "ACT-Sparse" in report
+    assert (tmp_path / "r/curves.png").is_file() and (tmp_path / "r/tsne.png").is_file()
