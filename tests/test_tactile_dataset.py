@@ -200,3 +200,16 @@ def test_views_of_an_episode_and_the_dataset(written, tmp_path):
     assert set(curves) == set(TASKS) and (tmp_path / "summary.png").is_file()
     # uniform random readings: every task's mean intensity is about one half
     assert all(abs(np.mean(c) - 0.5) < 0.02 for c in curves.values())
+
+
+def test_cli_view(written, tmp_path, capsys):
+    import json as _json
+
+    from contactmimic.cli import main
+
+    root, _ = written
+    assert main(["dataset", "view", str(root), "--episode", "1", "--out", str(tmp_path / "e.mp4"), "--summary",
+                 str(tmp_path / "s.png")]) == 0
+    out = _json.loads(capsys.readouterr().out)
+    assert out["video"].endswith("e.mp4") and (tmp_path / "s.png").is_file()
+    assert set(out["summary"]["intensity_by_task"]) == set(TASKS)
