@@ -213,3 +213,16 @@ def test_cli_view(written, tmp_path, capsys):
     out = _json.loads(capsys.readouterr().out)
     assert out["video"].endswith("e.mp4") and (tmp_path / "s.png").is_file()
     assert set(out["summary"]["intensity_by_task"]) == set(TASKS)
+
+
+def test_bad_episodes_fail_clearly_and_write_nothing(tmp_path):
+    from contactmimic.errors import ConfigError
+
+    writer = DatasetWriter(tmp_path / "bad", _features(), FPS)
+    frames = _episode(np.random.default_rng(3))
+    for key, value, message in (("observation.tactile.left", frames["observation.tactile.left"][:, :100], "shape"),
+                                ("observation.images.egocentric", np.zeros((12, 48, 64), np.uint8), "uint8"),
+                                ("observation.tactile.right", frames["observation.tactile.right"] + 4095, "0-4095")):
+        with pytest.raises(ConfigError, match=message):
+            writer.add_episode(frames | {key: value}, "Towel Strong")
+    assert not (tmp_path / "bad" / "meta").exists()

@@ -189,14 +189,13 @@ class DatasetWriter:
               f"got {lengths}.")
         for key, feature in self.features.items():
             value = np.asarray(frames[key])
-            shape = [value.shape[1], value.shape[2], 3] if feature["dtype"] == "video" else list(value.shape[1:])
-            expected = list(feature["shape"]) if list(feature["shape"]) != [1] else []
             if feature["dtype"] == "video":
                 check(value.dtype == np.uint8 and list(value.shape[1:]) == list(feature["shape"]),
                       f"add_episode: {key} must be (T, {', '.join(map(str, feature['shape']))}) uint8, got "
                       f"{value.shape} {value.dtype}.")
             else:
-                check(shape == expected or (expected == [] and shape == [1]),
+                shape, expected = list(value.shape[1:]), list(feature["shape"])
+                check(shape == expected or (expected == [1] and shape == []),
                       f"add_episode: {key} frames have shape {value.shape[1:]}, the feature says {feature['shape']}.")
             if key in TACTILE_KEYS:
                 check(value.min() >= 0 and value.max() <= RAW_MAX,
