@@ -19,6 +19,7 @@ from contactmimic.tasks.articulated import hand as hand_mod
 from contactmimic.tasks.articulated import mdp as task_mdp
 from contactmimic.tasks.articulated.config import success_threshold
 from contactmimic.tasks.articulated.demo import compute_grasp, demo_trajectory
+from contactmimic.tasks.articulated.objects import NOMINAL_DAMPING, with_dynamics
 from contactmimic.tasks.articulated.scene import OBJECT_PREFIX, articulated_spec
 from contactmimic.tasks.articulated.settle import settle_check
 
@@ -74,8 +75,12 @@ def test_object_settles_and_opens_only_through_contact(name):
     assert demo.hand_qpos.shape == (len(demo.part_q), 51)
     assert demo.part_q[-1] == pytest.approx(info.demo_opening)
 
+    # the replay checks that only contact moves the part, at the reference's light damping (10): under
+    # the calibrated load an open-loop replay lags by design (test_dragmesh_eval checks the calibration)
+    light_spec, _ = object_spec(with_dynamics(DEFAULT_OBJECTS[name], damping=10.0))
+
     def replay(fingers_closed: bool) -> float:
-        model = articulated_spec(spec, info, grasp.mount).compile()
+        model = articulated_spec(light_spec, info, grasp.mount).compile()
         data = mujoco.MjData(model)
         data.qpos[:] = grasp.qpos
         if not fingers_closed:
@@ -179,12 +184,12 @@ def test_damping_randomized_and_fixed():
     env = ContactEnv(cfg)
     dof = int(env.model.jnt_dofadr[env.model.joint(OBJECT_PREFIX + "part_joint").id])
     damping = env.sim.get_param(WorldParam.JOINT_DAMPING)[:, dof]
-    assert bool(((damping >= 10.0) & (damping <= 20.0)).all()) and damping.std() > 0
+    assert bool(((damping >= NOMINAL_DAMPING) & (damping <= 2 * NOMINAL_DAMPING)).all()) and damping.std() > 0
     critic = env.get_observations()["critic"]
-    torch.testing.assert_close(critic[:, 118], (damping / 10.0).float())
+    torch.testing.assert_close(critic[:, 118], (damping / NOMINAL_DAMPING).float())
     env.close()
     env = ContactEnv(with_fixed_damping(cfg, 4.0))
-    assert env.sim.get_param(WorldParam.JOINT_DAMPING)[:, dof].tolist() == [40.0] * 8
+    assert env.sim.get_param(WorldParam.JOINT_DAMPING)[:, dof].tolist() == [4 * NOMINAL_DAMPING] * 8
     env.close()
 
 

@@ -99,6 +99,29 @@ def test_baselines_open_a_nominal_drawer(baseline):
     assert all(e.length < 300 for e in episodes)  # they end at success (the stricter definition)
 
 
+def test_damping_calibration_criterion():
+    """The nominal damping's criterion (objects.py): open-loop replay succeeds on >= 90 % of the seven
+    objects at x1 and on <= 50 % at x4, and S is the smallest power of two that does so: at S / 2,
+    whose x4 is our x2, the replay still succeeds on more than half."""
+    from contactmimic.baselines import TrajectoryTracking
+    from contactmimic.tasks.articulated import DEFAULT_OBJECTS
+    from contactmimic.tasks.articulated.demo import grasp_and_demo
+    from contactmimic.tasks.articulated.library import resolve_object
+
+    rate = {}
+    for multiplier in (1.0, 2.0, 4.0):
+        wins = []
+        for name in DEFAULT_OBJECTS:
+            key, spec, info = resolve_object(name)
+            _, demo = grasp_and_demo(key, lambda spec=spec, info=info: (spec, info))
+            env = make_eval_env(name, multiplier, episodes=1, num_threads=1)
+            wins.append(run_episodes(env, TrajectoryTracking(env, demo), stochastic=False, seed=0)[0].success_demo)
+            env.close()
+        rate[multiplier] = float(np.mean(wins))
+    assert rate[1.0] >= 0.9 and rate[4.0] <= 0.5, rate
+    assert rate[2.0] > 0.5, rate  # S / 2 would fail the criterion
+
+
 @pytest.mark.slow
 def test_bench_dragmesh_end_to_end_and_continues(tmp_path):
     """A tiny full pipeline: train, evaluate with baselines, results, report; a second run skips
