@@ -1,0 +1,445 @@
+"""Keyframed motion authoring for the G1: targets over time, solved frame by frame with mink.
+
+A ``MotionSpec`` says where robot frames should be when (``Track``: keyframes of a site's position
+and, optionally, its orientation), where the props are (fixed, or a free prop's pose over time) and
+which contact bodies touch which prop parts when (``ContactWindow``). ``author`` turns it into a
+``MotionClip`` at 50 fps:
+
+1. each frame's targets are the keyframes interpolated with a minimum-jerk profile (positions) and
+   a minimum-jerk slerp (orientations), so motions start and stop at rest;
+2. mink solves the differential IK on the G1 (frame tasks on the tracked sites, a posture task
+   toward the home pose, joint limits, and collision avoidance between every robot body and every
+   prop part they must *not* touch at that frame), warm-started from the previous frame;
+3. the joint trajectories are smoothed (a 5-frame binomial filter, which removes solver jitter but
+   not motion: the targets themselves are smooth);
+4. contact labels and points come from the shared label code (``scene.label_clip``), never from
+   the spec's windows: the windows steer the IK, the geometry decides the labels.
+
+Sites: the tracked frames are sites added at the centres of the G1's collision geoms (``pelvis``,
+``torso``, ``left_thigh`` ..., ``left_hand``), at the middle of each sole (``left_sole``) and at the
+back of the torso (``back``), at the far end of each hand capsule (``left_hand_tip``: a sphere of the
+capsule's radius, where a reaching hand touches), at the front end of each foot (``left_toe``, on
+the foot capsules' axis), each oriented as its body (not as the geom: a capsule's frame is
+turned along its axis), so an orientation target is the body's. A commanded contact puts the
+geom's surface ``CONTACT_DEPTH`` into the part, so MuJoCo's contact detection (what the
+simulator's sensors report) agrees with the geometric labels, which turn on within 1 cm.
+
+Why mink: it is the maintained differential-IK library on MuJoCo (tasks, limits, collision
+avoidance as QP inequalities); we only add the keyframe interpolation and the per-frame choice of
+which pairs to keep apart.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import logging
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from contactmimic.errors import ConfigError, check
+from contactmimic.motion.clip import MotionClip
+from contactmimic.motion.importers import Robot, clip_from_joints, slerp
+from contactmimic.sim.spec import scene_spec
+from contactmimic.tasks.humanoid.contact_bodies import CONTACT_BODIES
+from contactmimic.tasks.humanoid.g1 import ROOT_JOINT, add_g1, home_qpos
+from contactmimic.tasks.humanoid.props import PropCfg, add_prop, part_geoms
+
+log = logging.getLogger(__name__)
+
+FPS = 50.0
+CONTACT_DEPTH = 0.006
+"""How far (m) a commanded contact's geom surface is placed inside the part."""
+CLEARANCE = 0.03
+"""Smallest distance (m) the IK keeps between a robot body and a part it must not touch."""
+IK_ITERATIONS = 12
+IK_DT = 0.02
+
+GEOM_SITES = {
+    "pelvis": "pelvis_collision", "torso": "torso_collision", "head": "head_collision",
+    **{f"{s}_{name}": f"{s}_{geom}_collision" for s in ("left", "right")
+       for name, geom in (("hip", "hip"), ("thigh", "thigh"), ("shin", "shin"), ("upper_arm", "shoulder_yaw"),
+                          ("forearm", "elbow_yaw"), ("hand", "hand"))},
+}
+"""Site name -> the G1 collision geom whose centre it marks."""
+SOLE_GEOMS = tuple(f"foot{i}_collision" for i in range(1, 8))
+EXTRA_SITES = ("left_sole", "right_sole", "left_toe", "right_toe", "left_hand_tip", "right_hand_tip", "back")
+
+
+def site_radius(model: mujoco.MjModel, site: str) -> float:
+    """Radius (m) of the collision geom a geom site marks (sphere or capsule)."""
+    if site not in GEOM_SITES:
+        raise ConfigError(f"site {site!r} has no collision geom; geom sites: {sorted(GEOM_SITES)}.")
+    return float(model.geom_size[model.geom(GEOM_SITES[site]).id][0])
+
+
+def add_ik_sites(spec: mujoco.MjSpec) -> None:
+    """Add the tracked sites to a spec holding the G1 (see the module docstring)."""
+    model = spec.compile()
+    for site, geom in GEOM_SITES.items():
+        g = model.geom(geom)
+        body = spec.body(model.body(int(g.bodyid[0])).name)
+        body.add_site(name=site, pos=g.pos.tolist(), size=[0.01, 0, 0])  # oriented as its body
+    for side in ("left", "right"):
+        geoms = [model.geom(f"{side}_{g}") for g in SOLE_GEOMS]
+        centre = np.mean([g.pos for g in geoms], axis=0)
+        bottom = min(float(g.pos[2] - g.size[0]) for g in geoms)
+        spec.body(f"{side}_ankle_roll_link").add_site(name=f"{side}_sole", pos=[centre[0], centre[1], bottom],
+                                                      size=[0.01, 0, 0])
+        ends = [_capsule_ends(g) for g in geoms]
+        front = max((e for pair in ends for e in pair), key=lambda e: float(e[0]))
+        spec.body(f"{side}_ankle_roll_link").add_site(name=f"{side}_toe", pos=[front[0], centre[1], front[2]],
+                                                      size=[0.01, 0, 0])
+    for side in ("left", "right"):  # the hand capsule's far end: where a reaching hand touches
+        tip = max(_capsule_ends(model.geom(f"{side}_hand_collision")), key=lambda e: float(np.linalg.norm(e)))
+        spec.body(f"{side}_wrist_yaw_link").add_site(name=f"{side}_hand_tip", pos=tip.tolist(), size=[0.01, 0, 0])
+    torso = model.geom("torso_collision")
+    back = torso.pos - np.array([float(torso.size[0]), 0.0, 0.0])  # the capsule's rear surface (torso -x)
+    spec.body("torso_link").add_site(name="back", pos=back.tolist(), size=[0.01, 0, 0])
+
+
+def _capsule_ends(geom) -> tuple[np.ndarray, np.ndarray]:
+    """The two end points of a capsule's axis, in its body's frame."""
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, geom.quat)
+    axis = float(geom.size[1]) * rot.reshape(3, 3)[:, 2]
+    return geom.pos + axis, geom.pos - axis
+
+
+def rpy_quat(roll: float = 0.0, pitch: float = 0.0, yaw: float = 0.0) -> np.ndarray:
+    """(4,) wxyz of extrinsic x-y-z rotations (degrees): yaw about z after pitch about y after roll."""
+    out = np.array([1.0, 0.0, 0.0, 0.0])
+    for axis, deg in ((2, yaw), (1, pitch), (0, roll)):
+        q = np.zeros(4)
+        vec = np.zeros(3)
+        vec[axis] = 1.0
+        mujoco.mju_axisAngle2Quat(q, vec, math.radians(deg))
+        mujoco.mju_mulQuat(out, out.copy(), q)
+    return out
+
+
+@dataclass(frozen=True)
+class Key:
+    """A keyframe: at ``t`` seconds, the site at ``pos`` (world) and, if given, rotated by ``quat``.
+    ``pos=None`` (tracks with a ``start`` only): where the site was when the track started."""
+
+    t: float
+    pos: tuple[float, float, float] | None
+    quat: tuple[float, float, float, float] | None = None
+    ease: bool = True
+    """The segment ending at this key: minimum-jerk (starts and stops at rest) or, False, linear (for
+    paths given by dense keys, such as a wiping circle)."""
+
+
+@dataclass(frozen=True)
+class Track:
+    """Keyframes of one site; between keys, minimum-jerk interpolation; before the first and after
+    the last, held."""
+
+    site: str
+    keys: tuple[Key, ...]
+    position_cost: float = 1.0
+    orientation_cost: float = 0.0
+    start: float | None = None
+    """If set, the track is off (the site moves freely under the posture task) until ``start``; then
+    it begins from where the site is, which keys with ``pos=None`` stand for (so a hand leaves its
+    resting pose and comes back to it without the spec knowing that pose)."""
+
+    def __post_init__(self) -> None:
+        check(len(self.keys) >= 1, f"track {self.site!r} needs at least one key.")
+        if self.start is None:
+            check(all(k.pos is not None for k in self.keys), f"track {self.site!r}: pos=None needs a start time.")
+        else:
+            check(self.start <= self.keys[0].t, f"track {self.site!r}: start must not follow the first key.")
+        times = [k.t for k in self.keys]
+        check(all(b > a for a, b in itertools.pairwise(times)),
+              f"track {self.site!r}: key times must increase, got {times}.")
+        oriented = [k.quat is not None for k in self.keys]
+        check(all(oriented) or not any(oriented), f"track {self.site!r}: give every key a quat, or none.")
+
+    @property
+    def oriented(self) -> bool:
+        return self.keys[0].quat is not None
+
+    def resolved(self, start_pos: np.ndarray) -> Track:
+        """The track beginning at ``start_pos`` at its start time (``pos=None`` keys filled in)."""
+        fill = tuple(float(v) for v in start_pos)
+        keys = tuple(dataclasses.replace(k, pos=fill if k.pos is None else k.pos) for k in self.keys)
+        if self.start < keys[0].t:
+            keys = (dataclasses.replace(keys[0], t=self.start, pos=fill), *keys)
+        return dataclasses.replace(self, keys=keys, start=None)
+
+    def at(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """(T, 3) positions and (T, 4) quats (or None) at times ``t``."""
+        if self.start is not None:
+            raise ConfigError(f"track {self.site!r} starts from the solved pose: resolve it first.")
+        times = np.array([k.t for k in self.keys])
+        pos = np.array([k.pos for k in self.keys], dtype=float)
+        seg = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 1)
+        nxt = np.minimum(seg + 1, len(times) - 1)
+        span = np.where(nxt > seg, times[nxt] - times[seg], 1.0)
+        s = np.clip((t - times[seg]) / span, 0.0, 1.0)
+        ease = np.array([k.ease for k in self.keys])[nxt]
+        s = np.where(nxt > seg, np.where(ease, s**3 * (10 - 15 * s + 6 * s * s), s), 0.0)
+        out_pos = pos[seg] + s[:, None] * (pos[nxt] - pos[seg])
+        if not self.oriented:
+            return out_pos, None
+        quat = np.array([k.quat for k in self.keys], dtype=float)
+        quat /= np.linalg.norm(quat, axis=1, keepdims=True)
+        out_quat = np.stack([slerp(quat[a], quat[b], np.array([w]))[0] for a, b, w in zip(seg, nxt, s, strict=True)])
+        return out_pos, out_quat
+
+
+@dataclass(frozen=True)
+class ContactWindow:
+    """Contact body ``body`` (``CONTACT_BODIES``) touches scene part ``part`` from ``start`` to ``end`` s."""
+
+    body: str
+    part: str
+    start: float
+    end: float
+
+    def __post_init__(self) -> None:
+        if self.body not in CONTACT_BODIES:
+            raise ConfigError(f"contact window: unknown body {self.body!r}; bodies: {list(CONTACT_BODIES)}.")
+        check(self.end > self.start, f"contact window {self.body}-{self.part}: end must follow start.")
+
+
+@dataclass(frozen=True)
+class PlacedProp:
+    """A prop and its pose: fixed (``keys`` of one entry) or moving (a free prop's pose over time; the
+    keys' ``pos`` is the prop frame's origin)."""
+
+    cfg: PropCfg
+    keys: tuple[Key, ...]
+
+    def track(self) -> Track:
+        keys = tuple(k if k.quat is not None else dataclasses.replace(k, quat=(1.0, 0.0, 0.0, 0.0))
+                     for k in self.keys)
+        return Track(site=self.cfg.body_name, keys=keys)
+
+
+@dataclass(frozen=True)
+class MotionSpec:
+    name: str
+    description: str
+    duration: float
+    props: tuple[PlacedProp, ...]
+    tracks: tuple[Track, ...]
+    contacts: tuple[ContactWindow, ...] = ()
+    posture: dict[str, float] = field(default_factory=dict)
+    """Joint name -> value for the posture task's target (others: the home pose)."""
+    posture_cost: float = 0.05
+
+    def __post_init__(self) -> None:
+        check(self.duration > 0, f"motion {self.name!r}: duration must be > 0.")
+        parts = set(scene_part_names([p.cfg for p in self.props]))
+        for w in self.contacts:
+            if w.part not in parts:
+                raise ConfigError(f"motion {self.name!r}: contact window part {w.part!r} is not a scene part; "
+                                  f"parts: {sorted(parts)}.")
+
+    @property
+    def num_frames(self) -> int:
+        return round(self.duration * FPS) + 1
+
+    def times(self) -> np.ndarray:
+        return np.arange(self.num_frames) / FPS
+
+    def commanded(self, t: float) -> frozenset[tuple[str, str]]:
+        return frozenset((w.body, w.part) for w in self.contacts if w.start <= t <= w.end)
+
+
+def scene_part_names(props: Sequence[PropCfg]) -> list[str]:
+    """Scene part names as ``scene.scene_parts`` names them."""
+    return [part if len(props) == 1 else f"{p.body_name}/{part}" for p in props for part in part_geoms(p)]
+
+
+def ik_model(props: Sequence[PropCfg], inflate: float = 0.0) -> mujoco.MjModel:
+    """The G1 with its IK sites and the props as mocap bodies (posed per frame), geoms of the props
+    grown by ``inflate`` m (the inflated-geometry variant)."""
+    spec = scene_spec(timestep=0.005, name="g1_ik")
+    add_g1(spec)
+    add_ik_sites(spec)
+    for prop in props:
+        body = add_prop(spec, dataclasses.replace(prop, free=False))
+        body.mocap = True
+        if inflate > 0:
+            for geom in body.geoms:
+                geom.size = [s + inflate for s in geom.size]
+    return spec.compile()
+
+
+@dataclass
+class IkResult:
+    qpos: np.ndarray
+    """(T, nq) of the IK model (robot root and joints; props are mocap)."""
+    site_error: dict[str, np.ndarray]
+    """Site -> (T,) distance (m) between the solved site and its target (sites with a position cost)."""
+
+
+def solve_ik(spec: MotionSpec, *, inflate: float = 0.0, clearance: float = CLEARANCE,
+             iterations: int = IK_ITERATIONS) -> IkResult:
+    """Solve ``spec`` frame by frame (see the module docstring); ``inflate`` grows the props' geometry,
+    ``clearance`` is the distance kept from parts a body must not touch."""
+    import mink  # imported here: only authoring needs the QP stack
+
+    props = [p.cfg for p in spec.props]
+    model = ik_model(props, inflate)
+    for track in spec.tracks:
+        if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, track.site) < 0:
+            raise ConfigError(f"motion {spec.name!r}: no site {track.site!r}; sites: "
+                              f"{sorted(list(GEOM_SITES) + list(EXTRA_SITES))}.")
+    t = spec.times()
+    targets = {tr.site: tr.at(t) for tr in spec.tracks if tr.start is None}
+    pending = {tr.site: tr for tr in spec.tracks if tr.start is not None}
+    prop_poses = [p.track().at(t) for p in spec.props]
+    configuration = mink.Configuration(model)
+    q = home_qpos(model)
+    for name, value in spec.posture.items():
+        if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name) < 0:
+            raise ConfigError(f"motion {spec.name!r}: posture joint {name!r} is not a G1 joint.")
+        q[model.jnt_qposadr[model.joint(name).id]] = value
+    posture = mink.PostureTask(model, cost=spec.posture_cost)
+    posture.set_target(q)
+    first_pos = targets["pelvis"][0] if "pelvis" in targets else None
+    q0 = home_qpos(model)
+    if first_pos is not None:  # start near the first pelvis target (the root sits above the pelvis geom)
+        root = model.jnt_qposadr[model.joint(ROOT_JOINT).id]
+        q0[root:root + 2] += first_pos[0, :2] - _home_site(model, "pelvis")[:2]
+    configuration.update(q0)
+    tasks = {tr.site: mink.FrameTask(tr.site, "site", position_cost=tr.position_cost,
+                                     orientation_cost=tr.orientation_cost if tr.oriented else 0.0)
+             for tr in spec.tracks}
+    limits_cache: dict[frozenset, list] = {}
+    body_geoms = _robot_body_geoms(model)
+    part_ids = _part_geoms(model, props)
+    out = np.zeros((len(t), model.nq))
+    error = {tr.site: np.zeros(len(t)) for tr in spec.tracks if tr.position_cost > 0}
+    mocap = [int(model.body_mocapid[model.body(p.body_name).id]) for p in props]
+    for i, ti in enumerate(t):
+        for p, (pos, quat) in enumerate(prop_poses):
+            configuration.data.mocap_pos[mocap[p]] = pos[i]
+            configuration.data.mocap_quat[mocap[p]] = quat[i]
+        for site, track in list(pending.items()):
+            if ti >= track.start - 1e-9:  # begins from where the last frame left the site
+                targets[site] = track.resolved(configuration.data.site(site).xpos.copy()).at(t)
+                tasks[site].set_position_cost(track.position_cost)
+                tasks[site].set_orientation_cost(track.orientation_cost if track.oriented else 0.0)
+                del pending[site]
+            else:  # off: zero cost (mink still wants a target)
+                tasks[site].set_position_cost(0.0)
+                tasks[site].set_orientation_cost(0.0)
+                tasks[site].set_target_from_configuration(configuration)
+        for site, task in tasks.items():
+            if site in pending:
+                continue
+            pos, quat = targets[site]
+            rot = mink.SO3(quat[i]) if quat is not None else mink.SO3.identity()
+            task.set_target(mink.SE3.from_rotation_and_translation(rot, pos[i]))
+        commanded = spec.commanded(float(ti))
+        if commanded not in limits_cache:
+            limits_cache[commanded] = [mink.ConfigurationLimit(model),
+                                       *_avoidance(mink, model, body_geoms, part_ids, commanded, clearance)]
+        for _ in range(iterations if i else 8 * iterations):
+            configuration.update()
+            vel = mink.solve_ik(configuration, [*tasks.values(), posture], IK_DT, "daqp", damping=1e-3,
+                                limits=limits_cache[commanded])
+            configuration.integrate_inplace(vel, IK_DT)
+        configuration.update()
+        out[i] = configuration.q
+        for site in error:
+            if site in targets:
+                error[site][i] = float(np.linalg.norm(configuration.data.site(site).xpos - targets[site][0][i]))
+    return IkResult(qpos=out, site_error=error)
+
+
+def _home_site(model: mujoco.MjModel, site: str) -> np.ndarray:
+    data = mujoco.MjData(model)
+    data.qpos[:] = home_qpos(model)
+    mujoco.mj_kinematics(model, data)
+    return data.site(site).xpos.copy()
+
+
+def _robot_body_geoms(model: mujoco.MjModel) -> dict[str, list[int]]:
+    from contactmimic.motion.labels import body_geoms
+
+    return {b: body_geoms(model, links) for b, links in CONTACT_BODIES.items()}
+
+
+def _part_geoms(model: mujoco.MjModel, props: Sequence[PropCfg]) -> dict[str, list[int]]:
+    out = {}
+    for prop in props:
+        for part, geoms in part_geoms(prop).items():
+            out[part if len(props) == 1 else f"{prop.body_name}/{part}"] = [model.geom(g).id for g in geoms]
+    return out
+
+
+def _avoidance(mink, model, body_geoms, part_ids, commanded, clearance: float) -> list:
+    """One collision-avoidance limit over every (body, part) pair not commanded to touch."""
+    pairs = []
+    for part, pg in part_ids.items():
+        robot = [g for body, bg in body_geoms.items() if (body, part) not in commanded for g in bg]
+        if robot:
+            pairs.append((robot, pg))
+    if not pairs:
+        return []
+    return [mink.CollisionAvoidanceLimit(model, geom_pairs=pairs, minimum_distance_from_collisions=clearance,
+                                         collision_detection_distance=clearance + 0.05)]
+
+
+def smooth(x: np.ndarray) -> np.ndarray:
+    """(T, ...) a 5-tap binomial filter along time, ends held (removes solver jitter)."""
+    if len(x) < 5:
+        return x.copy()
+    pad = np.concatenate([x[:1], x[:1], x, x[-1:], x[-1:]])
+    w = np.array([1, 4, 6, 4, 1], dtype=float) / 16.0
+    return sum(w[k] * pad[k:k + len(x)] for k in range(5))
+
+
+INFLATE_MARGIN = 0.02
+"""Inflated-geometry variants grow every prop geom by this much (m) ..."""
+INFLATED_CLEARANCE = 0.012
+"""... and keep this far from the grown geoms: >= 3.2 cm from the real ones, beyond the labels' 2 cm."""
+
+
+def author(spec: MotionSpec, *, iterations: int = IK_ITERATIONS) -> MotionClip:
+    """The clip of ``spec``: IK, smoothing, labels from the geometry."""
+    return _clip_from_ik(spec, solve_ik(spec, iterations=iterations), "")
+
+
+def author_inflated(spec: MotionSpec, *, margin: float = INFLATE_MARGIN, clearance: float = INFLATED_CLEARANCE,
+                    iterations: int = IK_ITERATIONS) -> MotionClip:
+    """The inflated-geometry variant of ``spec``: the same targets solved with every prop grown by
+    ``margin`` and no contact commanded, so the keypoints stay close to the original's while every
+    body stays clear of the real props; labels from the real geometry (all off)."""
+    check(margin > 0 and clearance > 0, "author_inflated: margin and clearance must be > 0.")
+    plain = dataclasses.replace(spec, contacts=())
+    result = solve_ik(plain, inflate=margin, clearance=clearance, iterations=iterations)
+    return _clip_from_ik(spec, result, f" (inflated geometry +{margin:g} m, contacts off)")
+
+
+def _clip_from_ik(spec: MotionSpec, result: IkResult, note: str) -> MotionClip:
+    from contactmimic.tasks.humanoid.scene import label_clip
+
+    model = ik_model([p.cfg for p in spec.props])
+    robot = Robot.from_model(model)
+    root = model.jnt_qposadr[model.joint(ROOT_JOINT).id]
+    adr = np.array([model.jnt_qposadr[model.joint(n).id] for n in robot.joint_names])
+    joints = smooth(result.qpos[:, adr])
+    root_pos = smooth(result.qpos[:, root:root + 3])
+    root_quat = smooth(result.qpos[:, root + 3:root + 7])
+    root_quat /= np.linalg.norm(root_quat, axis=1, keepdims=True)
+    t = spec.times()
+    poses = [p.track().at(t) for p in spec.props]
+    objects = {"object_names": tuple(p.cfg.body_name for p in spec.props),
+               "object_pos_w": np.stack([pos for pos, _ in poses], axis=1) if poses else np.zeros((len(t), 0, 3)),
+               "object_quat_w": np.stack([q for _, q in poses], axis=1) if poses else np.zeros((len(t), 0, 4))}
+    source = f"contactmimic authored motion {spec.name!r}{note}"
+    clip = clip_from_joints(robot, fps=FPS, root_pos=root_pos, root_quat=root_quat, joint_pos=joints,
+                            joint_names=robot.joint_names, source=source, license="Apache-2.0", objects=objects)
+    return label_clip(clip, [p.cfg for p in spec.props])
