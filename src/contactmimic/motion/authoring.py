@@ -57,7 +57,14 @@ CONTACT_DEPTH = 0.006
 CLEARANCE = 0.03
 """Smallest distance (m) the IK keeps between a robot body and a part it must not touch."""
 IK_ITERATIONS = 12
-IK_DT = 0.02
+DETECTION_RANGE = 0.25
+"""Pairs closer than clearance + this are constrained. One IK step can move a hand many centimetres
+(a position task closes its whole error at once), so a short range lets a pair that was out of
+range at the start of a step end it deep in penetration."""
+IK_DT = 1.0
+"""mink's step: its QP variable is a displacement (velocity x dt) while its collision-avoidance bound
+is gain x (d - d_min) / dt, so only dt = 1 makes that bound a displacement bound (with dt = 0.02 it
+lets a body approach 50x faster than the gap allows; found when inflated-geometry clips touched)."""
 
 GEOM_SITES = {
     "pelvis": "pelvis_collision", "torso": "torso_collision", "head": "head_collision",
@@ -282,9 +289,49 @@ class IkResult:
     """Site -> (T,) distance (m) between the solved site and its target (sites with a position cost)."""
 
 
+def site_radius_or_zero(model: mujoco.MjModel, site: str) -> float:
+    """The sphere a site stands for: its geom's radius, the hand capsule's at a hand tip, the foot
+    capsules' at a toe, 0 for surface sites (soles, back)."""
+    if site in GEOM_SITES:
+        return site_radius(model, site)
+    if site.endswith("_hand_tip"):
+        return float(model.geom_size[model.geom(site.replace("_tip", "_collision")).id][0])
+    if site.endswith("_toe"):
+        return float(model.geom_size[model.geom(site.replace("_toe", "_foot4_collision")).id][0])
+    return 0.0
+
+
+def push_out_of_props(points_w: np.ndarray, props: Sequence[PropCfg], prop_poses, gap: float) -> np.ndarray:
+    """(T, 3) ``points_w`` moved, frame by frame, out of every prop box grown by ``gap``, along the
+    box axis of least penetration (props are boxes, so this is exact per box; a few passes settle
+    points near two boxes). What keeps an inflated variant's tracked sites off the real props even
+    where the IK's collision avoidance alone lets a fast-moving site through."""
+    model = ik_model(props)
+    data = mujoco.MjData(model)
+    boxes = [g for g in range(model.ngeom) if model.geom_bodyid[g] != 0 and model.body_mocapid[model.geom_bodyid[g]] >= 0]
+    out = points_w.copy()
+    mocap = [int(model.body_mocapid[model.body(p.body_name).id]) for p in props]
+    for i in range(len(out)):
+        for k, (pos, quat) in enumerate(prop_poses):
+            data.mocap_pos[mocap[k]], data.mocap_quat[mocap[k]] = pos[i], quat[i]
+        mujoco.mj_kinematics(model, data)
+        for _ in range(3):
+            for g in boxes:
+                rot = data.geom_xmat[g].reshape(3, 3)
+                local = rot.T @ (out[i] - data.geom_xpos[g])
+                half = model.geom_size[g] + gap
+                depth = half - np.abs(local)
+                if (depth > 0).all():
+                    axis = int(np.argmin(depth))
+                    local[axis] = np.copysign(half[axis], local[axis] if local[axis] != 0 else 1.0)
+                    out[i] = data.geom_xpos[g] + rot @ local
+    return out
+
+
 def solve_ik(spec: MotionSpec, *, inflate: float = 0.0, clearance: float = CLEARANCE,
              iterations: int = IK_ITERATIONS) -> IkResult:
-    """Solve ``spec`` frame by frame (see the module docstring); ``inflate`` grows the props' geometry,
+    """Solve ``spec`` frame by frame (see the module docstring); ``inflate`` grows the props' geometry
+    (and moves every tracked site's targets out of it, by the site's radius plus ``clearance``),
     ``clearance`` is the distance kept from parts a body must not touch."""
     import mink  # imported here: only authoring needs the QP stack
 
@@ -298,6 +345,14 @@ def solve_ik(spec: MotionSpec, *, inflate: float = 0.0, clearance: float = CLEAR
     targets = {tr.site: tr.at(t) for tr in spec.tracks if tr.start is None}
     pending = {tr.site: tr for tr in spec.tracks if tr.start is not None}
     prop_poses = [p.track().at(t) for p in spec.props]
+
+    def place(site: str, target: tuple[np.ndarray, np.ndarray | None]) -> tuple[np.ndarray, np.ndarray | None]:
+        if inflate <= 0:
+            return target
+        gap = inflate + clearance + site_radius_or_zero(model, site)
+        return push_out_of_props(target[0], props, prop_poses, gap), target[1]
+
+    targets = {site: place(site, target) for site, target in targets.items()}
     configuration = mink.Configuration(model)
     q = home_qpos(model)
     for name, value in spec.posture.items():
@@ -327,7 +382,7 @@ def solve_ik(spec: MotionSpec, *, inflate: float = 0.0, clearance: float = CLEAR
             configuration.data.mocap_quat[mocap[p]] = quat[i]
         for site, track in list(pending.items()):
             if ti >= track.start - 1e-9:  # begins from where the last frame left the site
-                targets[site] = track.resolved(configuration.data.site(site).xpos.copy()).at(t)
+                targets[site] = place(site, track.resolved(configuration.data.site(site).xpos.copy()).at(t))
                 tasks[site].set_position_cost(track.position_cost)
                 tasks[site].set_orientation_cost(track.orientation_cost if track.oriented else 0.0)
                 del pending[site]
@@ -389,7 +444,7 @@ def _avoidance(mink, model, body_geoms, part_ids, commanded, clearance: float) -
     if not pairs:
         return []
     return [mink.CollisionAvoidanceLimit(model, geom_pairs=pairs, minimum_distance_from_collisions=clearance,
-                                         collision_detection_distance=clearance + 0.05)]
+                                         collision_detection_distance=clearance + DETECTION_RANGE)]
 
 
 def smooth(x: np.ndarray) -> np.ndarray:
