@@ -12,6 +12,8 @@
     contactmimic bench dragmesh [--preset full|demo] [--objects ...] [--seeds ...] [--out DIR]
     contactmimic play --checkpoint PATH --object NAME [--damping 4] [--out FILE.mp4]
     contactmimic motion import FILE --out CLIP.npz
+    contactmimic motion author NAME | --all [--out DIR]
+    contactmimic motion view CLIP [--out FILE.mp4]
 """
 
 from __future__ import annotations
@@ -195,6 +197,29 @@ class MotionImport:
 
 
 @dataclass(frozen=True)
+class MotionAuthor:
+    """Solve a library motion (or all ten) with IK and write the clip, its inflated-geometry variant
+    (``NAME_inflated.npz``) and the checks (label/sensor agreement, foot sliding, penetration) as JSON."""
+
+    name: tyro.conf.Positional[str | None] = None
+    """A library motion; omit with --all."""
+    all: bool = False
+    out: str = "motions"
+    inflated: bool = True
+    """Also write the inflated-geometry variant."""
+
+
+@dataclass(frozen=True)
+class MotionView:
+    """Render a clip (.npz) to mp4, contact bodies drawn red while their label is on."""
+
+    clip: tyro.conf.Positional[str]
+    out: str = "motion.mp4"
+    width: int = 640
+    height: int = 480
+
+
+@dataclass(frozen=True)
 class DatasetValidate:
     """Check a LeRobotDataset v3.0 visual-tactile dataset; prints every problem found (exit 1 if any)."""
 
@@ -260,6 +285,8 @@ COMMANDS: dict[tuple[str, ...], type] = {
     ("dataset", "synth"): DatasetSynth,
     ("dataset", "view"): DatasetView,
     ("motion", "import"): MotionImport,
+    ("motion", "author"): MotionAuthor,
+    ("motion", "view"): MotionView,
     ("bench", "dragmesh"): BenchDragmesh,
     ("play",): Play,
     ("train",): Train,
@@ -435,6 +462,26 @@ def _run(cmd) -> int:
             report.derived.append(label_summary(clip))
         clip.save(cmd.out)
         print(json.dumps({"out": cmd.out, "duration_s": clip.duration, **asdict(report)}))
+        return 0
+    if isinstance(cmd, MotionAuthor):
+        from contactmimic.motion.library import MOTIONS, author_library
+
+        if cmd.all == (cmd.name is not None):
+            raise ConfigError(f"motion author: give one motion name or --all; motions: {list(MOTIONS)}.")
+        names = list(MOTIONS) if cmd.all else [cmd.name]
+        print(json.dumps(author_library(names, cmd.out, inflated=cmd.inflated), indent=1))
+        return 0
+    if isinstance(cmd, MotionView):
+        from contactmimic.motion.clip import MotionClip
+        from contactmimic.motion.view import render_clip
+        from contactmimic.video import RenderUnavailableError
+
+        try:
+            frames = render_clip(MotionClip.load(cmd.clip), cmd.out, width=cmd.width, height=cmd.height)
+        except RenderUnavailableError as err:
+            print(f"contactmimic: error: {err}", file=sys.stderr)
+            return 3
+        print(json.dumps({"video": cmd.out, "frames": frames}))
         return 0
     if isinstance(cmd, Play):
         from contactmimic.eval.render import RenderUnavailableError, render_policy

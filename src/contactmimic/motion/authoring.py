@@ -308,7 +308,7 @@ def push_out_of_props(points_w: np.ndarray, props: Sequence[PropCfg], prop_poses
     where the IK's collision avoidance alone lets a fast-moving site through."""
     model = ik_model(props)
     data = mujoco.MjData(model)
-    boxes = [g for g in range(model.ngeom) if model.geom_bodyid[g] != 0 and model.body_mocapid[model.geom_bodyid[g]] >= 0]
+    boxes = [g for g in range(model.ngeom) if model.body_mocapid[model.geom_bodyid[g]] >= 0]  # the props' geoms
     out = points_w.copy()
     mocap = [int(model.body_mocapid[model.body(p.body_name).id]) for p in props]
     for i in range(len(out)):

@@ -7,11 +7,18 @@ clip and its inflated-geometry variant.
 
 from __future__ import annotations
 
+import logging
+import time
 from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
 
 from contactmimic.errors import unknown_name
 from contactmimic.motion.authoring import MotionSpec
 from contactmimic.motion.library import seated, standing
+
+log = logging.getLogger(__name__)
 
 MOTIONS: dict[str, Callable[[], MotionSpec]] = {
     "wipe_whiteboard": standing.wipe_whiteboard,
@@ -31,3 +38,31 @@ def motion_spec(name: str) -> MotionSpec:
     if name not in MOTIONS:
         raise unknown_name("motion", name, MOTIONS)
     return MOTIONS[name]()
+
+
+def author_library(names: list[str], out: str | Path, *, inflated: bool = True) -> dict:
+    """Author ``names`` into ``out`` (``NAME.npz``, ``NAME_inflated.npz``); per motion, its checks
+    and wall time. Each file is written atomically (``MotionClip.save``)."""
+    from contactmimic.motion.authoring import author, author_inflated
+    from contactmimic.motion.checks import check_clip, sensor_labels
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    report = {}
+    for name in names:
+        spec = motion_spec(name)
+        start = time.perf_counter()
+        clip = author(spec)
+        entry = {"frames": clip.num_frames, "duration_s": clip.duration, **check_clip(clip, spec).as_dict()}
+        clip.save(out / f"{name}.npz")
+        if inflated:
+            variant = author_inflated(spec)
+            dist = np.linalg.norm(variant.body_pos_w - clip.body_pos_w, axis=-1)
+            entry["inflated"] = {"mean_keypoint_distance_m": float(dist.mean()),
+                                 "frames_without_contact": float(1.0 - sensor_labels(variant).any(axis=(1, 2)).mean()),
+                                 "labels_on_frames": float(variant.contact_labels.any(axis=(1, 2)).mean())}
+            variant.save(out / f"{name}_inflated.npz")
+        entry["seconds"] = round(time.perf_counter() - start, 2)
+        log.info("authored %s: %s", name, entry)
+        report[name] = entry
+    return report
