@@ -51,7 +51,7 @@ def test_reset_event_records_terminated_worlds():
     from contactmimic.envs.env import ContactEnv
     from contactmimic.tasks.humanoid.config import sit_env_cfg
 
-    env = ContactEnv(sit_env_cfg(num_envs=4, num_threads=1, randomize=False))
+    env = ContactEnv(sit_env_cfg(num_envs=4, num_threads=1, randomize=False, augment=False))
     try:
         start = next(t for n, t, _ in env.event_manager._by_mode["reset"] if n == "start")
         sampler = start.sampler

@@ -19,7 +19,7 @@ from contactmimic.tasks.humanoid.tracking import tracking_state
 def env():
     from dataclasses import replace
 
-    cfg = sit_env_cfg(num_envs=3, num_threads=1)
+    cfg = sit_env_cfg(num_envs=3, num_threads=1, augment=False)
     start = replace(cfg.events["start"], params={"pos_noise": 0.0, "joint_noise": 0.0})
     env = ContactEnv(replace(cfg, events=dict(cfg.events) | {"start": start}))
     yield env
@@ -132,5 +132,5 @@ def test_domain_randomization_and_pushes(env):
 
 
 def test_without_randomization_the_model_is_nominal():
-    cfg = sit_env_cfg(num_envs=2, num_threads=1, randomize=False)
+    cfg = sit_env_cfg(num_envs=2, num_threads=1, randomize=False, augment=False)
     assert not {"link_masses", "push"} & set(cfg.events)

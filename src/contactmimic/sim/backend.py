@@ -36,6 +36,8 @@ class WorldParam(enum.StrEnum):
     GEOM_FRICTION = "geom_friction"
     BODY_MASS = "body_mass"
     BODY_INERTIA = "body_inertia"
+    BODY_POS = "body_pos"
+    """Position of a body in its parent (a fixed prop's placement: object removal moves it away)."""
 
     @property
     def needs_set_const(self) -> bool:

@@ -34,6 +34,7 @@ from contactmimic.envs.config import (
 )
 from contactmimic.envs.mixed import MixedEnvCfg, split_worlds
 from contactmimic.errors import check
+from contactmimic.motion.augment import NO_AUGMENTATION, AugmentCfg
 from contactmimic.motion.clip import MotionClip
 from contactmimic.sim.backend import SimCfg
 from contactmimic.sim.spec import add_joint_sensors
@@ -114,26 +115,43 @@ def randomization_events(props) -> dict[str, EventTermCfg]:
 
 
 def sit_env_cfg(*, num_envs: int = 64, num_threads: int | None = None, seed: int = 0, contact: bool = True,
-                randomize: bool = True) -> EnvCfg:
+                randomize: bool = True, augment: AugmentCfg | bool = True) -> EnvCfg:
     """The built-in sitting clip onto the chair (task ``sit-chair``)."""
     return tracking_env_cfg(sitting_clip, num_envs=num_envs, num_threads=num_threads, seed=seed, contact=contact,
-                            randomize=randomize)
+                            randomize=randomize, augment=augment)
+
+
+def paired_clip_path(clip) -> Path | None:
+    """The inflated-geometry variant stored next to a clip file (``NAME_inflated.npz``), if any."""
+    if isinstance(clip, (str, Path)) and not str(clip).endswith("_inflated.npz"):
+        path = Path(clip).with_name(Path(clip).stem + "_inflated.npz")
+        return path if path.is_file() else None
+    return None
 
 
 def tracking_env_cfg(clip, *, num_envs: int = 64, num_threads: int | None = None, seed: int = 0,
                      contact: bool = True, randomize: bool = True, episode_length_s: float | None = None,
-                     sparse_lambda: float | None = None) -> EnvCfg:
+                     sparse_lambda: float | None = None, paired=None,
+                     augment: AugmentCfg | bool = True) -> EnvCfg:
     """The tracking task of one clip (a MotionClip, a zero-argument factory of one, or a clip file).
 
     ``contact=False`` (or a clip without props) is the keypoint-only baseline: no contact command,
     no contact rewards. Episodes end at the clip's last frame; ``episode_length_s`` (default: the
     clip's duration plus 10 steps) bounds them otherwise. ``sparse_lambda`` switches label matching
-    to its sparse variant TPR - lambda FPR, for motions with few contacts."""
+    to its sparse variant TPR - lambda FPR, for motions with few contacts. ``paired``: the motion's
+    inflated-geometry variant (same forms as ``clip``; default: ``NAME_inflated.npz`` beside a clip
+    file). ``augment``: the augmentations drawn per world at reset (``motion.augment``); True is
+    ``AugmentCfg()``, False the study's no-augmentation ablation (without a contact command there is
+    nothing to augment)."""
+    augment = AugmentCfg() if augment is True else (NO_AUGMENTATION if augment is False else augment)
+    paired = paired if paired is not None else paired_clip_path(clip)
     threads = {} if num_threads is None else {"num_threads": num_threads}
     sim = SimCfg(num_envs=num_envs, decimation=DECIMATION, timestep=TIMESTEP, **threads)
     step_dt = DECIMATION * TIMESTEP
     loaded = _clip_of(clip)
     contact = contact and bool(loaded.object_names) and bool(loaded.contact_body_names)
+    if not contact:
+        augment, paired = NO_AUGMENTATION, None
     joints = tuple(joint_order())
     actor = {
         "reference": ObsTermCfg(hmdp.reference_joints),
@@ -176,7 +194,9 @@ def tracking_env_cfg(clip, *, num_envs: int = 64, num_threads: int | None = None
             "end_effector": TerminationTermCfg(hmdp.EndEffectorTermination, {"height": 0.25}),
         },
         events={
-            "motion": EventTermCfg(hmdp.MotionReference, {"clip": functools.partial(_clip_of, clip)}, mode="startup"),
+            "motion": EventTermCfg(hmdp.MotionReference, {
+                "clip": functools.partial(_clip_of, clip), "augment": augment,
+                "paired": None if paired is None else functools.partial(_clip_of, paired)}, mode="startup"),
             "start": EventTermCfg(hmdp.ResetToReference),
             "advance": EventTermCfg(hmdp.advance_motion, mode="interval", interval_s=step_dt),
         } | (randomization_events(clip_props(loaded)) if randomize else {}),

@@ -20,7 +20,11 @@ from contactmimic.contact.rewards import contact_distance, label_matching
 from contactmimic.contact.spec import link_contact_sensor_name
 from contactmimic.envs.mdp import quat
 from contactmimic.errors import ConfigError
+from contactmimic.motion.augment import NO_AUGMENTATION, REMOVED_OFFSET, AugmentCfg, AugmentStats
+from contactmimic.motion.augment import command as augment_command
+from contactmimic.motion.augment import draw as draw_augmentation
 from contactmimic.motion.clip import MotionClip
+from contactmimic.sim.backend import WorldParam
 from contactmimic.tasks.humanoid.g1 import ROOT_JOINT
 from contactmimic.tasks.humanoid.sampling import DEFAULT_ADAPTIVE, AdaptiveCfg, AdaptiveSampler
 from contactmimic.tasks.humanoid.tracking import (
@@ -35,9 +39,20 @@ ANCHOR = "torso_link"
 
 
 class MotionState:
-    """The clip as tensors, and each world's frame index."""
+    """The clip (and its paired clip, if any) as tensors, each world's frame index, and each world's
+    augmentation (``motion.augment``).
 
-    def __init__(self, env: Any, clip: MotionClip) -> None:
+    With a paired clip (the motion's inflated-geometry variant, same length), both clips' frames are
+    stacked along time, the original's first: ``time`` indexes the stack, so every term reading
+    ``body_pos[time]`` follows whichever clip its world tracks; ``offset`` is the first frame of the
+    world's clip, ``label_offset`` that of the clip whose labels it is commanded."""
+
+    def __init__(self, env: Any, clip: MotionClip, paired: MotionClip | None = None,
+                 augment: AugmentCfg = NO_AUGMENTATION) -> None:
+        if paired is not None:
+            _check_pair(clip, paired)
+            clip = _stacked(clip, paired)
+        self.num_segments = 1 if paired is None else 2
         robot_joints = [mujoco.mj_id2name(env.model, mujoco.mjtObj.mjOBJ_JOINT, int(env.model.actuator_trnid[i, 0]))
                         for i in env.actuator_ids.tolist()]
         cols = clip.joint_index(robot_joints)
@@ -46,7 +61,8 @@ class MotionState:
             raise ConfigError(f"the clip lacks tracked bodies {missing}.")
         rows = [clip.body_names.index(b) for b in TRACKED_BODIES]
         f = lambda x: torch.as_tensor(x, dtype=torch.float32)  # noqa: E731
-        self.num_frames, self.fps = clip.num_frames, clip.fps
+        self.num_frames, self.fps = clip.num_frames // self.num_segments, clip.fps
+        """Frames of one clip (the stack holds ``num_segments`` clips of this length)."""
         self.root_pos, self.root_quat = f(clip.root_pos), f(clip.root_quat)
         self.joint_pos, self.joint_vel = f(clip.joint_pos[:, cols]), f(clip.joint_vel[:, cols])
         self.body_pos, self.body_quat = f(clip.body_pos_w[:, rows]), f(clip.body_quat_w[:, rows])
@@ -70,15 +86,57 @@ class MotionState:
             self.contact_points_w = self.contact_points_b = torch.zeros(self.num_frames, 0, p, 3)
         self.has_contact_points = bool(clip.contact_points_w.size) and c > 0
         self.time = torch.zeros(env.num_envs, dtype=torch.long)
-        """(N,) each world's current frame of the clip."""
+        """(N,) each world's current frame in the stack."""
+        n, shape = env.num_envs, tuple(self.labels.shape[1:])
+        self.offset = torch.zeros(n, dtype=torch.long)
+        self.label_offset = torch.zeros(n, dtype=torch.long)
+        self.flip = torch.zeros((n, *shape), dtype=torch.bool)
+        self.off = torch.zeros((n, *shape), dtype=torch.bool)
+        self.stand_still = torch.zeros(n, dtype=torch.bool)
+        self.removed = torch.zeros(n, dtype=torch.bool)
+        self.augment = augment
+        self.augment_stats = AugmentStats()
+        self.active_pairs = self.labels[:self.num_frames].any(dim=0)
+        """(B, P) pairs the original clip ever puts in contact (flips choose among them)."""
+
+    @property
+    def local_time(self) -> torch.Tensor:
+        """(N,) each world's frame within its own clip."""
+        return self.time - self.offset
+
+
+def _check_pair(clip: MotionClip, paired: MotionClip) -> None:
+    for name in ("num_frames", "fps", "joint_names", "body_names", "contact_body_names", "part_names", "object_names"):
+        if getattr(clip, name) != getattr(paired, name):
+            raise ConfigError(f"the paired clip must match the clip in {name}: {getattr(paired, name)!r} vs "
+                              f"{getattr(clip, name)!r}.")
+
+
+def _stacked(clip: MotionClip, paired: MotionClip) -> MotionClip:
+    """One clip holding both clips' frames, the original's first (velocities stay per clip)."""
+    import numpy as np
+
+    arrays = {}
+    for name in ("root_pos", "root_quat", "joint_pos", "joint_vel", "body_pos_w", "body_quat_w", "body_lin_vel_w",
+                 "body_ang_vel_w", "object_pos_w", "object_quat_w", "contact_labels", "contact_points_w",
+                 "contact_points_b"):
+        a, b = getattr(clip, name), getattr(paired, name)
+        if a.size == 0 and b.size == 0:
+            continue
+        if (a.size == 0) != (b.size == 0):
+            raise ConfigError(f"the paired clip must have {name} exactly when the clip has.")
+        arrays[name] = np.concatenate([a, b], axis=0)
+    return clip.with_(**arrays)
 
 
 class MotionReference:
-    """Startup event: ``env.motion`` from ``clip`` (a MotionClip or a zero-argument factory)."""
+    """Startup event: ``env.motion`` from ``clip`` (a MotionClip or a zero-argument factory), with
+    its optional ``paired`` clip (same forms) and the augmentation config."""
 
-    def __init__(self, env: Any, clip) -> None:
+    def __init__(self, env: Any, clip, paired=None, augment: AugmentCfg = NO_AUGMENTATION) -> None:
         clip = clip() if callable(clip) else clip
-        env.motion = MotionState(env, clip)
+        paired = paired() if callable(paired) else paired
+        env.motion = MotionState(env, clip, paired, augment)
         if env.contact_sensor is not None:
             shape = (env.num_envs, env.contact_sensor.num_bodies, env.contact_sensor.num_parts)
             if tuple(env.motion.labels.shape[1:]) != shape[1:]:
@@ -92,13 +150,17 @@ class MotionReference:
 
 def _publish(env: Any) -> None:
     if "contact" in env.commands:
-        env.commands["contact"][:] = env.motion.labels[env.motion.time]
+        m = env.motion
+        env.commands["contact"][:] = augment_command(m.labels, m.label_offset + m.local_time, m.flip, m.off)
 
 
 def advance_motion(env: Any, env_ids: torch.Tensor) -> None:
-    """Every step: the worlds' clocks move one frame (they stop at the clip's last frame)."""
+    """Every step: the worlds' clocks move one frame (they stop at their clip's last frame; worlds
+    standing still stay at frame 0)."""
     m = env.motion
-    m.time[env_ids] = (m.time[env_ids] + 1).clamp(max=m.num_frames - 1)
+    step = (~m.stand_still[env_ids]).long()
+    local = (m.local_time[env_ids] + step).clamp(max=m.num_frames - 1)
+    m.time[env_ids] = m.offset[env_ids] + local
     _publish(env)
 
 
@@ -122,6 +184,12 @@ class ResetToReference:
         self._joint_q = torch.tensor([int(model.jnt_qposadr[j]) for j in joints])
         self._joint_v = torch.tensor([int(model.jnt_dofadr[j]) for j in joints])
         self._pos_noise, self._joint_noise, self._margin = pos_noise, joint_noise, margin_frames
+        # fixed props (no free joint): object removal moves their bodies, per world
+        fixed = [model.body(name).id for name in names
+                 if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{name}/free") < 0
+                 and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name) >= 0]
+        self._fixed_props = torch.tensor(fixed, dtype=torch.long)
+        self._fixed_pos = torch.as_tensor(model.body_pos[fixed], dtype=torch.float64).reshape(len(fixed), 3)
         m = env.motion
         self.sampler = None if adaptive is None else AdaptiveSampler(
             m.num_frames, m.fps, max(m.num_frames - margin_frames, 1), adaptive)
@@ -131,11 +199,14 @@ class ResetToReference:
         n = env_ids.numel()
         high = max(m.num_frames - self._margin, 1)
         if self.sampler is None:
-            start = torch.randint(0, high, (n,), generator=env.generator)
+            local = torch.randint(0, high, (n,), generator=env.generator)
         else:
             failed = env.termination_manager.terminated[env_ids]
-            self.sampler.record(m.time[env_ids][failed])
-            start = self.sampler.sample(n, env.generator)
+            self.sampler.record(m.local_time[env_ids][failed])
+            local = self.sampler.sample(n, env.generator)
+        self._augment(env, env_ids)
+        local = torch.where(m.stand_still[env_ids], 0, local)
+        start = m.offset[env_ids] + local
         m.time[env_ids] = start
         def noise(scale: float, *shape: int) -> torch.Tensor:
             return (torch.rand(shape, generator=env.generator, dtype=torch.float64) * 2 - 1) * scale
@@ -149,11 +220,26 @@ class ResetToReference:
         v[:, self._root_v + 3:self._root_v + 6] = quat.rotate_inverse(m.root_quat[start],
                                                                        m.root_ang_vel[start]).double()
         v[:, self._joint_v] = m.joint_vel[start].double()
+        away = m.removed[env_ids].double()[:, None] * torch.tensor([REMOVED_OFFSET, 0.0, 0.0], dtype=torch.float64)
         for obj, adr in self._props:
-            q[:, adr:adr + 3] = m.object_pos[start, obj].double()
+            q[:, adr:adr + 3] = m.object_pos[start, obj].double() + away
             q[:, adr + 3:adr + 7] = m.object_quat[start, obj].double()
+        if self._fixed_props.numel():
+            pos = self._fixed_pos[None].expand(n, -1, -1) + away[:, None, :]
+            env.sim.set_param(WorldParam.BODY_POS, pos, env_ids=env_ids, index=self._fixed_props)
         env.reset_ctrl[:, env.actuator_ids] = q[:, self._joint_q]
         _publish(env)
+
+    def _augment(self, env: Any, env_ids: torch.Tensor) -> None:
+        """Draw the worlds' augmentations (``motion.augment``) and set their clip offsets."""
+        m = env.motion
+        d = draw_augmentation(m.augment, env_ids.numel(), m.active_pairs, has_paired=m.num_segments > 1,
+                              generator=env.generator)
+        m.augment_stats.add(d)
+        m.flip[env_ids], m.off[env_ids] = d.flip, d.off
+        m.removed[env_ids], m.stand_still[env_ids] = d.removed, d.stand_still
+        m.offset[env_ids] = d.segment * m.num_frames
+        m.label_offset[env_ids] = d.label_segment * m.num_frames
 
 
 class TrackingReward:
@@ -200,7 +286,7 @@ class EndEffectorTermination:
 
 def motion_ended(env: Any) -> torch.Tensor:
     """The world has reached the clip's last frame (a time-out)."""
-    return env.motion.time >= env.motion.num_frames - 1
+    return env.motion.local_time >= env.motion.num_frames - 1
 
 
 def contact_label_matching(env: Any, sparse_lambda: float | None = None) -> torch.Tensor:

@@ -1,0 +1,131 @@
+"""Trajectory augmentations that break the link between keypoints and contact, so a policy obeys its
+contact command instead of inferring contact from where its bodies are asked to go.
+
+Drawn per world at every reset (seeded by the env's generator), composable (a world may get several):
+
+- ``flip``: invert the command of ``flip_pairs`` (body, part) pairs, chosen among the pairs the
+  clip ever puts in contact;
+- ``mask``: switch off the command for every body on one part (the part is still there);
+- ``remove``: the world's props are taken out of its scene (moved 100 m away) and every command is off;
+- ``paired``: the world tracks the motion's paired clip (its inflated-geometry variant: nearly the
+  same keypoints, no contact) instead of the original;
+- ``swap``: the world is commanded the *other* clip's labels: the original's keypoints with the
+  variant's (no contact), or the variant's keypoints with the original's contacts;
+- ``stand_still``: the world's reference is held at the clip's first frame.
+
+``AugmentCfg(enabled=False)`` (``NO_AUGMENTATION``) is the study's no-augmentation ablation. Every
+draw is counted (``AugmentStats``) so a run can log how often each augmentation happened.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import torch
+
+from contactmimic.errors import check
+
+KINDS = ("flip", "mask", "remove", "paired", "swap", "stand_still")
+REMOVED_OFFSET = 100.0
+"""Metres along x a removed prop is moved (out of reach and out of every distance sensor's range)."""
+
+
+@dataclass(frozen=True)
+class AugmentCfg:
+    enabled: bool = True
+    """False: no augmentation at all (the study's ablation)."""
+    flip: float = 0.15
+    flip_pairs: int = 1
+    mask: float = 0.1
+    remove: float = 0.1
+    paired: float = 0.3
+    """Used only when the task has a paired clip."""
+    swap: float = 0.2
+    """Used only when the task has a paired clip."""
+    stand_still: float = 0.2
+
+    def __post_init__(self) -> None:
+        for kind in KINDS:
+            p = getattr(self, kind)
+            check(0.0 <= p <= 1.0, f"AugmentCfg.{kind} is a probability in [0, 1], got {p}.")
+        check(self.flip_pairs >= 1, f"AugmentCfg.flip_pairs must be >= 1, got {self.flip_pairs}.")
+
+    def probability(self, kind: str) -> float:
+        return getattr(self, kind) if self.enabled else 0.0
+
+
+NO_AUGMENTATION = AugmentCfg(enabled=False)
+
+
+@dataclass
+class AugmentDraw:
+    """What each of N worlds got."""
+
+    flip: torch.Tensor
+    """(N, B, P) bool: command pairs inverted."""
+    off: torch.Tensor
+    """(N, B, P) bool: command pairs forced off (masking, removal)."""
+    removed: torch.Tensor
+    """(N,) bool: props out of the scene."""
+    stand_still: torch.Tensor
+    """(N,) bool: reference held at frame 0."""
+    segment: torch.Tensor
+    """(N,) long: 0 tracks the original clip, 1 the paired clip."""
+    label_segment: torch.Tensor
+    """(N,) long: whose labels the command follows."""
+    kinds: dict[str, torch.Tensor] = field(default_factory=dict)
+    """kind -> (N,) bool: which worlds drew it."""
+
+
+def draw(cfg: AugmentCfg, n: int, active_pairs: torch.Tensor, *, has_paired: bool,
+         generator: torch.Generator) -> AugmentDraw:
+    """Augmentations of ``n`` worlds; ``active_pairs`` (B, P) bool marks the pairs the clip ever
+    puts in contact (flips choose among them; among all pairs if there are none)."""
+    b, p = active_pairs.shape
+
+    def coin(kind: str) -> torch.Tensor:
+        prob = cfg.probability(kind)
+        if kind in ("paired", "swap") and not has_paired:
+            prob = 0.0
+        return torch.rand(n, generator=generator) < prob
+
+    kinds = {kind: coin(kind) for kind in KINDS}
+    flip = torch.zeros(n, b, p, dtype=torch.bool)
+    candidates = torch.nonzero(active_pairs.flatten() if active_pairs.any() else torch.ones(b * p, dtype=torch.bool))
+    candidates = candidates.flatten()
+    k = min(cfg.flip_pairs, len(candidates))
+    for w in torch.nonzero(kinds["flip"]).flatten().tolist():
+        chosen = candidates[torch.randperm(len(candidates), generator=generator)[:k]]
+        flip[w].view(-1)[chosen] = True
+    off = torch.zeros(n, b, p, dtype=torch.bool)
+    masked = torch.nonzero(kinds["mask"]).flatten()
+    if len(masked):
+        parts = torch.randint(0, p, (len(masked),), generator=generator)
+        off[masked, :, parts] = True
+    off[kinds["remove"]] = True
+    segment = kinds["paired"].long()
+    label_segment = torch.where(kinds["swap"], 1 - segment, segment)
+    return AugmentDraw(flip=flip, off=off, removed=kinds["remove"].clone(), stand_still=kinds["stand_still"].clone(),
+                       segment=segment, label_segment=label_segment, kinds=kinds)
+
+
+def command(labels: torch.Tensor, frame: torch.Tensor, flip: torch.Tensor, off: torch.Tensor) -> torch.Tensor:
+    """(N, B, P) the command: ``labels[frame]`` (labels (F, B, P); frame (N,)) with flipped pairs
+    inverted and forced-off pairs cleared."""
+    return (labels[frame] ^ flip) & ~off
+
+
+@dataclass
+class AugmentStats:
+    """Counts of drawn augmentations over all resets (for logs)."""
+
+    resets: int = 0
+    counts: dict[str, int] = field(default_factory=lambda: dict.fromkeys(KINDS, 0))
+
+    def add(self, d: AugmentDraw) -> None:
+        self.resets += int(d.removed.numel())
+        for kind, mask in d.kinds.items():
+            self.counts[kind] += int(mask.sum())
+
+    def fractions(self) -> dict[str, float]:
+        return {k: v / max(self.resets, 1) for k, v in self.counts.items()}

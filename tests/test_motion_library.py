@@ -1,0 +1,126 @@
+"""The motion library: all ten motions authored with IK, checked against MuJoCo's contact detection
+(kinematic replay), planted feet and penetration; their inflated-geometry variants stay close in
+keypoints while nothing touches; keyframe interpolation and bad specs."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from contactmimic.errors import ConfigError
+from contactmimic.motion.authoring import ContactWindow, Key, MotionSpec, PlacedProp, Track
+from contactmimic.motion.clip import MotionClip
+from contactmimic.motion.library import MOTIONS, author_library, motion_spec
+from contactmimic.tasks.humanoid.props import PropCfg
+
+
+@pytest.fixture(scope="module")
+def library(tmp_path_factory):
+    out = tmp_path_factory.mktemp("motions")
+    return out, author_library(list(MOTIONS), out)
+
+
+@pytest.mark.slow
+def test_all_ten_motions_agree_with_the_simulator_and_keep_feet_planted(library):
+    out, report = library
+    assert sorted(report) == sorted(MOTIONS) and len(report) == 10
+    for name, entry in report.items():
+        clip = MotionClip.load(out / f"{name}.npz")
+        assert 4.0 <= clip.duration <= 10.0 and clip.fps == 50.0, name
+        assert clip.contact_labels.any(), f"{name}: no contact at all"
+        assert entry["label_agreement"] >= 0.95, (name, entry)
+        assert entry["max_foot_slide_m"] < 0.02, (name, entry)
+        assert entry["max_uncommanded_penetration_m"] <= 0.01, (name, entry)
+
+
+@pytest.mark.slow
+def test_inflated_variants_stay_close_without_contact(library):
+    out, report = library
+    for name, entry in report.items():
+        original = MotionClip.load(out / f"{name}.npz")
+        variant = MotionClip.load(out / f"{name}_inflated.npz")
+        assert variant.num_frames == original.num_frames and variant.part_names == original.part_names
+        dist = np.linalg.norm(variant.body_pos_w - original.body_pos_w, axis=-1).mean()
+        assert dist < 0.05, (name, dist)
+        assert entry["inflated"]["frames_without_contact"] >= 0.95, (name, entry)
+        assert not variant.contact_labels[original.contact_labels].any(), name  # the commanded contacts are off
+
+
+def test_the_library_motions_touch_what_their_names_say():
+    """Each spec commands the contacts the study's motion has (no solving needed)."""
+    expect = {
+        "wipe_whiteboard": {("right_wrist", "board")},
+        "sit_in_front_of_table": {("pelvis", "chair/seat"), ("left_wrist", "table/top"), ("right_wrist", "table/top")},
+        "lean_on_backrest_1": {("pelvis", "seat"), ("torso", "backrest")},
+        "lean_on_backrest_2": {("torso", "backrest"), ("left_shoulder", "backrest"), ("right_shoulder", "backrest")},
+        "step_foot_on_chair": {("right_ankle", "seat")},
+        "sit_on_table": {("pelvis", "top")},
+        "lean_against_table": {("pelvis", "top")},
+        "sit_and_squat": {("pelvis", "seat")},
+        "kick_chair": {("right_ankle", "legs")},
+        "pick_up_box": {("left_wrist", "box/box"), ("right_wrist", "box/box")},
+    }
+    for name, pairs in expect.items():
+        spec = motion_spec(name)
+        commanded = {(w.body, w.part) for w in spec.contacts}
+        assert pairs <= commanded, (name, commanded)
+        assert 4.0 <= spec.duration <= 10.0
+    free = {name for name in MOTIONS if any(p.cfg.free for p in motion_spec(name).props)}
+    assert free == {"kick_chair", "pick_up_box"}
+    with pytest.raises(ConfigError, match="wipe_whiteboard"):
+        motion_spec("wipe_board")
+
+
+def test_min_jerk_and_linear_keys_by_hand():
+    keys = (Key(0.0, (0.0, 0.0, 0.0)), Key(1.0, (1.0, 0.0, 0.0)), Key(2.0, (2.0, 0.0, 0.0), ease=False))
+    track = Track("pelvis", keys)
+    pos, quat = track.at(np.array([0.0, 0.25, 0.5, 1.0, 1.25, 3.0]))
+    s = 0.25
+    assert pos[1, 0] == pytest.approx(10 * s**3 - 15 * s**4 + 6 * s**5)  # 0.10352
+    assert pos[2, 0] == pytest.approx(0.5) and pos[3, 0] == pytest.approx(1.0)
+    assert pos[4, 0] == pytest.approx(1.25)  # the linear segment
+    assert pos[5, 0] == pytest.approx(2.0) and quat is None  # held after the last key
+    started = Track("left_hand", (Key(1.0, (0.5, 0.0, 1.0)), Key(2.0, None)), start=0.5)
+    resolved = started.resolved(np.array([0.1, 0.2, 0.3]))
+    p, _ = resolved.at(np.array([0.5, 2.0]))
+    np.testing.assert_allclose(p, [[0.1, 0.2, 0.3], [0.1, 0.2, 0.3]])  # begins and ends where the site was
+
+
+def test_bad_specs_fail_clearly():
+    chair = PlacedProp(PropCfg("chair"), (Key(0.0, (0.0, 0.0, 0.0)),))
+    pelvis = Track("pelvis", (Key(0.0, (0.0, 0.0, 0.7)),))
+    with pytest.raises(ConfigError, match="seat"):
+        MotionSpec("x", "", 2.0, (chair,), (pelvis,), contacts=(ContactWindow("pelvis", "sofa", 0.0, 1.0),))
+    with pytest.raises(ConfigError, match="left_wrist"):
+        ContactWindow("left_hand", "seat", 0.0, 1.0)
+    with pytest.raises(ConfigError, match="increase"):
+        Track("pelvis", (Key(1.0, (0, 0, 0)), Key(0.5, (0, 0, 0))))
+    with pytest.raises(ConfigError, match="start"):
+        Track("pelvis", (Key(1.0, None),))
+    from contactmimic.motion.authoring import solve_ik
+
+    with pytest.raises(ConfigError, match="left_hand_tip"):
+        solve_ik(MotionSpec("x", "", 0.1, (chair,), (Track("nose", (Key(0.0, (0, 0, 1.0)),)),)))
+
+
+def test_cli_author_needs_one_name_or_all(tmp_path, capsys):
+    from contactmimic.cli import main
+
+    assert main(["motion", "author", "--out", str(tmp_path)]) == 2
+    assert "--all" in capsys.readouterr().err
+    assert main(["motion", "author", "kick_chairs", "--out", str(tmp_path)]) == 2
+    assert "kick_chair" in capsys.readouterr().err
+
+
+def test_cli_author_writes_a_clip_and_its_variant(tmp_path, capsys):
+    from contactmimic.cli import main
+
+    assert main(["motion", "author", "kick_chair", "--out", str(tmp_path)]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["kick_chair"]["label_agreement"] >= 0.95
+    assert (tmp_path / "kick_chair.npz").is_file() and (tmp_path / "kick_chair_inflated.npz").is_file()
+    clip = MotionClip.load(tmp_path / "kick_chair.npz")
+    chair = clip.object_names.index("chair")
+    assert clip.object_pos_w[-1, chair, 0] - clip.object_pos_w[0, chair, 0] == pytest.approx(0.12)  # kicked away
