@@ -19,10 +19,11 @@ Sites: the tracked frames are sites added at the centres of the G1's collision g
 ``torso``, ``left_thigh`` ..., ``left_hand``), at the middle of each sole (``left_sole``) and at the
 back of the torso (``back``), at the far end of each hand capsule (``left_hand_tip``: a sphere of the
 capsule's radius, where a reaching hand touches), at the front end of each foot (``left_toe``, on
-the foot capsules' axis), each oriented as its body (not as the geom: a capsule's frame is
-turned along its axis), so an orientation target is the body's. A commanded contact puts the
-geom's surface ``CONTACT_DEPTH`` into the part, so MuJoCo's contact detection (what the
-simulator's sensors report) agrees with the geometric labels, which turn on within 1 cm.
+the foot capsules' axis), at joint centres (``left_knee_pt`` ...: ``JOINT_SITES``), each oriented
+as its body (not as the geom: a capsule's frame is turned along its axis), so an orientation
+target is the body's. A commanded contact puts the geom's surface ``CONTACT_DEPTH`` into the part,
+so MuJoCo's contact detection (what the simulator's sensors report) agrees with the geometric
+labels, which turn on within 1 cm.
 
 Why mink: it is the maintained differential-IK library on MuJoCo (tasks, limits, collision
 avoidance as QP inequalities); we only add the keyframe interpolation and the per-frame choice of
@@ -74,7 +75,11 @@ GEOM_SITES = {
 }
 """Site name -> the G1 collision geom whose centre it marks."""
 SOLE_GEOMS = tuple(f"foot{i}_collision" for i in range(1, 8))
-EXTRA_SITES = ("left_sole", "right_sole", "left_toe", "right_toe", "left_hand_tip", "right_hand_tip", "back")
+JOINT_SITES = {"hip_pt": "hip_pitch_link", "knee_pt": "knee_link", "ankle_pt": "ankle_pitch_link",
+               "shoulder_pt": "shoulder_pitch_link", "elbow_pt": "elbow_link", "wrist_pt": "wrist_roll_link"}
+"""Joint-centre sites ``<side>_<name>`` at the origin of the link ``<side>_<link>``."""
+EXTRA_SITES = ("left_sole", "right_sole", "left_toe", "right_toe", "left_hand_tip", "right_hand_tip", "back",
+               *(f"{side}_{site}" for side in ("left", "right") for site in JOINT_SITES))
 
 
 def site_radius(model: mujoco.MjModel, site: str) -> float:
@@ -104,6 +109,9 @@ def add_ik_sites(spec: mujoco.MjSpec) -> None:
     for side in ("left", "right"):  # the hand capsule's far end: where a reaching hand touches
         tip = max(_capsule_ends(model.geom(f"{side}_hand_collision")), key=lambda e: float(np.linalg.norm(e)))
         spec.body(f"{side}_wrist_yaw_link").add_site(name=f"{side}_hand_tip", pos=tip.tolist(), size=[0.01, 0, 0])
+    for side in ("left", "right"):  # joint centres (retargeting targets of the performer's joints)
+        for site, link in JOINT_SITES.items():
+            spec.body(f"{side}_{link}").add_site(name=f"{side}_{site}", pos=[0.0, 0.0, 0.0], size=[0.01, 0, 0])
     torso = model.geom("torso_collision")
     back = torso.pos - np.array([float(torso.size[0]), 0.0, 0.0])  # the capsule's rear surface (torso -x)
     spec.body("torso_link").add_site(name="back", pos=back.tolist(), size=[0.01, 0, 0])

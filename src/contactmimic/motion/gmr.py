@@ -33,12 +33,14 @@ class _SafeUnpickler(pickle.Unpickler):
     def find_class(self, module: str, name: str):
         if (module, name) not in _ALLOWED and not (module == "numpy" and name.endswith("DType")) \
                 and not module.startswith("numpy.dtypes"):
-            raise ConfigError(f"motion import: the pickle refers to {module}.{name}; a GMR motion holds only "
+            raise ConfigError(f"motion import: the pickle refers to {module}.{name}; a motion file holds only "
                               "numbers, strings, lists, dicts and numpy arrays, so it is not loaded.")
         return super().find_class(module, name)
 
 
-def load_gmr_dict(path: str | Path) -> dict:
+def load_data_pickle(path: str | Path, kind: str) -> dict:
+    """A pickled dict of plain data (numbers, strings, containers, numpy arrays), refusing anything
+    else before it is constructed (a pickle can run code); ``kind`` names the format in errors."""
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"motion import: no such file {path}.")
@@ -48,7 +50,12 @@ def load_gmr_dict(path: str | Path) -> dict:
     except (pickle.UnpicklingError, EOFError, AttributeError, ValueError) as err:
         raise ConfigError(f"motion import: {path.name} is not a readable pickle: {err}") from err
     if not isinstance(data, dict):
-        raise ConfigError(f"motion import: {path.name} holds a {type(data).__name__}; a GMR motion is a dict.")
+        raise ConfigError(f"motion import: {path.name} holds a {type(data).__name__}; a {kind} motion is a dict.")
+    return data
+
+
+def load_gmr_dict(path: str | Path) -> dict:
+    data = load_data_pickle(path, "GMR")
     missing = [k for k in ("fps", "root_pos", "root_rot", "dof_pos") if k not in data]
     if missing:
         raise ConfigError(f"motion import: {path.name} lacks {missing}; a GMR motion has fps, root_pos, root_rot "
