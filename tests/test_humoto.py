@@ -89,3 +89,19 @@ def test_bad_humoto_files_fail_clearly(tmp_path):
     _synthetic_sequence(seq)
     with pytest.raises(ConfigError, match="chair"):
         import_humoto(seq, {})
+
+
+def test_cli_imports_a_humoto_sequence(tmp_path, capsys):
+    import json
+
+    from contactmimic.cli import main
+    from contactmimic.motion.clip import MotionClip
+
+    seq = tmp_path / "sit_003"
+    _synthetic_sequence(seq)
+    c = _human_chair()
+    prop = f"chair:width={c.width},depth={c.depth},height={c.height},backrest_height={c.backrest_height}," \
+           f"thickness={c.thickness}"
+    assert main(["motion", "import", str(seq), "--out", str(tmp_path / "sit.npz"), "--prop", prop]) == 0
+    assert json.loads(capsys.readouterr().out)["format"] == "humoto"
+    assert MotionClip.load(tmp_path / "sit.npz").contact_labels.any()

@@ -184,8 +184,10 @@ class Play:
 
 @dataclass(frozen=True)
 class MotionImport:
-    """Convert a motion file (BeyondMimic/mjlab .npz, LAFAN-style G1 .csv, GMR .pkl) into a contactmimic
-    clip; with props, derive its contact labels and contact points from the geometry."""
+    """Convert a motion file (BeyondMimic/mjlab .npz, LAFAN-style G1 .csv, GMR .pkl, or a HUMOTO sequence:
+    its directory or .pkl, retargeted to the G1) into a contactmimic clip; with props, derive its
+    contact labels and contact points from the geometry (a HUMOTO sequence needs a prop named after
+    each of its objects, e.g. --prop chair:name=chair01,height=0.45, placed by the sequence)."""
 
     path: tyro.conf.Positional[str]
     out: str
@@ -453,6 +455,17 @@ def _run(cmd) -> int:
 
         if not cmd.out.endswith(".npz"):
             raise ConfigError(f"motion import: --out must be an .npz file, got {cmd.out}.")
+        from contactmimic.motion.humoto import import_humoto, is_humoto
+
+        if is_humoto(cmd.path):
+            from contactmimic.tasks.humanoid.scene import label_summary, parse_prop
+
+            props = {p.body_name: p for p, _ in (parse_prop(text) for text in cmd.prop)}
+            clip = import_humoto(cmd.path, props)
+            clip.save(cmd.out)
+            print(json.dumps({"out": cmd.out, "duration_s": clip.duration, "format": "humoto",
+                              "derived": [label_summary(clip)]}))
+            return 0
         clip, report = import_motion(cmd.path, Robot.from_model(g1_spec().compile()))
         if cmd.prop:
             from contactmimic.tasks.humanoid.scene import label_clip, label_summary, parse_prop

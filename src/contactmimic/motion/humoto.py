@@ -55,6 +55,19 @@ None, IK position cost)."""
 SCALED_FIELDS = ("width", "depth", "height", "backrest_height", "board_height", "thickness")
 
 
+def is_humoto(path: str | Path) -> bool:
+    """Whether ``path`` is a HUMOTO sequence directory or its ``.pkl`` (a dict with an armature)."""
+    path = Path(path)
+    if path.is_dir():
+        return (path / f"{path.name}.pkl").is_file()
+    if path.suffix != ".pkl" or not path.is_file():
+        return False
+    try:
+        return "armature" in load_data_pickle(path, "HUMOTO")
+    except ConfigError:
+        return False
+
+
 def load_humoto(path: str | Path) -> dict:
     """The sequence dict of a HUMOTO ``.pkl`` (or of its sequence directory), checked."""
     path = Path(path)
