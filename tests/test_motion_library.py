@@ -124,3 +124,31 @@ def test_cli_author_writes_a_clip_and_its_variant(tmp_path, capsys):
     clip = MotionClip.load(tmp_path / "kick_chair.npz")
     chair = clip.object_names.index("chair")
     assert clip.object_pos_w[-1, chair, 0] - clip.object_pos_w[0, chair, 0] == pytest.approx(0.12)  # kicked away
+
+
+def test_library_motion_task_pairs_its_inflated_variant():
+    import torch
+
+    from contactmimic.envs.env import ContactEnv
+    from contactmimic.registry import make_env_cfg
+
+    env = ContactEnv(make_env_cfg("motion-kick_chair", num_envs=2, num_threads=1))
+    assert env.motion.num_segments == 2 and env.motion.augment.enabled
+    _obs, reward, _, _ = env.step(torch.zeros(2, env.num_actions))
+    assert torch.isfinite(reward).all()
+    env.close()
+
+
+def test_motion_set_treats_inflated_files_as_pairs(tmp_path, monkeypatch):
+    from contactmimic.registry import MOTIONS_ENV, task_ids
+    from contactmimic.tasks.humanoid.clips import sitting_clip
+
+    clip = sitting_clip()
+    clip.save(tmp_path / "sit.npz")
+    clip.with_(contact_labels=np.zeros_like(clip.contact_labels)).save(tmp_path / "sit_inflated.npz")
+    monkeypatch.setenv(MOTIONS_ENV, str(tmp_path))
+    ids = task_ids()
+    assert "track-sit" in ids and f"track-set-{tmp_path.name}" in ids
+    from contactmimic.registry import get_task
+
+    assert "1 clips" in get_task(f"track-set-{tmp_path.name}").description

@@ -38,6 +38,14 @@ def _records() -> dict[str, TaskRecord]:
                               "(CONTACTMimic)", sit_env_cfg))
     records.append(TaskRecord("open-all", "51-DoF hand opens all seven default objects, worlds split evenly among them",
                               articulated_mixed_cfg))
+    from contactmimic.motion.library import MOTIONS, library_clip
+    from contactmimic.tasks.humanoid.config import tracking_env_cfg
+
+    for name in MOTIONS:  # authored on first use (~10 s), cached per process
+        records.append(TaskRecord(f"motion-{name}", f"G1 tracks the library motion {name!r} under its contact command, "
+                                  "paired with its inflated-geometry variant (CONTACTMimic)",
+                                  functools.partial(tracking_env_cfg, functools.partial(library_clip, name),
+                                                    paired=functools.partial(library_clip, name, inflated=True))))
     records += _motion_records()
     return {r.task_id: r for r in records}
 
@@ -56,7 +64,9 @@ def _motion_records() -> list[TaskRecord]:
         folder = Path(entry)
         if not folder.is_dir():
             raise ConfigError(f"{MOTIONS_ENV}: {folder} is not a directory of motion clips.")
-        clips = sorted(folder.glob("*.npz"))
+        # a clip's inflated-geometry variant (NAME_inflated.npz) is its pair, not a motion of the set
+        clips = [c for c in sorted(folder.glob("*.npz"))
+                 if not (c.stem.endswith("_inflated") and (folder / f"{c.stem[:-len('_inflated')]}.npz").is_file())]
         for clip in clips:
             records.append(TaskRecord(f"track-{clip.stem}", f"G1 tracks the clip {clip} under its contact command",
                                       functools.partial(tracking_env_cfg, clip)))

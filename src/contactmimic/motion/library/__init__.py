@@ -7,6 +7,7 @@ clip and its inflated-geometry variant.
 
 from __future__ import annotations
 
+import functools
 import logging
 import time
 from collections.abc import Callable
@@ -38,6 +39,15 @@ def motion_spec(name: str) -> MotionSpec:
     if name not in MOTIONS:
         raise unknown_name("motion", name, MOTIONS)
     return MOTIONS[name]()
+
+
+@functools.cache
+def library_clip(name: str, inflated: bool = False):
+    """The authored clip of a library motion (or its inflated-geometry variant), solved once per process."""
+    from contactmimic.motion.authoring import author, author_inflated
+
+    spec = motion_spec(name)
+    return author_inflated(spec) if inflated else author(spec)
 
 
 def author_library(names: list[str], out: str | Path, *, inflated: bool = True) -> dict:
