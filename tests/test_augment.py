@@ -135,3 +135,14 @@ def test_env_without_augmentation_commands_the_clip_labels():
     m = env.motion
     assert torch.equal(env.commands["contact"], m.labels[m.time])
     env.close()
+
+
+def test_env_logs_how_often_each_augmentation_was_drawn():
+    env = _env(_cfg(stand_still=1.0, flip=0.5), n=8)
+    logged = {}
+    for _ in range(env.max_episode_length + 2):
+        *_, extras = env.step(torch.zeros(env.num_envs, env.num_actions))
+        logged |= {k: v for k, v in extras["log"].items() if k.startswith("Augment/")}
+    assert logged["Augment/stand_still"] == 1.0 and 0.0 < logged["Augment/flip"] < 1.0
+    assert logged["Augment/remove"] == 0.0
+    env.close()

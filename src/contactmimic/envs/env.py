@@ -73,6 +73,9 @@ class ContactEnv(VecEnv):
         terms read this, so each step converts once rather than once per term."""
         self._contact: ContactState | None = None
         self._diverged_total = 0
+        self.log_providers: list = []
+        """Zero-argument callables whose dicts join ``extras["log"]`` on steps with resets (terms
+        register them, e.g. the motion reference's augmentation counts)."""
 
         self.event_manager = EventManager(self, dict(cfg.events))
         self.observation_manager = ObservationManager(self, dict(cfg.observations))
@@ -153,6 +156,8 @@ class ContactEnv(VecEnv):
             extras["log"].update(self.reward_manager.reset(reset_ids, self.cfg.episode_length_s))
             extras["log"].update(self.termination_manager.reset(reset_ids))
             self._reset_worlds(reset_ids)
+            for provider in self.log_providers:
+                extras["log"].update(provider())
             self.observation_manager.reset(reset_ids)
         self._obs = self.observation_manager.compute(reset_ids)
         return self._obs, rewards, dones, extras

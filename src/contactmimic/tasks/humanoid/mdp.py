@@ -137,6 +137,9 @@ class MotionReference:
         clip = clip() if callable(clip) else clip
         paired = paired() if callable(paired) else paired
         env.motion = MotionState(env, clip, paired, augment)
+        if augment.enabled and hasattr(env, "log_providers"):  # how often each augmentation was drawn, for the logs
+            stats = env.motion.augment_stats
+            env.log_providers.append(lambda: {f"Augment/{k}": v for k, v in stats.fractions().items()})
         if env.contact_sensor is not None:
             shape = (env.num_envs, env.contact_sensor.num_bodies, env.contact_sensor.num_parts)
             if tuple(env.motion.labels.shape[1:]) != shape[1:]:
