@@ -1,0 +1,87 @@
+"""Metrics of CONTACTMimic episodes, on recorded arrays (one episode: T control steps).
+
+All take plain arrays so they are checked on hand-built trajectories; the recorder that fills them
+from a running env lives with the evaluation protocol. Shapes: ``commanded`` and ``measured``
+(T, B, P) bool (contact bodies x scene parts), ``forces`` (T, B, P) N (net contact-force norm per
+body and part, as the contact sensors report it), ``torques`` (T, J) N m, body positions (T, K, 3) m.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from contactmimic.errors import check
+
+KEY_JOINT_WORDS = ("hip", "knee", "shoulder", "elbow")
+"""Joints whose names contain one of these are the key joints of the mean-torque metric."""
+
+
+def contact_bodies_made(commanded: np.ndarray, measured: np.ndarray) -> int:
+    """How many distinct commanded (body, part) pairs were actually made at some step while commanded."""
+    _same(commanded, measured)
+    return int((commanded & measured).any(axis=0).sum())
+
+
+def contact_impulse(forces: np.ndarray, dt: float) -> np.ndarray:
+    """(B,) summed contact force x dt on the objects (all parts), per body (N s)."""
+    check(dt > 0, f"contact_impulse: dt must be > 0, got {dt}.")
+    return forces.sum(axis=(0, 2)) * dt
+
+
+def key_joint_names(joint_names: Sequence[str]) -> list[str]:
+    return [j for j in joint_names if any(w in j for w in KEY_JOINT_WORDS)]
+
+
+def mean_key_joint_torque(torques: np.ndarray, joint_names: Sequence[str]) -> float:
+    """Mean |torque| (N m) over the key joints (hips, knees, shoulders, elbows) and steps."""
+    check(torques.shape[-1] == len(joint_names), f"torques have {torques.shape[-1]} joints, names {len(joint_names)}.")
+    cols = [i for i, j in enumerate(joint_names) if j in key_joint_names(joint_names)]
+    check(bool(cols), f"no key joint among {list(joint_names)}.")
+    return float(np.abs(torques[:, cols]).mean())
+
+
+def mpjpe(body_pos: np.ndarray, reference_pos: np.ndarray, root: int = 0) -> tuple[float, float]:
+    """(global, root-relative) mean per-joint position error in mm; root-relative subtracts each
+    frame's root body position from both."""
+    _same(body_pos, reference_pos)
+    glob = np.linalg.norm(body_pos - reference_pos, axis=-1).mean()
+    rel = np.linalg.norm((body_pos - body_pos[:, root:root + 1]) - (reference_pos - reference_pos[:, root:root + 1]),
+                         axis=-1).mean()
+    return float(glob * 1000.0), float(rel * 1000.0)
+
+
+def object_displacement(object_pos: np.ndarray) -> np.ndarray:
+    """(O,) how far (m) each object ended from where it started."""
+    return np.linalg.norm(object_pos[-1] - object_pos[0], axis=-1)
+
+
+def contact_precision_recall_f1(commanded: np.ndarray, measured: np.ndarray) -> dict[str, np.ndarray]:
+    """Per body (B,), over steps and parts: precision = made and commanded / made, recall = made and
+    commanded / commanded, F1 their harmonic mean. NaN where undefined (nothing made / commanded)."""
+    _same(commanded, measured)
+    tp = (commanded & measured).sum(axis=(0, 2)).astype(float)
+    made, asked = measured.sum(axis=(0, 2)).astype(float), commanded.sum(axis=(0, 2)).astype(float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        precision = np.where(made > 0, tp / made, np.nan)
+        recall = np.where(asked > 0, tp / asked, np.nan)
+        f1 = np.where((precision + recall) > 0, 2 * precision * recall / (precision + recall), np.nan)
+    f1 = np.where(np.isnan(precision) | np.isnan(recall), np.nan, f1)
+    return {"precision": precision, "recall": recall, "f1": f1}
+
+
+def termination_rate(terminated: Sequence[bool]) -> float:
+    """Fraction of episodes that ended by a termination (a fall), not by the clip's end."""
+    check(len(terminated) > 0, "termination_rate: no episodes.")
+    return float(np.mean(np.asarray(terminated, dtype=float)))
+
+
+def joint_jerk(joint_pos: np.ndarray, dt: float) -> float:
+    """Mean |third time derivative| of the joint positions (rad/s^3), by finite differences."""
+    check(dt > 0 and len(joint_pos) >= 4, "joint_jerk: needs dt > 0 and at least 4 steps.")
+    return float(np.abs(np.diff(joint_pos, n=3, axis=0)).mean() / dt**3)
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> None:
+    check(a.shape == b.shape, f"shapes differ: {a.shape} vs {b.shape}.")
