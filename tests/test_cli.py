@@ -36,7 +36,8 @@ def test_bad_task_id_lists_valid_choices(capsys):
     assert main(["bench", "sim", "pres", "--steps", "1"]) == 2
     err = capsys.readouterr().err
     assert "Unknown task id 'pres'. Did you mean 'press'?" in err
-    assert "Valid task ids: open-all, open-dishwasher, " in err and "press, sit-chair." in err
+    assert "Valid task ids: motion-kick_chair, " in err and "open-all, open-dishwasher, " in err
+    assert "press, sit-chair." in err
 
 
 def test_unknown_command_lists_commands(capsys):
