@@ -14,6 +14,7 @@
     contactmimic motion import FILE --out CLIP.npz
     contactmimic motion author NAME | --all [--out DIR]
     contactmimic motion view CLIP [--out FILE.mp4]
+    contactmimic eval-contact --method NAME=CKPT[,CKPT] ... [--episodes 16] [--out DIR]
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ import logging
 import os
 import sys
 from dataclasses import dataclass
+from pathlib import Path
 
 # MuJoCo picks its GL backend when first imported; headless machines render through EGL
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -222,6 +224,19 @@ class MotionView:
 
 
 @dataclass(frozen=True)
+class EvalContact:
+    """The contact-controllability protocol: each method's checkpoints under the 4 conditions (original
+    or inflated keypoints x command on or off); writes results.json, report.md and a plot."""
+
+    method: tuple[str, ...]
+    """NAME=CHECKPOINT[,CHECKPOINT...] (one checkpoint per training seed), e.g. contactmimic=runs/a/model_99.pt."""
+    episodes: int = 16
+    out: str = "runs/contact_eval"
+    conditions: tuple[str, ...] = ("original-on", "original-off", "inflated-on", "inflated-off")
+    num_threads: int | None = None
+
+
+@dataclass(frozen=True)
 class DatasetValidate:
     """Check a LeRobotDataset v3.0 visual-tactile dataset; prints every problem found (exit 1 if any)."""
 
@@ -287,6 +302,7 @@ COMMANDS: dict[tuple[str, ...], type] = {
     ("dataset", "synth"): DatasetSynth,
     ("dataset", "view"): DatasetView,
     ("motion", "import"): MotionImport,
+    ("eval-contact",): EvalContact,
     ("motion", "author"): MotionAuthor,
     ("motion", "view"): MotionView,
     ("bench", "dragmesh"): BenchDragmesh,
@@ -475,6 +491,28 @@ def _run(cmd) -> int:
             report.derived.append(label_summary(clip))
         clip.save(cmd.out)
         print(json.dumps({"out": cmd.out, "duration_s": clip.duration, **asdict(report)}))
+        return 0
+    if isinstance(cmd, EvalContact):
+        from contactmimic.eval.contact_eval import evaluate_contact, save_results, write_report
+
+        methods = {}
+        for item in cmd.method:
+            name, eq, paths = item.partition("=")
+            if not eq or not name or not paths:
+                raise ConfigError(f"eval-contact: --method takes NAME=CHECKPOINT[,CHECKPOINT...], got {item!r}.")
+            missing = [p for p in paths.split(",") if not Path(p).is_file()]
+            if missing:
+                raise ConfigError(f"eval-contact: no checkpoint file {missing} for method {name!r}.")
+            methods[name] = paths.split(",")
+        results = evaluate_contact(methods, episodes=cmd.episodes, conditions=cmd.conditions,
+                                   num_threads=cmd.num_threads, progress=lambda m: print(f"done {m}", file=sys.stderr))
+        out = Path(cmd.out)
+        save_results(results, out / "results.json")
+        report = write_report(results, out)
+        summary = {f"{r['method']} {r['condition']}": r["metrics"]["contact_bodies"]["mean"]
+                   for r in results["results"]}
+        print(json.dumps({"results": str(out / "results.json"), "report": str(report),
+                          "contacts_made": summary}, indent=1))
         return 0
     if isinstance(cmd, MotionAuthor):
         from contactmimic.motion.library import MOTIONS, author_library

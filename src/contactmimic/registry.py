@@ -41,11 +41,15 @@ def _records() -> dict[str, TaskRecord]:
     from contactmimic.motion.library import MOTIONS, library_clip
     from contactmimic.tasks.humanoid.config import tracking_env_cfg
 
+    variants = {"": ({}, "under its contact command with the augmentations (CONTACTMimic)"),
+                "-keypoint": ({"contact": False}, "without a contact command (the keypoint-only baseline)"),
+                "-noaug": ({"augment": False}, "under its contact command, no augmentation (the ablation)")}
     for name in MOTIONS:  # authored on first use (~10 s), cached per process
-        records.append(TaskRecord(f"motion-{name}", f"G1 tracks the library motion {name!r} under its contact command, "
-                                  "paired with its inflated-geometry variant (CONTACTMimic)",
-                                  functools.partial(tracking_env_cfg, functools.partial(library_clip, name),
-                                                    paired=functools.partial(library_clip, name, inflated=True))))
+        for suffix, (overrides, text) in variants.items():
+            records.append(TaskRecord(
+                f"motion-{name}{suffix}", f"G1 tracks the library motion {name!r} {text}, paired with its inflated "
+                "variant", functools.partial(tracking_env_cfg, functools.partial(library_clip, name),
+                                             paired=functools.partial(library_clip, name, inflated=True), **overrides)))
     records += _motion_records()
     return {r.task_id: r for r in records}
 

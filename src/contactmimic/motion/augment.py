@@ -23,9 +23,11 @@ from dataclasses import dataclass, field
 
 import torch
 
-from contactmimic.errors import check
+from contactmimic.errors import ConfigError, check
 
 KINDS = ("flip", "mask", "remove", "paired", "swap", "stand_still")
+CONDITIONS = ("original-on", "original-off", "inflated-on", "inflated-off")
+"""The 4-way evaluation: (keypoints of the original or the inflated clip) x (contact command on or off)."""
 REMOVED_OFFSET = 100.0
 """Metres along x a removed prop is moved (out of reach and out of every distance sensor's range)."""
 
@@ -43,8 +45,13 @@ class AugmentCfg:
     swap: float = 0.2
     """Used only when the task has a paired clip."""
     stand_still: float = 0.2
+    condition: str | None = None
+    """Evaluation: every world gets this ``CONDITIONS`` entry instead of random draws (keypoints of
+    the original or of the inflated clip; command on = the original's contacts, off = none)."""
 
     def __post_init__(self) -> None:
+        if self.condition is not None and self.condition not in CONDITIONS:
+            raise ConfigError(f"AugmentCfg.condition must be one of {CONDITIONS}, got {self.condition!r}.")
         for kind in KINDS:
             p = getattr(self, kind)
             check(0.0 <= p <= 1.0, f"AugmentCfg.{kind} is a probability in [0, 1], got {p}.")
@@ -82,6 +89,8 @@ def draw(cfg: AugmentCfg, n: int, active_pairs: torch.Tensor, *, has_paired: boo
     """Augmentations of ``n`` worlds; ``active_pairs`` (B, P) bool marks the pairs the clip ever
     puts in contact (flips choose among them; among all pairs if there are none)."""
     b, p = active_pairs.shape
+    if cfg.condition is not None:
+        return _condition_draw(cfg.condition, n, b, p, has_paired)
 
     def coin(kind: str) -> torch.Tensor:
         prob = cfg.probability(kind)
@@ -107,6 +116,18 @@ def draw(cfg: AugmentCfg, n: int, active_pairs: torch.Tensor, *, has_paired: boo
     label_segment = torch.where(kinds["swap"], 1 - segment, segment)
     return AugmentDraw(flip=flip, off=off, removed=kinds["remove"].clone(), stand_still=kinds["stand_still"].clone(),
                        segment=segment, label_segment=label_segment, kinds=kinds)
+
+
+def _condition_draw(condition: str, n: int, b: int, p: int, has_paired: bool) -> AugmentDraw:
+    keypoints, cmd = condition.split("-")
+    if keypoints == "inflated" and not has_paired:
+        raise ConfigError(f"condition {condition!r} needs the motion's paired (inflated) clip; this task has none.")
+    segment = torch.full((n,), int(keypoints == "inflated"), dtype=torch.long)
+    off = torch.full((n, b, p), cmd == "off", dtype=torch.bool)
+    none = torch.zeros(n, dtype=torch.bool)
+    return AugmentDraw(flip=torch.zeros(n, b, p, dtype=torch.bool), off=off, removed=none, stand_still=none.clone(),
+                       segment=segment, label_segment=torch.zeros(n, dtype=torch.long),
+                       kinds={kind: none.clone() for kind in KINDS})
 
 
 def command(labels: torch.Tensor, frame: torch.Tensor, flip: torch.Tensor, off: torch.Tensor) -> torch.Tensor:

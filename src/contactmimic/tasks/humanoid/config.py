@@ -37,7 +37,7 @@ from contactmimic.errors import check
 from contactmimic.motion.augment import NO_AUGMENTATION, AugmentCfg
 from contactmimic.motion.clip import MotionClip
 from contactmimic.sim.backend import SimCfg
-from contactmimic.sim.spec import add_joint_sensors
+from contactmimic.sim.spec import add_actuator_force_sensors, add_joint_sensors
 from contactmimic.tasks.humanoid import mdp as hmdp
 from contactmimic.tasks.humanoid.clips import sitting_clip
 from contactmimic.tasks.humanoid.g1 import (
@@ -86,6 +86,7 @@ def build_tracking_scene(clip_source) -> Scene:
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     add_link_contact_sensors(spec, [link for link in collision_links() if link not in hmdp.ALLOWED_CONTACT_LINKS])
     add_joint_sensors(spec, joint_order())
+    add_actuator_force_sensors(spec, joint_order())  # joint torques, for the evaluation's torque metric
     _frame_sensors(spec, hmdp.TRACKED_BODIES)
     model = spec.compile()
     spec.add_key(name="home", qpos=home_qpos(model).tolist(), ctrl=home_ctrl(model).tolist())
@@ -150,8 +151,8 @@ def tracking_env_cfg(clip, *, num_envs: int = 64, num_threads: int | None = None
     step_dt = DECIMATION * TIMESTEP
     loaded = _clip_of(clip)
     contact = contact and bool(loaded.object_names) and bool(loaded.contact_body_names)
-    if not contact:
-        augment, paired = NO_AUGMENTATION, None
+    if not contact and augment.condition is None:  # nothing to augment without a command (an evaluation
+        augment, paired = NO_AUGMENTATION, None  # condition still picks the keypoints and the logged command)
     joints = tuple(joint_order())
     actor = {
         "reference": ObsTermCfg(hmdp.reference_joints),

@@ -1,0 +1,257 @@
+"""The contact-controllability protocol of CONTACTMimic: does changing only the contact command
+change the behaviour while the keypoints stay fixed?
+
+For each method (one trained checkpoint per seed) and each of the 4 conditions of
+``motion.augment.CONDITIONS`` (keypoints of the original clip or of its inflated-geometry variant,
+x contact command on = the original's contacts, or off), one episode per world from the clip's
+first frame, without domain randomization or pushes. Per episode, the metrics of
+``eval.humanoid``: contact precision, recall and F1 against the condition's command (undefined
+when the command is off: nothing is commanded), how many of the motion's own contact pairs were
+made (the original clip's labels, whatever the command: under "off" a controllable policy makes
+few), the fraction of steps in contact, impulse, key-joint torque, MPJPE, object displacement,
+terminations, jerk; per (method, condition, metric), the mean and a 95 % hierarchical bootstrap CI
+over seeds and episodes. The keypoint-only baseline (``motion-NAME-keypoint``) never observes the
+command, so its on/off rows differ only by chance; the command is still what its contacts are
+scored against. Output: a versioned JSON and a markdown report with the study's layout (metrics x
+command on/off, per keypoint source and method) and a plot of contact F1.
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+import os
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import torch
+
+from contactmimic.errors import ConfigError, check
+from contactmimic.eval import humanoid as metrics
+from contactmimic.eval.stats import bootstrap_mean
+from contactmimic.motion.augment import CONDITIONS, AugmentCfg
+
+RESULTS_FORMAT = "contactmimic-contact-eval/1"
+METRICS = ("contact_f1", "contact_precision", "contact_recall", "contact_bodies", "contact_steps", "contact_impulse",
+           "key_torque",
+           "mpjpe_global_mm", "mpjpe_root_mm", "object_displacement", "terminated", "joint_jerk", "length")
+
+
+@dataclass
+class EpisodeLog:
+    commanded: np.ndarray
+    """(T, B, P) the command the world was given (the condition's)."""
+    original: np.ndarray
+    """(T, B, P) the original clip's labels at the world's frame (what "on" commands)."""
+    measured: np.ndarray
+    forces: np.ndarray
+    torques: np.ndarray
+    body_pos: np.ndarray
+    reference_pos: np.ndarray
+    object_pos: np.ndarray
+    joint_pos: np.ndarray
+    terminated: bool
+
+
+def record_episodes(env, policy: Callable, *, seed: int = 0) -> list[EpisodeLog]:
+    """One episode in every world of ``env`` (a tracking env), recorded step by step."""
+    from contactmimic.tasks.humanoid.g1 import joint_order
+    from contactmimic.tasks.humanoid.tracking import TRACKED_BODIES
+
+    torch.manual_seed(seed)
+    env.generator.manual_seed(seed)
+    n = env.num_envs
+    joints = joint_order()
+    torque_cols = env.sensors.columns([f"actuatorfrc:{j}" for j in joints])
+    joint_cols = env.sensors.columns([f"jointpos:{j}" for j in joints])
+    pos_cols = env.sensors.columns([f"framepos:{b}" for b in TRACKED_BODIES])
+    free = [int(env.model.jnt_qposadr[j]) for j in range(env.model.njnt)
+            if env.model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE and env.model.joint(j).name.endswith("/free")]
+    with torch.inference_mode():
+        ids = torch.arange(n)
+        env._reset_worlds(ids)
+        env.observation_manager.reset(ids)
+        obs = env.observation_manager.compute(ids)
+        steps: list[dict] = []
+        alive = torch.ones(n, dtype=torch.bool)
+        ended_by_fall = torch.zeros(n, dtype=torch.bool)
+        while alive.any():
+            obs, _, dones, extras = env.step(policy(obs))
+            ended = dones & alive
+            ended_by_fall |= ended & ~extras["time_outs"]
+            live = alive & ~ended  # worlds that ended were reset inside step(): their state is the next episode's
+            if live.any():
+                m = env.motion
+                qpos = env.sim.qpos
+                steps.append({
+                    "live": live.clone(), "commanded": env.commands["contact"].clone(),
+                    "original": m.labels[m.local_time].clone(), "measured": env.contact.labels.clone(),
+                    "forces": env.contact.forces.clone(), "torques": env.sensordata[:, torque_cols].clone(),
+                    "body_pos": env.sensordata[:, pos_cols].view(n, -1, 3).clone(),
+                    "reference_pos": m.body_pos[m.time].clone(),
+                    "object_pos": (torch.stack([qpos[:, a:a + 3] for a in free], dim=1) if free
+                                   else torch.zeros(n, 0, 3)),
+                    "joint_pos": env.sensordata[:, joint_cols].clone()})
+            alive &= ~dones
+    logs = []
+    for w in range(n):
+        rows = [s for s in steps if s["live"][w]]
+        check(len(rows) > 0, "record_episodes: a world ended on its first step; nothing to measure.")
+        get = lambda key, w=w, rows=rows: np.stack([r[key][w].numpy() for r in rows])  # noqa: E731
+        logs.append(EpisodeLog(commanded=get("commanded"), original=get("original"), measured=get("measured"),
+                               forces=get("forces"),
+                               torques=get("torques"), body_pos=get("body_pos"), reference_pos=get("reference_pos"),
+                               object_pos=get("object_pos"), joint_pos=get("joint_pos"),
+                               terminated=bool(ended_by_fall[w])))
+    return logs
+
+
+def episode_metrics(log: EpisodeLog, *, dt: float, joint_names, root: int = 0) -> dict[str, float]:
+    t = len(log.commanded)
+    flat = lambda a: a.reshape(t, 1, -1)  # noqa: E731  (every (body, part) pair as one)
+    prf = metrics.contact_precision_recall_f1(flat(log.commanded), flat(log.measured))
+    glob, rel = metrics.mpjpe(log.body_pos, log.reference_pos, root)
+    disp = float(metrics.object_displacement(log.object_pos).mean()) if log.object_pos.shape[1] else float("nan")
+    return {"contact_f1": float(prf["f1"][0]), "contact_precision": float(prf["precision"][0]),
+            "contact_recall": float(prf["recall"][0]),
+            "contact_bodies": float(metrics.contact_bodies_made(log.original, log.measured)),
+            "contact_steps": float(log.measured.reshape(t, -1).any(axis=1).mean()),
+            "contact_impulse": float(metrics.contact_impulse(log.forces, dt).sum()),
+            "key_torque": metrics.mean_key_joint_torque(log.torques, joint_names),
+            "mpjpe_global_mm": glob, "mpjpe_root_mm": rel, "object_displacement": disp,
+            "terminated": float(log.terminated),
+            "joint_jerk": metrics.joint_jerk(log.joint_pos, dt) if t >= 4 else float("nan"), "length": float(t)}
+
+
+def summarize(by_seed: list[list[dict]]) -> dict:
+    """Per metric: mean and 95 % CI over seeds and episodes (episodes where it is undefined left out)."""
+    out = {}
+    for metric in METRICS:
+        groups = [[e[metric] for e in eps if np.isfinite(e[metric])] for eps in by_seed]
+        out[metric] = bootstrap_mean(groups).as_dict() if any(groups) else None
+    return out
+
+
+def evaluate_contact(methods: dict[str, list[str]], *, episodes: int = 16, conditions=CONDITIONS,
+                     num_threads: int | None = None, progress: Callable[[str], None] | None = None) -> dict:
+    """Run the protocol: ``methods[name]`` lists that method's checkpoints, one per training seed."""
+    from contactmimic.envs.env import ContactEnv
+    from contactmimic.registry import make_env_cfg
+    from contactmimic.rl.runner import actor_from_checkpoint, load_checkpoint
+    from contactmimic.tasks.humanoid.g1 import joint_order
+    from contactmimic.tasks.humanoid.tracking import TRACKED_BODIES
+
+    check(bool(methods) and all(methods.values()), "evaluate_contact: give each method at least one checkpoint.")
+    bad = [c for c in conditions if c not in CONDITIONS]
+    if bad:
+        raise ConfigError(f"unknown conditions {bad}; valid: {list(CONDITIONS)}.")
+    results, tasks = [], {}
+    for name, checkpoints in methods.items():
+        for condition in conditions:
+            by_seed = []
+            for checkpoint in checkpoints:
+                task = load_checkpoint(checkpoint)["run"]["task"]
+                tasks[name] = task
+                env = ContactEnv(make_env_cfg(task, num_envs=episodes, num_threads=num_threads, randomize=False,
+                                              augment=AugmentCfg(condition=condition)))
+                actor = actor_from_checkpoint(checkpoint, env)
+                logs = record_episodes(env, lambda obs, actor=actor: actor(obs), seed=1000 + len(by_seed))
+                by_seed.append([episode_metrics(log, dt=env.step_dt, joint_names=joint_order(),
+                                                root=TRACKED_BODIES.index("pelvis")) for log in logs])
+                env.close()
+            results.append({"method": name, "condition": condition, "metrics": summarize(by_seed),
+                            "episodes_by_seed": by_seed})
+            if progress:
+                progress(f"{name} {condition}")
+    return {"format": RESULTS_FORMAT, "date": datetime.datetime.now().isoformat(timespec="seconds"),
+            "mujoco_version": mujoco.__version__, "torch_version": torch.__version__, "episodes": episodes,
+            "conditions": list(conditions), "tasks": tasks,
+            "methods": {k: [str(c) for c in v] for k, v in methods.items()}, "results": results}
+
+
+def save_results(results: dict, path: str | Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".json.tmp")
+    with os.fdopen(fd, "w") as f:
+        json.dump(results, f, indent=1)
+    os.replace(tmp, path)
+    return path
+
+
+def load_results(path: str | Path) -> dict:
+    data = json.loads(Path(path).read_text())
+    if data.get("format") != RESULTS_FORMAT:
+        raise ConfigError(f"{path} is not a contact-evaluation result ({RESULTS_FORMAT}).")
+    return data
+
+
+REPORT_METRICS = (("contact_f1", "contact F1", "{:.2f}"), ("contact_bodies", "motion's contacts made", "{:.1f}"),
+                  ("contact_steps", "steps in contact", "{:.2f}"),
+                  ("contact_impulse", "impulse (N s)", "{:.1f}"), ("key_torque", "key-joint torque (N m)", "{:.1f}"),
+                  ("mpjpe_global_mm", "MPJPE (mm)", "{:.0f}"), ("mpjpe_root_mm", "MPJPE root-rel. (mm)", "{:.0f}"),
+                  ("terminated", "terminations", "{:.2f}"), ("object_displacement", "object moved (m)", "{:.2f}"))
+
+
+def _cell(entry: dict | None, fmt: str) -> str:
+    if entry is None:
+        return "-"
+    low, high = entry["ci95"]
+    return f"{fmt.format(entry['mean'])} [{fmt.format(low)}, {fmt.format(high)}]"
+
+
+def write_report(results: dict, out_dir: str | Path) -> Path:
+    """``report.md`` (the study's layout) and ``contact_f1.png`` in ``out_dir``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = {(r["method"], r["condition"]): r["metrics"] for r in results["results"]}
+    methods = list(results["methods"])
+    lines = ["# CONTACTMimic contact-controllability report", "",
+             f"Tasks: {results['tasks']}. Episodes per cell and seed: {results['episodes']}. "
+             f"Date {results['date']}, MuJoCo {results['mujoco_version']}.", "",
+             "Means with 95 % hierarchical bootstrap CIs over seeds and episodes. Keypoints: of the original clip "
+             "or of its inflated-geometry variant; command on = the original's contacts, off = none.", ""]
+    for keypoints in ("original", "inflated"):
+        conds = [c for c in (f"{keypoints}-on", f"{keypoints}-off") if c in results["conditions"]]
+        if not conds:
+            continue
+        lines += [f"## Keypoints of the {keypoints} clip", "",
+                  "| method | command | " + " | ".join(label for _, label, _ in REPORT_METRICS) + " |",
+                  "|---|---|" + "---:|" * len(REPORT_METRICS)]
+        for method in methods:
+            for cond in conds:
+                m = rows.get((method, cond), {})
+                lines.append(f"| {method} | {cond.split('-')[1]} | "
+                             + " | ".join(_cell(m.get(key), fmt) for key, _, fmt in REPORT_METRICS) + " |")
+        lines.append("")
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    width = 0.8 / max(len(results["conditions"]), 1)
+    for i, cond in enumerate(results["conditions"]):
+        means, errs = [], [[], []]
+        for method in methods:
+            entry = rows.get((method, cond), {}).get("contact_f1")
+            mean = entry["mean"] if entry else np.nan
+            means.append(mean)
+            errs[0].append(mean - entry["ci95"][0] if entry else 0.0)
+            errs[1].append(entry["ci95"][1] - mean if entry else 0.0)
+        ax.bar(np.arange(len(methods)) + i * width, means, width, yerr=errs, label=cond, capsize=3)
+    ax.set_xticks(np.arange(len(methods)) + width * (len(results["conditions"]) - 1) / 2, methods)
+    ax.set_ylabel("contact F1 against the command")
+    ax.set_ylim(0, 1.05)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "contact_f1.png", dpi=120)
+    plt.close(fig)
+    lines += ["![contact F1](contact_f1.png)", ""]
+    report = out / "report.md"
+    report.write_text("\n".join(lines))
+    return report

@@ -1,0 +1,82 @@
+"""The contact-controllability protocol: its statistics on synthetic outcomes, per-episode metrics
+from a hand-built log, and a tiny end-to-end run (two 1-iteration policies, 4 conditions, report)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from contactmimic.eval.contact_eval import EpisodeLog, episode_metrics, load_results, summarize, write_report
+
+
+def _episode(**values) -> dict:
+    from contactmimic.eval.contact_eval import METRICS
+
+    return dict.fromkeys(METRICS, 0.0) | values
+
+
+def test_statistics_on_synthetic_outcomes():
+    rng = np.random.default_rng(0)
+    # 3 seeds x 100 episodes, contacts made with a true mean of 2.0 (+-1 uniform), F1 undefined in a quarter
+    by_seed = [[_episode(contact_bodies=2.0 + rng.uniform(-1, 1), contact_f1=np.nan if i % 4 == 0 else 0.8)
+                for i in range(100)] for _ in range(3)]
+    out = summarize(by_seed)
+    est = out["contact_bodies"]
+    values = [e["contact_bodies"] for eps in by_seed for e in eps]
+    assert est["mean"] == pytest.approx(np.mean(values)) and abs(est["mean"] - 2.0) < 0.15
+    assert est["ci95"][0] < est["mean"] < est["ci95"][1] and est["n"] == 300
+    # about the normal interval: 2 x 1.96 x 0.577 / sqrt(300) = 0.13
+    assert 0.08 < est["ci95"][1] - est["ci95"][0] < 0.25
+    assert out["contact_f1"]["mean"] == pytest.approx(0.8) and out["contact_f1"]["n"] == 225  # undefined left out
+    assert summarize([[_episode(object_displacement=np.nan)]])["object_displacement"] is None
+
+
+def test_episode_metrics_from_a_hand_built_log():
+    t, b, p = 6, 2, 1
+    commanded = np.zeros((t, b, p), bool)
+    commanded[2:, 0] = True
+    measured = commanded.copy()
+    measured[5, 0] = False  # made 3 of 4 commanded steps
+    log = EpisodeLog(commanded=commanded, original=commanded, measured=measured, forces=measured * 10.0,
+                     torques=np.full((t, 2), 3.0), body_pos=np.zeros((t, 2, 3)), reference_pos=np.zeros((t, 2, 3)),
+                     object_pos=np.zeros((t, 0, 3)), joint_pos=np.zeros((t, 2)), terminated=True)
+    m = episode_metrics(log, dt=0.02, joint_names=["left_knee_joint", "waist_yaw_joint"])
+    assert m["contact_precision"] == 1.0 and m["contact_recall"] == 0.75 and m["contact_f1"] == pytest.approx(6 / 7)
+    assert m["contact_bodies"] == 1.0 and m["contact_steps"] == pytest.approx(3 / 6)
+    assert m["contact_impulse"] == pytest.approx(3 * 10.0 * 0.02) and m["key_torque"] == 3.0
+    assert m["terminated"] == 1.0 and m["length"] == 6.0 and np.isnan(m["object_displacement"])
+
+
+@pytest.mark.slow
+def test_protocol_end_to_end_on_a_tiny_run(tmp_path, capsys):
+    from contactmimic.cli import main
+    from contactmimic.rl.configs import TrainCfg
+    from contactmimic.rl.runner import latest_checkpoint, train
+
+    cfg = TrainCfg(method="state_only", iterations=1, num_steps_per_env=4, seed=0, save_interval=1)
+    runs = {}
+    for name, task in (("contactmimic", "motion-kick_chair"), ("keypoint", "motion-kick_chair-keypoint")):
+        run = train(task, cfg, num_envs=4, num_threads=1, run_dir=tmp_path / name)
+        runs[name] = latest_checkpoint(run)
+    capsys.readouterr()  # training's own output
+    out = tmp_path / "eval"
+    args = ["eval-contact", "--method", f"contactmimic={runs['contactmimic']}", f"keypoint={runs['keypoint']}",
+            "--episodes", "2", "--out", str(out), "--num-threads", "1"]
+    assert main(args) == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert len(printed["contacts_made"]) == 8  # 2 methods x 4 conditions
+    results = load_results(out / "results.json")
+    cells = {(r["method"], r["condition"]): r for r in results["results"]}
+    assert len(cells) == 8 and results["tasks"]["keypoint"] == "motion-kick_chair-keypoint"
+    for (_, condition), r in cells.items():
+        assert len(r["episodes_by_seed"][0]) == 2
+        if condition.endswith("-off"):  # nothing commanded: recall undefined everywhere
+            assert r["metrics"]["contact_recall"] is None
+    text = (out / "report.md").read_text()
+    assert "## Keypoints of the original clip" in text and "## Keypoints of the inflated clip" in text
+    assert (out / "contact_f1.png").stat().st_size > 1000
+    write_report(results, tmp_path / "again")  # renders from the saved JSON
+    assert (tmp_path / "again" / "report.md").read_text() == text
+    assert main(["eval-contact", "--method", "x"]) == 2
