@@ -116,10 +116,10 @@ def randomization_events(props) -> dict[str, EventTermCfg]:
 
 
 def sit_env_cfg(*, num_envs: int = 64, num_threads: int | None = None, seed: int = 0, contact: bool = True,
-                randomize: bool = True, augment: AugmentCfg | bool = True) -> EnvCfg:
-    """The built-in sitting clip onto the chair (task ``sit-chair``)."""
+                randomize: bool = True, augment: AugmentCfg | bool = True, **kwargs) -> EnvCfg:
+    """The built-in sitting clip onto the chair (task ``sit-chair``); ``kwargs`` as ``tracking_env_cfg``."""
     return tracking_env_cfg(sitting_clip, num_envs=num_envs, num_threads=num_threads, seed=seed, contact=contact,
-                            randomize=randomize, augment=augment)
+                            randomize=randomize, augment=augment, **kwargs)
 
 
 def paired_clip_path(clip) -> Path | None:
@@ -133,7 +133,8 @@ def paired_clip_path(clip) -> Path | None:
 def tracking_env_cfg(clip, *, num_envs: int = 64, num_threads: int | None = None, seed: int = 0,
                      contact: bool = True, randomize: bool = True, episode_length_s: float | None = None,
                      sparse_lambda: float | None = None, paired=None,
-                     augment: AugmentCfg | bool = True) -> EnvCfg:
+                     augment: AugmentCfg | bool = True, state_estimation: bool = True,
+                     command_noise: float = 0.1) -> EnvCfg:
     """The tracking task of one clip (a MotionClip, a zero-argument factory of one, or a clip file).
 
     ``contact=False`` (or a clip without props) is the keypoint-only baseline: no contact command,
@@ -143,7 +144,10 @@ def tracking_env_cfg(clip, *, num_envs: int = 64, num_threads: int | None = None
     inflated-geometry variant (same forms as ``clip``; default: ``NAME_inflated.npz`` beside a clip
     file). ``augment``: the augmentations drawn per world at reset (``motion.augment``); True is
     ``AugmentCfg()``, False the study's no-augmentation ablation (without a contact command there is
-    nothing to augment)."""
+    nothing to augment). ``state_estimation=False`` drops what a real G1 cannot observe without a state
+    estimator from the actor (the reference anchor's position relative to the robot's; only the
+    orientation error stays), so the policy deploys on IMU and encoders alone (``deploy.sim2sim``).
+    ``command_noise``: the uniform noise on the observed contact command."""
     augment = AugmentCfg() if augment is True else (NO_AUGMENTATION if augment is False else augment)
     paired = paired if paired is not None else paired_clip_path(clip)
     threads = {} if num_threads is None else {"num_threads": num_threads}
@@ -156,13 +160,14 @@ def tracking_env_cfg(clip, *, num_envs: int = 64, num_threads: int | None = None
     joints = tuple(joint_order())
     actor = {
         "reference": ObsTermCfg(hmdp.reference_joints),
-        "anchor_error": ObsTermCfg(hmdp.anchor_error),
+        **({"anchor_error": ObsTermCfg(hmdp.anchor_error)} if state_estimation else
+           {"anchor_ori_error": ObsTermCfg(hmdp.anchor_orientation_error)}),
         "joint_pos": ObsTermCfg(mdp.JointPos, {"joints": joints}),
         "joint_vel": ObsTermCfg(mdp.JointVel, {"joints": joints}, scale=0.05),
         "last_action": ObsTermCfg(mdp.last_action),
     }
     if contact:
-        actor["contact_command"] = ObsTermCfg(hmdp.NoisyContactCommand, {"noise": 0.1})
+        actor["contact_command"] = ObsTermCfg(hmdp.NoisyContactCommand, {"noise": command_noise})
     critic = dict(actor) | {"base_lin_vel": ObsTermCfg(hmdp.root_lin_vel_b)}
     if loaded.object_names:
         critic["contact_labels"] = ObsTermCfg(mdp.contact_labels)

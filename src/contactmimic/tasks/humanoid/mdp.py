@@ -367,6 +367,12 @@ def reference_joints(env: Any) -> torch.Tensor:
     return torch.cat([m.joint_pos[m.time], m.joint_vel[m.time] * 0.1], dim=1)
 
 
+def anchor_orientation_error(env: Any) -> torch.Tensor:
+    """(N, 6) the reference anchor's orientation (first two rotation columns) in the robot anchor's
+    frame: the part of ``anchor_error`` an IMU and the reference give without a state estimator."""
+    return tracking_state(env).anchor_observation[:, 3:]
+
+
 def anchor_error(env: Any) -> torch.Tensor:
     """(N, 9) the reference anchor's position (3) and orientation (first two rotation columns, 6)
     in the robot anchor's frame."""

@@ -1,0 +1,213 @@
+"""Sim-to-sim deployment: an exported ONNX tracking policy run in plain MuJoCo the way a real G1 runs it.
+
+- The policy runs at its control period (50 Hz), through ONNX Runtime.
+- The runner closes the joint PD loop itself at 1 kHz from the ONNX metadata (gains, default pose,
+  action scale and clip, target ranges, effort limits): torques tau = kp (q* - q) - kd qd, clipped,
+  applied as joint forces; the model's own servos are switched off. (Training simulates the servos
+  as MuJoCo position actuators at 200 Hz with an implicit integrator: the difference is the sim-to-sim gap.)
+- Observations are rebuilt from raw sensors only: joint encoders (``jointpos``/``jointvel``) and
+  the torso IMU's orientation (``framequat`` of ``torso_link``), plus what the robot's own software
+  holds: the reference motion at its clock, the last action and the contact command.
+- ``set_contact(body, on)`` switches a body's contact command mid-episode (None: follow the clip).
+
+Only policies trained without state estimation deploy (``state_estimation=False`` in the task: the
+actor has ``anchor_ori_error``, not ``anchor_error``, whose anchor position needs the robot's world
+position); the runner says so otherwise.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from contactmimic.errors import ConfigError, check
+from contactmimic.motion.clip import MotionClip
+
+PD_DT = 0.001
+SUPPORTED_TERMS = ("reference", "anchor_ori_error", "joint_pos", "joint_vel", "last_action", "contact_command")
+ANCHOR = "torso_link"
+
+
+def read_metadata(onnx_path: str | Path) -> dict:
+    import onnx
+
+    model = onnx.load(str(onnx_path), load_external_data=False)
+    return {p.key: json.loads(p.value) for p in model.metadata_props}
+
+
+def _quat_to_matrix(q: np.ndarray) -> np.ndarray:
+    out = np.zeros(9)
+    mujoco.mju_quat2Mat(out, q)
+    return out.reshape(3, 3)
+
+
+class Sim2Sim:
+    """The deployment loop of one robot in ``model`` (the training scene of ``clip``)."""
+
+    def __init__(self, metadata: dict, clip: MotionClip, *, policy=None, model: mujoco.MjModel | None = None) -> None:
+        from contactmimic.tasks.humanoid.config import build_tracking_scene
+
+        terms = [name for name, _ in metadata["state_layout"]["actor"]]
+        if "anchor_error" in terms:
+            raise ConfigError("this policy observes the reference anchor's position relative to the robot "
+                              "(anchor_error), which a real G1 cannot measure without a state estimator; train with "
+                              "state_estimation=False to deploy it.")
+        unknown = [t for t in terms if t not in SUPPORTED_TERMS]
+        if unknown:
+            raise ConfigError(f"the deployment runner cannot rebuild the observation terms {unknown}; it supports "
+                              f"{list(SUPPORTED_TERMS)}.")
+        check(metadata.get("history_group") is None, "the deployment runner supports policies without history.")
+        self.meta, self.clip, self.policy = metadata, clip, policy
+        self.terms = list(zip(terms, metadata["state_scales"]["actor"], strict=True))
+        self.model = model if model is not None else build_tracking_scene(clip).model
+        self.model.opt.timestep = PD_DT
+        self.decimation = round(metadata["control_dt"] / PD_DT)
+        check(abs(self.decimation * PD_DT - metadata["control_dt"]) < 1e-9,
+              f"the control period {metadata['control_dt']} is not a multiple of {PD_DT} s.")
+        joints = metadata["joint_names"]
+        self._jid = [self.model.joint(j).id for j in joints]
+        self._qadr = np.array([self.model.jnt_qposadr[j] for j in self._jid])
+        self._dadr = np.array([self.model.jnt_dofadr[j] for j in self._jid])
+        # the model's servos off: the runner computes the PD torques
+        for name in joints:
+            act = self.model.actuator(name).id
+            self.model.actuator_gainprm[act, :] = 0.0
+            self.model.actuator_biasprm[act, :] = 0.0
+        self.data = mujoco.MjData(self.model)
+        self._sensor = {name: (self.model.sensor(name).adr[0], self.model.sensor(name).dim[0])
+                        for name in [f"jointpos:{j}" for j in joints] + [f"jointvel:{j}" for j in joints]
+                        + [f"framequat:{ANCHOR}"]}
+        self.kp, self.kd = np.array(metadata["kp"]), np.array(metadata["kd"])
+        self.effort = np.array(metadata["effort_limit"])
+        self.default = np.array(metadata["default_joint_pos"])
+        self.ctrl_low, self.ctrl_high = np.array(metadata["ctrl_range"]).T
+        self.action_scale, self.action_clip = metadata["action_scale"], metadata["action_clip"]
+        cols = clip.joint_index(joints)
+        self._ref_q, self._ref_qd = clip.joint_pos[:, cols], clip.joint_vel[:, cols]
+        anchor = clip.body_names.index(ANCHOR)
+        self._ref_anchor = np.stack([_quat_to_matrix(q) for q in clip.body_quat_w[:, anchor]])
+        self.time = 0
+        self.last_action = np.zeros(len(joints))
+        self.targets = self.default.copy()
+        self.overrides: dict[str, bool | None] = {}
+
+    @classmethod
+    def from_onnx(cls, onnx_path: str | Path, clip: MotionClip) -> Sim2Sim:
+        import onnxruntime as ort
+
+        session = ort.InferenceSession(str(onnx_path), providers=["CPUExecutionProvider"])
+        return cls(read_metadata(onnx_path), clip, policy=session)
+
+    # -- the robot's state, as its sensors give it ----------------------------------------------------
+
+    def _read(self, name: str) -> np.ndarray:
+        adr, dim = self._sensor[name]
+        return self.data.sensordata[adr:adr + dim]
+
+    def joint_pos(self) -> np.ndarray:
+        return np.array([self._read(f"jointpos:{j}")[0] for j in self.meta["joint_names"]])
+
+    def joint_vel(self) -> np.ndarray:
+        return np.array([self._read(f"jointvel:{j}")[0] for j in self.meta["joint_names"]])
+
+    # -- the contact command --------------------------------------------------------------------------
+
+    def set_contact(self, body: str, on: bool | None) -> None:
+        """Command ``body`` into contact (True: on every part the clip ever puts it on), out of it
+        (False), or back to the clip's labels (None)."""
+        if body not in self.clip.contact_body_names:
+            raise ConfigError(f"set_contact: unknown body {body!r}; bodies: {list(self.clip.contact_body_names)}.")
+        self.overrides[body] = on
+
+    def command(self) -> np.ndarray:
+        """(B, P) bool the contact command now."""
+        labels = self.clip.contact_labels[min(self.time, self.clip.num_frames - 1)].copy()
+        for body, on in self.overrides.items():
+            b = self.clip.contact_body_names.index(body)
+            if on is None:
+                continue
+            labels[b] = self.clip.contact_labels[:, b].any(axis=0) if on else False
+        return labels
+
+    # -- the observation, term by term as in training -------------------------------------------------
+
+    def observation(self) -> np.ndarray:
+        t = min(self.time, self.clip.num_frames - 1)
+        parts = []
+        for name, scale in self.terms:
+            if name == "reference":
+                value = np.concatenate([self._ref_q[t], self._ref_qd[t] * 0.1])
+            elif name == "anchor_ori_error":
+                rot = _quat_to_matrix(self._read(f"framequat:{ANCHOR}").copy())
+                ref = self._ref_anchor[t]
+                value = np.concatenate([rot.T @ ref[:, 0], rot.T @ ref[:, 1]])
+            elif name == "joint_pos":
+                value = self.joint_pos() - self.default
+            elif name == "joint_vel":
+                value = self.joint_vel()
+            elif name == "last_action":
+                value = self.last_action
+            else:  # contact_command (no noise at deployment)
+                value = self.command().astype(float).reshape(-1)
+            parts.append(value * scale)
+        return np.concatenate(parts).astype(np.float32)
+
+    # -- running ----------------------------------------------------------------------------------------
+
+    def reset(self, frame: int = 0) -> None:
+        """Put the robot (and props) in the clip's state at ``frame``."""
+        from contactmimic.tasks.humanoid.scene import clip_props, clip_qpos
+
+        mujoco.mj_resetData(self.model, self.data)
+        qpos = clip_qpos(self.model, self.clip, clip_props(self.clip))
+        self.data.qpos[:] = qpos[frame]
+        self.data.qvel[self._dadr] = self._ref_qd[frame]
+        mujoco.mj_forward(self.model, self.data)
+        self.time, self.last_action = frame, np.zeros_like(self.last_action)
+        self.targets = self.data.qpos[self._qadr].copy()
+
+    def act(self, action: np.ndarray) -> None:
+        """One control period: new PD targets from ``action``, then ``decimation`` 1 kHz PD steps."""
+        action = np.asarray(action, dtype=float)
+        clipped = np.clip(action, -self.action_clip, self.action_clip) if self.action_clip else action
+        self.targets = np.clip(self.default + self.action_scale * clipped, self.ctrl_low, self.ctrl_high)
+        for _ in range(self.decimation):
+            q, qd = self.data.qpos[self._qadr], self.data.qvel[self._dadr]
+            tau = np.clip(self.kp * (self.targets - q) - self.kd * qd, -self.effort, self.effort)
+            self.data.qfrc_applied[:] = 0.0
+            self.data.qfrc_applied[self._dadr] = tau
+            mujoco.mj_step(self.model, self.data)
+        self.last_action = action
+        self.time += 1
+
+    def step(self) -> np.ndarray:
+        """Observe, run the policy, act; returns the action."""
+        check(self.policy is not None, "Sim2Sim.step needs a policy (from_onnx).")
+        obs = self.observation()[None]
+        action = self.policy.run(None, {self.policy.get_inputs()[0].name: obs})[0][0]
+        self.act(action)
+        return action
+
+    def run(self, steps: int, *, switches: dict[int, dict[str, bool | None]] | None = None) -> dict:
+        """``steps`` control steps from the clip's first frame; ``switches[step] = {body: on}`` changes
+        the contact command at that step. Returns the pelvis height and the measured contacts per step."""
+        from contactmimic.contact.sensor import ContactSensor
+        from contactmimic.tasks.humanoid.config import build_tracking_scene
+
+        contact = ContactSensor(self.model, build_tracking_scene(self.clip).contact)
+        self.reset(0)
+        heights, made, commanded = [], [], []
+        pelvis = self.model.body("pelvis").id
+        for k in range(steps):
+            for body, on in (switches or {}).get(k, {}).items():
+                self.set_contact(body, on)
+            commanded.append(self.command())
+            self.step()
+            heights.append(float(self.data.xpos[pelvis, 2]))
+            import torch
+
+            made.append(contact.read(torch.from_numpy(self.data.sensordata.copy()).unsqueeze(0)).labels[0].numpy())
+        return {"pelvis_height": np.array(heights), "measured": np.array(made), "commanded": np.array(commanded)}

@@ -1,0 +1,102 @@
+"""The sim-to-sim deployment runner: its observation, rebuilt from encoders, the torso IMU and the
+reference, equals the training env's for the same replayed state; an exported policy runs in it at
+1 kHz PD; the contact command switches mid-episode; undeployable policies are refused clearly."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from contactmimic.envs.env import ContactEnv
+from contactmimic.errors import ConfigError
+from contactmimic.rl.export import env_metadata
+from contactmimic.tasks.humanoid.clips import sitting_clip
+from contactmimic.tasks.humanoid.config import tracking_env_cfg
+from contactmimic.tasks.humanoid.scene import clip_props, clip_qpos
+
+
+def _deploy_env():
+    cfg = tracking_env_cfg(sitting_clip, num_envs=1, num_threads=1, randomize=False, augment=False,
+                           state_estimation=False, command_noise=0.0)
+    return ContactEnv(cfg)
+
+
+@pytest.mark.parametrize("frame", [0, 60, 150])
+def test_observation_parity_with_the_training_env(frame):
+    from contactmimic.deploy.sim2sim import Sim2Sim
+
+    env = _deploy_env()
+    clip = sitting_clip()
+    rng = np.random.default_rng(frame)
+    qpos = torch.from_numpy(clip_qpos(env.model, clip, clip_props(clip))[frame:frame + 1].copy())
+    qpos[:, 7:] += torch.from_numpy(rng.normal(0.0, 0.05, qpos.shape[1] - 7))  # a state off the reference
+    qvel = torch.from_numpy(rng.normal(0.0, 0.3, (1, env.model.nv)))
+    env.sim.reset(torch.tensor([0]), qpos=qpos, qvel=qvel)
+    env.sensordata.copy_(env.sim.sensordata)  # as the env does after its own resets
+    env._contact = None
+    env.motion.time[:] = frame
+    action = torch.from_numpy(rng.uniform(-1, 1, (1, env.num_actions))).float()
+    env.actions[:] = action
+    from contactmimic.tasks.humanoid.mdp import _publish
+
+    _publish(env)
+    expected = env.observation_manager.compute()["actor"][0].numpy()
+    meta = env_metadata(env, ["actor"]) | {"history_group": None}
+    env.close()
+    runner = Sim2Sim(meta, clip)
+    runner.data.qpos[:] = qpos[0].numpy()
+    runner.data.qvel[:] = qvel[0].numpy()
+    import mujoco
+
+    mujoco.mj_forward(runner.model, runner.data)
+    runner.time, runner.last_action = frame, action[0].numpy().astype(float)
+    np.testing.assert_allclose(runner.observation(), expected, atol=1e-5)
+    names = [n for n, _ in meta["state_layout"]["actor"]]
+    assert "anchor_ori_error" in names and "anchor_error" not in names
+
+
+def test_contact_command_switches_mid_episode():
+    from contactmimic.deploy.sim2sim import Sim2Sim
+
+    env = _deploy_env()
+    meta = env_metadata(env, ["actor"]) | {"history_group": None}
+    env.close()
+    clip = sitting_clip()
+    runner = Sim2Sim(meta, clip)
+    pelvis = clip.contact_body_names.index("pelvis")
+    runner.time = clip.num_frames - 1  # seated: the clip commands the pelvis onto the seat
+    assert runner.command()[pelvis].any()
+    runner.set_contact("pelvis", False)
+    assert not runner.command()[pelvis].any() and runner.command()[clip.contact_body_names.index("left_hip")].any()
+    runner.set_contact("pelvis", None)
+    assert runner.command()[pelvis].any()
+    runner.time = 0
+    runner.set_contact("pelvis", True)
+    assert runner.command()[pelvis].any() and not runner.command()[clip.contact_body_names.index("torso")].any()
+    with pytest.raises(ConfigError, match="pelvis"):
+        runner.set_contact("tail", True)
+
+
+@pytest.mark.slow
+def test_exported_policy_runs_in_the_runner(tmp_path):
+    from contactmimic.deploy.sim2sim import Sim2Sim, read_metadata
+    from contactmimic.rl.configs import TrainCfg
+    from contactmimic.rl.export import export_onnx
+    from contactmimic.rl.runner import latest_checkpoint, train
+
+    cfg = TrainCfg(method="state_only", iterations=1, num_steps_per_env=4, seed=0, save_interval=1)
+    run = train("sit-chair", cfg, num_envs=2, num_threads=1, run_dir=tmp_path / "deploy",
+                task_overrides={"state_estimation": False, "randomize": False})
+    onnx_path = export_onnx(latest_checkpoint(run), tmp_path / "policy.onnx")
+    meta = read_metadata(onnx_path)
+    assert meta["kp"] and len(meta["kp"]) == 29 and meta["task_overrides"]["state_estimation"] is False
+    runner = Sim2Sim.from_onnx(onnx_path, sitting_clip())
+    out = runner.run(20, switches={10: {"pelvis": False}})
+    assert out["pelvis_height"].shape == (20,) and np.isfinite(out["pelvis_height"]).all()
+    pelvis = sitting_clip().contact_body_names.index("pelvis")
+    assert not out["commanded"][10:, pelvis].any()
+    # a policy that observes the anchor position cannot deploy
+    run = train("sit-chair", cfg, num_envs=2, num_threads=1, run_dir=tmp_path / "estimated")
+    with pytest.raises(ConfigError, match="state_estimation=False"):
+        Sim2Sim.from_onnx(export_onnx(latest_checkpoint(run), tmp_path / "estimated.onnx"), sitting_clip())
