@@ -96,6 +96,18 @@ def test_exported_policy_runs_in_the_runner(tmp_path):
     assert out["pelvis_height"].shape == (20,) and np.isfinite(out["pelvis_height"]).all()
     pelvis = sitting_clip().contact_body_names.index("pelvis")
     assert not out["commanded"][10:, pelvis].any()
+    from contactmimic.cli import main
+
+    clip_file = sitting_clip().save(tmp_path / "sit.npz")
+    assert main(["deploy", str(onnx_path), "--clip", str(clip_file), "--steps", "12", "--switch", "5:pelvis=off",
+                 "--video", str(tmp_path / "onoff.mp4")]) in (0, 3)  # 3: no GL here
+    assert main(["deploy", str(onnx_path), "--switch", "5:pelvis=maybe", "--clip", str(clip_file)]) == 2
+    assert main(["deploy", str(onnx_path)]) == 2  # neither --clip nor --motion
+    if (tmp_path / "onoff.mp4").exists():
+        from contactmimic.video import read_mp4
+
+        frames = read_mp4(tmp_path / "onoff.mp4")
+        assert frames.shape[2] == 2 * 480  # command on | off, side by side
     # a policy that observes the anchor position cannot deploy
     run = train("sit-chair", cfg, num_envs=2, num_threads=1, run_dir=tmp_path / "estimated")
     with pytest.raises(ConfigError, match="state_estimation=False"):

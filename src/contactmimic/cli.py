@@ -15,6 +15,7 @@
     contactmimic motion author NAME | --all [--out DIR]
     contactmimic motion view CLIP [--out FILE.mp4]
     contactmimic eval-contact --method NAME=CKPT[,CKPT] ... [--episodes 16] [--out DIR]
+    contactmimic deploy POLICY.onnx --clip CLIP.npz | --motion NAME [--switch 100:pelvis=off] [--video F.mp4]
 """
 
 from __future__ import annotations
@@ -237,6 +238,25 @@ class EvalContact:
 
 
 @dataclass(frozen=True)
+class Deploy:
+    """Run an exported ONNX tracking policy in plain MuJoCo as the robot runs it (own 1 kHz PD, IMU and
+    encoder observations), optionally switching contact commands mid-episode; prints a JSON summary."""
+
+    policy: tyro.conf.Positional[str]
+    """The exported policy (.onnx, from `contactmimic export`), trained with state_estimation=False."""
+    clip: str | None = None
+    """A clip file; or --motion."""
+    motion: str | None = None
+    """A library motion (authored on the fly)."""
+    steps: int | None = None
+    """Control steps (default: the clip's length)."""
+    switch: tuple[str, ...] = ()
+    """STEP:BODY=on|off|clip, e.g. 100:pelvis=off."""
+    video: str | None = None
+    """Also write an mp4 of the command as in the clip (left) against every command off (right)."""
+
+
+@dataclass(frozen=True)
 class DatasetValidate:
     """Check a LeRobotDataset v3.0 visual-tactile dataset; prints every problem found (exit 1 if any)."""
 
@@ -303,6 +323,7 @@ COMMANDS: dict[tuple[str, ...], type] = {
     ("dataset", "view"): DatasetView,
     ("motion", "import"): MotionImport,
     ("eval-contact",): EvalContact,
+    ("deploy",): Deploy,
     ("motion", "author"): MotionAuthor,
     ("motion", "view"): MotionView,
     ("bench", "dragmesh"): BenchDragmesh,
@@ -492,6 +513,8 @@ def _run(cmd) -> int:
         clip.save(cmd.out)
         print(json.dumps({"out": cmd.out, "duration_s": clip.duration, **asdict(report)}))
         return 0
+    if isinstance(cmd, Deploy):
+        return _deploy(cmd)
     if isinstance(cmd, EvalContact):
         from contactmimic.eval.contact_eval import evaluate_contact, save_results, write_report
 
@@ -563,6 +586,46 @@ def _run(cmd) -> int:
     else:
         print(f"{bench.task}: env {result['env_steps_per_s']:.0f} steps/s, raw {result['raw_steps_per_s']:.0f} "
               f"steps/s, ratio {result['ratio']:.3f}")
+    return 0
+
+
+def _deploy(cmd: Deploy) -> int:
+    from contactmimic.deploy.sim2sim import Sim2Sim, render_on_off
+    from contactmimic.motion.clip import MotionClip
+
+    if (cmd.clip is None) == (cmd.motion is None):
+        raise ConfigError("deploy: give the motion as --clip FILE.npz or --motion NAME (one of them).")
+    if not Path(cmd.policy).is_file():
+        raise ConfigError(f"deploy: no policy file {cmd.policy}.")
+    if cmd.clip is not None:
+        clip = MotionClip.load(cmd.clip)
+    else:
+        from contactmimic.motion.library import library_clip, motion_spec
+
+        motion_spec(cmd.motion)  # a clear error for an unknown name
+        clip = library_clip(cmd.motion)
+    switches: dict[int, dict] = {}
+    for item in cmd.switch:
+        step, _, rest = item.partition(":")
+        body, _, state = rest.partition("=")
+        if not step.isdigit() or state not in ("on", "off", "clip"):
+            raise ConfigError(f"deploy: --switch takes STEP:BODY=on|off|clip, got {item!r}.")
+        switches.setdefault(int(step), {})[body] = {"on": True, "off": False, "clip": None}[state]
+    runner = Sim2Sim.from_onnx(cmd.policy, clip)
+    out = runner.run(cmd.steps or clip.num_frames - 1, switches=switches)
+    summary = {"steps": len(out["pelvis_height"]), "final_pelvis_height": float(out["pelvis_height"][-1]),
+               "min_pelvis_height": float(out["pelvis_height"].min()),
+               "steps_in_contact": float(out["measured"].reshape(len(out["measured"]), -1).any(axis=1).mean())}
+    if cmd.video:
+        from contactmimic.video import RenderUnavailableError
+
+        try:
+            summary["video_frames"] = render_on_off(cmd.policy, clip, cmd.video, steps=cmd.steps)
+            summary["video"] = cmd.video
+        except RenderUnavailableError as err:
+            print(f"contactmimic: error: {err}", file=sys.stderr)
+            return 3
+    print(json.dumps(summary))
     return 0
 
 

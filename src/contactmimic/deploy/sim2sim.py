@@ -211,3 +211,40 @@ class Sim2Sim:
 
             made.append(contact.read(torch.from_numpy(self.data.sensordata.copy()).unsqueeze(0)).labels[0].numpy())
         return {"pelvis_height": np.array(heights), "measured": np.array(made), "commanded": np.array(commanded)}
+
+
+def render_on_off(onnx_path: str | Path, clip: MotionClip, out: str | Path, *, steps: int | None = None,
+                  width: int = 480, height: int = 360, fps: int = 25) -> int:
+    """An mp4 of the policy with the clip's contact command (left) and with every contact command
+    off (right), side by side, same start; returns the number of frames."""
+    from contactmimic.video import make_renderer, write_mp4
+
+    out = Path(out)
+    if out.suffix != ".mp4":
+        raise ConfigError(f"deploy: the video must be an .mp4 file, got {out}.")
+    steps = steps or clip.num_frames - 1
+    runners = [Sim2Sim.from_onnx(onnx_path, clip) for _ in range(2)]
+    for body in clip.contact_body_names:
+        runners[1].set_contact(body, False)
+    renderers = [make_renderer(r.model, width, height) for r in runners]
+    camera = mujoco.MjvCamera()
+    camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+    camera.distance, camera.azimuth, camera.elevation = 2.6, 135.0, -15.0
+    every = max(1, round(1.0 / (fps * runners[0].meta["control_dt"])))
+    for r in runners:
+        r.reset(0)
+    frames = []
+    for k in range(steps):
+        for r in runners:
+            r.step()
+        if k % every == 0:
+            images = []
+            for r, renderer in zip(runners, renderers, strict=True):
+                camera.lookat[:] = r.data.body("pelvis").xpos * np.array([1.0, 1.0, 0.0]) + np.array([0.0, 0.0, 0.6])
+                renderer.update_scene(r.data, camera)
+                images.append(renderer.render().copy())
+            frames.append(np.concatenate(images, axis=1))
+    for renderer in renderers:
+        renderer.close()
+    write_mp4(frames, out, fps)
+    return len(frames)
