@@ -63,7 +63,7 @@ def test_protocol_end_to_end_on_a_tiny_run(tmp_path, capsys):
     capsys.readouterr()  # training's own output
     out = tmp_path / "eval"
     args = ["eval-contact", "--method", f"contactmimic={runs['contactmimic']}", f"keypoint={runs['keypoint']}",
-            "--episodes", "2", "--out", str(out), "--num-threads", "1"]
+            "--episodes", "2", "--out", str(out), "--num-threads", "1", "--probes"]
     assert main(args) == 0
     printed = json.loads(capsys.readouterr().out)
     assert len(printed["contacts_made"]) == 8  # 2 methods x 4 conditions
@@ -77,6 +77,9 @@ def test_protocol_end_to_end_on_a_tiny_run(tmp_path, capsys):
     text = (out / "report.md").read_text()
     assert "## Keypoints of the original clip" in text and "## Keypoints of the inflated clip" in text
     assert (out / "contact_f1.png").stat().st_size > 1000
+    assert "## Linear probes of contactmimic's actor" in text
+    probed = results["probes"]["contactmimic"]
+    assert "input" in probed and any(k.startswith("hidden_") for k in probed)
     write_report(results, tmp_path / "again")  # renders from the saved JSON
     assert (tmp_path / "again" / "report.md").read_text() == text
     assert main(["eval-contact", "--method", "x"]) == 2

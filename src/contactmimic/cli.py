@@ -235,6 +235,8 @@ class EvalContact:
     out: str = "runs/contact_eval"
     conditions: tuple[str, ...] = ("original-on", "original-off", "inflated-on", "inflated-off")
     num_threads: int | None = None
+    probes: bool = False
+    """Also fit linear probes of every actor layer for each body's true contact."""
 
 
 @dataclass(frozen=True)
@@ -528,7 +530,8 @@ def _run(cmd) -> int:
                 raise ConfigError(f"eval-contact: no checkpoint file {missing} for method {name!r}.")
             methods[name] = paths.split(",")
         results = evaluate_contact(methods, episodes=cmd.episodes, conditions=cmd.conditions,
-                                   num_threads=cmd.num_threads, progress=lambda m: print(f"done {m}", file=sys.stderr))
+                                   num_threads=cmd.num_threads, probes=cmd.probes,
+                                   progress=lambda m: print(f"done {m}", file=sys.stderr))
         out = Path(cmd.out)
         save_results(results, out / "results.json")
         report = write_report(results, out)

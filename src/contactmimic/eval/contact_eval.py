@@ -57,8 +57,21 @@ class EpisodeLog:
     terminated: bool
 
 
-def record_episodes(env, policy: Callable, *, seed: int = 0) -> list[EpisodeLog]:
-    """One episode in every world of ``env`` (a tracking env), recorded step by step."""
+@dataclass
+class ProbeSamples:
+    """Per alive world and step: the policy's layers, the true contact per body, the commanded label."""
+
+    layers: dict[str, list[np.ndarray]]
+    contact: list[np.ndarray]
+    reference: list[np.ndarray]
+    episode: list[np.ndarray]
+
+
+def record_episodes(env, policy: Callable, *, seed: int = 0, probe_module=None,
+                    probes: ProbeSamples | None = None, episode_offset: int = 0) -> list[EpisodeLog]:
+    """One episode in every world of ``env`` (a tracking env), recorded step by step. With
+    ``probe_module`` (the actor) and ``probes``, also the module's activations per alive world and
+    step, with the true contact per body (any part) and the commanded label per body at that state."""
     from contactmimic.tasks.humanoid.g1 import joint_order
     from contactmimic.tasks.humanoid.tracking import TRACKED_BODIES
 
@@ -79,8 +92,21 @@ def record_episodes(env, policy: Callable, *, seed: int = 0) -> list[EpisodeLog]
         steps: list[dict] = []
         alive = torch.ones(n, dtype=torch.bool)
         ended_by_fall = torch.zeros(n, dtype=torch.bool)
+        recorder = None
+        if probe_module is not None:
+            from contactmimic.eval.probes import ActivationRecorder
+
+            recorder = ActivationRecorder(probe_module)
         while alive.any():
-            obs, _, dones, extras = env.step(policy(obs))
+            actions = policy(obs)
+            if recorder is not None:
+                rows = alive.numpy()
+                for name, chunks in recorder.layers.items():
+                    probes.layers.setdefault(name, []).append(chunks.pop()[rows])
+                probes.contact.append(env.contact.labels.any(dim=2).numpy()[rows])
+                probes.reference.append(env.commands["contact"].any(dim=2).numpy()[rows])
+                probes.episode.append(np.flatnonzero(rows) + episode_offset)
+            obs, _, dones, extras = env.step(actions)
             ended = dones & alive
             ended_by_fall |= ended & ~extras["time_outs"]
             live = alive & ~ended  # worlds that ended were reset inside step(): their state is the next episode's
@@ -97,6 +123,8 @@ def record_episodes(env, policy: Callable, *, seed: int = 0) -> list[EpisodeLog]
                                    else torch.zeros(n, 0, 3)),
                     "joint_pos": env.sensordata[:, joint_cols].clone()})
             alive &= ~dones
+        if recorder is not None:
+            recorder.close()
     logs = []
     for w in range(n):
         rows = [s for s in steps if s["live"][w]]
@@ -137,8 +165,11 @@ def summarize(by_seed: list[list[dict]]) -> dict:
 
 
 def evaluate_contact(methods: dict[str, list[str]], *, episodes: int = 16, conditions=CONDITIONS,
-                     num_threads: int | None = None, progress: Callable[[str], None] | None = None) -> dict:
-    """Run the protocol: ``methods[name]`` lists that method's checkpoints, one per training seed."""
+                     num_threads: int | None = None, progress: Callable[[str], None] | None = None,
+                     probes: bool = False) -> dict:
+    """Run the protocol: ``methods[name]`` lists that method's checkpoints, one per training seed.
+    ``probes``: also fit linear probes of every layer of each method's actor for each body's true
+    contact, over all its evaluation rollouts (``eval.probes``)."""
     from contactmimic.envs.env import ContactEnv
     from contactmimic.registry import make_env_cfg
     from contactmimic.rl.runner import actor_from_checkpoint, load_checkpoint
@@ -149,8 +180,13 @@ def evaluate_contact(methods: dict[str, list[str]], *, episodes: int = 16, condi
     bad = [c for c in conditions if c not in CONDITIONS]
     if bad:
         raise ConfigError(f"unknown conditions {bad}; valid: {list(CONDITIONS)}.")
-    results, tasks = [], {}
+    from contactmimic.eval.probes import probe_layers
+
+    results, tasks, probe_results = [], {}, {}
     for name, checkpoints in methods.items():
+        samples = ProbeSamples(layers={}, contact=[], reference=[], episode=[]) if probes else None
+        offset = 0
+        body_names = None
         for condition in conditions:
             by_seed = []
             for checkpoint in checkpoints:
@@ -159,7 +195,10 @@ def evaluate_contact(methods: dict[str, list[str]], *, episodes: int = 16, condi
                 env = ContactEnv(make_env_cfg(task, num_envs=episodes, num_threads=num_threads, randomize=False,
                                               augment=AugmentCfg(condition=condition)))
                 actor = actor_from_checkpoint(checkpoint, env)
-                logs = record_episodes(env, lambda obs, actor=actor: actor(obs), seed=1000 + len(by_seed))
+                body_names = list(env.contact_sensor.spec.bodies)
+                logs = record_episodes(env, lambda obs, actor=actor: actor(obs), seed=1000 + len(by_seed),
+                                       probe_module=actor if probes else None, probes=samples, episode_offset=offset)
+                offset += env.num_envs
                 by_seed.append([episode_metrics(log, dt=env.step_dt, joint_names=joint_order(),
                                                 root=TRACKED_BODIES.index("pelvis")) for log in logs])
                 env.close()
@@ -167,10 +206,15 @@ def evaluate_contact(methods: dict[str, list[str]], *, episodes: int = 16, condi
                             "episodes_by_seed": by_seed})
             if progress:
                 progress(f"{name} {condition}")
+        if probes:
+            layers = {k: np.concatenate(v) for k, v in samples.layers.items()}
+            probe_results[name] = probe_layers(layers, np.concatenate(samples.contact), np.concatenate(samples.episode),
+                                               reference=np.concatenate(samples.reference), body_names=body_names)
     return {"format": RESULTS_FORMAT, "date": datetime.datetime.now().isoformat(timespec="seconds"),
             "mujoco_version": mujoco.__version__, "torch_version": torch.__version__, "episodes": episodes,
             "conditions": list(conditions), "tasks": tasks,
-            "methods": {k: [str(c) for c in v] for k, v in methods.items()}, "results": results}
+            "methods": {k: [str(c) for c in v] for k, v in methods.items()}, "results": results,
+            "probes": probe_results}
 
 
 def save_results(results: dict, path: str | Path) -> Path:
@@ -252,6 +296,18 @@ def write_report(results: dict, out_dir: str | Path) -> Path:
     fig.savefig(out / "contact_f1.png", dpi=120)
     plt.close(fig)
     lines += ["![contact F1](contact_f1.png)", ""]
+    for method, layers in (results.get("probes") or {}).items():
+        lines += [f"## Linear probes of {method}'s actor (true contact per body, held-out episodes)", "",
+                  "Class-balanced F1 of a logistic probe per layer, against chance (guessing at the training rate), "
+                  "the commanded label as the predictor, and the probe refit on shuffled labels.", "",
+                  "| layer | body | probe F1 | chance | commanded label | shuffled | test positives |",
+                  "|---|---|---:|---:|---:|---:|---:|"]
+        for layer, bodies in layers.items():
+            for body, r in bodies.items():
+                ref = "-" if r["reference"] is None else f"{r['reference']:.2f}"
+                lines.append(f"| {layer} | {body} | {r['f1']:.2f} | {r['chance']:.2f} | {ref} | {r['shuffled']:.2f} | "
+                             f"{r['positives_test']} |")
+        lines.append("")
     report = out / "report.md"
     report.write_text("\n".join(lines))
     return report

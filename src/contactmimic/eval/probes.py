@@ -31,12 +31,15 @@ ACTIVATIONS = (nn.ELU, nn.ReLU, nn.Tanh, nn.LeakyReLU, nn.GELU, nn.SiLU, nn.Sigm
 
 
 class ActivationRecorder:
-    """Collects the input of ``module`` and the output of every activation layer inside it, in
-    order (``input``, ``hidden_0``, ``hidden_1``, ...), over all forward calls while it is active."""
+    """Collects the input of the first linear layer of ``module`` (the policy's input, as its network
+    sees it: groups concatenated, normalized if the policy normalizes) and the output of every
+    activation layer, in order (``input``, ``hidden_0``, ``hidden_1``, ...), over all forward calls."""
 
     def __init__(self, module: nn.Module) -> None:
         self.layers: dict[str, list[np.ndarray]] = {"input": []}
-        self._hooks = [module.register_forward_pre_hook(self._record_input)]
+        first = next((m for m in module.modules() if isinstance(m, nn.Linear)), None)
+        check(first is not None, "ActivationRecorder: the module has no linear layer.")
+        self._hooks = [first.register_forward_pre_hook(self._record_input)]
         index = 0
         for sub in module.modules():
             if isinstance(sub, ACTIVATIONS):
