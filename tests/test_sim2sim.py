@@ -112,3 +112,11 @@ def test_exported_policy_runs_in_the_runner(tmp_path):
     run = train("sit-chair", cfg, num_envs=2, num_threads=1, run_dir=tmp_path / "estimated")
     with pytest.raises(ConfigError, match="state_estimation=False"):
         Sim2Sim.from_onnx(export_onnx(latest_checkpoint(run), tmp_path / "estimated.onnx"), sitting_clip())
+
+
+def test_train_rejects_unknown_task_overrides(tmp_path, capsys):
+    from contactmimic.cli import main
+
+    assert main(["train", "sit-chair", "--iterations", "1", "--num-envs", "2", "--runs", str(tmp_path),
+                 "--set", "state_estimaton=false"]) == 2
+    assert "state_estimation" in capsys.readouterr().err  # the valid names are listed

@@ -118,6 +118,8 @@ class Train:
     runs: str = "runs"
     """Root of the run directories."""
     resume: str | None = None
+    set: tuple[str, ...] = ()
+    """Task config overrides KEY=VALUE (JSON values), e.g. state_estimation=false for a deployable policy."""
 
 
 @dataclass(frozen=True)
@@ -389,8 +391,17 @@ def _learning(cmd) -> int:
             from contactmimic import registry
 
             registry.get_task(cmd.task)
+        overrides = {}
+        for item in cmd.set:
+            key, eq, value = item.partition("=")
+            if not eq or not key:
+                raise ConfigError(f"train: --set takes KEY=VALUE, got {item!r}.")
+            try:
+                overrides[key] = json.loads(value)
+            except json.JSONDecodeError:
+                overrides[key] = value
         run_dir = train(cmd.task, cfg, num_envs=cmd.num_envs, num_threads=cmd.num_threads, runs_root=cmd.runs,
-                        resume=cmd.resume)
+                        resume=cmd.resume, task_overrides=overrides or None)
         print(json.dumps({"run_dir": str(run_dir)}))
         return 0
     if isinstance(cmd, Eval):

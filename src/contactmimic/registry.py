@@ -32,14 +32,14 @@ def _records() -> dict[str, TaskRecord]:
     for name, obj in DEFAULT_OBJECTS.items():
         description = f"51-DoF hand opens the {obj.kind} {name!r} from its grasp (DragMesh-2)"
         records.append(TaskRecord(f"open-{name}", description, functools.partial(articulated_env_cfg, object=name)))
-    from contactmimic.tasks.humanoid.config import sit_env_cfg
+    from contactmimic.tasks.humanoid.clips import sitting_clip
+    from contactmimic.tasks.humanoid.config import tracking_env_cfg
 
     records.append(TaskRecord("sit-chair", "G1 tracks the built-in sitting clip onto a chair under its contact command "
-                              "(CONTACTMimic)", sit_env_cfg))
+                              "(CONTACTMimic)", functools.partial(tracking_env_cfg, sitting_clip)))
     records.append(TaskRecord("open-all", "51-DoF hand opens all seven default objects, worlds split evenly among them",
                               articulated_mixed_cfg))
     from contactmimic.motion.library import MOTIONS, library_clip
-    from contactmimic.tasks.humanoid.config import tracking_env_cfg
 
     variants = {"": ({}, "under its contact command with the augmentations (CONTACTMimic)"),
                 "-keypoint": ({"contact": False}, "without a contact command (the keypoint-only baseline)"),

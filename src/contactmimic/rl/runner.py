@@ -146,7 +146,18 @@ def build(task: str, cfg: TrainCfg, *, num_envs: int, num_threads: int | None = 
     the task's config factory (e.g. ``objects`` of ``open-all``)."""
     seed_everything(cfg.seed)
     threads = {} if num_threads is None else {"num_threads": num_threads}
-    env = make_env(make_env_cfg(task, num_envs=num_envs, seed=cfg.seed, **threads, **(task_overrides or {})))
+    try:
+        env_cfg = make_env_cfg(task, num_envs=num_envs, seed=cfg.seed, **threads, **(task_overrides or {}))
+    except TypeError as err:
+        import inspect
+
+        from contactmimic.registry import get_task
+
+        factory = get_task(task).env_cfg
+        names = sorted(inspect.signature(factory).parameters)
+        raise ConfigError(f"task {task!r} does not take the overrides {sorted(task_overrides or {})}: {err}; "
+                          f"its config takes {names}.") from err
+    env = make_env(env_cfg)
     runner = ContactRunner(env, runner_cfg(cfg, obs_groups=obs_groups_of(env)),
                            log_dir=None if log_dir is None else str(log_dir),
                            run_info=run_info)
