@@ -63,8 +63,8 @@ def test_protocol_end_to_end_on_a_tiny_run(tmp_path, capsys):
     capsys.readouterr()  # training's own output
     out = tmp_path / "eval"
     args = ["eval-contact", "--method", f"contactmimic={runs['contactmimic']}", f"keypoint={runs['keypoint']}",
-            "--episodes", "2", "--out", str(out), "--num-threads", "1", "--probes"]
-    assert main(args) == 0
+            "--episodes", "2", "--out", str(out), "--num-threads", "1", "--probes", "--video"]
+    assert main(args) in (0, 3)  # 3: no GL for the video here
     printed = json.loads(capsys.readouterr().out)
     assert len(printed["contacts_made"]) == 8  # 2 methods x 4 conditions
     results = load_results(out / "results.json")
@@ -83,3 +83,7 @@ def test_protocol_end_to_end_on_a_tiny_run(tmp_path, capsys):
     write_report(results, tmp_path / "again")  # renders from the saved JSON
     assert (tmp_path / "again" / "report.md").read_text() == text
     assert main(["eval-contact", "--method", "x"]) == 2
+    if (out / "on_off.mp4").exists():
+        from contactmimic.video import read_mp4
+
+        assert read_mp4(out / "on_off.mp4").shape[2] == 2 * 480  # command on | off

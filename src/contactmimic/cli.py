@@ -239,6 +239,8 @@ class EvalContact:
     num_threads: int | None = None
     probes: bool = False
     """Also fit linear probes of every actor layer for each body's true contact."""
+    video: bool = False
+    """Also render the first method's policy with the command on (left) and off (right): on_off.mp4."""
 
 
 @dataclass(frozen=True)
@@ -546,6 +548,15 @@ def _run(cmd) -> int:
         out = Path(cmd.out)
         save_results(results, out / "results.json")
         report = write_report(results, out)
+        if cmd.video:
+            from contactmimic.eval.contact_eval import render_on_off
+            from contactmimic.video import RenderUnavailableError
+
+            try:
+                render_on_off(next(iter(methods.values()))[0], out / "on_off.mp4", num_threads=cmd.num_threads)
+            except RenderUnavailableError as err:
+                print(f"contactmimic: error: {err}", file=sys.stderr)
+                return 3
         summary = {f"{r['method']} {r['condition']}": r["metrics"]["contact_bodies"]["mean"]
                    for r in results["results"]}
         print(json.dumps({"results": str(out / "results.json"), "report": str(report),

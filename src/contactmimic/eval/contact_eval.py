@@ -311,3 +311,58 @@ def write_report(results: dict, out_dir: str | Path) -> Path:
     report = out / "report.md"
     report.write_text("\n".join(lines))
     return report
+
+
+def render_on_off(checkpoint: str | Path, out: str | Path, *, keypoints: str = "original", width: int = 480,
+                  height: int = 360, fps: int = 25, num_threads: int | None = None) -> int:
+    """An mp4 of one episode of ``checkpoint``'s policy with the command on (left) and off (right),
+    the same keypoints (``original`` or ``inflated``) and start; returns the number of frames."""
+    from contactmimic.envs.env import ContactEnv
+    from contactmimic.registry import make_env_cfg
+    from contactmimic.rl.runner import actor_from_checkpoint, load_checkpoint
+    from contactmimic.video import make_renderer, write_mp4
+
+    out = Path(out)
+    if out.suffix != ".mp4":
+        raise ConfigError(f"the video must be an .mp4 file, got {out}.")
+    task = load_checkpoint(checkpoint)["run"]["task"]
+    envs = [ContactEnv(make_env_cfg(task, num_envs=1, num_threads=num_threads, randomize=False,
+                                    augment=AugmentCfg(condition=f"{keypoints}-{cmd}"))) for cmd in ("on", "off")]
+    actors = [actor_from_checkpoint(checkpoint, env) for env in envs]
+    datas = [mujoco.MjData(env.model) for env in envs]
+    renderers = [make_renderer(env.model, width, height) for env in envs]
+    camera = mujoco.MjvCamera()
+    camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+    camera.distance, camera.azimuth, camera.elevation = 2.6, 135.0, -15.0
+    every = max(1, round(1.0 / (fps * envs[0].step_dt)))
+    frames = []
+    with torch.inference_mode():
+        obs = []
+        for env in envs:
+            env.generator.manual_seed(0)
+            ids = torch.arange(1)
+            env._reset_worlds(ids)
+            env.observation_manager.reset(ids)
+            obs.append(env.observation_manager.compute(ids))
+        done = [False, False]
+        step = 0
+        while not all(done) and step < envs[0].max_episode_length:
+            images = []
+            for i, env in enumerate(envs):
+                if not done[i]:
+                    obs[i], _, dones, _ = env.step(actors[i](obs[i]))
+                    done[i] = bool(dones[0])
+                if step % every == 0:
+                    datas[i].qpos[:] = env.sim.qpos[0].numpy()
+                    mujoco.mj_forward(env.model, datas[i])
+                    camera.lookat[:] = datas[i].body("pelvis").xpos * np.array([1.0, 1.0, 0.0]) + np.array([0, 0, 0.6])
+                    renderers[i].update_scene(datas[i], camera)
+                    images.append(renderers[i].render().copy())
+            if images:
+                frames.append(np.concatenate(images, axis=1))
+            step += 1
+    for renderer, env in zip(renderers, envs, strict=True):
+        renderer.close()
+        env.close()
+    write_mp4(frames, out, fps)
+    return len(frames)
