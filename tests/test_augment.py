@@ -146,3 +146,11 @@ def test_env_logs_how_often_each_augmentation_was_drawn():
     assert logged["Augment/stand_still"] == 1.0 and 0.0 < logged["Augment/flip"] < 1.0
     assert logged["Augment/remove"] == 0.0
     env.close()
+
+
+def test_evaluation_condition_starts_every_episode_at_the_first_frame():
+    env = _env(AugmentCfg(condition="original-off"), n=8)
+    assert (env.motion.local_time == 0).all() and not env.commands["contact"].any()
+    env.close()
+    with pytest.raises(ConfigError, match="original-on"):
+        AugmentCfg(condition="original")

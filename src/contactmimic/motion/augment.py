@@ -47,7 +47,8 @@ class AugmentCfg:
     stand_still: float = 0.2
     condition: str | None = None
     """Evaluation: every world gets this ``CONDITIONS`` entry instead of random draws (keypoints of
-    the original or of the inflated clip; command on = the original's contacts, off = none)."""
+    the original or of the inflated clip; command on = the original's contacts, off = none), and
+    every episode starts at the clip's first frame."""
 
     def __post_init__(self) -> None:
         if self.condition is not None and self.condition not in CONDITIONS:

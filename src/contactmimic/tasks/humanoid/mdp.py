@@ -209,6 +209,8 @@ class ResetToReference:
             local = self.sampler.sample(n, env.generator)
         self._augment(env, env_ids)
         local = torch.where(m.stand_still[env_ids], 0, local)
+        if m.augment.condition is not None:  # an evaluation condition: every episode from the first frame
+            local = torch.zeros_like(local)
         start = m.offset[env_ids] + local
         m.time[env_ids] = start
         def noise(scale: float, *shape: int) -> torch.Tensor:
