@@ -223,6 +223,7 @@ def save_results(results: dict, path: str | Path) -> Path:
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".json.tmp")
     with os.fdopen(fd, "w") as f:
         json.dump(results, f, indent=1)
+    os.chmod(tmp, 0o644)
     os.replace(tmp, path)
     return path
 
@@ -297,6 +298,10 @@ def write_report(results: dict, out_dir: str | Path) -> Path:
     plt.close(fig)
     lines += ["![contact F1](contact_f1.png)", ""]
     for method, layers in (results.get("probes") or {}).items():
+        if not any(layers.values()):
+            lines += [f"## Linear probes of {method}'s actor", "",
+                      "No body both touched and did not touch a prop in these rollouts: nothing to probe.", ""]
+            continue
         lines += [f"## Linear probes of {method}'s actor (true contact per body, held-out episodes)", "",
                   "Class-balanced F1 of a logistic probe per layer, against chance (guessing at the training rate), "
                   "the commanded label as the predictor, and the probe refit on shuffled labels.", "",
