@@ -19,8 +19,6 @@ from __future__ import annotations
 
 import datetime
 import json
-import os
-import tempfile
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -29,6 +27,7 @@ import mujoco
 import numpy as np
 import torch
 
+from contactmimic.atomic import write_json
 from contactmimic.envs.env import ContactEnv
 from contactmimic.eval.stats import bootstrap_mean
 from contactmimic.tasks.articulated import articulated_env_cfg, with_fixed_damping
@@ -196,14 +195,7 @@ def results_header(*, episodes: int, damping_levels, modes, seeds: dict, objects
 
 
 def save_results(results: dict, path: str | Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".json.tmp")
-    with os.fdopen(fd, "w") as f:
-        json.dump(results, f, indent=1)
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, path)
-    return path
+    return write_json(results, path)
 
 
 def load_results(path: str | Path) -> dict:

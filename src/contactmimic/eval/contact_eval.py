@@ -20,8 +20,6 @@ from __future__ import annotations
 
 import datetime
 import json
-import os
-import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,6 +28,7 @@ import mujoco
 import numpy as np
 import torch
 
+from contactmimic.atomic import write_json
 from contactmimic.errors import ConfigError, check
 from contactmimic.eval import humanoid as metrics
 from contactmimic.eval.stats import bootstrap_mean
@@ -218,14 +217,7 @@ def evaluate_contact(methods: dict[str, list[str]], *, episodes: int = 16, condi
 
 
 def save_results(results: dict, path: str | Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".json.tmp")
-    with os.fdopen(fd, "w") as f:
-        json.dump(results, f, indent=1)
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, path)
-    return path
+    return write_json(results, path)
 
 
 def load_results(path: str | Path) -> dict:
