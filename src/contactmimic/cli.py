@@ -174,6 +174,9 @@ class BenchDragmesh:
     workers: int | None = None
     over_all: bool | None = None
     """One policy per method and seed trained over all objects (open-all) instead of one per object."""
+    executor: str | None = None
+    """'local' processes (default) or 'ray' tasks (the [ray] extra; --ray-address to join a cluster)."""
+    ray_address: str | None = None
 
 
 @dataclass(frozen=True)
@@ -452,7 +455,7 @@ def _run(cmd) -> int:
 
         cfg = preset(cmd.preset, objects=cmd.objects, methods=cmd.methods, seeds=cmd.seeds,
                      iterations=cmd.iterations, num_envs=cmd.num_envs, episodes=cmd.episodes, out=cmd.out,
-                     workers=cmd.workers, over_all=cmd.over_all)
+                     workers=cmd.workers, over_all=cmd.over_all, executor=cmd.executor, ray_address=cmd.ray_address)
         try:
             written = run_dragmesh(cfg, command="contactmimic " + " ".join(sys.argv[1:]))
         except KeyboardInterrupt:

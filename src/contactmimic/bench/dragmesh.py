@@ -1,8 +1,9 @@
 """The DragMesh-2 benchmark: train every learning method, evaluate them with the baselines over
 damping x1/x2/x4 (deterministic and stochastic), write the results JSON, the report and a video.
 
-Jobs are independent processes (training runs, then one evaluation job per object and damping
-level), run up to ``workers`` at a time, each on one physics thread. Every job writes its output
+Jobs are independent (training runs, then one evaluation job per object and damping level), run up
+to ``workers`` at a time in local processes, each on one physics thread, or as tasks on a Ray
+cluster (``executor='ray'``; see ``bench.jobs``). Every job writes its output
 atomically to a fixed place under ``out`` and is skipped when that output exists, so an interrupted
 run (Ctrl-C) keeps what it finished and continues where it stopped when started again; an
 interrupted training resumes from its last checkpoint.
@@ -10,15 +11,14 @@ interrupted training resumes from its last checkpoint.
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import json
 import logging
-import multiprocessing
 import os
 import time
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
+from contactmimic.bench.jobs import EXECUTORS, JobsCfg, run_jobs
 from contactmimic.errors import check, unknown_name
 
 log = logging.getLogger(__name__)
@@ -40,7 +40,11 @@ class DragmeshCfg:
     damping_levels: tuple[float, ...] = (1.0, 2.0, 4.0)
     out: str = "runs/dragmesh"
     workers: int = 0
-    """Parallel jobs (0: the core count)."""
+    """Parallel local jobs (0: the core count)."""
+    executor: str = "local"
+    """Where jobs run: 'local' processes or 'ray' tasks (``bench.jobs``)."""
+    ray_address: str | None = None
+    """Ray cluster address for ``executor='ray'`` (None: a local Ray instance)."""
     video: bool = True
     over_all: bool = False
     """Train one policy per method and seed over all the objects (``open-all``, worlds split evenly)
@@ -53,6 +57,8 @@ class DragmeshCfg:
         for b in self.baselines:
             if b not in BASELINES:
                 raise unknown_name("baseline", b, BASELINES)
+        check(self.executor in EXECUTORS,
+              f"executor must be one of {', '.join(map(repr, EXECUTORS))}, got {self.executor!r}.")
         check(self.iterations >= 1 and self.episodes >= 1 and self.num_envs >= 1 and len(self.seeds) >= 1,
               "iterations, episodes, num_envs and seeds must be positive.")
 
@@ -143,42 +149,23 @@ def _eval_job(cfg_dict: dict, obj: str, damping: float) -> str:
     return f"eval {obj} x{damping:g}"
 
 
-def _run_jobs(jobs: list[tuple], workers: int, label: str) -> None:
-    from tqdm import tqdm
-
-    if not jobs:
-        return
-    ctx = multiprocessing.get_context("spawn")
-    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        futures = [pool.submit(fn, *args) for fn, *args in jobs]
-        try:
-            with tqdm(total=len(futures), desc=label, unit="job") as bar:
-                for future in cf.as_completed(futures):
-                    bar.set_postfix_str(future.result())
-                    bar.update()
-        except KeyboardInterrupt:
-            for f in futures:
-                f.cancel()
-            raise
-
-
 def run_dragmesh(cfg: DragmeshCfg, *, command: str | None = None) -> dict:
     """Run (or continue) the benchmark; returns paths of what it wrote."""
     from contactmimic.eval.articulated import MODES, results_header, save_results, summarize
     from contactmimic.eval.report import study_table, write_report
 
     start = time.perf_counter()
-    workers = cfg.workers or os.cpu_count() or 1
+    jobs = JobsCfg(executor=cfg.executor, workers=cfg.workers or os.cpu_count() or 1, ray_address=cfg.ray_address)
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "config.json").write_text(json.dumps(asdict(cfg), indent=2))
     cfg_dict = asdict(cfg)
     train_jobs = [(_train_job, cfg_dict, o, m, s) for m in cfg.methods for o in _train_units(cfg) for s in cfg.seeds
                   if not _trained(cfg, o, m, s)]
-    _run_jobs(train_jobs, workers, "train")
+    run_jobs(train_jobs, jobs, "train")
     eval_jobs = [(_eval_job, cfg_dict, o, d) for o in cfg.objects for d in cfg.damping_levels
                  if not (out / "eval" / f"{o}_x{d:g}.json").is_file()]
-    _run_jobs(eval_jobs, workers, "eval")
+    run_jobs(eval_jobs, jobs, "eval")
     results = []
     for o in cfg.objects:
         for d in cfg.damping_levels:

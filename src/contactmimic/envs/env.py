@@ -130,7 +130,7 @@ class ContactEnv(VecEnv):
         base = self.targets if self.cfg.actions.mode == "delta" else self.default_ctrl[self.actuator_ids]
         targets = base + self.cfg.actions.scale * actions.double()
         self.targets = torch.maximum(torch.minimum(targets, self._ctrl_high), self._ctrl_low)
-        self.sim.ctrl[:, self.actuator_ids] = self.targets
+        self.sim.ctrl[:, self.actuator_ids] = self.targets.to(self.sim.ctrl.dtype)
 
         diverged = self.sim.step().to(self.device)
         self.sensordata.copy_(self.sim.sensordata)

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import mujoco
 import torch
 
-from contactmimic.errors import check
+from contactmimic.errors import check, unknown_name
 
 
 class WorldParam(enum.StrEnum):
@@ -44,6 +44,10 @@ class WorldParam(enum.StrEnum):
         return self in (WorldParam.BODY_MASS, WorldParam.BODY_INERTIA, WorldParam.JOINT_ARMATURE)
 
 
+BACKENDS = ("cpu", "warp")
+"""Physics backends ``SimCfg.backend`` may name."""
+
+
 @dataclass(frozen=True)
 class SimCfg:
     """How the worlds are simulated."""
@@ -55,9 +59,11 @@ class SimCfg:
     num_threads: int = field(default_factory=lambda: os.cpu_count() or 1)
     """Worker threads for the CPU backend (the calling thread counts as one)."""
     backend: str = "cpu"
-    """Which backend steps the worlds: 'cpu' (MuJoCo C engine on a thread pool)."""
+    """Which backend steps the worlds: 'cpu' (MuJoCo C engine on a thread pool) or 'warp' (MuJoCo
+    Warp; the ``[gpu]`` extra)."""
     device: str = "cpu"
-    """Torch device of the env's tensors; the CPU backend requires 'cpu'."""
+    """Torch device of the env's tensors: 'cpu' for the cpu backend; 'cuda', 'cuda:N' or 'cpu' (Warp's
+    CPU device, slow: for checks) for the warp backend."""
     timestep: float | None = None
     """Physics timestep in seconds; None keeps the model's own."""
     refresh_sensors: bool = False
@@ -68,18 +74,29 @@ class SimCfg:
     threads: on 2 cores, 1 instead of 2 made env steps about 1.4x faster."""
     max_abs_qvel: float = 1e4
     """A world whose |qvel| exceeds this is treated as diverging and reset."""
+    nconmax: int | None = None
+    """Warp backend: contacts per world the buffers hold (None: 4x what the C engine finds at the
+    default state, at least 64). An overflow raises rather than dropping contacts."""
+    njmax: int | None = None
+    """Warp backend: constraint rows per world (None: sized from ``nconmax`` and the default state)."""
+    cuda_graph: bool = True
+    """Warp backend on CUDA: capture the substep loop as a CUDA graph and replay it each step."""
 
     def __post_init__(self) -> None:
         check(self.num_envs >= 1, f"sim.num_envs must be >= 1, got {self.num_envs}.")
         check(self.decimation >= 1, f"sim.decimation must be >= 1, got {self.decimation}.")
         check(self.num_threads >= 1, f"sim.num_threads must be >= 1, got {self.num_threads}.")
-        check(self.backend in ("cpu",), f"sim.backend must be one of 'cpu', got {self.backend!r}.")
+        check(self.backend in BACKENDS, f"sim.backend must be one of {', '.join(map(repr, BACKENDS))}, "
+                                        f"got {self.backend!r}.")
         check(self.device == "cpu" or self.backend != "cpu",
               f"sim.device must be 'cpu' for the cpu backend, got {self.device!r}.")
         check(self.timestep is None or self.timestep > 0, f"sim.timestep must be > 0, got {self.timestep}.")
         check(self.torch_threads is None or self.torch_threads >= 1,
               f"sim.torch_threads must be >= 1 or None, got {self.torch_threads}.")
         check(self.max_abs_qvel > 0, f"sim.max_abs_qvel must be > 0, got {self.max_abs_qvel}.")
+        for name in ("nconmax", "njmax"):
+            value = getattr(self, name)
+            check(value is None or value >= 1, f"sim.{name} must be >= 1 or None, got {value}.")
 
 
 class PhysicsBackend(ABC):
@@ -149,3 +166,13 @@ class PhysicsBackend(ABC):
     @abstractmethod
     def close(self) -> None:
         """Release threads and buffers."""
+
+
+def as_param(param: WorldParam | str) -> WorldParam:
+    """``param`` as a WorldParam; a lower-case name ('joint_damping') is accepted too."""
+    if isinstance(param, WorldParam):
+        return param
+    by_name = {p.name.lower(): p for p in WorldParam}
+    if param in by_name:
+        return by_name[param]
+    raise unknown_name("world parameter", str(param), by_name)

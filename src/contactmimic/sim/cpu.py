@@ -21,8 +21,8 @@ import numpy as np
 import torch
 from mujoco import batch as mj_batch
 
-from contactmimic.errors import check, unknown_name
-from contactmimic.sim.backend import PhysicsBackend, SimCfg, WorldParam
+from contactmimic.errors import check
+from contactmimic.sim.backend import PhysicsBackend, SimCfg, WorldParam, as_param
 
 log = logging.getLogger(__name__)
 
@@ -144,7 +144,7 @@ class CpuBackend(PhysicsBackend):
     # -- per-world parameters ---------------------------------------------------------------------
 
     def get_param(self, param: WorldParam) -> torch.Tensor:
-        param = _as_param(param)
+        param = as_param(param)
         values = self._batch.expanded(param.value)
         if values is None:
             template = getattr(self.model, param.value)
@@ -153,7 +153,7 @@ class CpuBackend(PhysicsBackend):
 
     def set_param(self, param: WorldParam, values: torch.Tensor, *, env_ids: torch.Tensor,
                   index: torch.Tensor | None = None) -> None:
-        param = _as_param(param)
+        param = as_param(param)
         ids = _as_ids(env_ids, self.num_envs)
         if ids.size == 0:
             return
@@ -188,12 +188,3 @@ def _as_ids(env_ids: torch.Tensor | np.ndarray, num_envs: int) -> np.ndarray:
     check(ids_np.size == 0 or (ids_np[0] >= 0 and ids_np[-1] < num_envs),
           f"env ids must be in [0, {num_envs}), got {ids_np.tolist()[:8]}.")
     return ids_np.astype(np.int32)
-
-
-def _as_param(param: WorldParam | str) -> WorldParam:
-    if isinstance(param, WorldParam):
-        return param
-    by_name = {p.name.lower(): p for p in WorldParam}
-    if param in by_name:
-        return by_name[param]
-    raise unknown_name("world parameter", str(param), by_name)
