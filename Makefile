@@ -17,7 +17,8 @@ $(STAMP): pyproject.toml Makefile
 	$(PIP) install --upgrade pip
 	# torch first, from the CPU wheel: a later dependency asking for torch then installs nothing more.
 	$(PIP) install torch==2.13.0
-	$(PIP) install -e '.[dev]'
+	# the [gpu] and [ray] extras too: their tests (Warp on its CPU device, a local Ray sweep) run here
+	$(PIP) install -e '.[dev,gpu,ray]'
 	touch $(STAMP)
 
 test: install

@@ -126,7 +126,6 @@ def test_damping_calibration_criterion():
 def test_bench_dragmesh_end_to_end_and_continues(tmp_path):
     """A tiny full pipeline: train, evaluate with baselines, results, report; a second run skips
     every finished job and rebuilds the same results."""
-    import time
     from dataclasses import replace
 
     from contactmimic.bench.dragmesh import DragmeshCfg, run_dragmesh
@@ -141,9 +140,10 @@ def test_bench_dragmesh_end_to_end_and_continues(tmp_path):
     assert set(results["summary"]["tracking"]) == {"deterministic"}  # baselines do not sample
     assert results["summary"]["tracking"]["deterministic"]["by_damping"]["1.0"]["success_demo"]["mean"] == 1.0
     assert "| state_only |" in written["table"] and (tmp_path / "dm" / "report.md").is_file()
-    start = time.perf_counter()
+    outputs = sorted(p for p in (tmp_path / "dm").rglob("*") if p.suffix in (".pt", ".json") and p.parent.name != "dm")
+    stamps = [p.stat().st_mtime_ns for p in outputs]
     again = run_dragmesh(cfg)
-    assert time.perf_counter() - start < 20  # nothing retrained or re-evaluated
+    assert [p.stat().st_mtime_ns for p in outputs] == stamps  # nothing retrained or re-evaluated
     assert json.loads(Path(again["results"]).read_text())["results"] == results["results"]
     # one policy over several objects (open-all restricted to the benchmark's objects)
     both = replace(cfg, objects=("drawer_wide", "door_left"), over_all=True, out=str(tmp_path / "all"),
