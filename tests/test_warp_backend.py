@@ -162,3 +162,12 @@ def test_buffer_overflow_raises_naming_the_setting():
     with pytest.raises(ConfigError, match=r"Raise sim\.nconmax"):
         for _ in range(5):
             sim.step()
+
+
+def test_bench_sim_on_warp_reports_ratio_to_raw_mujoco_warp():
+    from contactmimic.bench.sim import bench_sim
+
+    result = bench_sim(task="press", num_envs=2, num_threads=1, steps=5, rounds=1, backend="warp")
+    assert (result["backend"], result["device"]) == ("warp", "cpu")
+    assert result["env_steps_per_s"] > 0 and result["raw_replay_steps_per_s"] > 0 and result["ratio"] > 0
+    assert "mechanisms" not in result  # the C engine's stepping mechanisms are not measured on warp

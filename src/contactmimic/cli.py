@@ -55,7 +55,11 @@ class BenchSim:
     rounds: int = 5
     """Interleaved measurement rounds; medians are reported."""
     mechanisms: bool = True
-    """Also measure mujoco.rollout and a Python thread pool as stepping mechanisms."""
+    """Also measure mujoco.rollout and a Python thread pool as stepping mechanisms (cpu backend)."""
+    backend: str = "cpu"
+    """Physics backend: 'cpu' (MuJoCo C engine) or 'warp' (MuJoCo Warp; the [gpu] extra)."""
+    device: str = "cpu"
+    """Device of the warp backend: 'cuda', 'cuda:N' or 'cpu' (Warp's CPU device, slow)."""
     json: bool = False
     """Print one JSON object (else a short summary)."""
 
@@ -120,6 +124,12 @@ class Train:
     resume: str | None = None
     set: tuple[str, ...] = ()
     """Task config overrides KEY=VALUE (JSON values), e.g. state_estimation=false for a deployable policy."""
+    backend: str = "cpu"
+    """Physics backend: 'cpu' (MuJoCo C engine) or 'warp' (MuJoCo Warp, the [gpu] extra)."""
+    device: str = "cpu"
+    """Device of the warp backend and of PPO: 'cuda', 'cuda:N' or 'cpu'."""
+    gpus: int = 1
+    """GPUs on this node: N > 1 re-runs this command under torchrun, one process per GPU (warp backend)."""
 
 
 @dataclass(frozen=True)
@@ -405,9 +415,16 @@ def _learning(cmd) -> int:
                 overrides[key] = json.loads(value)
             except json.JSONDecodeError:
                 overrides[key] = value
+        from contactmimic.rl.distributed import current_rank, launch
+
+        if cmd.gpus < 1:
+            raise ConfigError(f"train: --gpus must be >= 1, got {cmd.gpus}.")
+        if cmd.gpus > 1 and not current_rank().distributed:
+            return launch(_ARGV, cmd.gpus)
         run_dir = train(cmd.task, cfg, num_envs=cmd.num_envs, num_threads=cmd.num_threads, runs_root=cmd.runs,
-                        resume=cmd.resume, task_overrides=overrides or None)
-        print(json.dumps({"run_dir": str(run_dir)}))
+                        resume=cmd.resume, task_overrides=overrides or None, backend=cmd.backend, device=cmd.device)
+        if run_dir is not None:  # rank 0 (or the only process)
+            print(json.dumps({"run_dir": str(run_dir)}))
         return 0
     if isinstance(cmd, Eval):
         from pathlib import Path
@@ -608,7 +625,8 @@ def _run(cmd) -> int:
     from contactmimic.bench.sim import bench_sim
 
     result = bench_sim(task=bench.task, num_envs=bench.num_envs, num_threads=bench.num_threads,
-                       steps=bench.steps, rounds=bench.rounds, mechanisms=bench.mechanisms)
+                       steps=bench.steps, rounds=bench.rounds, mechanisms=bench.mechanisms, backend=bench.backend,
+                       device=bench.device)
     if bench.json:
         print(json.dumps(result))
     else:
@@ -657,9 +675,15 @@ def _deploy(cmd: Deploy) -> int:
     return 0
 
 
+_ARGV: list[str] = []
+"""The arguments of the running command (``train --gpus N`` re-runs them under torchrun)."""
+
+
 def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
-    cmd = _parse(sys.argv[1:] if argv is None else list(argv))
+    global _ARGV
+    _ARGV = sys.argv[1:] if argv is None else list(argv)
+    cmd = _parse(_ARGV)
     try:
         return _run(cmd)
     except ConfigError as err:

@@ -14,6 +14,11 @@ Two raw baselines, both in the same process, same world count, thread count and 
 Rounds are interleaved (the machines are shared and noisy); figures are medians over rounds. The
 stepping mechanisms the backend could be built on are measured too (``mechanisms``), in control
 steps x worlds per second.
+
+With ``backend='warp'`` the env runs on the Warp backend and the replay baseline is raw
+``mujoco_warp.step`` of the same model, same world count and buffer sizes (its substeps captured as
+one CUDA graph on a GPU, as the backend does); ``raw_steps_per_s`` is again the time the env's run
+spent in MuJoCo Warp's substeps (synchronized).
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ import platform
 import statistics
 import time
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -63,7 +69,7 @@ def _env_controls(env: ContactEnv, seed: int) -> np.ndarray:
     run, ctrl = _env_runner(env, seed), []
     for _ in range(64):
         run(1)
-        ctrl.append(env.sim.ctrl.numpy().copy())
+        ctrl.append(env.sim.ctrl.detach().cpu().double().numpy().copy())
     return np.stack(ctrl)
 
 
@@ -76,6 +82,44 @@ def _batch_runner(model: mujoco.MjModel, num_envs: int, num_threads: int, decima
         for i in range(steps):
             ctrl[:] = controls[i % 64]
             batch.step(nstep=decimation)
+
+    return run
+
+
+def _warp_runner(env: ContactEnv, controls: np.ndarray):
+    """Raw MuJoCo Warp stepping of the env's model with the env's controls (no resets, no env work)."""
+    from contactmimic.sim.warp import import_warp, put_model
+
+    wp, mjw = import_warp()
+    sim = env.sim
+    device = sim._wp_device
+    with wp.ScopedDevice(device):
+        model = put_model(sim.model)
+        data = mjw.make_data(sim.model, nworld=sim.num_envs, nconmax=sim.nconmax, njmax=sim.njmax)
+        if sim.model.nkey:
+            mjw.reset_data_keyframe(model, data, 0)
+    ctrl = wp.to_torch(data.ctrl)
+    controls_t = torch.as_tensor(controls, dtype=torch.float32, device=ctrl.device)
+    graph = None
+
+    def substeps() -> None:
+        for _ in range(sim.decimation):
+            mjw.step(model, data)
+
+    def run(steps: int) -> None:
+        nonlocal graph
+        with wp.ScopedDevice(device):
+            for i in range(steps):
+                ctrl.copy_(controls_t[i % 64])
+                if device.startswith("cuda") and sim.cfg.cuda_graph:
+                    if graph is None:
+                        with wp.ScopedCapture() as capture:
+                            substeps()
+                        graph = capture.graph
+                    wp.capture_launch(graph)
+                else:
+                    substeps()
+            wp.synchronize_device(device)
 
     return run
 
@@ -128,18 +172,22 @@ def _threads_runner(model: mujoco.MjModel, num_envs: int, num_threads: int, deci
 
 
 def bench_sim(*, task: str, num_envs: int = 64, num_threads: int = 2, steps: int = 300, rounds: int = 5,
-              mechanisms: bool = True, seed: int = 0) -> dict:
+              mechanisms: bool = True, seed: int = 0, backend: str = "cpu", device: str = "cpu") -> dict:
     """Run the benchmark and return its JSON-ready result."""
     cfg = make_env_cfg(task, num_envs=num_envs, num_threads=num_threads, seed=seed)
     if not isinstance(cfg, EnvCfg):
         raise ConfigError(f"bench sim measures one scene against raw MuJoCo; {task!r} mixes several. "
                           "Benchmark one of its single-object tasks instead.")
+    cfg = replace(cfg, sim=replace(cfg.sim, backend=backend, device=device))
     env = ContactEnv(cfg)
     model, decimation = env.model, env.sim.decimation
     controls = _env_controls(env, seed + 1)
     in_run: list[float] = []
+    warp = backend == "warp"
     runners = {"env": _env_runner(env, seed, in_run),
-               "replay": _batch_runner(model, num_envs, num_threads, decimation, controls)}
+               "replay": _warp_runner(env, controls) if warp else
+               _batch_runner(model, num_envs, num_threads, decimation, controls)}
+    mechanisms = mechanisms and not warp  # the C engine's stepping mechanisms
     if mechanisms:
         runners["rollout"] = _rollout_runner(model, num_envs, num_threads, decimation, controls)
         runners["threads"] = _threads_runner(model, num_envs, num_threads, decimation, controls)
@@ -174,6 +222,7 @@ def bench_sim(*, task: str, num_envs: int = 64, num_threads: int = 2, steps: int
         "mujoco_version": mujoco.__version__,
         "torch_version": torch.__version__,
         "backend": cfg.sim.backend,
+        "device": str(env.device),
         "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "processor": platform.machine()},
         "date": datetime.date.today().isoformat(),
     }

@@ -19,7 +19,7 @@ from tensordict import TensorDict
 
 from contactmimic.envs.config import EnvCfg
 from contactmimic.envs.env import ContactEnv
-from contactmimic.errors import ConfigError, check
+from contactmimic.errors import ConfigError, check, unknown_name
 
 
 @dataclass(frozen=True)
@@ -110,6 +110,22 @@ def _merge_logs(logs: Sequence[dict], sizes: Sequence[int]) -> dict:
             weight = sum(n for _, n in present)
             merged[key] = sum(v * n for v, (_, n) in zip(values, present, strict=True)) / weight
     return merged
+
+
+def with_sim(cfg: EnvCfg | MixedEnvCfg, **changes) -> EnvCfg | MixedEnvCfg:
+    """``cfg`` with fields of its ``SimCfg`` replaced (every part's, for a mixed config), e.g.
+    ``backend='warp', device='cuda:0'``; an unknown field is a ConfigError naming the valid ones."""
+    from dataclasses import fields, replace
+
+    from contactmimic.sim import SimCfg
+
+    valid = {f.name for f in fields(SimCfg)}
+    for key in changes:
+        if key not in valid:
+            raise unknown_name("sim setting", key, valid)
+    if isinstance(cfg, MixedEnvCfg):
+        return MixedEnvCfg(tuple((name, with_sim(part, **changes)) for name, part in cfg.parts))
+    return replace(cfg, sim=replace(cfg.sim, **changes))
 
 
 def make_env(cfg: EnvCfg | MixedEnvCfg) -> ContactEnv | MixedEnv:

@@ -22,7 +22,7 @@ import random
 import subprocess
 import tempfile
 import time
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import mujoco
@@ -30,10 +30,11 @@ import numpy as np
 import torch
 from rsl_rl.runners import OnPolicyRunner
 
-from contactmimic.envs.mixed import make_env
+from contactmimic.envs.mixed import make_env, with_sim
 from contactmimic.errors import ConfigError
 from contactmimic.registry import make_env_cfg
 from contactmimic.rl.configs import TrainCfg, runner_cfg
+from contactmimic.rl.distributed import current_rank
 
 log = logging.getLogger(__name__)
 CHECKPOINT_FORMAT = "contactmimic-checkpoint/1"
@@ -141,9 +142,10 @@ def new_run_dir(root: str | Path, task: str, method: str, seed: int) -> Path:
 
 def build(task: str, cfg: TrainCfg, *, num_envs: int, num_threads: int | None = None,
           log_dir: Path | None = None, run_info: dict | None = None,
-          task_overrides: dict | None = None) -> tuple[object, ContactRunner]:
+          task_overrides: dict | None = None, sim: dict | None = None) -> tuple[object, ContactRunner]:
     """The env and the runner of a training config (nothing trained yet). ``task_overrides`` go to
-    the task's config factory (e.g. ``objects`` of ``open-all``)."""
+    the task's config factory (e.g. ``objects`` of ``open-all``); ``sim`` replaces fields of its
+    ``SimCfg`` (``backend``, ``device``); the runner runs on the env's device."""
     seed_everything(cfg.seed)
     threads = {} if num_threads is None else {"num_threads": num_threads}
     try:
@@ -157,18 +159,28 @@ def build(task: str, cfg: TrainCfg, *, num_envs: int, num_threads: int | None = 
         names = sorted(inspect.signature(factory).parameters)
         raise ConfigError(f"task {task!r} does not take the overrides {sorted(task_overrides or {})}: {err}; "
                           f"its config takes {names}.") from err
+    if sim:
+        env_cfg = with_sim(env_cfg, **sim)
     env = make_env(env_cfg)
     runner = ContactRunner(env, runner_cfg(cfg, obs_groups=obs_groups_of(env)),
                            log_dir=None if log_dir is None else str(log_dir),
-                           run_info=run_info)
+                           run_info=run_info, device=str(env.device))
     return env, runner
 
 
 def train(task: str, cfg: TrainCfg, *, num_envs: int = 64, num_threads: int | None = None,
           runs_root: str | Path = "runs", resume: str | Path | None = None, run_dir: str | Path | None = None,
-          task_overrides: dict | None = None) -> Path:
+          task_overrides: dict | None = None, backend: str = "cpu", device: str = "cpu") -> Path | None:
     """Train (or resume) and return the run directory. ``run_dir``: use this directory, resuming
-    from its latest checkpoint if it has one (how benchmark sweeps continue after an interruption)."""
+    from its latest checkpoint if it has one (how benchmark sweeps continue after an interruption).
+
+    Under torchrun (``rl.distributed``) every rank trains on its own GPU with the warp backend and
+    its seed offset by its rank; rank 0 alone writes (and returns) the run directory, the others
+    return None."""
+    rank = current_rank()
+    if rank.distributed:
+        backend, device = "warp", rank.device
+        cfg = replace(cfg, seed=rank.seed(cfg.seed))
     if run_dir is not None and Path(run_dir).is_dir() and list(Path(run_dir).glob("model_*.pt")):
         resume = run_dir
     if resume is not None:
@@ -184,16 +196,17 @@ def train(task: str, cfg: TrainCfg, *, num_envs: int = 64, num_threads: int | No
         run_dir = Path(run_dir)
         run_dir.mkdir(parents=True, exist_ok=True)
         checkpoint = None
-    else:
-        run_dir = new_run_dir(runs_root, task, cfg.method, cfg.seed)
+    else:  # ranks other than 0 write nothing (rsl_rl logs and saves on rank 0 only)
+        run_dir = new_run_dir(runs_root, task, cfg.method, cfg.seed) if rank.writes else None
         checkpoint = None
     run_info = {"task": task, "num_envs": num_envs, "train_cfg": asdict(cfg), "task_overrides": task_overrides or {}}
     env, runner = build(task, cfg, num_envs=num_envs, num_threads=num_threads, log_dir=run_dir, run_info=run_info,
-                        task_overrides=task_overrides)
+                        task_overrides=task_overrides, sim={"backend": backend, "device": device})
     runner.add_git_repo_to_log(__file__)
-    if checkpoint is None:
+    if checkpoint is None and rank.writes:
         _write_json(run_dir / "config.json", {**run_info, "runner": runner.cfg, "mujoco_version": mujoco.__version__,
-                                               "torch_version": torch.__version__, "backend": "cpu"})
+                                               "torch_version": torch.__version__, "backend": backend,
+                                               "device": device, "world_size": rank.world_size})
         _write_json(run_dir / "git.json", git_state(Path(__file__).parent))
     else:
         runner.load(str(checkpoint))
