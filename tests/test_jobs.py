@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import shutil
 from dataclasses import replace
+from pathlib import Path
 
 import pytest
 
@@ -50,3 +51,25 @@ def test_ray_sweep_matches_local(tmp_path):
     run_dragmesh(replace(cfg, out=str(tmp_path / "local"), executor="local", workers=2))
     local = json.loads((tmp_path / "local" / "results.json").read_text())
     assert local["results"] == on_ray["results"]
+
+
+@pytest.mark.slow
+def test_contactmimic_sweep_end_to_end_and_continues(tmp_path):
+    """A tiny CONTACTMimic sweep: two variants trained, each evaluated under the four conditions,
+    one results file and report; a rerun retrains and re-evaluates nothing."""
+    from contactmimic.bench.contactmimic import ContactMimicCfg, run_contactmimic
+
+    cfg = ContactMimicCfg(motion="sit_and_squat", variants=("contactmimic", "keypoint"), seeds=(0,), iterations=1,
+                          num_envs=4, num_steps_per_env=4, episodes=2, out=str(tmp_path / "cm"), workers=2)
+    written = run_contactmimic(cfg)
+    results = json.loads(Path(written["results"]).read_text())
+    assert set(results["methods"]) == {"contactmimic", "keypoint"}
+    assert results["tasks"] == {"contactmimic": "motion-sit_and_squat", "keypoint": "motion-sit_and_squat-keypoint"}
+    assert sorted((r["method"], r["condition"]) for r in results["results"]) == sorted(
+        (m, c) for m in ("contactmimic", "keypoint")
+        for c in ("original-on", "original-off", "inflated-on", "inflated-off"))
+    assert Path(written["report"]).is_file()
+    outputs = sorted((tmp_path / "cm").rglob("*.pt")) + sorted((tmp_path / "cm" / "eval").glob("*.json"))
+    stamps = [p.stat().st_mtime_ns for p in outputs]
+    run_contactmimic(cfg)
+    assert [p.stat().st_mtime_ns for p in outputs] == stamps

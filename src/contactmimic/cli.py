@@ -9,7 +9,8 @@
     contactmimic eval --checkpoint PATH [--episodes 20] [--stochastic]
     contactmimic export CHECKPOINT --onnx [--out FILE.onnx]
     contactmimic bench train TASK [--num-envs 64] [--iterations 2] [--methods pica state_only ...]
-    contactmimic bench dragmesh [--preset full|demo] [--objects ...] [--seeds ...] [--out DIR]
+    contactmimic bench dragmesh [--preset full|demo] [--objects ...] [--seeds ...] [--out DIR] [--executor ray]
+    contactmimic bench contactmimic [--motion sit_and_squat] [--seeds 0 1 2] [--out DIR] [--executor ray]
     contactmimic play --checkpoint PATH --object NAME [--damping 4] [--out FILE.mp4]
     contactmimic motion import FILE --out CLIP.npz
     contactmimic motion author NAME | --all [--out DIR]
@@ -334,7 +335,31 @@ class BenchAct:
     """The study's full configuration (848 x 480, chunk 100, 100K steps: a GPU run) instead of the CPU one."""
 
 
+@dataclass(frozen=True)
+class BenchContactMimic:
+    """Train CONTACTMimic, the keypoint-only baseline and the no-augmentation ablation on one library
+    motion over seeds, then run the contact-controllability protocol on each; results.json + report.md.
+    Re-running the same command continues an interrupted sweep."""
+
+    motion: str = "sit_and_squat"
+    variants: tuple[str, ...] = ("contactmimic", "keypoint", "noaug")
+    method: str = "state_only"
+    seeds: tuple[int, ...] = (0, 1, 2)
+    iterations: int = 400
+    num_envs: int = 64
+    num_steps_per_env: int = 24
+    episodes: int = 16
+    probes: bool = False
+    out: str = "runs/contactmimic"
+    workers: int = 0
+    """Parallel local jobs (0: the core count)."""
+    executor: str = "local"
+    """'local' processes or 'ray' tasks (the [ray] extra; --ray-address to join a cluster)."""
+    ray_address: str | None = None
+
+
 COMMANDS: dict[tuple[str, ...], type] = {
+    ("bench", "contactmimic"): BenchContactMimic,
     ("bench", "act"): BenchAct,
     ("bench", "dataset"): BenchDataset,
     ("dataset", "validate"): DatasetValidate,
@@ -467,6 +492,13 @@ def _run(cmd) -> int:
         return _import(cmd)
     if isinstance(cmd, Train | Eval | Export | BenchTrain):
         return _learning(cmd)
+    if isinstance(cmd, BenchContactMimic):
+        from dataclasses import asdict
+
+        from contactmimic.bench.contactmimic import ContactMimicCfg, run_contactmimic
+
+        print(json.dumps(run_contactmimic(ContactMimicCfg(**asdict(cmd)))))
+        return 0
     if isinstance(cmd, BenchDragmesh):
         from contactmimic.bench.dragmesh import preset, run_dragmesh
 

@@ -98,12 +98,9 @@ def _train_job(cfg_dict: dict, obj: str, method: str, seed: int) -> str:
 
 
 def _trained(cfg: DragmeshCfg, obj: str, method: str, seed: int) -> bool:
-    from contactmimic.rl.runner import latest_checkpoint, load_checkpoint
+    from contactmimic.rl.runner import finished
 
-    run = Path(cfg.out) / "train" / obj / f"{method}_s{seed}"
-    if not run.is_dir() or not list(run.glob("model_*.pt")):
-        return False
-    return int(load_checkpoint(latest_checkpoint(run))["iter"]) >= cfg.iterations - 1
+    return finished(Path(cfg.out) / "train" / obj / f"{method}_s{seed}", cfg.iterations)
 
 
 def _policy_factories(cfg: DragmeshCfg) -> dict:

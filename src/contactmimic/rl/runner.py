@@ -92,6 +92,14 @@ def latest_checkpoint(run_dir: Path) -> Path:
     return models[-1]
 
 
+def finished(run_dir: str | Path, iterations: int) -> bool:
+    """Whether ``run_dir`` holds a checkpoint of ``iterations`` iterations (how sweeps skip a training)."""
+    run = Path(run_dir)
+    if not run.is_dir() or not list(run.glob("model_*.pt")):
+        return False
+    return int(load_checkpoint(latest_checkpoint(run))["iter"]) >= iterations - 1
+
+
 class ContactRunner(OnPolicyRunner):
     """rsl_rl's runner with atomic, validated checkpoints and resume that continues the count."""
 

@@ -1,0 +1,112 @@
+"""The CONTACTMimic sweep: train CONTACTMimic, its keypoint-only baseline and its no-augmentation
+ablation on one library motion over several seeds, then run the contact-controllability protocol
+(``eval.contact_eval``) on every variant; one results JSON and one report.
+
+Jobs (one training per variant and seed, then one evaluation per variant over all its seeds and the
+four conditions) run in local processes or on Ray (``bench.jobs``). Each writes its output
+atomically to a fixed place under ``out`` and is skipped when that output exists, so a rerun of the
+same command continues an interrupted sweep; a training resumes from its last checkpoint.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from contactmimic.bench.jobs import EXECUTORS, JobsCfg, run_jobs
+from contactmimic.errors import check, unknown_name
+
+VARIANTS = {"contactmimic": "", "keypoint": "-keypoint", "noaug": "-noaug"}
+"""Variant name -> suffix of its ``motion-<name>`` task id."""
+
+
+@dataclass(frozen=True)
+class ContactMimicCfg:
+    motion: str = "sit_and_squat"
+    variants: tuple[str, ...] = tuple(VARIANTS)
+    method: str = "state_only"
+    seeds: tuple[int, ...] = (0, 1, 2)
+    iterations: int = 400
+    num_envs: int = 64
+    num_steps_per_env: int = 24
+    episodes: int = 16
+    probes: bool = False
+    out: str = "runs/contactmimic"
+    workers: int = 0
+    """Parallel local jobs (0: the core count)."""
+    executor: str = "local"
+    ray_address: str | None = None
+
+    def __post_init__(self) -> None:
+        from contactmimic.motion.library import MOTIONS
+
+        if self.motion not in MOTIONS:
+            raise unknown_name("library motion", self.motion, MOTIONS)
+        for v in self.variants:
+            if v not in VARIANTS:
+                raise unknown_name("variant", v, VARIANTS)
+        check(self.executor in EXECUTORS,
+              f"executor must be one of {', '.join(map(repr, EXECUTORS))}, got {self.executor!r}.")
+        check(self.iterations >= 1 and self.episodes >= 1 and self.num_envs >= 1 and len(self.seeds) >= 1,
+              "iterations, episodes, num_envs and seeds must be positive.")
+
+
+def _run_dir(cfg: ContactMimicCfg, variant: str, seed: int) -> Path:
+    return Path(cfg.out) / "train" / f"{variant}_s{seed}"
+
+
+def _train_job(cfg_dict: dict, variant: str, seed: int) -> str:
+    import contextlib
+    import io
+
+    from contactmimic.rl.configs import TrainCfg
+    from contactmimic.rl.runner import train
+
+    cfg = ContactMimicCfg(**cfg_dict)
+    tcfg = TrainCfg(method=cfg.method, iterations=cfg.iterations, num_steps_per_env=cfg.num_steps_per_env, seed=seed,
+                    save_interval=max(1, cfg.iterations // 4))
+    with contextlib.redirect_stdout(io.StringIO()):  # rsl_rl prints a block per iteration
+        train(f"motion-{cfg.motion}{VARIANTS[variant]}", tcfg, num_envs=cfg.num_envs, num_threads=1,
+              run_dir=_run_dir(cfg, variant, seed))
+    return f"train {variant} s{seed}"
+
+
+def _eval_job(cfg_dict: dict, variant: str) -> str:
+    from contactmimic.eval.contact_eval import evaluate_contact, save_results
+    from contactmimic.rl.runner import latest_checkpoint
+
+    cfg = ContactMimicCfg(**cfg_dict)
+    checkpoints = [str(latest_checkpoint(_run_dir(cfg, variant, s))) for s in cfg.seeds]
+    results = evaluate_contact({variant: checkpoints}, episodes=cfg.episodes, num_threads=1, probes=cfg.probes)
+    save_results(results, Path(cfg.out) / "eval" / f"{variant}.json")
+    return f"eval {variant}"
+
+
+def merge(parts: list[dict]) -> dict:
+    """One results dict from per-variant evaluations (their methods, tasks, results and probes)."""
+    merged = dict(parts[0])
+    for key in ("tasks", "methods", "probes"):
+        merged[key] = {k: v for p in parts for k, v in p[key].items()}
+    merged["results"] = [r for p in parts for r in p["results"]]
+    return merged
+
+
+def run_contactmimic(cfg: ContactMimicCfg) -> dict:
+    """Run (or continue) the sweep; returns the paths it wrote."""
+    from contactmimic.eval.contact_eval import save_results, write_report
+    from contactmimic.rl.runner import finished
+
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    jobs = JobsCfg(executor=cfg.executor, workers=cfg.workers or os.cpu_count() or 1, ray_address=cfg.ray_address)
+    cfg_dict = asdict(cfg)
+    run_jobs([(_train_job, cfg_dict, v, s) for v in cfg.variants for s in cfg.seeds
+              if not finished(_run_dir(cfg, v, s), cfg.iterations)], jobs, "train")
+    run_jobs([(_eval_job, cfg_dict, v) for v in cfg.variants if not (out / "eval" / f"{v}.json").is_file()],
+             jobs, "eval")
+    parts = [json.loads((out / "eval" / f"{v}.json").read_text()) for v in cfg.variants]
+    results = save_results(merge(parts) | {"sweep": cfg_dict}, out / "results.json")
+    report = write_report(json.loads(results.read_text()), out)
+    return {"results": str(results), "report": str(report)}
