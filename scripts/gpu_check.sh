@@ -43,6 +43,36 @@ python3 -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --upg
 export PYTHONPATH=/tmp/site:$PWD/src PYTHONUNBUFFERED=1 MUJOCO_GL=egl
 OUTDIR=${OUT:-/tmp/out}; mkdir -p "$OUTDIR"
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | tee "$OUTDIR/gpu.txt"
+# raw mujoco_warp stepping of each task's model, independent of the env code (4096 worlds, CUDA graph)
+python3 - <<'PY' 2>&1 | tee -a "$OUTDIR/gpu_check.jsonl"
+import json, time
+import torch
+from contactmimic.registry import make_env_cfg
+from contactmimic.sim import SimCfg
+from contactmimic.sim.warp import _buffer_sizes, import_warp, put_model
+wp, mjw = import_warp()
+for task in ("sit-chair", "open-drawer_wide"):
+    cfg = make_env_cfg(task, num_envs=4096)
+    model = cfg.scene().model
+    nconmax, njmax = _buffer_sizes(model, 0 if model.nkey else -1, SimCfg(num_envs=4096, backend="warp", device="cuda"), "cuda:0")
+    with wp.ScopedDevice("cuda:0"):
+        m, d = put_model(model), mjw.make_data(model, nworld=4096, nconmax=nconmax, njmax=njmax)
+        if model.nkey:
+            mjw.reset_data_keyframe(m, d, 0)
+        with wp.ScopedCapture() as cap:
+            for _ in range(cfg.sim.decimation):
+                mjw.step(m, d)
+        for _ in range(20):
+            wp.capture_launch(cap.graph)
+        wp.synchronize()
+        start = time.perf_counter()
+        for _ in range(200):
+            wp.capture_launch(cap.graph)
+        wp.synchronize()
+    rate = 200 * 4096 / (time.perf_counter() - start)
+    print(json.dumps({"check": f"raw mujoco_warp {task}", "worlds": 4096, "decimation": cfg.sim.decimation,
+                      "control_steps_per_s": rate, "gpu": torch.cuda.get_device_name(0)}))
+PY
 for task in sit-chair open-drawer_wide; do
   timeout 200 python3 -m contactmimic.cli bench sim "$task" --backend warp --device cuda --num-envs 4096 \
     --steps 200 --rounds 3 --json 2>"$OUTDIR/bench_$task.err" | tee -a "$OUTDIR/gpu_check.jsonl" \
