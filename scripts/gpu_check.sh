@@ -9,6 +9,7 @@
 #             run(carry=[".whl/part1"], command="bash scripts/gpu_check.sh --stage part1")
 #             run(carry=[".whl/part2"], command="bash scripts/gpu_check.sh --stage part2")
 #             run(carry=[".whl/part3"], command="bash scripts/gpu_check.sh --run", timeout_s=540)
+# (about 61 + 61 + 51 MB; av is left out: only video writing needs it)
 # --run prints one JSON line per check (and writes them to $OUT/gpu_check.jsonl):
 #   bench sim --backend warp --device cuda at 4096 worlds on sit-chair and open-drawer_wide
 #   (env steps/s and the ratio to raw mujoco_warp stepping of the same model), then a short
@@ -24,7 +25,7 @@ case "${1:-}" in
     --platform manylinux_2_28_x86_64 --platform manylinux_2_27_x86_64 --platform manylinux_2_17_x86_64 \
     --platform manylinux2014_x86_64 --platform manylinux1_x86_64 -d .whl/all \
     mujoco==4.0.1 mujoco-core==4.0.1 mujoco-studio==4.0.1 glfw pyopengl mujoco-warp==4.0.0 warp-lang==1.20.1 \
-    rsl-rl-lib==5.5.1 tensordict tyro docstring-parser typeguard shtab etils importlib_resources trimesh av \
+    rsl-rl-lib==5.5.1 tensordict tyro docstring-parser typeguard shtab etils importlib_resources trimesh \
     || exit 1
   mkdir -p .whl/part1 .whl/part2 .whl/part3
   split -b 60M -d -a 1 .whl/all/warp_lang-*.whl .whl/warp.part.
