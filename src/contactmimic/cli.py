@@ -33,6 +33,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import tyro
 
+from contactmimic.bench.contactmimic import ContactMimicCfg
 from contactmimic.errors import ConfigError
 
 
@@ -335,31 +336,8 @@ class BenchAct:
     """The study's full configuration (848 x 480, chunk 100, 100K steps: a GPU run) instead of the CPU one."""
 
 
-@dataclass(frozen=True)
-class BenchContactMimic:
-    """Train CONTACTMimic, the keypoint-only baseline and the no-augmentation ablation on one library
-    motion over seeds, then run the contact-controllability protocol on each; results.json + report.md.
-    Re-running the same command continues an interrupted sweep."""
-
-    motion: str = "sit_and_squat"
-    variants: tuple[str, ...] = ("contactmimic", "keypoint", "noaug")
-    method: str = "state_only"
-    seeds: tuple[int, ...] = (0, 1, 2)
-    iterations: int = 400
-    num_envs: int = 64
-    num_steps_per_env: int = 24
-    episodes: int = 16
-    probes: bool = False
-    out: str = "runs/contactmimic"
-    workers: int = 0
-    """Parallel local jobs (0: the core count)."""
-    executor: str = "local"
-    """'local' processes or 'ray' tasks (the [ray] extra; --ray-address to join a cluster)."""
-    ray_address: str | None = None
-
-
 COMMANDS: dict[tuple[str, ...], type] = {
-    ("bench", "contactmimic"): BenchContactMimic,
+    ("bench", "contactmimic"): ContactMimicCfg,
     ("bench", "act"): BenchAct,
     ("bench", "dataset"): BenchDataset,
     ("dataset", "validate"): DatasetValidate,
@@ -492,12 +470,10 @@ def _run(cmd) -> int:
         return _import(cmd)
     if isinstance(cmd, Train | Eval | Export | BenchTrain):
         return _learning(cmd)
-    if isinstance(cmd, BenchContactMimic):
-        from dataclasses import asdict
+    if isinstance(cmd, ContactMimicCfg):
+        from contactmimic.bench.contactmimic import run_contactmimic
 
-        from contactmimic.bench.contactmimic import ContactMimicCfg, run_contactmimic
-
-        print(json.dumps(run_contactmimic(ContactMimicCfg(**asdict(cmd)))))
+        print(json.dumps(run_contactmimic(cmd)))
         return 0
     if isinstance(cmd, BenchDragmesh):
         from contactmimic.bench.dragmesh import preset, run_dragmesh
@@ -715,9 +691,8 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     global _ARGV
     _ARGV = sys.argv[1:] if argv is None else list(argv)
-    cmd = _parse(_ARGV)
     try:
-        return _run(cmd)
+        return _run(_parse(_ARGV))
     except ConfigError as err:
         print(f"contactmimic: error: {err}", file=sys.stderr)
         return 2

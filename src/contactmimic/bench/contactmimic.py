@@ -15,7 +15,7 @@ import os
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from contactmimic.bench.jobs import EXECUTORS, JobsCfg, run_jobs
+from contactmimic.bench.jobs import JobsCfg, check_executor, run_jobs
 from contactmimic.errors import check, unknown_name
 
 VARIANTS = {"contactmimic": "", "keypoint": "-keypoint", "noaug": "-noaug"}
@@ -24,6 +24,10 @@ VARIANTS = {"contactmimic": "", "keypoint": "-keypoint", "noaug": "-noaug"}
 
 @dataclass(frozen=True)
 class ContactMimicCfg:
+    """Train CONTACTMimic, the keypoint-only baseline and the no-augmentation ablation on one library
+    motion over seeds, then run the contact-controllability protocol on each; results.json + report.md.
+    Re-running the same command continues an interrupted sweep."""
+
     motion: str = "sit_and_squat"
     variants: tuple[str, ...] = tuple(VARIANTS)
     method: str = "state_only"
@@ -37,6 +41,7 @@ class ContactMimicCfg:
     workers: int = 0
     """Parallel local jobs (0: the core count)."""
     executor: str = "local"
+    """'local' processes or 'ray' tasks (the [ray] extra; --ray-address to join a cluster)."""
     ray_address: str | None = None
 
     def __post_init__(self) -> None:
@@ -47,8 +52,7 @@ class ContactMimicCfg:
         for v in self.variants:
             if v not in VARIANTS:
                 raise unknown_name("variant", v, VARIANTS)
-        check(self.executor in EXECUTORS,
-              f"executor must be one of {', '.join(map(repr, EXECUTORS))}, got {self.executor!r}.")
+        check_executor(self.executor)
         check(self.iterations >= 1 and self.episodes >= 1 and self.num_envs >= 1 and len(self.seeds) >= 1,
               "iterations, episodes, num_envs and seeds must be positive.")
 

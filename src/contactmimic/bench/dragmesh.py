@@ -18,7 +18,7 @@ import time
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
-from contactmimic.bench.jobs import EXECUTORS, JobsCfg, run_jobs
+from contactmimic.bench.jobs import JobsCfg, check_executor, run_jobs
 from contactmimic.errors import check, unknown_name
 
 log = logging.getLogger(__name__)
@@ -57,8 +57,7 @@ class DragmeshCfg:
         for b in self.baselines:
             if b not in BASELINES:
                 raise unknown_name("baseline", b, BASELINES)
-        check(self.executor in EXECUTORS,
-              f"executor must be one of {', '.join(map(repr, EXECUTORS))}, got {self.executor!r}.")
+        check_executor(self.executor)
         check(self.iterations >= 1 and self.episodes >= 1 and self.num_envs >= 1 and len(self.seeds) >= 1,
               "iterations, episodes, num_envs and seeds must be positive.")
 

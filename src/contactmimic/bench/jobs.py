@@ -28,6 +28,11 @@ log = logging.getLogger(__name__)
 EXECUTORS = ("local", "ray")
 
 
+def check_executor(executor: str) -> None:
+    """A ConfigError naming the valid executors unless ``executor`` is one."""
+    check(executor in EXECUTORS, f"jobs executor must be one of {', '.join(map(repr, EXECUTORS))}, got {executor!r}.")
+
+
 @dataclass(frozen=True)
 class JobsCfg:
     """Where a benchmark's jobs run."""
@@ -44,8 +49,7 @@ class JobsCfg:
     """Ray executor: GPUs each job reserves (training on the warp backend)."""
 
     def __post_init__(self) -> None:
-        check(self.executor in EXECUTORS,
-              f"jobs executor must be one of {', '.join(map(repr, EXECUTORS))}, got {self.executor!r}.")
+        check_executor(self.executor)
         check(self.workers >= 1, f"workers must be >= 1, got {self.workers}.")
         check(self.num_cpus > 0 and self.num_gpus >= 0, "num_cpus must be > 0 and num_gpus >= 0.")
 

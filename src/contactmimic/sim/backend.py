@@ -12,6 +12,7 @@ runs ``mj_forward`` at the new state instead, at the cost of about one more subs
 
 from __future__ import annotations
 
+import copy
 import enum
 import os
 from abc import ABC, abstractmethod
@@ -116,6 +117,16 @@ class PhysicsBackend(ABC):
     """(num_envs, nu) actuator controls, applied at every substep of the next ``step()``."""
     sensordata: torch.Tensor
     """(num_envs, nsensordata) every sensor's output, one bulk array."""
+
+    def __init__(self, model: mujoco.MjModel, cfg: SimCfg) -> None:
+        """Keep a copy of ``model`` (the caller's is never modified) with ``cfg.timestep`` applied."""
+        model = copy.copy(model)
+        if cfg.timestep is not None:
+            model.opt.timestep = cfg.timestep
+        self.model = model
+        self.cfg = cfg
+        self.num_envs = cfg.num_envs
+        self.decimation = cfg.decimation
 
     @property
     def physics_dt(self) -> float:

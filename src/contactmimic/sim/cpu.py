@@ -12,7 +12,6 @@ one preallocated tensor per step (the batch's output array is read-only).
 
 from __future__ import annotations
 
-import copy
 import logging
 import time
 
@@ -37,13 +36,8 @@ class CpuBackend(PhysicsBackend):
 
     def __init__(self, model: mujoco.MjModel, cfg: SimCfg) -> None:
         check(cfg.backend == "cpu", f"CpuBackend needs sim.backend='cpu', got {cfg.backend!r}.")
-        model = copy.copy(model)
-        if cfg.timestep is not None:
-            model.opt.timestep = cfg.timestep
-        self.model = model
-        self.cfg = cfg
-        self.num_envs = cfg.num_envs
-        self.decimation = cfg.decimation
+        super().__init__(model, cfg)
+        model = self.model
         self.device = torch.device("cpu")
         self._batch = mj_batch.Batch(model, cfg.num_envs, cfg.num_threads)
         self._stage = int(mujoco.mjtStage.mjSTAGE_ACC if cfg.refresh_sensors else mujoco.mjtStage.mjSTAGE_NONE)

@@ -28,7 +28,6 @@ reported as a ``ConfigError`` naming the feature.
 
 from __future__ import annotations
 
-import copy
 import logging
 import time
 
@@ -106,13 +105,8 @@ class WarpBackend(PhysicsBackend):
         wp, mjw = import_warp()
         self._wp, self._mjw = wp, mjw
         self._wp_device = warp_device(cfg.device)
-        model = copy.copy(model)
-        if cfg.timestep is not None:
-            model.opt.timestep = cfg.timestep
-        self.model = model
-        self.cfg = cfg
-        self.num_envs = cfg.num_envs
-        self.decimation = cfg.decimation
+        super().__init__(model, cfg)
+        model = self.model
         self.device = torch.device(self._wp_device)
         self._default_key = 0 if model.nkey > 0 else -1
         nconmax, njmax = _buffer_sizes(model, self._default_key, cfg, self._wp_device)
