@@ -51,9 +51,9 @@ class ContactSensor:
         self._pair_to_cell = flat  # (K,) index into B * P
         self._dist_to_cell = flat[measured]  # (K_d,) cells of the pairs with distance sensors
         cells = self.num_bodies * self.num_parts
-        unmeasured = torch.ones(cells, dtype=torch.bool)
+        unmeasured = torch.ones(cells, dtype=torch.bool, device=device)
         unmeasured[self._dist_to_cell] = False
-        self._dist_fill = torch.where(unmeasured, torch.tensor(float("nan")), torch.tensor(spec.distance_cutoff))
+        self._dist_fill = torch.where(unmeasured, float("nan"), float(spec.distance_cutoff))
         assign = torch.zeros(len(pairs), self.num_bodies * self.num_parts, dtype=torch.float64, device=device)
         assign[torch.arange(len(pairs)), flat] = 1.0
         self._assign = {torch.float64: assign, torch.float32: assign.float()}  # (K, B * P) 0/1, per dtype

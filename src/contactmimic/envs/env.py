@@ -39,18 +39,20 @@ class ContactEnv(VecEnv):
         self.device = self.sim.device
         self.step_dt = self.sim.step_dt
         self.sensors = SensorIndex(self.model)
-        self.contact_sensor = ContactSensor(self.model, self.scene.contact) if self.scene.contact else None
+        self.contact_sensor = (ContactSensor(self.model, self.scene.contact, device=self.device) if self.scene.contact
+                               else None)
         self.generator = torch.Generator(device=self.device).manual_seed(cfg.seed)
 
         self.actuator_ids = self._resolve_actuators(self.scene.actuators)
         self.num_actions = len(self.actuator_ids)
         key = 0 if self.model.nkey else None
-        self.default_qpos = torch.as_tensor(self.model.key_qpos[0] if key is not None else self.model.qpos0).clone()
-        self.default_ctrl = torch.zeros(self.model.nu, dtype=torch.float64)
+        self.default_qpos = torch.as_tensor(self.model.key_qpos[0] if key is not None else self.model.qpos0,
+                                           device=self.device).clone()
+        self.default_ctrl = torch.zeros(self.model.nu, dtype=torch.float64, device=self.device)
         if key is not None:
-            self.default_ctrl[:] = torch.as_tensor(self.model.key_ctrl[0])
-        ctrlrange = torch.as_tensor(self.model.actuator_ctrlrange[self.actuator_ids.numpy()])
-        limited = torch.as_tensor(self.model.actuator_ctrllimited[self.actuator_ids.numpy()]).bool()
+            self.default_ctrl[:] = torch.as_tensor(self.model.key_ctrl[0], device=self.device)
+        ctrlrange = torch.as_tensor(self.model.actuator_ctrlrange[self.actuator_ids.numpy()], device=self.device)
+        limited = torch.as_tensor(self.model.actuator_ctrllimited[self.actuator_ids.numpy()], device=self.device).bool()
         inf = torch.full_like(ctrlrange[:, 0], math.inf)
         self._ctrl_low = torch.where(limited, ctrlrange[:, 0], -inf)
         self._ctrl_high = torch.where(limited, ctrlrange[:, 1], inf)
@@ -63,10 +65,10 @@ class ContactEnv(VecEnv):
         self.prev_actions = torch.zeros_like(self.actions)
         self.commands: dict[str, torch.Tensor] = {}
         """Task commands by name, e.g. ``contact`` (N, B, P) bool; set by command events."""
-        self.reset_qpos = torch.zeros(0, self.model.nq, dtype=torch.float64)
+        self.reset_qpos = torch.zeros(0, self.model.nq, dtype=torch.float64, device=self.device)
         """During reset events: (n, nq) initial qpos of the worlds being reset; events may edit it."""
-        self.reset_qvel = torch.zeros(0, self.model.nv, dtype=torch.float64)
-        self.reset_ctrl = torch.zeros(0, self.model.nu, dtype=torch.float64)
+        self.reset_qvel = torch.zeros(0, self.model.nv, dtype=torch.float64, device=self.device)
+        self.reset_ctrl = torch.zeros(0, self.model.nu, dtype=torch.float64, device=self.device)
         """During reset events: (n, nu) initial ctrl (PD targets) of the worlds being reset."""
         self.sensordata = torch.zeros(self.num_envs, self.model.nsensordata, device=self.device)
         """(N, nsensordata) float32 copy of the backend's sensordata, refreshed after every step and reset:
@@ -166,7 +168,7 @@ class ContactEnv(VecEnv):
         """Start new episodes in ``env_ids``: default state, then reset events, then the backend."""
         n = env_ids.numel()
         self.reset_qpos = self.default_qpos.unsqueeze(0).repeat(n, 1)
-        self.reset_qvel = torch.zeros(n, self.model.nv, dtype=torch.float64)
+        self.reset_qvel = torch.zeros(n, self.model.nv, dtype=torch.float64, device=self.device)
         self.reset_ctrl = self.default_ctrl.unsqueeze(0).repeat(n, 1)
         self.event_manager.apply("reset", env_ids)
         self.sim.reset(env_ids, qpos=self.reset_qpos, qvel=self.reset_qvel, ctrl=self.reset_ctrl)

@@ -192,7 +192,7 @@ class EventManager:
         interval = self._intervals[name]
         if isinstance(interval, tuple):
             low, high = interval
-            return low + (high - low) * torch.rand(count, generator=self._env.generator).to(self._env.device)
+            return low + (high - low) * torch.rand(count, generator=self._env.generator, device=self._env.device)
         return torch.full((count,), float(interval), device=self._env.device)
 
     def apply(self, mode: str, env_ids: torch.Tensor) -> None:

@@ -66,7 +66,8 @@ class MixedEnv(VecEnv):
         self.max_episode_length = first.max_episode_length
         self.device = first.device
         self.step_dt = first.step_dt
-        self.object_index = torch.repeat_interleave(torch.arange(len(self.envs)), torch.tensor(self.sizes))
+        self.object_index = torch.repeat_interleave(torch.arange(len(self.envs)), torch.tensor(self.sizes)).to(
+            first.device)
         """(N,) which part (index into ``names``) each world belongs to."""
 
     @property

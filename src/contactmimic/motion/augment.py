@@ -90,27 +90,29 @@ def draw(cfg: AugmentCfg, n: int, active_pairs: torch.Tensor, *, has_paired: boo
     """Augmentations of ``n`` worlds; ``active_pairs`` (B, P) bool marks the pairs the clip ever
     puts in contact (flips choose among them; among all pairs if there are none)."""
     b, p = active_pairs.shape
+    device = generator.device  # the draws live where the env's tensors do
     if cfg.condition is not None:
-        return _condition_draw(cfg.condition, n, b, p, has_paired)
+        return _condition_draw(cfg.condition, n, b, p, has_paired, device)
 
     def coin(kind: str) -> torch.Tensor:
         prob = cfg.probability(kind)
         if kind in ("paired", "swap") and not has_paired:
             prob = 0.0
-        return torch.rand(n, generator=generator) < prob
+        return torch.rand(n, generator=generator, device=device) < prob
 
     kinds = {kind: coin(kind) for kind in KINDS}
-    flip = torch.zeros(n, b, p, dtype=torch.bool)
-    candidates = torch.nonzero(active_pairs.flatten() if active_pairs.any() else torch.ones(b * p, dtype=torch.bool))
+    flip = torch.zeros(n, b, p, dtype=torch.bool, device=device)
+    active = active_pairs.flatten().to(device)
+    candidates = torch.nonzero(active if active.any() else torch.ones(b * p, dtype=torch.bool, device=device))
     candidates = candidates.flatten()
     k = min(cfg.flip_pairs, len(candidates))
     for w in torch.nonzero(kinds["flip"]).flatten().tolist():
-        chosen = candidates[torch.randperm(len(candidates), generator=generator)[:k]]
+        chosen = candidates[torch.randperm(len(candidates), generator=generator, device=device)[:k]]
         flip[w].view(-1)[chosen] = True
-    off = torch.zeros(n, b, p, dtype=torch.bool)
+    off = torch.zeros(n, b, p, dtype=torch.bool, device=device)
     masked = torch.nonzero(kinds["mask"]).flatten()
     if len(masked):
-        parts = torch.randint(0, p, (len(masked),), generator=generator)
+        parts = torch.randint(0, p, (len(masked),), generator=generator, device=device)
         off[masked, :, parts] = True
     off[kinds["remove"]] = True
     segment = kinds["paired"].long()
@@ -119,15 +121,16 @@ def draw(cfg: AugmentCfg, n: int, active_pairs: torch.Tensor, *, has_paired: boo
                        segment=segment, label_segment=label_segment, kinds=kinds)
 
 
-def _condition_draw(condition: str, n: int, b: int, p: int, has_paired: bool) -> AugmentDraw:
+def _condition_draw(condition: str, n: int, b: int, p: int, has_paired: bool, device: torch.device) -> AugmentDraw:
     keypoints, cmd = condition.split("-")
     if keypoints == "inflated" and not has_paired:
         raise ConfigError(f"condition {condition!r} needs the motion's paired (inflated) clip; this task has none.")
-    segment = torch.full((n,), int(keypoints == "inflated"), dtype=torch.long)
-    off = torch.full((n, b, p), cmd == "off", dtype=torch.bool)
-    none = torch.zeros(n, dtype=torch.bool)
-    return AugmentDraw(flip=torch.zeros(n, b, p, dtype=torch.bool), off=off, removed=none, stand_still=none.clone(),
-                       segment=segment, label_segment=torch.zeros(n, dtype=torch.long),
+    segment = torch.full((n,), int(keypoints == "inflated"), dtype=torch.long, device=device)
+    off = torch.full((n, b, p), cmd == "off", dtype=torch.bool, device=device)
+    none = torch.zeros(n, dtype=torch.bool, device=device)
+    return AugmentDraw(flip=torch.zeros(n, b, p, dtype=torch.bool, device=device), off=off, removed=none,
+                       stand_still=none.clone(), segment=segment,
+                       label_segment=torch.zeros(n, dtype=torch.long, device=device),
                        kinds={kind: none.clone() for kind in KINDS})
 
 

@@ -14,7 +14,7 @@ from contactmimic.sim.backend import WorldParam
 
 
 def _uniform(env: Any, shape: tuple[int, ...], low: float, high: float) -> torch.Tensor:
-    return low + (high - low) * torch.rand(shape, generator=env.generator, dtype=torch.float64)
+    return low + (high - low) * torch.rand(shape, generator=env.generator, dtype=torch.float64, device=env.device)
 
 
 def _ids(model: mujoco.MjModel, objtype: mujoco.mjtObj, count: int, names: Sequence[str], kind: str) -> list[int]:
@@ -82,7 +82,7 @@ class RandomizeParam:
         else:
             index = _ids(model, mujoco.mjtObj.mjOBJ_BODY, model.nbody, names, "body")
         self._index = torch.as_tensor(index)
-        self._nominal = torch.as_tensor(getattr(model, self._param.value))[self._index].clone()
+        self._nominal = torch.as_tensor(getattr(model, self._param.value))[self._index].to(env.device)
         self._low, self._high = low, high
 
     def __call__(self, env: Any, env_ids: torch.Tensor) -> None:
@@ -106,13 +106,14 @@ class PushRoot:
         if env.model.jnt_type[jid] != mujoco.mjtJoint.mjJNT_FREE:
             raise ConfigError(f"PushRoot: joint {joint!r} is not a free joint.")
         self._dof = int(env.model.jnt_dofadr[jid])
-        self._range = torch.tensor([*linear, *angular], dtype=torch.float64)
+        self._range = torch.tensor([*linear, *angular], dtype=torch.float64, device=env.device)
         if self._range.numel() != 6 or bool((self._range < 0).any()):
             raise ConfigError(f"PushRoot: linear and angular need 3 non-negative values each, got {linear}, {angular}.")
 
     def __call__(self, env: Any, env_ids: torch.Tensor) -> None:
-        delta = torch.zeros(env_ids.numel(), env.model.nv, dtype=torch.float64)
-        push = (torch.rand(env_ids.numel(), 6, generator=env.generator, dtype=torch.float64) * 2 - 1) * self._range
+        delta = torch.zeros(env_ids.numel(), env.model.nv, dtype=torch.float64, device=env.device)
+        push = (torch.rand(env_ids.numel(), 6, generator=env.generator, dtype=torch.float64, device=env.device) * 2
+                - 1) * self._range
         delta[:, self._dof:self._dof + 6] = push
         env.sim.add_velocity(env_ids, delta)
 
@@ -131,5 +132,5 @@ class SampleContactCommand:
 
     def __call__(self, env: Any, env_ids: torch.Tensor) -> None:
         cmd = env.commands[self._name]
-        draw = torch.rand((env_ids.numel(), *cmd.shape[1:]), generator=env.generator) < self._p
+        draw = torch.rand((env_ids.numel(), *cmd.shape[1:]), generator=env.generator, device=env.device) < self._p
         cmd[env_ids] = draw.to(cmd.device)

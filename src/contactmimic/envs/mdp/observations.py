@@ -59,7 +59,7 @@ class BodyPosition(_SensorTerm):
 
     def __init__(self, env: Any, bodies: Sequence[str], origin: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
         super().__init__(env, bodies)
-        self._origin = torch.as_tensor(origin, dtype=torch.float32).repeat(len(bodies))
+        self._origin = torch.as_tensor(origin, dtype=torch.float32, device=env.device).repeat(len(bodies))
 
     def __call__(self, env: Any) -> torch.Tensor:
         return super().__call__(env) - self._origin

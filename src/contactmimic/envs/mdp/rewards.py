@@ -43,7 +43,7 @@ class JointPosLimits:
             if not model.jnt_limited[jid]:
                 raise ConfigError(f"JointPosLimits: joint {joint!r} has no range.")
             ids.append(jid)
-        low, high = torch.as_tensor(model.jnt_range[ids], dtype=torch.float32).T
+        low, high = torch.as_tensor(model.jnt_range[ids], dtype=torch.float32, device=env.device).T
         width = high - low
         self._soft_low, self._soft_high = low + margin * width, high - margin * width
         self._cols = env.sensors.columns([f"jointpos:{j}" for j in joints])

@@ -60,7 +60,8 @@ class MotionState:
         if missing:
             raise ConfigError(f"the clip lacks tracked bodies {missing}.")
         rows = [clip.body_names.index(b) for b in TRACKED_BODIES]
-        f = lambda x: torch.as_tensor(x, dtype=torch.float32)  # noqa: E731
+        dev = env.device
+        f = lambda x: torch.as_tensor(x, dtype=torch.float32, device=dev)  # noqa: E731
         self.num_frames, self.fps = clip.num_frames // self.num_segments, clip.fps
         """Frames of one clip (the stack holds ``num_segments`` clips of this length)."""
         self.root_pos, self.root_quat = f(clip.root_pos), f(clip.root_quat)
@@ -70,8 +71,8 @@ class MotionState:
         self.root_lin_vel, self.root_ang_vel = f(clip.body_lin_vel_w[:, 0]), f(clip.body_ang_vel_w[:, 0])
         self.anchor = TRACKED_BODIES.index(ANCHOR)
         self.anchor_rot = quat.to_matrix(self.body_quat[:, self.anchor])  # (F, 3, 3)
-        self.end_effectors = torch.tensor([TRACKED_BODIES.index(b) for b in END_EFFECTORS])
-        self.labels = torch.as_tensor(clip.contact_labels, dtype=torch.bool)
+        self.end_effectors = torch.tensor([TRACKED_BODIES.index(b) for b in END_EFFECTORS], device=dev)
+        self.labels = torch.as_tensor(clip.contact_labels, dtype=torch.bool, device=dev)
         self.object_names = clip.object_names
         self.object_pos, self.object_quat = f(clip.object_pos_w), f(clip.object_quat_w)
         c, p = len(clip.contact_body_names), len(clip.part_names)
@@ -79,21 +80,22 @@ class MotionState:
             missing = [link for link in clip.contact_frame_links if link not in TRACKED_BODIES]
             if missing:
                 raise ConfigError(f"the clip's contact frame links {missing} are not tracked bodies {TRACKED_BODIES}.")
-            self.contact_links = torch.tensor([TRACKED_BODIES.index(link) for link in clip.contact_frame_links])
+            self.contact_links = torch.tensor([TRACKED_BODIES.index(link) for link in clip.contact_frame_links],
+                                              device=dev)
             self.contact_points_w, self.contact_points_b = f(clip.contact_points_w), f(clip.contact_points_b)
         else:  # no contact points: the contact-distance reward is unavailable (``contact_distance_reward`` says so)
-            self.contact_links = torch.zeros(0, dtype=torch.long)
-            self.contact_points_w = self.contact_points_b = torch.zeros(self.num_frames, 0, p, 3)
+            self.contact_links = torch.zeros(0, dtype=torch.long, device=dev)
+            self.contact_points_w = self.contact_points_b = torch.zeros(self.num_frames, 0, p, 3, device=dev)
         self.has_contact_points = bool(clip.contact_points_w.size) and c > 0
-        self.time = torch.zeros(env.num_envs, dtype=torch.long)
+        self.time = torch.zeros(env.num_envs, dtype=torch.long, device=dev)
         """(N,) each world's current frame in the stack."""
         n, shape = env.num_envs, tuple(self.labels.shape[1:])
-        self.offset = torch.zeros(n, dtype=torch.long)
-        self.label_offset = torch.zeros(n, dtype=torch.long)
-        self.flip = torch.zeros((n, *shape), dtype=torch.bool)
-        self.off = torch.zeros((n, *shape), dtype=torch.bool)
-        self.stand_still = torch.zeros(n, dtype=torch.bool)
-        self.removed = torch.zeros(n, dtype=torch.bool)
+        self.offset = torch.zeros(n, dtype=torch.long, device=dev)
+        self.label_offset = torch.zeros(n, dtype=torch.long, device=dev)
+        self.flip = torch.zeros((n, *shape), dtype=torch.bool, device=dev)
+        self.off = torch.zeros((n, *shape), dtype=torch.bool, device=dev)
+        self.stand_still = torch.zeros(n, dtype=torch.bool, device=dev)
+        self.removed = torch.zeros(n, dtype=torch.bool, device=dev)
         self.augment = augment
         self.augment_stats = AugmentStats()
         self.active_pairs = self.labels[:self.num_frames].any(dim=0)
@@ -145,7 +147,7 @@ class MotionReference:
             if tuple(env.motion.labels.shape[1:]) != shape[1:]:
                 raise ConfigError(f"clip labels {tuple(env.motion.labels.shape[1:])} do not match the scene's "
                                   f"contact bodies x parts {shape[1:]}.")
-            env.commands["contact"] = torch.zeros(shape, dtype=torch.bool)
+            env.commands["contact"] = torch.zeros(shape, dtype=torch.bool, device=env.device)
 
     def __call__(self, env: Any, env_ids: torch.Tensor) -> None:
         pass
@@ -192,7 +194,8 @@ class ResetToReference:
                  if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{name}/free") < 0
                  and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name) >= 0]
         self._fixed_props = torch.tensor(fixed, dtype=torch.long)
-        self._fixed_pos = torch.as_tensor(model.body_pos[fixed], dtype=torch.float64).reshape(len(fixed), 3)
+        self._fixed_pos = torch.as_tensor(model.body_pos[fixed], dtype=torch.float64, device=env.device).reshape(
+            len(fixed), 3)
         m = env.motion
         self.sampler = None if adaptive is None else AdaptiveSampler(
             m.num_frames, m.fps, max(m.num_frames - margin_frames, 1), adaptive)
@@ -202,7 +205,7 @@ class ResetToReference:
         n = env_ids.numel()
         high = max(m.num_frames - self._margin, 1)
         if self.sampler is None:
-            local = torch.randint(0, high, (n,), generator=env.generator)
+            local = torch.randint(0, high, (n,), generator=env.generator, device=env.device)
         else:
             failed = env.termination_manager.terminated[env_ids]
             self.sampler.record(m.local_time[env_ids][failed])
@@ -214,7 +217,7 @@ class ResetToReference:
         start = m.offset[env_ids] + local
         m.time[env_ids] = start
         def noise(scale: float, *shape: int) -> torch.Tensor:
-            return (torch.rand(shape, generator=env.generator, dtype=torch.float64) * 2 - 1) * scale
+            return (torch.rand(shape, generator=env.generator, dtype=torch.float64, device=env.device) * 2 - 1) * scale
 
         q, v = env.reset_qpos, env.reset_qvel
         q[:, self._root_q:self._root_q + 3] = m.root_pos[start].double() + noise(self._pos_noise, n, 3)
@@ -225,7 +228,8 @@ class ResetToReference:
         v[:, self._root_v + 3:self._root_v + 6] = quat.rotate_inverse(m.root_quat[start],
                                                                        m.root_ang_vel[start]).double()
         v[:, self._joint_v] = m.joint_vel[start].double()
-        away = m.removed[env_ids].double()[:, None] * torch.tensor([REMOVED_OFFSET, 0.0, 0.0], dtype=torch.float64)
+        away = m.removed[env_ids].double()[:, None] * torch.tensor([REMOVED_OFFSET, 0.0, 0.0], dtype=torch.float64,
+                                                                   device=env.device)
         for obj, adr in self._props:
             q[:, adr:adr + 3] = m.object_pos[start, obj].double() + away
             q[:, adr + 3:adr + 7] = m.object_quat[start, obj].double()
@@ -358,7 +362,8 @@ class UndesiredContacts:
         touching = force > self.threshold  # (N, L)
         command = env.commands.get("contact")
         if command is not None:
-            wanted = torch.cat([command.any(dim=-1), torch.zeros(env.num_envs, 1, dtype=torch.bool)], dim=1)
+            wanted = torch.cat([command.any(dim=-1), torch.zeros(env.num_envs, 1, dtype=torch.bool, device=env.device)],
+                               dim=1)
             touching &= ~wanted[:, self._body_of_link]
         return touching.sum(dim=1).float()
 
@@ -389,4 +394,4 @@ class NoisyContactCommand:
 
     def __call__(self, env: Any) -> torch.Tensor:
         c = env.commands["contact"].flatten(1).float()
-        return c + (torch.rand(c.shape, generator=env.generator) * 2 - 1) * self.noise
+        return c + (torch.rand(c.shape, generator=env.generator, device=env.device) * 2 - 1) * self.noise

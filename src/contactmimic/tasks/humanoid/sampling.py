@@ -61,7 +61,7 @@ class AdaptiveSampler:
 
     def record(self, failed_frames: torch.Tensor) -> None:
         """One update with the frames at which worlds failed this step (possibly none)."""
-        counts = torch.bincount(self.bin_of(failed_frames.long()), minlength=self.num_bins).double()
+        counts = torch.bincount(self.bin_of(failed_frames.long()).cpu(), minlength=self.num_bins).double()
         self.failures.mul_(1 - self.cfg.alpha).add_(self.cfg.alpha * counts)
 
     def probabilities(self) -> torch.Tensor:
@@ -73,8 +73,9 @@ class AdaptiveSampler:
 
     def sample(self, count: int, generator: torch.Generator) -> torch.Tensor:
         """(count,) start frames."""
-        bins = torch.multinomial(self.probabilities(), count, replacement=True, generator=generator)
-        offset = torch.randint(0, self.frames_per_bin, (count,), generator=generator)
+        probabilities = self.probabilities().to(generator.device)
+        bins = torch.multinomial(probabilities, count, replacement=True, generator=generator)
+        offset = torch.randint(0, self.frames_per_bin, (count,), generator=generator, device=generator.device)
         return (bins * self.frames_per_bin + offset).clamp(max=self.num_startable - 1)
 
     def entropy(self) -> float:

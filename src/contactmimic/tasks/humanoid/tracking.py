@@ -112,7 +112,7 @@ def _torch_state(env: Any, frames: BodyFrames) -> TrackingState:
     # orientations: the reference turned by the heading difference (a rotation about z by delta)
     half_cos = ((1 + cos) * 0.5).clamp(min=0.0).sqrt()
     half_sin = torch.copysign(((1 - cos) * 0.5).clamp(min=0.0).sqrt(), sin)
-    turned = half_cos[:, None, None] * rq + half_sin[:, None, None] * (rq.flip(-1) * _FLIP_SIGN)
+    turned = half_cos[:, None, None] * rq + half_sin[:, None, None] * (rq.flip(-1) * _FLIP_SIGN.to(rq.device))
     body_ori = quat.angle_between_chord(q, turned).square().mean(-1)
     errors = {"anchor_pos": (pos[:, a] - rpos[:, a]).square().sum(-1),
               "anchor_ori": quat.angle_between_chord(q[:, a], rq[:, a]).square(),
