@@ -26,13 +26,12 @@ with a message that says which.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
 import numpy as np
 
+from contactmimic.atomic import replacing
 from contactmimic.errors import ConfigError
 
 SCHEMA_VERSION = 1
@@ -153,14 +152,8 @@ class MotionClip:
                 "part_names": list(self.part_names), "contact_frame_links": list(self.contact_frame_links),
                 "object_geometry": self.object_geometry,
                 "source": self.source, "license": self.license}
-        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz.tmp")
-        try:
-            with os.fdopen(fd, "wb") as f:
-                np.savez(f, meta=json.dumps(meta), **{k: getattr(self, k) for k in ARRAYS})
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+        with replacing(path) as tmp, open(tmp, "wb") as f:
+            np.savez(f, meta=json.dumps(meta), **{k: getattr(self, k) for k in ARRAYS})
         return path
 
     @classmethod

@@ -11,12 +11,11 @@ term scales, default joint positions, PD gains, effort limits and target ranges.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import torch
 
+from contactmimic.atomic import replacing
 from contactmimic.errors import ConfigError
 from contactmimic.rl.runner import policy_from_checkpoint
 
@@ -77,20 +76,15 @@ def export_onnx(checkpoint: str | Path, out: str | Path | None = None) -> Path:
     policy = runner.alg.get_policy()
     module = policy.as_onnx()
     module.eval()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=out.parent, suffix=".onnx.tmp")
-    os.close(fd)
     try:
-        torch.onnx.export(module, module.get_dummy_inputs(), tmp, export_params=True, opset_version=18,
-                          input_names=module.input_names, output_names=module.output_names, dynamo=False)
-        model = onnx.load(tmp)
-        for key, value in _metadata(env, runner, data).items():
-            entry = model.metadata_props.add()
-            entry.key, entry.value = key, value
-        onnx.save(model, tmp)
-        os.replace(tmp, out)
+        with replacing(out) as tmp:
+            torch.onnx.export(module, module.get_dummy_inputs(), tmp, export_params=True, opset_version=18,
+                              input_names=module.input_names, output_names=module.output_names, dynamo=False)
+            model = onnx.load(tmp)
+            for key, value in _metadata(env, runner, data).items():
+                entry = model.metadata_props.add()
+                entry.key, entry.value = key, value
+            onnx.save(model, tmp)
     finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
         env.close()
     return out

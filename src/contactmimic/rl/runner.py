@@ -15,12 +15,9 @@ from the same seed, so two CPU runs with one seed produce the same first iterati
 from __future__ import annotations
 
 import datetime
-import json
 import logging
-import os
 import random
 import subprocess
-import tempfile
 import time
 from dataclasses import asdict, replace
 from pathlib import Path
@@ -30,6 +27,7 @@ import numpy as np
 import torch
 from rsl_rl.runners import OnPolicyRunner
 
+from contactmimic.atomic import replacing, write_json
 from contactmimic.envs.mixed import make_env, with_sim
 from contactmimic.errors import ConfigError
 from contactmimic.registry import make_env_cfg
@@ -57,14 +55,6 @@ def git_state(path: Path) -> dict:
     commit = run("rev-parse", "HEAD")
     status = run("status", "--porcelain")
     return {"commit": commit, "dirty": bool(status) if status is not None else None}
-
-
-def _write_json(path: Path, data: dict) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".json.tmp")
-    with os.fdopen(fd, "w") as f:
-        json.dump(data, f, indent=2, default=str)
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, path)
 
 
 def load_checkpoint(path: str | Path) -> dict:
@@ -112,15 +102,8 @@ class ContactRunner(OnPolicyRunner):
         data = self.alg.save()
         data |= {"iter": self.current_learning_iteration, "infos": infos, "format": CHECKPOINT_FORMAT,
                  "run": self.run_info, "pica_iteration": getattr(self.alg, "iteration", None)}
-        target = Path(path)
-        fd, tmp = tempfile.mkstemp(dir=target.parent, suffix=".pt.tmp")
-        os.close(fd)
-        try:
+        with replacing(path) as tmp:
             torch.save(data, tmp)
-            os.replace(tmp, target)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
 
     def load(self, path: str, load_cfg: dict | None = None, strict: bool = True,
              map_location: str | None = None) -> dict:
@@ -212,10 +195,11 @@ def train(task: str, cfg: TrainCfg, *, num_envs: int = 64, num_threads: int | No
                         task_overrides=task_overrides, sim={"backend": backend, "device": device})
     runner.add_git_repo_to_log(__file__)
     if checkpoint is None and rank.writes:
-        _write_json(run_dir / "config.json", {**run_info, "runner": runner.cfg, "mujoco_version": mujoco.__version__,
-                                               "torch_version": torch.__version__, "backend": backend,
-                                               "device": device, "world_size": rank.world_size})
-        _write_json(run_dir / "git.json", git_state(Path(__file__).parent))
+        config = {**run_info, "runner": runner.cfg, "mujoco_version": mujoco.__version__,
+                  "torch_version": torch.__version__, "backend": backend, "device": device,
+                  "world_size": rank.world_size}
+        write_json(config, run_dir / "config.json", indent=2, default=str)
+        write_json(git_state(Path(__file__).parent), run_dir / "git.json", indent=2, default=str)
     else:
         runner.load(str(checkpoint))
         log.info("resuming %s from iteration %d", run_dir, runner.current_learning_iteration)

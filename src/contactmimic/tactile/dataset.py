@@ -24,8 +24,6 @@ before the episode (at most an unreferenced file, which the next episode overwri
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,6 +33,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
+from contactmimic.atomic import replacing
 from contactmimic.errors import ConfigError, check
 from contactmimic.tactile.layout import RAW_MAX
 
@@ -90,16 +89,8 @@ def _arrow_type(feature: dict) -> pa.DataType:
 
 def _atomic_write(path: Path, write) -> None:
     """``write(tmp_path)`` then rename onto ``path``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=path.suffix + ".tmp")
-    os.close(fd)
-    try:
+    with replacing(path) as tmp:
         write(tmp)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def _write_json(path: Path, data: dict) -> None:

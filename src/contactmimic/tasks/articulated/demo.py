@@ -16,14 +16,13 @@ controllers, with the part free and only contact to move it, must open the part;
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
+from contactmimic.atomic import replacing, write_json
 from contactmimic.errors import check
 from contactmimic.tasks.articulated import hand as hand_mod
 from contactmimic.tasks.articulated.hand import HandCfg
@@ -85,15 +84,11 @@ class DemoTrajectory:
 
     def save(self, path: str | Path) -> None:
         """Write the trajectory as one ``.npz`` (atomically: a temporary file, then a rename)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz.tmp")
-        with os.fdopen(fd, "wb") as f:
+        with replacing(path) as tmp, open(tmp, "wb") as f:
             np.savez(f, hand_qpos=self.hand_qpos, part_q=self.part_q, handle_pos=self.handle_pos,
                      handle_quat=self.handle_quat, meta=json.dumps({"object": self.object_name, "dt": self.dt,
                                                                     "opening": self.opening,
                                                                     "joints": list(hand_mod.JOINT_NAMES)}))
-        os.replace(tmp, path)
 
     @classmethod
     def load(cls, path: str | Path) -> DemoTrajectory:
@@ -228,8 +223,5 @@ def export_demos(objects: list[str], out: str | Path) -> dict:
         demo.save(out / file)
         index["demos"].append({"object": name, "file": file, "frames": len(demo.part_q), "opening": demo.opening,
                                "prismatic": info.prismatic})
-    fd, tmp = tempfile.mkstemp(dir=out, suffix=".json.tmp")
-    with os.fdopen(fd, "w") as f:
-        json.dump(index, f, indent=2)
-    os.replace(tmp, out / "index.json")
+    write_json(index, out / "index.json", indent=2)
     return index

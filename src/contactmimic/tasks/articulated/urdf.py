@@ -20,8 +20,6 @@ import importlib.util
 import json
 import logging
 import math
-import os
-import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -29,6 +27,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from contactmimic.atomic import replacing
 from contactmimic.errors import ConfigError, unknown_name
 from contactmimic.sim.spec import rotation_to_quat
 
@@ -185,18 +184,11 @@ def _read_cache(path: Path) -> list[tuple[np.ndarray, np.ndarray]] | None:
 
 
 def _write_cache(path: Path, hulls: list[tuple[np.ndarray, np.ndarray]]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz.tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            arrays = {"count": np.array(len(hulls))}
-            for i, (v, fc) in enumerate(hulls):
-                arrays[f"v{i}"], arrays[f"f{i}"] = v, fc
-            np.savez(f, **arrays)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    arrays = {"count": np.array(len(hulls))}
+    for i, (v, fc) in enumerate(hulls):
+        arrays[f"v{i}"], arrays[f"f{i}"] = v, fc
+    with replacing(path) as tmp, open(tmp, "wb") as f:
+        np.savez(f, **arrays)
 
 
 def _import_onnxruntime_first() -> None:
