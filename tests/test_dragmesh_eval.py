@@ -140,6 +140,11 @@ def test_bench_dragmesh_end_to_end_and_continues(tmp_path):
     assert set(results["summary"]["tracking"]) == {"deterministic"}  # baselines do not sample
     assert results["summary"]["tracking"]["deterministic"]["by_damping"]["1.0"]["success_demo"]["mean"] == 1.0
     assert "| state_only |" in written["table"] and (tmp_path / "dm" / "report.md").is_file()
+    curve = results["curve"]  # every checkpoint (one per iteration here) once on the drawer
+    assert [(r["method"], r["iteration"]) for r in curve["rows"]] == [("state_only", 0), ("state_only", 1)]
+    assert curve["summary"]["state_only"]["pairs"] == 1
+    text = (tmp_path / "dm" / "report.md").read_text()
+    assert "## Learning curves" in text and (tmp_path / "dm" / "success_by_iteration.png").is_file()
     outputs = sorted(p for p in (tmp_path / "dm").rglob("*") if p.suffix in (".pt", ".json") and p.parent.name != "dm")
     stamps = [p.stat().st_mtime_ns for p in outputs]
     again = run_dragmesh(cfg)

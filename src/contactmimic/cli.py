@@ -189,6 +189,8 @@ class BenchDragmesh:
     executor: str | None = None
     """'local' processes (default) or 'ray' tasks (the [ray] extra; --ray-address to join a cluster)."""
     ray_address: str | None = None
+    curve: bool | None = None
+    """Run every saved checkpoint once per object (success by training iteration; default on)."""
 
 
 @dataclass(frozen=True)
@@ -480,7 +482,8 @@ def _run(cmd) -> int:
 
         cfg = preset(cmd.preset, objects=cmd.objects, methods=cmd.methods, seeds=cmd.seeds,
                      iterations=cmd.iterations, num_envs=cmd.num_envs, episodes=cmd.episodes, out=cmd.out,
-                     workers=cmd.workers, over_all=cmd.over_all, executor=cmd.executor, ray_address=cmd.ray_address)
+                     workers=cmd.workers, over_all=cmd.over_all, executor=cmd.executor, ray_address=cmd.ray_address,
+                     curve=cmd.curve)
         try:
             written = run_dragmesh(cfg, command="contactmimic " + " ".join(sys.argv[1:]))
         except KeyboardInterrupt:

@@ -49,6 +49,9 @@ class DragmeshCfg:
     over_all: bool = False
     """Train one policy per method and seed over all the objects (``open-all``, worlds split evenly)
     instead of one per object: 7x fewer trainings; every object is evaluated with that policy."""
+    curve: bool = True
+    """Also run every saved checkpoint once per object (deterministic, nominal damping; ``eval.curve``):
+    success by training iteration, and whether training changed the initialization's outcome."""
 
     def __post_init__(self) -> None:
         for m in self.methods:
@@ -145,6 +148,19 @@ def _eval_job(cfg_dict: dict, obj: str, damping: float) -> str:
     return f"eval {obj} x{damping:g}"
 
 
+def _curve_job(cfg_dict: dict, obj: str) -> str:
+    import torch
+
+    from contactmimic.atomic import write_json
+    from contactmimic.eval.curve import learning_curve
+
+    torch.set_num_threads(1)
+    cfg = DragmeshCfg(**cfg_dict)
+    runs = {(m, s): train_dir(cfg, obj, m, s) for m in cfg.methods for s in cfg.seeds}
+    write_json({"rows": learning_curve(obj, runs, damping=1.0)}, Path(cfg.out) / "curve" / f"{obj}.json")
+    return f"curve {obj}"
+
+
 def run_dragmesh(cfg: DragmeshCfg, *, command: str | None = None) -> dict:
     """Run (or continue) the benchmark; returns paths of what it wrote."""
     from contactmimic.eval.articulated import MODES, results_header, save_results, summarize
@@ -162,6 +178,9 @@ def run_dragmesh(cfg: DragmeshCfg, *, command: str | None = None) -> dict:
     eval_jobs = [(_eval_job, cfg_dict, o, d) for o in cfg.objects for d in cfg.damping_levels
                  if not (out / "eval" / f"{o}_x{d:g}.json").is_file()]
     run_jobs(eval_jobs, jobs, "eval")
+    if cfg.curve and cfg.methods:
+        curve_jobs = [(_curve_job, cfg_dict, o) for o in cfg.objects if not (out / "curve" / f"{o}.json").is_file()]
+        run_jobs(curve_jobs, jobs, "curve")
     results = []
     for o in cfg.objects:
         for d in cfg.damping_levels:
@@ -171,6 +190,11 @@ def run_dragmesh(cfg: DragmeshCfg, *, command: str | None = None) -> dict:
                             objects=list(cfg.objects))
     merged |= {"results": results, "summary": summarize(results), "training": {
         "iterations": cfg.iterations, "num_envs": cfg.num_envs, "num_steps_per_env": cfg.num_steps_per_env}}
+    if cfg.curve and cfg.methods:
+        from contactmimic.eval.curve import summarize_curve
+
+        rows = [r for o in cfg.objects for r in json.loads((out / "curve" / f"{o}.json").read_text())["rows"]]
+        merged["curve"] = {"damping": 1.0, "mode": "deterministic", "rows": rows, "summary": summarize_curve(rows)}
     results_path = save_results(merged, out / "results.json")
     video = None
     if cfg.video and cfg.methods:

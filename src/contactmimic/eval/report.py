@@ -7,7 +7,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from contactmimic.atomic import replacing
 from contactmimic.eval.articulated import MODES, load_results
+
+STUDY_TARGETS = {1.0: 0.89, 2.0: 0.80, 4.0: 0.56}
+"""PICA's deterministic success averaged over the seven objects in the DragMesh-2 study, by damping
+multiplier, at the reference learning budget (64 worlds x 32 steps x 150 iterations)."""
 
 
 def _fmt(est: dict) -> str:
@@ -28,6 +33,44 @@ def study_table(results: dict) -> str:
             cells += [_fmt(by[d]["success_demo"]) if d in by else "-" for d in levels]
         worst = modes.get("deterministic", {}).get("worst_case_success_demo")
         rows.append(f"| {method} | " + " | ".join(cells) + f" | {'-' if worst is None else f'{worst:.2f}'} |")
+    return "\n".join(rows)
+
+
+def target_lines(results: dict) -> list[str]:
+    """PICA against the study's figures and against state-only PPO at the largest damping, said
+    plainly (met or not met, on the means; overlapping CIs are named)."""
+    summary = results["summary"]
+    if "pica" not in summary:
+        return []
+    by = summary["pica"].get("deterministic", {}).get("by_damping", {})
+    lines = []
+    for level, target in STUDY_TARGETS.items():
+        if str(level) in by:
+            est = by[str(level)]["success_demo"]
+            verdict = "met" if est["mean"] >= target else "**not met**"
+            lines.append(f"- x{level:g}: PICA {_fmt(est)} against the study's {target:.2f}: {verdict}.")
+    top = str(max(float(d) for d in results["damping_levels"]))
+    other = summary.get("state_only", {}).get("deterministic", {}).get("by_damping", {}).get(top)
+    if other is not None and top in by:
+        mine, theirs = by[top]["success_demo"], other["success_demo"]
+        verdict = "met" if mine["mean"] > theirs["mean"] else "**not met**"
+        overlap = mine["ci95"][0] <= theirs["ci95"][1] and theirs["ci95"][0] <= mine["ci95"][1]
+        lines.append(f"- PICA above state-only PPO at x{float(top):g}: {_fmt(mine)} against {_fmt(theirs)}: "
+                     f"{verdict}" + (" (the CIs overlap)." if overlap else "."))
+    return lines
+
+
+def curve_table(results: dict) -> str:
+    """Success by checkpoint per method, and how often the last checkpoint's outcome was the first's."""
+    summary = results["curve"]["summary"]
+    its = sorted({int(it) for m in summary.values() for it in m["success_by_iteration"]})
+    rows = ["| method | " + " | ".join(f"it {it}" for it in its) + " | decided at start | learned | lost |",
+            "|---|" + "---:|" * (len(its) + 3)]
+    for method, m in summary.items():
+        cells = [f"{m['success_by_iteration'][str(it)]:.2f}" if str(it) in m["success_by_iteration"] else "-"
+                 for it in its]
+        rows.append(f"| {method} | " + " | ".join(cells) + f" | {m['decided_at_start']:.2f} | "
+                    f"{m['learned']:.2f} | {m['lost']:.2f} |")
     return "\n".join(rows)
 
 
@@ -98,7 +141,22 @@ def plot(results: dict, out_dir: Path) -> list[Path]:
     bars_png = out_dir / "saturation_detachment.png"
     fig.savefig(bars_png, dpi=120)
     plt.close(fig)
-    return [success_png, bars_png]
+    pngs = [success_png, bars_png]
+    if "curve" in results:
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for method, m in results["curve"]["summary"].items():
+            its = sorted(int(it) for it in m["success_by_iteration"])
+            ax.plot(its, [m["success_by_iteration"][str(it)] for it in its], marker="o", label=method)
+        ax.set_ylim(-0.05, 1.05)
+        ax.set_xlabel("training iteration of the checkpoint")
+        ax.set_ylabel("success (half the demo's opening)")
+        ax.set_title(f"Deterministic success by checkpoint (x{results['curve']['damping']:g})")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        pngs.append(out_dir / "success_by_iteration.png")
+        fig.savefig(pngs[-1], dpi=120)
+        plt.close(fig)
+    return pngs
 
 
 def write_report(results_path: str | Path, out: str | Path | None = None, *, video: str | None = None,
@@ -120,9 +178,21 @@ def write_report(results_path: str | Path, out: str | Path | None = None, *, vid
               "Means with 95 % hierarchical bootstrap CIs over seeds and episodes." + (
                   f" Wall time: {wall_s / 60:.1f} min." if wall_s else ""), "",
               "## Success (demo definition), averaged over objects", "", study_table(results), "",
-              *[f"![{p.stem}]({p.name})" for p in pngs], ""]
+              *[f"![{p.stem}]({p.name})" for p in pngs[:2]], ""]
+    targets = target_lines(results)
+    if targets:
+        lines += ["## Against the study's targets", "", *targets, ""]
+    if "curve" in results:
+        lines += ["## Learning curves", "",
+                  f"Every saved checkpoint, one deterministic episode per object at damping "
+                  f"x{results['curve']['damping']:g} (episodes from the reference grasp are identical), success "
+                  "averaged over seeds and objects. *Decided at start*: the fraction of (seed, object) pairs "
+                  "whose last checkpoint succeeds exactly when the first did; *learned* / *lost*: failed first "
+                  "and succeeded last / the reverse.", "", curve_table(results), "",
+                  *[f"![{p.stem}]({p.name})" for p in pngs[2:]], ""]
     if video:
         lines += [f"Video: [{Path(video).name}]({Path(video).name})", ""]
     lines += ["## Per object", "", object_tables(results)]
-    out.write_text("\n".join(lines))
+    with replacing(out) as tmp:
+        Path(tmp).write_text("\n".join(lines))
     return out
