@@ -3,12 +3,14 @@ two baselines opening a nominal drawer through the protocol's own episode runner
 
 from __future__ import annotations
 
+import gzip
 import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from contactmimic.errors import ConfigError
 from contactmimic.eval.articulated import (
     METRICS,
     Episode,
@@ -79,6 +81,14 @@ def test_summary_recovers_known_rates_and_report_renders(tmp_path):
     assert (tmp_path / "saturation_detachment.png").stat().st_size > 0
     assert "### drawer_wide" in text and "### door_left" in text
     assert study_table(json.loads(path.read_text())).count("\n") == 3  # header, rule, two methods
+    packed = tmp_path / "packed" / "results.json.gz"  # how the full run is kept in the repository
+    packed.parent.mkdir()
+    packed.write_bytes(gzip.compress(path.read_bytes()))
+    again = write_report(packed).read_text()
+    assert again.split("## Per object")[1] == text.split("## Per object")[1]
+    assert study_table(data) in again and "Command:" not in again
+    with pytest.raises(ConfigError, match="does not exist"):
+        write_report(tmp_path / "missing.json")
 
 
 @pytest.mark.parametrize("baseline", ["parallel_jaw", "tracking"])

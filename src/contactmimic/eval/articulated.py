@@ -29,6 +29,7 @@ import torch
 
 from contactmimic.atomic import write_json
 from contactmimic.envs.env import ContactEnv
+from contactmimic.errors import ConfigError
 from contactmimic.eval.stats import bootstrap_mean
 from contactmimic.tasks.articulated import articulated_env_cfg, with_fixed_damping
 from contactmimic.tasks.articulated.config import success_threshold
@@ -199,7 +200,15 @@ def save_results(results: dict, path: str | Path) -> Path:
 
 
 def load_results(path: str | Path) -> dict:
-    data = json.loads(Path(path).read_text())
+    """A results JSON written by ``save_results``, plain or gzipped (``.json.gz``, how the full run's
+    5 MB of per-episode outcomes are kept in the repository)."""
+    import gzip
+
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"results file {path} does not exist.")
+    text = gzip.decompress(path.read_bytes()).decode() if path.suffix == ".gz" else path.read_text()
+    data = json.loads(text)
     if data.get("format") != RESULTS_FORMAT:
-        raise ValueError(f"{path} is not a {RESULTS_FORMAT} file (format {data.get('format')!r}).")
+        raise ConfigError(f"{path} is not a {RESULTS_FORMAT} file (format {data.get('format')!r}).")
     return data

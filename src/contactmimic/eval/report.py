@@ -176,7 +176,8 @@ def write_report(results_path: str | Path, out: str | Path | None = None, *, vid
               f"Success definitions: demo = {results['success_definitions']['demo']}; "
               f"range = {results['success_definitions']['range']}.",
               "Means with 95 % hierarchical bootstrap CIs over seeds and episodes." + (
-                  f" Wall time: {wall_s / 60:.1f} min." if wall_s else ""), "",
+                  f" Wall time of the command that wrote this report: {wall_s / 60:.1f} min (a continued run counts "
+                  "only its last part)." if wall_s else ""), "",
               "## Success (demo definition), averaged over objects", "", study_table(results), "",
               *[f"![{p.stem}]({p.name})" for p in pngs[:2]], ""]
     targets = target_lines(results)
