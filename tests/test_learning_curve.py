@@ -80,7 +80,10 @@ def test_target_lines_say_met_or_not():
     summary = {"pica": {"deterministic": {"by_damping": {"1.0": _by(0.9, 0.8, 1.0), "2.0": _by(0.5, 0.3, 0.7),
                                                          "4.0": _by(0.2, 0.0, 0.4)}}},
                "state_only": {"deterministic": {"by_damping": {"4.0": _by(0.3, 0.1, 0.5)}}}}
-    lines = target_lines({"summary": summary, "damping_levels": [1.0, 2.0, 4.0]})
+    full = {"summary": summary, "damping_levels": [1.0, 2.0, 4.0], "objects": list("abcdefg"),
+            "training": {"iterations": 150, "num_envs": 64, "num_steps_per_env": 32}}
+    assert "orientation only" in target_lines(full | {"objects": ["a"]})[0]
+    lines = target_lines(full)
     assert lines[0] == f"- x1: PICA 0.90 [0.80, 1.00] against the study's {STUDY_TARGETS[1.0]:.2f}: met."
     assert "not met" in lines[1] and "not met" in lines[2]
     assert lines[3].startswith("- PICA above state-only PPO at x4") and "**not met** (the CIs overlap)." in lines[3]

@@ -13,6 +13,7 @@ from contactmimic.eval.articulated import MODES, load_results
 STUDY_TARGETS = {1.0: 0.89, 2.0: 0.80, 4.0: 0.56}
 """PICA's deterministic success averaged over the seven objects in the DragMesh-2 study, by damping
 multiplier, at the reference learning budget (64 worlds x 32 steps x 150 iterations)."""
+REFERENCE_BUDGET = {"iterations": 150, "num_envs": 64, "num_steps_per_env": 32}
 
 
 def _fmt(est: dict) -> str:
@@ -44,6 +45,9 @@ def target_lines(results: dict) -> list[str]:
         return []
     by = summary["pica"].get("deterministic", {}).get("by_damping", {})
     lines = []
+    if results.get("training") != REFERENCE_BUDGET or len(results.get("objects", [])) != 7:
+        lines.append("- This run's objects or learning budget are not the study's (seven objects, 64 worlds x "
+                     "32 steps x 150 iterations): the comparison is for orientation only.")
     for level, target in STUDY_TARGETS.items():
         if str(level) in by:
             est = by[str(level)]["success_demo"]
