@@ -66,10 +66,12 @@ def summarize_curve(rows: Sequence[dict]) -> dict:
         mine = [r for r in rows if r["method"] == method]
         its = sorted({r["iteration"] for r in mine})
         by_it = {str(it): float(np.mean([r["success_demo"] for r in mine if r["iteration"] == it])) for it in its}
-        pairs = {(r["seed"], r["object"]) for r in mine}
+        pairs: dict[tuple[int, str], list[dict]] = {}
+        for r in mine:
+            pairs.setdefault((r["seed"], r["object"]), []).append(r)
         same, learned, lost = 0, 0, 0
-        for seed, obj in pairs:
-            runs = sorted((r for r in mine if (r["seed"], r["object"]) == (seed, obj)), key=lambda r: r["iteration"])
+        for runs in pairs.values():
+            runs.sort(key=lambda r: r["iteration"])
             first, last = runs[0]["success_demo"], runs[-1]["success_demo"]
             same += first == last
             learned += (not first) and last
