@@ -33,6 +33,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import tyro
 
+from contactmimic.atomic import write_json
 from contactmimic.bench.contactmimic import ContactMimicCfg
 from contactmimic.errors import ConfigError
 
@@ -438,10 +439,8 @@ def _learning(cmd) -> int:
 
         result = evaluate(cmd.checkpoint, episodes=cmd.episodes, num_envs=cmd.num_envs, stochastic=cmd.stochastic,
                           task=cmd.task)
-        out = Path(cmd.checkpoint).parent / "eval"
-        out.mkdir(exist_ok=True)
         stem = Path(cmd.checkpoint).stem + ("_stochastic" if cmd.stochastic else "_mean")
-        (out / f"{stem}.json").write_text(json.dumps(result, indent=2))
+        write_json(result, Path(cmd.checkpoint).parent / "eval" / f"{stem}.json", indent=2)
         print(json.dumps(result))
         return 0
     if isinstance(cmd, Export):

@@ -18,6 +18,7 @@ import time
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
+from contactmimic.atomic import write_json
 from contactmimic.bench.jobs import JobsCfg, check_executor, run_jobs
 from contactmimic.errors import check, unknown_name
 
@@ -170,7 +171,7 @@ def run_dragmesh(cfg: DragmeshCfg, *, command: str | None = None) -> dict:
     jobs = JobsCfg(executor=cfg.executor, workers=cfg.workers or os.cpu_count() or 1, ray_address=cfg.ray_address)
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "config.json").write_text(json.dumps(asdict(cfg), indent=2))
+    write_json(asdict(cfg), out / "config.json", indent=2)
     cfg_dict = asdict(cfg)
     train_jobs = [(_train_job, cfg_dict, o, m, s) for m in cfg.methods for o in _train_units(cfg) for s in cfg.seeds
                   if not _trained(cfg, o, m, s)]

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from contactmimic.atomic import replacing, write_json
 from contactmimic.errors import check
 from contactmimic.tactile.act import ACTConfig, ACTPolicy
 from contactmimic.tactile.act_train import ChunkData, split_episodes, train_act
@@ -159,9 +160,10 @@ def run_act_bench(dataset_root: str | Path, out: str | Path, cfg: ActBenchCfg = 
     result = {"benchmark": "act", "dataset": str(dataset_root), "episodes": len(ds.episodes),
               "frames": ds.info["total_frames"], "cameras": cams, "config": asdict(cfg), "summary": summary,
               "runs": runs}
-    (out / "results.json").write_text(json.dumps(result, indent=1))
+    write_json(result, out / "results.json")
     _plots(result, out)
-    (out / "report.md").write_text(render_report(result))
+    with replacing(out / "report.md") as tmp:
+        Path(tmp).write_text(render_report(result))
     return result
 
 

@@ -33,7 +33,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
-from contactmimic.atomic import replacing
+from contactmimic.atomic import replacing, write_json
 from contactmimic.errors import ConfigError, check
 from contactmimic.tactile.layout import RAW_MAX
 
@@ -94,7 +94,7 @@ def _atomic_write(path: Path, write) -> None:
 
 
 def _write_json(path: Path, data: dict) -> None:
-    _atomic_write(path, lambda tmp: Path(tmp).write_text(json.dumps(data, indent=4)))
+    write_json(data, path, indent=4)
 
 
 def _stats(values: np.ndarray) -> dict:

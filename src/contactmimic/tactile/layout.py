@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from contactmimic.atomic import write_json
 from contactmimic.errors import ConfigError, check
 
 RAW_MAX = 4095
@@ -162,9 +163,7 @@ class TaxelLayout:
     # -- files -------------------------------------------------------------------------------------
 
     def save(self, path: str | Path) -> Path:
-        path = Path(path)
-        path.write_text(json.dumps({"regions": [asdict(r) for r in self.regions]}, indent=1))
-        return path
+        return write_json({"regions": [asdict(r) for r in self.regions]}, path)
 
     @classmethod
     def load(cls, path: str | Path) -> TaxelLayout:
