@@ -11,17 +11,17 @@ import numpy as np
 import pytest
 import torch
 
+from contactmimic.assets import smplx_hand as hand_mod
+from contactmimic.assets.articulated.objects import NOMINAL_DAMPING, with_dynamics
+from contactmimic.assets.articulated.settle import settle_check
 from contactmimic.envs.env import ContactEnv
 from contactmimic.errors import ConfigError
 from contactmimic.sim.backend import WorldParam
 from contactmimic.tasks.articulated import DEFAULT_OBJECTS, articulated_env_cfg, object_spec, with_fixed_damping
-from contactmimic.tasks.articulated import hand as hand_mod
 from contactmimic.tasks.articulated import mdp as task_mdp
 from contactmimic.tasks.articulated.config import success_threshold
 from contactmimic.tasks.articulated.demo import compute_grasp, demo_trajectory
-from contactmimic.tasks.articulated.objects import NOMINAL_DAMPING, with_dynamics
 from contactmimic.tasks.articulated.scene import OBJECT_PREFIX, articulated_spec
-from contactmimic.tasks.articulated.settle import settle_check
 
 SMPLX_RIGHT_HAND = ["right_wrist"] + [f"right_{f}{i}" for f in ("index", "middle", "pinky", "ring", "thumb")
                                       for i in (1, 2, 3)]

@@ -10,8 +10,8 @@ import torch
 from contactmimic.envs.env import ContactEnv
 from contactmimic.errors import ConfigError
 from contactmimic.motion.augment import NO_AUGMENTATION, REMOVED_OFFSET, AugmentCfg, command, draw
+from contactmimic.motion.library.sitting import sitting_clip
 from contactmimic.sim.backend import WorldParam
-from contactmimic.tasks.humanoid.clips import sitting_clip
 from contactmimic.tasks.humanoid.config import tracking_env_cfg
 
 ONLY = dict.fromkeys(("flip", "mask", "remove", "paired", "swap", "stand_still"), 0.0)

@@ -12,8 +12,8 @@ import torch
 
 from contactmimic.errors import ConfigError
 from contactmimic.motion.clip import MotionClip
-from contactmimic.tasks.humanoid.clips import CHAIR, CHAIR_POS, sitting_clip
-from contactmimic.tasks.humanoid.scene import clip_props, parse_prop
+from contactmimic.motion.library.sitting import CHAIR, CHAIR_POS, sitting_clip
+from contactmimic.motion.scene import clip_props, parse_prop
 
 CHAIR_ARG = (f"chair:width={CHAIR.width},depth={CHAIR.depth},height={CHAIR.height},"
              f"backrest_height={CHAIR.backrest_height},thickness={CHAIR.thickness}@{','.join(map(str, CHAIR_POS))}")

@@ -126,7 +126,7 @@ def test_bad_names_list_the_valid_choices():
 def test_numpy_and_torch_decoding_agree(dtype):
     # the sitting scene: 12 bodies x 3 parts, several links per body and geoms per part, distance
     # sensors on some parts only (the cases the reductions exist for)
-    from contactmimic.tasks.humanoid.clips import chair_scene_spec
+    from contactmimic.motion.library.sitting import chair_scene_spec
 
     spec, contact = chair_scene_spec()
     model = spec.compile()

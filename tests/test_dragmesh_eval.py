@@ -93,9 +93,9 @@ def test_summary_recovers_known_rates_and_report_renders(tmp_path):
 
 @pytest.mark.parametrize("baseline", ["parallel_jaw", "tracking"])
 def test_baselines_open_a_nominal_drawer(baseline):
+    from contactmimic.assets.articulated.library import resolve_object
     from contactmimic.baselines import ParallelJaw, TrajectoryTracking
     from contactmimic.tasks.articulated.demo import grasp_and_demo
-    from contactmimic.tasks.articulated.library import resolve_object
 
     key, spec, info = resolve_object("drawer_wide")
     grasp, demo = grasp_and_demo(key, lambda: (spec, info))
@@ -113,10 +113,10 @@ def test_damping_calibration_criterion():
     """The nominal damping's criterion (objects.py): open-loop replay succeeds on >= 90 % of the seven
     objects at x1 and on <= 50 % at x4, and S is the smallest power of two that does so: at S / 2,
     whose x4 is our x2, the replay still succeeds on more than half."""
+    from contactmimic.assets.articulated.library import resolve_object
     from contactmimic.baselines import TrajectoryTracking
     from contactmimic.tasks.articulated import DEFAULT_OBJECTS
     from contactmimic.tasks.articulated.demo import grasp_and_demo
-    from contactmimic.tasks.articulated.library import resolve_object
 
     rate = {}
     for multiplier in (1.0, 2.0, 4.0):

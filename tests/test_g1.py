@@ -7,9 +7,9 @@ import mujoco
 import numpy as np
 import pytest
 
+from balance import AnkleBalance, stability_margin
+from contactmimic.assets.g1.robot import DECIMATION, g1_facts, g1_spec, joint_order
 from contactmimic.errors import ConfigError
-from contactmimic.tasks.humanoid.balance import AnkleBalance, stability_margin
-from contactmimic.tasks.humanoid.g1 import DECIMATION, g1_facts, g1_spec, joint_order
 
 
 @pytest.fixture(scope="module")

@@ -6,8 +6,8 @@ from __future__ import annotations
 import pytest
 import torch
 
+from contactmimic import quat
 from contactmimic.envs.env import ContactEnv
-from contactmimic.envs.mdp import quat
 from contactmimic.errors import ConfigError
 from contactmimic.registry import make_env_cfg
 from contactmimic.tasks.humanoid import mdp as hmdp
@@ -79,8 +79,8 @@ def test_keypoint_only_baseline_drops_the_contact_terms():
 
 def test_undesired_contacts_count_links_off_the_command(env):
     term = hmdp.UndesiredContacts(env)
-    from contactmimic.tasks.humanoid.clips import START_X
-    from contactmimic.tasks.humanoid.g1 import home_qpos
+    from contactmimic.assets.g1.robot import home_qpos
+    from contactmimic.motion.library.sitting import START_X
 
     stand = torch.as_tensor(home_qpos(env.model))
     stand[0] = START_X  # the clip's first frame: standing in front of the chair, only the feet touch

@@ -9,8 +9,8 @@ import math
 import pytest
 import torch
 
+from contactmimic import quat
 from contactmimic.envs.env import ContactEnv
-from contactmimic.envs.mdp import quat
 from contactmimic.tasks.humanoid.config import sit_env_cfg
 from contactmimic.tasks.humanoid.tracking import BodyFrames, _kernel_state, _torch_state
 

@@ -10,11 +10,11 @@ import mujoco
 import numpy as np
 import pytest
 
+from contactmimic.assets.g1.robot import ROOT_JOINT
 from contactmimic.errors import ConfigError
 from contactmimic.motion.authoring import ik_model
 from contactmimic.motion.humoto import BONES, PREFIX, import_humoto, load_humoto
-from contactmimic.tasks.humanoid.clips import CHAIR, CHAIR_POS, sitting_clip
-from contactmimic.tasks.humanoid.g1 import ROOT_JOINT
+from contactmimic.motion.library.sitting import CHAIR, CHAIR_POS, sitting_clip
 
 PERFORMER = 1.3
 

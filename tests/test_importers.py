@@ -12,16 +12,17 @@ import torch
 import trimesh
 from tests.partnet_fixture import write_partnet_folder
 
+from contactmimic.assets.articulated.importer import import_object
+from contactmimic.assets.articulated.library import resolve_object
+from contactmimic.assets.articulated.mjcf import import_mjcf
+from contactmimic.assets.articulated.settle import settle_check
+from contactmimic.assets.articulated.urdf import DecompositionCfg, import_partnet
 from contactmimic.cli import main
 from contactmimic.envs.env import ContactEnv
 from contactmimic.errors import ConfigError
 from contactmimic.tasks.articulated import articulated_env_cfg
 from contactmimic.tasks.articulated.demo import compute_grasp, demo_trajectory
-from contactmimic.tasks.articulated.importers import import_mjcf, import_object
-from contactmimic.tasks.articulated.library import resolve_object
 from contactmimic.tasks.articulated.scene import OBJECT_PREFIX, articulated_spec
-from contactmimic.tasks.articulated.settle import settle_check
-from contactmimic.tasks.articulated.urdf import DecompositionCfg, import_partnet
 
 # A door from "another project": free base, degrees, collision classes, a floor plane, a visual
 # geom, and a handle marked only by a site.

@@ -5,10 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from contactmimic.assets.g1.robot import g1_spec
 from contactmimic.errors import ConfigError
+from contactmimic.motion.beyondmimic import import_beyondmimic
 from contactmimic.motion.clip import MotionClip, clip_arrays_equal
-from contactmimic.motion.importers import Robot, clip_from_joints, import_beyondmimic, import_lafan_csv, import_motion
-from contactmimic.tasks.humanoid.g1 import g1_spec
+from contactmimic.motion.importers import import_motion
+from contactmimic.motion.kinematics import Robot, clip_from_joints
+from contactmimic.motion.lafan import import_lafan_csv
 
 
 @pytest.fixture(scope="module")
@@ -133,7 +136,7 @@ def test_cli_motion_import(robot, tmp_path, capsys):
 def test_contact_points_round_trip_and_older_files_load(tmp_path):
     import json
 
-    from contactmimic.tasks.humanoid.clips import sitting_clip
+    from contactmimic.motion.library.sitting import sitting_clip
 
     clip = sitting_clip()
     assert clip.contact_points_w.shape == (clip.num_frames, 12, 3, 3) and len(clip.contact_frame_links) == 12

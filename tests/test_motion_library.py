@@ -9,11 +9,11 @@ import json
 import numpy as np
 import pytest
 
+from contactmimic.assets.props import PropCfg
 from contactmimic.errors import ConfigError
 from contactmimic.motion.authoring import ContactWindow, Key, MotionSpec, PlacedProp, Track
 from contactmimic.motion.clip import MotionClip
 from contactmimic.motion.library import MOTIONS, author_library, motion_spec
-from contactmimic.tasks.humanoid.props import PropCfg
 
 
 @pytest.fixture(scope="module")
@@ -140,8 +140,8 @@ def test_library_motion_task_pairs_its_inflated_variant():
 
 
 def test_motion_set_treats_inflated_files_as_pairs(tmp_path, monkeypatch):
+    from contactmimic.motion.library.sitting import sitting_clip
     from contactmimic.registry import MOTIONS_ENV, task_ids
-    from contactmimic.tasks.humanoid.clips import sitting_clip
 
     clip = sitting_clip()
     clip.save(tmp_path / "sit.npz")

@@ -6,11 +6,11 @@ import mujoco
 import numpy as np
 import pytest
 
+from contactmimic.assets.g1.bodies import CONTACT_BODIES
+from contactmimic.assets.g1.robot import add_g1
+from contactmimic.assets.props import PropCfg, add_prop, part_geoms
 from contactmimic.errors import ConfigError
 from contactmimic.sim.spec import scene_spec
-from contactmimic.tasks.humanoid.contact_bodies import CONTACT_BODIES
-from contactmimic.tasks.humanoid.g1 import add_g1
-from contactmimic.tasks.humanoid.props import PropCfg, add_prop, part_geoms
 
 
 def _aabb(model, data, geom: str) -> tuple[np.ndarray, np.ndarray]:

@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import torch
 
-from contactmimic.envs.mdp import quat
+from contactmimic import quat
 
 
 def _random_quats(n: int, seed: int = 0) -> np.ndarray:

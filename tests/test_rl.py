@@ -200,7 +200,7 @@ def test_importer_and_onnx_runtime_share_a_process(tmp_path):
         "import sys; sys.path.insert(0, '.')\n"
         "from pathlib import Path\n"
         "from tests.partnet_fixture import write_partnet_folder\n"
-        "from contactmimic.tasks.articulated.urdf import import_partnet\n"
+        "from contactmimic.assets.articulated.urdf import import_partnet\n"
         f"root = Path({str(tmp_path)!r})\n"
         "import_partnet(write_partnet_folder(root / 'cab'), joint='joint_0', handle='link_1', out=root / 'o',"
         " cache=str(root / 'cache'))\n"

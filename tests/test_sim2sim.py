@@ -10,10 +10,10 @@ import torch
 
 from contactmimic.envs.env import ContactEnv
 from contactmimic.errors import ConfigError
+from contactmimic.motion.library.sitting import sitting_clip
+from contactmimic.motion.scene import clip_props, clip_qpos
 from contactmimic.rl.export import env_metadata
-from contactmimic.tasks.humanoid.clips import sitting_clip
 from contactmimic.tasks.humanoid.config import tracking_env_cfg
-from contactmimic.tasks.humanoid.scene import clip_props, clip_qpos
 
 
 def _deploy_env():

@@ -14,7 +14,7 @@ import torch
 
 from contactmimic.contact.sensor import ContactSensor
 from contactmimic.motion.labels import contact_distances, derive_labels
-from contactmimic.tasks.humanoid.clips import chair_scene_spec, sitting_qpos
+from contactmimic.motion.library.sitting import chair_scene_spec, sitting_qpos
 
 
 def test_derived_labels_agree_with_contact_sensors_on_a_sitting_clip():

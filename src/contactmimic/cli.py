@@ -394,7 +394,7 @@ def _render(cmd: Render) -> int:
 
 
 def _import(cmd: ObjectImport) -> int:
-    from contactmimic.tasks.articulated.importers import import_object
+    from contactmimic.assets.articulated.importer import import_object
 
     report = import_object(cmd.path, joint=cmd.joint, handle=cmd.handle, out=cmd.out, cache=cmd.cache)
     print(json.dumps(report))
@@ -532,15 +532,16 @@ def _run(cmd) -> int:
     if isinstance(cmd, MotionImport):
         from dataclasses import asdict
 
-        from contactmimic.motion.importers import Robot, import_motion
-        from contactmimic.tasks.humanoid.g1 import g1_spec
+        from contactmimic.assets.g1.robot import g1_spec
+        from contactmimic.motion.importers import import_motion
+        from contactmimic.motion.kinematics import Robot
 
         if not cmd.out.endswith(".npz"):
             raise ConfigError(f"motion import: --out must be an .npz file, got {cmd.out}.")
         from contactmimic.motion.humoto import import_humoto, is_humoto
 
         if is_humoto(cmd.path):
-            from contactmimic.tasks.humanoid.scene import label_summary, parse_prop
+            from contactmimic.motion.scene import label_summary, parse_prop
 
             props = {p.body_name: p for p, _ in (parse_prop(text) for text in cmd.prop)}
             clip = import_humoto(cmd.path, props)
@@ -550,7 +551,7 @@ def _run(cmd) -> int:
             return 0
         clip, report = import_motion(cmd.path, Robot.from_model(g1_spec().compile()))
         if cmd.prop:
-            from contactmimic.tasks.humanoid.scene import label_clip, label_summary, parse_prop
+            from contactmimic.motion.scene import label_clip, label_summary, parse_prop
 
             parsed = [parse_prop(text) for text in cmd.prop]
             clip = label_clip(clip, [p for p, _ in parsed], {p.body_name: at for p, at in parsed if at is not None})

@@ -32,7 +32,7 @@ def _records() -> dict[str, TaskRecord]:
     for name, obj in DEFAULT_OBJECTS.items():
         description = f"51-DoF hand opens the {obj.kind} {name!r} from its grasp (DragMesh-2)"
         records.append(TaskRecord(f"open-{name}", description, functools.partial(articulated_env_cfg, object=name)))
-    from contactmimic.tasks.humanoid.clips import sitting_clip
+    from contactmimic.motion.library.sitting import sitting_clip
     from contactmimic.tasks.humanoid.config import tracking_env_cfg
 
     records.append(TaskRecord("sit-chair", "G1 tracks the built-in sitting clip onto a chair under its contact command "

@@ -13,21 +13,12 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from contactmimic.tasks.articulated import hand as hand_mod
+from contactmimic import quat
+from contactmimic.assets import smplx_hand as hand_mod
 from contactmimic.tasks.articulated.demo import Grasp
 from contactmimic.tasks.articulated.scene import OBJECT_PREFIX
 
 PINCH_LINKS = ("index", "thumb")
-
-
-def _quat_to_matrix(quat: np.ndarray) -> np.ndarray:
-    """(N, 3, 3) rotations of (N, 4) wxyz unit quaternions."""
-    w, x, y, z = quat.T
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], axis=-1),
-        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], axis=-1),
-        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], axis=-1),
-    ], axis=1)
 
 
 class ParallelJaw:
@@ -50,7 +41,7 @@ class ParallelJaw:
     def wrist_targets(self, env) -> torch.Tensor:
         """(N, 6) wrist joint targets: the grasp pose at the measured handle, led along its outward axis."""
         data = env.sim.sensordata.numpy()
-        pos, rot = data[:, self._pos], _quat_to_matrix(data[:, self._quat])
+        pos, rot = data[:, self._pos], quat.to_matrix(data[:, self._quat])
         wrist_pos = pos + rot @ self._rel_pos + self._lead * rot[:, :, 0]
         wrist_rot = rot @ self._rel_rot
         out = np.empty((env.num_envs, 6))

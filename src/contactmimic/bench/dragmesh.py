@@ -107,10 +107,10 @@ def _trained(cfg: DragmeshCfg, obj: str, method: str, seed: int) -> bool:
 
 
 def _policy_factories(cfg: DragmeshCfg) -> dict:
+    from contactmimic.assets.articulated.library import resolve_object
     from contactmimic.baselines import ParallelJaw, TrajectoryTracking
     from contactmimic.rl.runner import actor_from_checkpoint, latest_checkpoint
     from contactmimic.tasks.articulated.demo import grasp_and_demo
-    from contactmimic.tasks.articulated.library import resolve_object
 
     def learned(method):
         def make(env, obj, seed):

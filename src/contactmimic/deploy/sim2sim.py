@@ -23,6 +23,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from contactmimic import quat
 from contactmimic.errors import ConfigError, check
 from contactmimic.motion.clip import MotionClip
 
@@ -36,12 +37,6 @@ def read_metadata(onnx_path: str | Path) -> dict:
 
     model = onnx.load(str(onnx_path), load_external_data=False)
     return {p.key: json.loads(p.value) for p in model.metadata_props}
-
-
-def _quat_to_matrix(q: np.ndarray) -> np.ndarray:
-    out = np.zeros(9)
-    mujoco.mju_quat2Mat(out, q)
-    return out.reshape(3, 3)
 
 
 class Sim2Sim:
@@ -88,7 +83,7 @@ class Sim2Sim:
         cols = clip.joint_index(joints)
         self._ref_q, self._ref_qd = clip.joint_pos[:, cols], clip.joint_vel[:, cols]
         anchor = clip.body_names.index(ANCHOR)
-        self._ref_anchor = np.stack([_quat_to_matrix(q) for q in clip.body_quat_w[:, anchor]])
+        self._ref_anchor = quat.to_matrix(clip.body_quat_w[:, anchor])
         self.time = 0
         self.last_action = np.zeros(len(joints))
         self.targets = self.default.copy()
@@ -141,7 +136,7 @@ class Sim2Sim:
             if name == "reference":
                 value = np.concatenate([self._ref_q[t], self._ref_qd[t] * 0.1])
             elif name == "anchor_ori_error":
-                rot = _quat_to_matrix(self._read(f"framequat:{ANCHOR}").copy())
+                rot = quat.to_matrix(self._read(f"framequat:{ANCHOR}").copy())
                 ref = self._ref_anchor[t]
                 value = np.concatenate([rot.T @ ref[:, 0], rot.T @ ref[:, 1]])
             elif name == "joint_pos":
@@ -159,7 +154,7 @@ class Sim2Sim:
 
     def reset(self, frame: int = 0) -> None:
         """Put the robot (and props) in the clip's state at ``frame``."""
-        from contactmimic.tasks.humanoid.scene import clip_props, clip_qpos
+        from contactmimic.motion.scene import clip_props, clip_qpos
 
         mujoco.mj_resetData(self.model, self.data)
         qpos = clip_qpos(self.model, self.clip, clip_props(self.clip))

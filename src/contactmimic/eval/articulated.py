@@ -27,13 +27,13 @@ import mujoco
 import numpy as np
 import torch
 
+from contactmimic.assets.articulated.library import resolve_object
 from contactmimic.atomic import write_json
 from contactmimic.envs.env import ContactEnv
 from contactmimic.errors import ConfigError
 from contactmimic.eval.stats import bootstrap_mean
 from contactmimic.tasks.articulated import articulated_env_cfg, with_fixed_damping
 from contactmimic.tasks.articulated.config import success_threshold
-from contactmimic.tasks.articulated.library import resolve_object
 from contactmimic.tasks.articulated.scene import OBJECT_PREFIX, TIMESTEP
 
 RESULTS_FORMAT = "contactmimic-dragmesh-eval/1"

@@ -71,7 +71,7 @@ def record_episodes(env, policy: Callable, *, seed: int = 0, probe_module=None,
     """One episode in every world of ``env`` (a tracking env), recorded step by step. With
     ``probe_module`` (the actor) and ``probes``, also the module's activations per alive world and
     step, with the true contact per body (any part) and the commanded label per body at that state."""
-    from contactmimic.tasks.humanoid.g1 import joint_order
+    from contactmimic.assets.g1.robot import joint_order
     from contactmimic.tasks.humanoid.tracking import TRACKED_BODIES
 
     torch.manual_seed(seed)
@@ -169,10 +169,10 @@ def evaluate_contact(methods: dict[str, list[str]], *, episodes: int = 16, condi
     """Run the protocol: ``methods[name]`` lists that method's checkpoints, one per training seed.
     ``probes``: also fit linear probes of every layer of each method's actor for each body's true
     contact, over all its evaluation rollouts (``eval.probes``)."""
+    from contactmimic.assets.g1.robot import joint_order
     from contactmimic.envs.env import ContactEnv
     from contactmimic.registry import make_env_cfg
     from contactmimic.rl.runner import actor_from_checkpoint, load_checkpoint
-    from contactmimic.tasks.humanoid.g1 import joint_order
     from contactmimic.tasks.humanoid.tracking import TRACKED_BODIES
 
     check(bool(methods) and all(methods.values()), "evaluate_contact: give each method at least one checkpoint.")

@@ -56,8 +56,8 @@ def render_demo(object_name: str, out: str | Path, *, width: int = 640, height: 
     ``still`` also saves the frame at the middle of the opening as a PNG."""
     import mujoco
 
+    from contactmimic.assets.articulated.library import resolve_object
     from contactmimic.tasks.articulated.demo import grasp_and_demo
-    from contactmimic.tasks.articulated.library import resolve_object
     from contactmimic.tasks.articulated.scene import OBJECT_PREFIX, articulated_spec
 
     check(width % 2 == 0 and height % 2 == 0 and width >= 64 and height >= 64,

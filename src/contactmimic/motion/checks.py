@@ -19,7 +19,7 @@ import torch
 from contactmimic.contact.sensor import ContactSensor
 from contactmimic.motion.clip import MotionClip
 from contactmimic.motion.labels import contact_geometry
-from contactmimic.tasks.humanoid.scene import clip_props, clip_qpos, tracking_scene_spec
+from contactmimic.motion.scene import clip_props, clip_qpos, tracking_scene_spec
 
 PLANTED_SPEED = 1e-4
 """A sole target moving less than this (m per frame) on the floor is a planted phase."""
@@ -88,8 +88,8 @@ def planted_phases(spec, side: str) -> list[tuple[int, int]]:
 
 def sole_positions(clip: MotionClip, side: str) -> np.ndarray:
     """(T, 3) the sole site of ``side`` along the clip (by FK of the IK model)."""
+    from contactmimic.assets.g1.robot import ROOT_JOINT
     from contactmimic.motion.authoring import ik_model
-    from contactmimic.tasks.humanoid.g1 import ROOT_JOINT
 
     model = ik_model([])
     data = mujoco.MjData(model)

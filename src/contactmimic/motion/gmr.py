@@ -17,7 +17,7 @@ import numpy as np
 
 from contactmimic.errors import ConfigError
 from contactmimic.motion.clip import MotionClip
-from contactmimic.motion.importers import ImportReport, Robot, resampled_clip
+from contactmimic.motion.kinematics import ImportReport, Robot, resampled_clip
 
 FPS_OUT = 50.0
 _ALLOWED = {

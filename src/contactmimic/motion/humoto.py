@@ -32,12 +32,12 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from contactmimic.assets.g1.robot import home_qpos
+from contactmimic.assets.props import PropCfg
 from contactmimic.errors import ConfigError, check
 from contactmimic.motion.authoring import ContactWindow, Key, MotionSpec, PlacedProp, Track, author, ik_model
 from contactmimic.motion.clip import MotionClip
 from contactmimic.motion.gmr import load_data_pickle
-from contactmimic.tasks.humanoid.g1 import home_qpos
-from contactmimic.tasks.humanoid.props import PropCfg
 
 FPS_IN = 30.0
 PREFIX = "mixamorig:"

@@ -24,8 +24,8 @@ PART_CONTACT_RGBA = np.array([1.0, 0.6, 0.1, 1.0])
 
 def render_clip(clip: MotionClip, out: str | Path, *, width: int = 640, height: int = 480, fps: int = 25) -> int:
     """Write ``out`` (.mp4); returns the number of frames."""
+    from contactmimic.assets.g1.bodies import CONTACT_BODIES
     from contactmimic.motion.checks import clip_scene
-    from contactmimic.tasks.humanoid.contact_bodies import CONTACT_BODIES
 
     out = Path(out)
     if out.suffix != ".mp4":

@@ -35,6 +35,7 @@ import mujoco
 import numpy as np
 import torch
 
+from contactmimic import quat
 from contactmimic.errors import ConfigError, check
 from contactmimic.sim.backend import PhysicsBackend, SimCfg, WorldParam, as_param
 
@@ -232,8 +233,8 @@ class WarpBackend(PhysicsBackend):
         geom_xpos = wp.to_torch(self._d.geom_xpos)
         geom_xmat = wp.to_torch(self._d.geom_xmat)
         ids = torch.nonzero(worlds).flatten()
-        geom_xpos[ids[:, None], geoms[None, :]] = xpos + _rotate(xquat, geom_pos)
-        geom_xmat[ids[:, None], geoms[None, :]] = _quat_to_mat(_quat_mul(xquat, geom_quat))
+        geom_xpos[ids[:, None], geoms[None, :]] = xpos + quat.rotate(xquat, geom_pos)
+        geom_xmat[ids[:, None], geoms[None, :]] = quat.to_matrix(quat.mul(xquat, geom_quat))
 
     def add_velocity(self, env_ids: torch.Tensor, delta_qvel: torch.Tensor) -> None:
         mask = self._as_mask(env_ids)
@@ -363,26 +364,3 @@ def _rows(field: torch.Tensor, worlds: torch.Tensor) -> torch.Tensor:
     if field.shape[0] == 1:
         return field.expand(int(worlds.sum()), *field.shape[1:])
     return field[worlds]
-
-
-def _quat_mul(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
-    aw, ax, ay, az = a.unbind(-1)
-    bw, bx, by, bz = b.unbind(-1)
-    return torch.stack((aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
-                        aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw), dim=-1)
-
-
-def _rotate(q: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
-    """Rotate vectors ``v (..., 3)`` by unit quaternions ``q (..., 4)`` (wxyz)."""
-    w, u = q[..., :1], q[..., 1:]
-    t = 2.0 * torch.cross(u, v, dim=-1)
-    return v + w * t + torch.cross(u, t, dim=-1)
-
-
-def _quat_to_mat(q: torch.Tensor) -> torch.Tensor:
-    """(..., 3, 3) rotation matrices of unit quaternions ``q (..., 4)`` (wxyz)."""
-    w, x, y, z = q.unbind(-1)
-    rows = torch.stack((1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
-                        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
-                        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)), dim=-1)
-    return rows.unflatten(-1, (3, 3))

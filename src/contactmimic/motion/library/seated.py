@@ -7,6 +7,7 @@ at SEATED_X over the seat and the soles stay planted where the robot stood.
 
 from __future__ import annotations
 
+from contactmimic.assets.props import PropCfg
 from contactmimic.motion.authoring import CONTACT_DEPTH, ContactWindow, Key, MotionSpec, PlacedProp
 from contactmimic.motion.library.common import (
     HAND_R,
@@ -18,7 +19,6 @@ from contactmimic.motion.library.common import (
     point,
     torso,
 )
-from contactmimic.tasks.humanoid.props import PropCfg
 
 CHAIR = PropCfg("chair", width=0.5, depth=0.35, height=0.32, backrest_height=0.45, thickness=0.03)
 CHAIR_X = -0.27

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 
+from contactmimic.assets.props import PropCfg
 from contactmimic.motion.authoring import CONTACT_DEPTH, ContactWindow, Key, MotionSpec, PlacedProp, Track
 from contactmimic.motion.library.common import (
     FOOT_R,
@@ -24,7 +25,6 @@ from contactmimic.motion.library.common import (
     q,
     torso,
 )
-from contactmimic.tasks.humanoid.props import PropCfg
 
 FACING = q(yaw=180.0)
 """A prop in front of the robot, turned to face it."""

@@ -18,6 +18,9 @@ from dataclasses import replace
 
 import mujoco
 
+from contactmimic.assets.articulated.library import resolve_object
+from contactmimic.assets.articulated.objects import ObjectInfo
+from contactmimic.assets.smplx_hand import JOINT_NAMES, PALM_SITE, HandCfg
 from contactmimic.envs import mdp
 from contactmimic.envs.config import (
     ActionCfg,
@@ -34,9 +37,6 @@ from contactmimic.errors import ConfigError, check
 from contactmimic.sim.backend import SimCfg
 from contactmimic.tasks.articulated import mdp as task_mdp
 from contactmimic.tasks.articulated.demo import grasp_and_demo
-from contactmimic.tasks.articulated.hand import JOINT_NAMES, PALM_SITE, HandCfg
-from contactmimic.tasks.articulated.library import resolve_object
-from contactmimic.tasks.articulated.objects import ObjectInfo
 from contactmimic.tasks.articulated.scene import OBJECT_PREFIX, TIMESTEP, articulated_spec, hand_contact_spec
 
 DECIMATION = 10
@@ -136,7 +136,7 @@ def articulated_env_cfg(*, object: str = "drawer_wide", num_envs: int = 64, num_
 def articulated_mixed_cfg(*, num_envs: int = 70, num_threads: int | None = None, seed: int = 0,
                           objects: tuple[str, ...] | None = None, **kwargs) -> MixedEnvCfg:
     """The opening task over several objects (default: all seven), worlds split evenly among them."""
-    from contactmimic.tasks.articulated.objects import DEFAULT_OBJECTS
+    from contactmimic.assets.articulated.objects import DEFAULT_OBJECTS
 
     objects = tuple(objects or DEFAULT_OBJECTS)
     sizes = split_worlds(num_envs, len(objects))

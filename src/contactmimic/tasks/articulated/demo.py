@@ -22,11 +22,11 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from contactmimic.assets import smplx_hand as hand_mod
+from contactmimic.assets.articulated.objects import ObjectInfo
+from contactmimic.assets.smplx_hand import HandCfg
 from contactmimic.atomic import replacing, write_json
 from contactmimic.errors import check
-from contactmimic.tasks.articulated import hand as hand_mod
-from contactmimic.tasks.articulated.hand import HandCfg
-from contactmimic.tasks.articulated.objects import ObjectInfo
 from contactmimic.tasks.articulated.scene import (
     OBJECT_PREFIX,
     Mount,
@@ -210,7 +210,7 @@ def grasp_and_demo(key: str, builder, hand: HandCfg | None = None) -> tuple[Gras
 def export_demos(objects: list[str], out: str | Path) -> dict:
     """Write each object's demo as ``<name>.npz`` and an ``index.json`` listing them (atomically
     per file); returns the index."""
-    from contactmimic.tasks.articulated.library import resolve_object
+    from contactmimic.assets.articulated.library import resolve_object
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -16,11 +16,11 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from contactmimic.assets import smplx_hand as hand_mod
+from contactmimic.assets.articulated.objects import ObjectInfo
+from contactmimic.assets.smplx_hand import FINGERS, HandCfg, finger_links
 from contactmimic.contact.spec import ContactSpec, add_contact_sensors
 from contactmimic.sim.spec import add_joint_sensors, attach, rotation_to_quat, scene_spec
-from contactmimic.tasks.articulated import hand as hand_mod
-from contactmimic.tasks.articulated.hand import FINGERS, HandCfg, finger_links
-from contactmimic.tasks.articulated.objects import ObjectInfo
 
 OBJECT_PREFIX = "obj/"
 MOUNT_BODY = "hand_mount"

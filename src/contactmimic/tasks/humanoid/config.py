@@ -20,6 +20,17 @@ from pathlib import Path
 
 import mujoco
 
+from contactmimic.assets.g1.robot import (
+    DECIMATION,
+    ROOT_JOINT,
+    TIMESTEP,
+    body_names,
+    collision_links,
+    home_ctrl,
+    home_qpos,
+    joint_order,
+)
+from contactmimic.assets.props import part_geoms
 from contactmimic.contact.spec import add_link_contact_sensors
 from contactmimic.envs import mdp
 from contactmimic.envs.config import (
@@ -36,22 +47,11 @@ from contactmimic.envs.mixed import MixedEnvCfg, split_worlds
 from contactmimic.errors import check
 from contactmimic.motion.augment import NO_AUGMENTATION, AugmentCfg
 from contactmimic.motion.clip import MotionClip
+from contactmimic.motion.library.sitting import sitting_clip
+from contactmimic.motion.scene import clip_props, tracking_scene_spec
 from contactmimic.sim.backend import SimCfg
 from contactmimic.sim.spec import add_actuator_force_sensors, add_joint_sensors
 from contactmimic.tasks.humanoid import mdp as hmdp
-from contactmimic.tasks.humanoid.clips import sitting_clip
-from contactmimic.tasks.humanoid.g1 import (
-    DECIMATION,
-    ROOT_JOINT,
-    TIMESTEP,
-    body_names,
-    collision_links,
-    home_ctrl,
-    home_qpos,
-    joint_order,
-)
-from contactmimic.tasks.humanoid.props import part_geoms
-from contactmimic.tasks.humanoid.scene import clip_props, tracking_scene_spec
 
 
 def _frame_sensors(spec: mujoco.MjSpec, bodies) -> None:

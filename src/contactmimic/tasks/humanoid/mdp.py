@@ -16,16 +16,16 @@ from typing import Any
 import mujoco
 import torch
 
+from contactmimic import quat
+from contactmimic.assets.g1.robot import ROOT_JOINT
 from contactmimic.contact.rewards import contact_distance, label_matching
 from contactmimic.contact.spec import link_contact_sensor_name
-from contactmimic.envs.mdp import quat
 from contactmimic.errors import ConfigError
 from contactmimic.motion.augment import NO_AUGMENTATION, REMOVED_OFFSET, AugmentCfg, AugmentStats
 from contactmimic.motion.augment import command as augment_command
 from contactmimic.motion.augment import draw as draw_augmentation
 from contactmimic.motion.clip import MotionClip
 from contactmimic.sim.backend import WorldParam
-from contactmimic.tasks.humanoid.g1 import ROOT_JOINT
 from contactmimic.tasks.humanoid.sampling import DEFAULT_ADAPTIVE, AdaptiveCfg, AdaptiveSampler
 from contactmimic.tasks.humanoid.tracking import (
     END_EFFECTORS,

@@ -24,7 +24,7 @@ import numba
 import numpy as np
 import torch
 
-from contactmimic.envs.mdp import quat
+from contactmimic import quat
 
 TRACKED_BODIES = ("pelvis", "left_hip_roll_link", "left_knee_link", "left_ankle_roll_link", "right_hip_roll_link",
                   "right_knee_link", "right_ankle_roll_link", "torso_link", "left_shoulder_roll_link",

@@ -27,6 +27,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from contactmimic.assets.articulated.normalize import geom_corners, prepare_object, write_object
 from contactmimic.atomic import replacing
 from contactmimic.errors import ConfigError, unknown_name
 from contactmimic.sim.spec import rotation_to_quat
@@ -286,8 +287,6 @@ def build_spec(folder: Path, *, up: str = "y", scale: float = 1.0, cache: Path |
             bodies[name].add_geom(name=mesh_name, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=mesh_name,
                                   density=DENSITY, rgba=[0.7, 0.6, 0.5, 1.0])
     # stand the object on the floor
-    from contactmimic.tasks.articulated.importers import geom_corners
-
     model = spec.compile()
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
@@ -300,8 +299,6 @@ def build_spec(folder: Path, *, up: str = "y", scale: float = 1.0, cache: Path |
 def import_partnet(folder: str | Path, *, joint: str | None, handle: str, out: str | Path, cache: str | None = None,
                    up: str = "y", scale: float = 1.0, cfg: DecompositionCfg | None = None) -> dict:
     """Import a GAPartNet / PartNet-Mobility folder; ``handle`` is a link name. Returns the summary."""
-    from contactmimic.tasks.articulated.importers import prepare_object, write_object
-
     folder = Path(folder)
     urdf = find_urdf(folder)
     links, joints = parse_urdf(urdf)

@@ -21,8 +21,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from contactmimic.assets.g1.robot import DECIMATION, ROOT_JOINT, home_ctrl
 from contactmimic.errors import ConfigError
-from contactmimic.tasks.humanoid.g1 import DECIMATION, ROOT_JOINT, home_ctrl
 
 FEET = ("left_ankle_roll_link", "right_ankle_roll_link")
 

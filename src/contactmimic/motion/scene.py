@@ -17,14 +17,14 @@ from collections.abc import Mapping, Sequence
 import mujoco
 import numpy as np
 
+from contactmimic.assets.g1.bodies import CONTACT_BODIES, CONTACT_FRAME_LINKS
+from contactmimic.assets.g1.robot import ROOT_JOINT, add_g1
+from contactmimic.assets.props import PropCfg, add_prop, part_geoms
 from contactmimic.contact.spec import ContactSpec, add_contact_sensors
 from contactmimic.errors import ConfigError
 from contactmimic.motion.clip import MotionClip
 from contactmimic.motion.labels import LabelCfg, contact_geometry, derive_labels
 from contactmimic.sim.spec import scene_spec
-from contactmimic.tasks.humanoid.contact_bodies import CONTACT_BODIES, CONTACT_FRAME_LINKS
-from contactmimic.tasks.humanoid.g1 import ROOT_JOINT, add_g1
-from contactmimic.tasks.humanoid.props import PropCfg, add_prop, part_geoms
 
 DISTANCE_PARTS = ("seat", "top", "board", "box")
 """Parts whose distance to every contact body is sensed (for the contact-distance penalty): the

@@ -1,7 +1,7 @@
-"""Import articulated objects from other projects into the task's object format.
+"""The one normalization every imported articulated object ends in, and the atomic writer.
 
-Two sources: (a) a standalone MJCF file, (b) a GAPartNet / PartNet-Mobility folder (URDF + OBJ
-meshes, see ``urdf.py``). Both end in the same normalization:
+The sources (``mjcf.py``: a standalone MJCF file; ``urdf.py``: a GAPartNet / PartNet-Mobility
+folder) build a ``mujoco.MjSpec``; ``prepare_object`` normalizes it:
 
 - one fixed root body (a free base is fixed in place; several top-level bodies are gathered under
   a new root; floor planes are dropped);
@@ -14,8 +14,8 @@ meshes, see ``urdf.py``). Both end in the same normalization:
   axis (the principal axis of its geoms' boxes);
 - the settle check runs; an object that fails it is rejected, saying why, and nothing is written.
 
-The output directory is written atomically (a temporary sibling, then a rename), so a failed
-import never leaves half an object behind and never replaces a good one.
+``write_object`` writes the output directory atomically (a temporary sibling, then a rename), so a
+failed import never leaves half an object behind and never replaces a good one.
 """
 
 from __future__ import annotations
@@ -32,10 +32,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from contactmimic.errors import ConfigError, unknown_name
-from contactmimic.sim.spec import rotation_to_quat
-from contactmimic.tasks.articulated.library import OBJECT_JSON, OBJECT_XML, info_to_json
-from contactmimic.tasks.articulated.objects import (
+from contactmimic.assets.articulated.library import OBJECT_JSON, OBJECT_XML, info_to_json
+from contactmimic.assets.articulated.objects import (
     NOMINAL_DAMPING,
     NOMINAL_FRICTIONLOSS,
     OBJECT_CONAFFINITY,
@@ -45,7 +43,9 @@ from contactmimic.tasks.articulated.objects import (
     HandleBox,
     ObjectInfo,
 )
-from contactmimic.tasks.articulated.settle import settle_check
+from contactmimic.assets.articulated.settle import settle_check
+from contactmimic.errors import ConfigError, unknown_name
+from contactmimic.sim.spec import rotation_to_quat
 
 log = logging.getLogger(__name__)
 HANDLE_SITE = "handle"
@@ -53,15 +53,6 @@ HANDLE_MAX_HALF_EXTENT = 0.2
 """A handle found from a site is made of geoms no larger than this (m, half extent)."""
 SITE_MARGIN = 0.05
 MOVABLE = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
-
-
-def _load_mjcf(path: Path) -> mujoco.MjSpec:
-    if not path.is_file():
-        raise ConfigError(f"object import: no such file {path}.")
-    try:
-        return mujoco.MjSpec.from_file(str(path))
-    except Exception as err:  # MuJoCo's parser raises ValueError with its own message
-        raise ConfigError(f"object import: {path} is not a valid MJCF file: {err}") from err
 
 
 def _normalize_root(spec: mujoco.MjSpec) -> tuple[mujoco.MjSpec, list[str]]:
@@ -335,42 +326,3 @@ def write_object(spec: mujoco.MjSpec, info: ObjectInfo, out: str | Path,
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return out
-
-
-def _mesh_assets(spec: mujoco.MjSpec, source_dir: Path) -> dict[str, bytes]:
-    """Mesh files the MJCF references, to copy next to the imported object (under ``meshes/``)."""
-    assets = {}
-    meshdir = source_dir / (spec.meshdir or "")
-    for mesh in spec.meshes:
-        if mesh.file:
-            src = meshdir / mesh.file
-            if not src.is_file():
-                raise ConfigError(f"object import: mesh file {src} referenced by mesh {mesh.name!r} is missing.")
-            assets[f"meshes/{Path(mesh.file).name}"] = src.read_bytes()
-            mesh.file = Path(mesh.file).name
-    spec.meshdir = "meshes"
-    return assets
-
-
-def import_mjcf(path: str | Path, *, joint: str | None, handle: str, out: str | Path, **dynamics) -> dict:
-    """Import a standalone MJCF articulated object; returns the summary the CLI prints."""
-    path = Path(path)
-    spec = _load_mjcf(path)
-    assets = _mesh_assets(spec, path.parent)
-    spec, info, summary = prepare_object(spec, name=Path(out).name, joint=joint, handle=handle, **dynamics)
-    summary["out"] = str(write_object(spec, info, out, assets))
-    summary["source"] = "mjcf"
-    return summary
-
-
-def import_object(path: str | Path, *, joint: str | None, handle: str, out: str | Path,
-                  cache: str | None = None) -> dict:
-    """Import an MJCF file or a GAPartNet / PartNet-Mobility folder (picked by what ``path`` is)."""
-    path = Path(path)
-    if path.is_dir():
-        from contactmimic.tasks.articulated.urdf import import_partnet
-
-        return import_partnet(path, joint=joint, handle=handle, out=out, cache=cache)
-    if path.suffix.lower() == ".xml" or path.is_file():
-        return import_mjcf(path, joint=joint, handle=handle, out=out)
-    raise ConfigError(f"object import: {path} is neither an MJCF file nor a GAPartNet / PartNet-Mobility folder.")

@@ -35,7 +35,7 @@ _GEOM_TYPES = {"sphere": mujoco.mjtGeom.mjGEOM_SPHERE, "capsule": mujoco.mjtGeom
 @functools.cache
 def g1_facts() -> dict:
     """The facts table (parsed once)."""
-    text = resources.files("contactmimic.tasks.humanoid").joinpath("data/g1_29dof_facts.json").read_text()
+    text = resources.files("contactmimic.assets.g1").joinpath("data/g1_29dof_facts.json").read_text()
     return json.loads(text)
 
 

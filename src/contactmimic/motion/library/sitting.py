@@ -14,12 +14,12 @@ import functools
 import mujoco
 import numpy as np
 
+from contactmimic.assets.g1.robot import home_qpos
+from contactmimic.assets.props import PropCfg
 from contactmimic.contact.spec import ContactSpec
 from contactmimic.motion.clip import MotionClip
-from contactmimic.motion.importers import Robot, clip_from_joints
-from contactmimic.tasks.humanoid.g1 import home_qpos
-from contactmimic.tasks.humanoid.props import PropCfg
-from contactmimic.tasks.humanoid.scene import label_clip, tracking_scene_spec
+from contactmimic.motion.kinematics import Robot, clip_from_joints
+from contactmimic.motion.scene import label_clip, tracking_scene_spec
 
 SIT_POSE = {"hip_pitch": -1.55, "knee": 1.55, "ankle_pitch": 0.0, "shoulder_pitch": -0.9, "elbow": 0.6}
 SIT_ROOT_Z = 0.462

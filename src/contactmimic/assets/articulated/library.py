@@ -9,8 +9,8 @@ from pathlib import Path
 
 import mujoco
 
+from contactmimic.assets.articulated.objects import DEFAULT_OBJECTS, HandleBox, ObjectInfo, get_object, object_spec
 from contactmimic.errors import ConfigError
-from contactmimic.tasks.articulated.objects import DEFAULT_OBJECTS, HandleBox, ObjectInfo, get_object, object_spec
 
 OBJECT_XML = "object.xml"
 OBJECT_JSON = "object.json"
