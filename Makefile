@@ -23,6 +23,7 @@ $(STAMP): pyproject.toml Makefile
 
 test: install
 	$(VENV)/bin/ruff check src tests
+	$(VENV)/bin/lint-imports
 	$(PY) -m pytest -q tests
 
 demo: install
@@ -32,6 +33,7 @@ demo: install
 
 lint: install
 	$(VENV)/bin/ruff check src tests
+	$(VENV)/bin/lint-imports
 	$(VENV)/bin/ruff format --check src tests
 
 clean:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import pytest
 import torch
 
+from contactmimic.envs.mixed import with_sim
 from contactmimic.errors import ConfigError
 from contactmimic.tasks.humanoid.sampling import AdaptiveCfg, AdaptiveSampler
 
@@ -51,7 +52,7 @@ def test_reset_event_records_terminated_worlds():
     from contactmimic.envs.env import ContactEnv
     from contactmimic.tasks.humanoid.config import sit_env_cfg
 
-    env = ContactEnv(sit_env_cfg(num_envs=4, num_threads=1, randomize=False, augment=False))
+    env = ContactEnv(with_sim(sit_env_cfg(randomize=False, augment=False), num_envs=4, num_threads=1))
     try:
         start = next(t for n, t, _ in env.event_manager._by_mode["reset"] if n == "start")
         sampler = start.sampler

@@ -15,6 +15,7 @@ from contactmimic.assets import smplx_hand as hand_mod
 from contactmimic.assets.articulated.objects import NOMINAL_DAMPING, with_dynamics
 from contactmimic.assets.articulated.settle import settle_check
 from contactmimic.envs.env import ContactEnv
+from contactmimic.envs.mixed import with_sim
 from contactmimic.errors import ConfigError
 from contactmimic.sim.backend import WorldParam
 from contactmimic.tasks.articulated import DEFAULT_OBJECTS, articulated_env_cfg, object_spec, with_fixed_damping
@@ -101,7 +102,7 @@ def test_object_settles_and_opens_only_through_contact(name):
 
 @pytest.fixture(scope="module")
 def env():
-    env = ContactEnv(articulated_env_cfg(object="drawer_wide", num_envs=4, num_threads=1))
+    env = ContactEnv(with_sim(articulated_env_cfg(object="drawer_wide"), num_envs=4, num_threads=1))
     yield env
     env.close()
 
@@ -180,7 +181,7 @@ def test_reward_terms_by_hand(env):
 
 
 def test_damping_randomized_and_fixed():
-    cfg = articulated_env_cfg(object="door_left", num_envs=8, num_threads=1)
+    cfg = with_sim(articulated_env_cfg(object="door_left"), num_envs=8, num_threads=1)
     env = ContactEnv(cfg)
     dof = int(env.model.jnt_dofadr[env.model.joint(OBJECT_PREFIX + "part_joint").id])
     damping = env.sim.get_param(WorldParam.JOINT_DAMPING)[:, dof]

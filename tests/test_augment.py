@@ -8,6 +8,7 @@ import pytest
 import torch
 
 from contactmimic.envs.env import ContactEnv
+from contactmimic.envs.mixed import with_sim
 from contactmimic.errors import ConfigError
 from contactmimic.motion.augment import NO_AUGMENTATION, REMOVED_OFFSET, AugmentCfg, command, draw
 from contactmimic.motion.library.sitting import sitting_clip
@@ -79,8 +80,8 @@ def _variant():
 
 
 def _env(augment, paired=None, n=4):
-    return ContactEnv(tracking_env_cfg(sitting_clip, num_envs=n, num_threads=1, randomize=False, augment=augment,
-                                       paired=paired))
+    cfg = tracking_env_cfg(sitting_clip, randomize=False, augment=augment, paired=paired)
+    return ContactEnv(with_sim(cfg, num_envs=n, num_threads=1))
 
 
 def test_env_object_removal_moves_the_prop_away_and_clears_the_command():

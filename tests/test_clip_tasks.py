@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import torch
 
+from contactmimic.envs.mixed import with_sim
 from contactmimic.errors import ConfigError
 from contactmimic.motion.clip import MotionClip
 from contactmimic.motion.library.sitting import CHAIR, CHAIR_POS, sitting_clip
@@ -81,7 +82,7 @@ def test_clip_without_props_is_keypoint_only(imported, tmp_path):
                       object_quat_w=np.zeros((bare.num_frames, 0, 4)), object_geometry={}, contact_body_names=(),
                       part_names=(), contact_labels=np.zeros((bare.num_frames, 0, 0), bool), contact_frame_links=(),
                       contact_points_w=np.zeros((0, 0, 0, 3)), contact_points_b=np.zeros((0, 0, 0, 3)))
-    cfg = tracking_env_cfg(bare.save(tmp_path / "bare.npz"), num_envs=2, num_threads=1)
+    cfg = with_sim(tracking_env_cfg(bare.save(tmp_path / "bare.npz")), num_envs=2, num_threads=1)
     assert "contact_match" not in cfg.rewards and "contact_command" not in cfg.observations["actor"].terms
     env = ContactEnv(cfg)
     try:

@@ -8,6 +8,7 @@ import torch
 
 from contactmimic import quat
 from contactmimic.envs.env import ContactEnv
+from contactmimic.envs.mixed import with_sim
 from contactmimic.errors import ConfigError
 from contactmimic.registry import make_env_cfg
 from contactmimic.tasks.humanoid import mdp as hmdp
@@ -19,7 +20,7 @@ from contactmimic.tasks.humanoid.tracking import tracking_state
 def env():
     from dataclasses import replace
 
-    cfg = sit_env_cfg(num_envs=3, num_threads=1, augment=False)
+    cfg = with_sim(sit_env_cfg(augment=False), num_envs=3, num_threads=1)
     start = replace(cfg.events["start"], params={"pos_noise": 0.0, "joint_noise": 0.0})
     env = ContactEnv(replace(cfg, events=dict(cfg.events) | {"start": start}))
     yield env
@@ -35,7 +36,7 @@ def test_observations_and_contact_command(env):
 
 
 def test_reference_state_start_tracks_the_reference(env):
-    env._reset_worlds(torch.arange(3))
+    env.reset()
     for kind in ("anchor_pos", "anchor_ori", "body_pos", "body_ori"):
         err = hmdp.TrackingReward(env, kind, 0.3).error(env)
         assert err.abs().max() < 1e-6, kind  # posed exactly at the reference
@@ -56,7 +57,7 @@ def test_reference_state_start_tracks_the_reference(env):
 
 
 def test_clock_advances_and_terminations_fire(env):
-    env._reset_worlds(torch.arange(3))
+    env.reset()
     t0 = env.motion.time.clone()
     env.step(torch.zeros(3, 29))
     assert torch.equal(env.motion.time, (t0 + 1).clamp(max=env.motion.num_frames - 1))
@@ -123,7 +124,7 @@ def test_domain_randomization_and_pushes(env):
     left = env.event_manager._time_left["push"]
     assert bool(((left > 0) & (left <= 3.0)).all())
     push = next(t for n, t, _ in env.event_manager._by_mode["interval"] if n == "push")
-    env._reset_worlds(torch.arange(3))
+    env.reset()
     qpos, qvel = env.sim.qpos.clone(), env.sim.qvel.clone()
     push(env, torch.tensor([1]))
     dv = env.sim.qvel - qvel
@@ -132,5 +133,5 @@ def test_domain_randomization_and_pushes(env):
 
 
 def test_without_randomization_the_model_is_nominal():
-    cfg = sit_env_cfg(num_envs=2, num_threads=1, randomize=False, augment=False)
+    cfg = with_sim(sit_env_cfg(randomize=False, augment=False), num_envs=2, num_threads=1)
     assert not {"link_masses", "push"} & set(cfg.events)

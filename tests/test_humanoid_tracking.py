@@ -11,6 +11,7 @@ import torch
 
 from contactmimic import quat
 from contactmimic.envs.env import ContactEnv
+from contactmimic.envs.mixed import with_sim
 from contactmimic.tasks.humanoid.config import sit_env_cfg
 from contactmimic.tasks.humanoid.tracking import BodyFrames, _kernel_state, _torch_state
 
@@ -45,7 +46,7 @@ def _slow_state(env):
 
 @pytest.fixture(scope="module")
 def env():
-    env = ContactEnv(sit_env_cfg(num_envs=16, num_threads=1, seed=3))
+    env = ContactEnv(with_sim(sit_env_cfg(seed=3), num_envs=16, num_threads=1))
     yield env
     env.close()
 

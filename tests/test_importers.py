@@ -19,6 +19,7 @@ from contactmimic.assets.articulated.settle import settle_check
 from contactmimic.assets.articulated.urdf import DecompositionCfg, import_partnet
 from contactmimic.cli import main
 from contactmimic.envs.env import ContactEnv
+from contactmimic.envs.mixed import with_sim
 from contactmimic.errors import ConfigError
 from contactmimic.tasks.articulated import articulated_env_cfg
 from contactmimic.tasks.articulated.demo import compute_grasp, demo_trajectory
@@ -125,7 +126,7 @@ def test_foreign_mjcf_imports_settles_and_opens(tmp_path):
     final, opening = _replay_opening(tmp_path / "door")
     assert final == pytest.approx(opening, rel=0.10)
     # the task loads it as --object DIR
-    env = ContactEnv(articulated_env_cfg(object=str(tmp_path / "door"), num_envs=2, num_threads=1))
+    env = ContactEnv(with_sim(articulated_env_cfg(object=str(tmp_path / "door")), num_envs=2, num_threads=1))
     obs, reward, _, _ = env.step(torch.zeros(2, 51))
     assert torch.isfinite(reward).all() and tuple(obs["actor"].shape) == (2, 118)
     env.close()

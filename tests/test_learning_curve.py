@@ -14,7 +14,7 @@ from contactmimic.eval.report import STUDY_TARGETS, curve_table, target_lines
 def runs(tmp_path_factory):
     """Two tiny trainings on the wide drawer, a checkpoint after each iteration."""
     from contactmimic.rl.configs import TrainCfg
-    from contactmimic.rl.runner import train
+    from contactmimic.runs.train import train
 
     root = tmp_path_factory.mktemp("curve")
     out = {}

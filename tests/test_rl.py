@@ -20,7 +20,8 @@ from contactmimic.rl.configs import METHODS, TrainCfg
 from contactmimic.rl.encoders import build_encoder
 from contactmimic.rl.gla import GatedLinearAttention, gla_chunked, gla_recurrent
 from contactmimic.rl.pica import PicaCfg, bound_loss, pica_losses, warmup_weight
-from contactmimic.rl.runner import latest_checkpoint, load_checkpoint, policy_from_checkpoint, train
+from contactmimic.rl.runner import latest_checkpoint, load_checkpoint
+from contactmimic.runs.train import policy_from_checkpoint, train
 
 
 def _gla_inputs(t: int, seed: int = 0):
@@ -219,7 +220,7 @@ def test_ppo_learns_the_press_task(method, tmp_path):
     """Tiny training that must learn: 30 PPO iterations on 32 press worlds (about a minute each)."""
     import statistics
 
-    from contactmimic.rl.runner import build
+    from contactmimic.runs.train import build
 
     cfg = TrainCfg(method=method, num_steps_per_env=24, learning_rate=1e-3, fixed_std=None, seed=1)
     with contextlib.redirect_stdout(io.StringIO()):
@@ -250,7 +251,7 @@ def test_pica_gradient_hooks_equal_the_summed_loss():
     from contactmimic.rl.pica import PicaPPO
 
     with contextlib.redirect_stdout(io.StringIO()):
-        from contactmimic.rl.runner import build
+        from contactmimic.runs.train import build
 
         env, runner = build("press", TrainCfg(method="pica", num_steps_per_env=4), num_envs=6, num_threads=1)
     alg = runner.alg

@@ -9,16 +9,17 @@ import pytest
 import torch
 
 from contactmimic.envs.env import ContactEnv
+from contactmimic.envs.mixed import with_sim
 from contactmimic.errors import ConfigError
 from contactmimic.motion.library.sitting import sitting_clip
 from contactmimic.motion.scene import clip_props, clip_qpos
-from contactmimic.rl.export import env_metadata
+from contactmimic.runs.export import env_metadata
 from contactmimic.tasks.humanoid.config import tracking_env_cfg
 
 
 def _deploy_env():
-    cfg = tracking_env_cfg(sitting_clip, num_envs=1, num_threads=1, randomize=False, augment=False,
-                           state_estimation=False, command_noise=0.0)
+    cfg = with_sim(tracking_env_cfg(sitting_clip, randomize=False, augment=False, state_estimation=False,
+                                    command_noise=0.0), num_envs=1, num_threads=1)
     return ContactEnv(cfg)
 
 
@@ -82,8 +83,9 @@ def test_contact_command_switches_mid_episode():
 def test_exported_policy_runs_in_the_runner(tmp_path):
     from contactmimic.deploy.sim2sim import Sim2Sim, read_metadata
     from contactmimic.rl.configs import TrainCfg
-    from contactmimic.rl.export import export_onnx
-    from contactmimic.rl.runner import latest_checkpoint, train
+    from contactmimic.rl.runner import latest_checkpoint
+    from contactmimic.runs.export import export_onnx
+    from contactmimic.runs.train import train
 
     cfg = TrainCfg(method="state_only", iterations=1, num_steps_per_env=4, seed=0, save_interval=1)
     run = train("sit-chair", cfg, num_envs=2, num_threads=1, run_dir=tmp_path / "deploy",

@@ -404,7 +404,7 @@ def _import(cmd: ObjectImport) -> int:
 def _learning(cmd) -> int:
     if isinstance(cmd, Train):
         from contactmimic.rl.configs import TrainCfg
-        from contactmimic.rl.runner import train
+        from contactmimic.runs.train import train
 
         cfg = TrainCfg(method=cmd.method, iterations=cmd.iterations, num_steps_per_env=cmd.num_steps_per_env,
                        learning_rate=cmd.learning_rate, seed=cmd.seed, save_interval=cmd.save_interval)
@@ -435,7 +435,7 @@ def _learning(cmd) -> int:
     if isinstance(cmd, Eval):
         from pathlib import Path
 
-        from contactmimic.rl.runner import evaluate
+        from contactmimic.runs.evaluate import evaluate
 
         result = evaluate(cmd.checkpoint, episodes=cmd.episodes, num_envs=cmd.num_envs, stochastic=cmd.stochastic,
                           task=cmd.task)
@@ -444,7 +444,7 @@ def _learning(cmd) -> int:
         print(json.dumps(result))
         return 0
     if isinstance(cmd, Export):
-        from contactmimic.rl.export import export_onnx
+        from contactmimic.runs.export import export_onnx
 
         if not cmd.onnx:
             raise ConfigError("export: only --onnx is supported.")

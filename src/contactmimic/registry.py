@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import functools
+import inspect
 import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 from contactmimic.envs.config import EnvCfg
-from contactmimic.envs.mixed import MixedEnvCfg
+from contactmimic.envs.mixed import MixedEnvCfg, with_sim
 from contactmimic.errors import ConfigError, unknown_name
 
 
@@ -18,7 +19,7 @@ class TaskRecord:
     task_id: str
     description: str
     env_cfg: Callable[..., EnvCfg | MixedEnvCfg]
-    """Factory of a fresh env config; accepts at least ``num_envs``, ``num_threads`` and ``seed``."""
+    """Factory of a fresh env config (the default ``SimCfg``); accepts at least ``seed``."""
 
 
 def _records() -> dict[str, TaskRecord]:
@@ -91,6 +92,17 @@ def get_task(task_id: str) -> TaskRecord:
     return records[task_id]
 
 
-def make_env_cfg(task_id: str, **overrides) -> EnvCfg | MixedEnvCfg:
-    """A fresh env config of ``task_id`` built with the factory's keyword ``overrides``."""
-    return get_task(task_id).env_cfg(**overrides)
+def make_env_cfg(task_id: str, *, num_envs: int | None = None, num_threads: int | None = None,
+                 backend: str | None = None, device: str | None = None, **overrides) -> EnvCfg | MixedEnvCfg:
+    """A fresh env config of ``task_id``: the factory builds the task with its keyword ``overrides``
+    (e.g. ``seed``, ``objects``), then the sim settings given here (None: the task's default) are
+    applied once, through ``envs.mixed.with_sim`` (a mixed task's worlds are re-split)."""
+    factory = get_task(task_id).env_cfg
+    try:
+        cfg = factory(**overrides)
+    except TypeError as err:  # an override the factory does not take
+        names = sorted(n for n in inspect.signature(factory).parameters if n not in ("clip", "clips"))
+        raise ConfigError(f"task {task_id!r} does not take the overrides {sorted(overrides)}; "
+                          f"its config takes {names}.") from err
+    settings = {"num_envs": num_envs, "num_threads": num_threads, "backend": backend, "device": device}
+    return with_sim(cfg, **{k: v for k, v in settings.items() if v is not None})

@@ -66,7 +66,7 @@ def _train_job(cfg_dict: dict, variant: str, seed: int) -> str:
     import io
 
     from contactmimic.rl.configs import TrainCfg
-    from contactmimic.rl.runner import train
+    from contactmimic.runs.train import train
 
     cfg = ContactMimicCfg(**cfg_dict)
     tcfg = TrainCfg(method=cfg.method, iterations=cfg.iterations, num_steps_per_env=cfg.num_steps_per_env, seed=seed,

@@ -19,7 +19,7 @@ import time
 import torch
 
 from contactmimic.rl.configs import TrainCfg
-from contactmimic.rl.runner import build
+from contactmimic.runs.train import build
 
 
 def _time_method(task: str, method: str, *, num_envs: int, iterations: int, num_steps_per_env: int,

@@ -164,6 +164,21 @@ class ContactEnv(VecEnv):
         self._obs = self.observation_manager.compute(reset_ids)
         return self._obs, rewards, dones, extras
 
+    def reset(self, env_ids: torch.Tensor | None = None) -> TensorDict:
+        """Start new episodes in ``env_ids`` (None: every world) and return the observations.
+
+        What evaluation needs to begin from a known state: the worlds get their default state and
+        the reset events, every stateful term forgets them (their episode sums are dropped, not
+        logged), and their observation histories start afresh from this frame."""
+        if env_ids is None:
+            env_ids = torch.arange(self.num_envs, device=self.device)
+        self.reward_manager.reset(env_ids, self.cfg.episode_length_s)
+        self.termination_manager.reset(env_ids)
+        self._reset_worlds(env_ids)
+        self.observation_manager.reset(env_ids)
+        self._obs = self.observation_manager.compute(env_ids)
+        return self._obs
+
     def _reset_worlds(self, env_ids: torch.Tensor) -> None:
         """Start new episodes in ``env_ids``: default state, then reset events, then the backend."""
         n = env_ids.numel()

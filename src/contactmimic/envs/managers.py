@@ -164,6 +164,11 @@ class TerminationManager:
         self.terminated = terminated
         return terminated, time_outs
 
+    @property
+    def names(self) -> list[str]:
+        """The termination terms' names, in config order."""
+        return [name for name, _, _ in self._terms]
+
     def value(self, name: str) -> torch.Tensor:
         """(N,) bool: what termination term ``name`` returned this step."""
         if name not in self._counts:

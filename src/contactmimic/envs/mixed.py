@@ -115,17 +115,25 @@ def _merge_logs(logs: Sequence[dict], sizes: Sequence[int]) -> dict:
 
 def with_sim(cfg: EnvCfg | MixedEnvCfg, **changes) -> EnvCfg | MixedEnvCfg:
     """``cfg`` with fields of its ``SimCfg`` replaced (every part's, for a mixed config), e.g.
-    ``backend='warp', device='cuda:0'``; an unknown field is a ConfigError naming the valid ones."""
+    ``num_envs=64, backend='warp', device='cuda:0'``; an unknown field is a ConfigError naming the
+    valid ones. This is the one route by which sim settings reach a task: factories build the task
+    with the default ``SimCfg``, and ``registry.make_env_cfg`` (which the runs, the benchmarks and the
+    CLI use) applies the caller's settings here. A mixed config's ``num_envs`` is the total, split
+    near-evenly among its parts. A setting given as None keeps the config's."""
     from dataclasses import fields, replace
 
     from contactmimic.sim import SimCfg
 
+    changes = {k: v for k, v in changes.items() if v is not None}  # None keeps the setting
     valid = {f.name for f in fields(SimCfg)}
     for key in changes:
         if key not in valid:
             raise unknown_name("sim setting", key, valid)
     if isinstance(cfg, MixedEnvCfg):
-        return MixedEnvCfg(tuple((name, with_sim(part, **changes)) for name, part in cfg.parts))
+        sizes = (split_worlds(changes["num_envs"], len(cfg.parts)) if "num_envs" in changes
+                 else [part.sim.num_envs for _, part in cfg.parts])
+        return MixedEnvCfg(tuple((name, with_sim(part, **(changes | {"num_envs": n})))
+                                 for (name, part), n in zip(cfg.parts, sizes, strict=True)))
     return replace(cfg, sim=replace(cfg.sim, **changes))
 
 

@@ -28,8 +28,10 @@ import numpy as np
 import torch
 
 from contactmimic.assets.articulated.library import resolve_object
+from contactmimic.assets.articulated.objects import ObjectInfo
 from contactmimic.atomic import write_json
 from contactmimic.envs.env import ContactEnv
+from contactmimic.envs.mixed import with_sim
 from contactmimic.errors import ConfigError
 from contactmimic.eval.stats import bootstrap_mean
 from contactmimic.tasks.articulated import articulated_env_cfg, with_fixed_damping
@@ -64,14 +66,11 @@ def run_episodes(env: ContactEnv, policy: Policy, *, stochastic: bool, seed: int
 def _run_episodes(env: ContactEnv, policy: Policy, *, stochastic: bool, seed: int) -> list[Episode]:
     torch.manual_seed(seed)
     env.generator.manual_seed(seed)
-    ids = torch.arange(env.num_envs)
-    env._reset_worlds(ids)
-    env.observation_manager.reset(ids)
-    obs = env.observation_manager.compute(ids)
-    info = env._articulated_info  # set by make_eval_env
+    obs = env.reset()
+    info = env.object_info
     joint_cols = env.sensors.columns([f"jointpos:{OBJECT_PREFIX}{info.joint}"])
     demo_q, range_q = success_threshold(info, "demo"), success_threshold(info, "range")
-    strict_q = env._strict_success_q
+    strict_q = env.strict_success_q
     handle = env.contact_sensor.spec.part_index("handle")
     n = env.num_envs
     alive = torch.ones(n, dtype=torch.bool)
@@ -109,16 +108,25 @@ def _run_episodes(env: ContactEnv, policy: Policy, *, stochastic: bool, seed: in
     return out
 
 
-def make_eval_env(object_name: str, damping: float, episodes: int, num_threads: int | None = None) -> ContactEnv:
-    """The task with damping fixed, ending at success by the stricter of the two definitions, so an
-    evaluation episode ends as a training episode does and both definitions are observed."""
-    info = resolve_object(object_name)[2]
-    strict = max(("demo", "range"), key=lambda d: success_threshold(info, d))
-    cfg = articulated_env_cfg(object=object_name, num_envs=episodes, num_threads=num_threads, success=strict)
-    env = ContactEnv(with_fixed_damping(cfg, damping))
-    env._articulated_info = info
-    env._strict_success_q = success_threshold(info, strict)
-    return env
+class EvalEnv(ContactEnv):
+    """The opening task of one object for evaluation: damping fixed, one episode per world, ending
+    at success by the stricter of the two definitions, so an evaluation episode ends as a training
+    episode does and both definitions are observed."""
+
+    def __init__(self, object_name: str, damping: float, episodes: int, num_threads: int | None = None) -> None:
+        self.object_info: ObjectInfo = resolve_object(object_name)[2]
+        """The object's facts (joint, range, handle, demo opening)."""
+        strict = max(("demo", "range"), key=lambda d: success_threshold(self.object_info, d))
+        self.strict_success_q = success_threshold(self.object_info, strict)
+        """The part's joint value at which an episode ends as a success."""
+        cfg = with_sim(articulated_env_cfg(object=object_name, success=strict), num_envs=episodes,
+                       num_threads=num_threads)
+        super().__init__(with_fixed_damping(cfg, damping))
+
+
+def make_eval_env(object_name: str, damping: float, episodes: int, num_threads: int | None = None) -> EvalEnv:
+    """``EvalEnv`` of ``object_name`` at ``damping`` x nominal, ``episodes`` worlds."""
+    return EvalEnv(object_name, damping, episodes, num_threads)
 
 
 def summarize_episodes(by_seed: list[list[Episode]], *, seed: int = 0) -> dict:

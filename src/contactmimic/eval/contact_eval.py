@@ -84,10 +84,7 @@ def record_episodes(env, policy: Callable, *, seed: int = 0, probe_module=None,
     free = [int(env.model.jnt_qposadr[j]) for j in range(env.model.njnt)
             if env.model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE and env.model.joint(j).name.endswith("/free")]
     with torch.inference_mode():
-        ids = torch.arange(n)
-        env._reset_worlds(ids)
-        env.observation_manager.reset(ids)
-        obs = env.observation_manager.compute(ids)
+        obs = env.reset()
         steps: list[dict] = []
         alive = torch.ones(n, dtype=torch.bool)
         ended_by_fall = torch.zeros(n, dtype=torch.bool)
@@ -337,10 +334,7 @@ def render_on_off(checkpoint: str | Path, out: str | Path, *, keypoints: str = "
         obs = []
         for env in envs:
             env.generator.manual_seed(0)
-            ids = torch.arange(1)
-            env._reset_worlds(ids)
-            env.observation_manager.reset(ids)
-            obs.append(env.observation_manager.compute(ids))
+            obs.append(env.reset())
         done = [False, False]
         step = 0
         while not all(done) and step < envs[0].max_episode_length:

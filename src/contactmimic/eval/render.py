@@ -115,7 +115,7 @@ def render_policy(checkpoint: str | Path, object_name: str, out: str | Path, *, 
         raise ConfigError(f"play: the output must be an .mp4 file, got {out}.")
     env = make_eval_env(object_name, damping, 1, num_threads=1)
     actor = actor_from_checkpoint(checkpoint, env)
-    info = env._articulated_info
+    info = env.object_info
     data = mujoco.MjData(env.model)
     renderer = _renderer(env.model, width, height)
     joint = env.sensors.columns([f"jointpos:{OBJECT_PREFIX}{info.joint}"])[0]

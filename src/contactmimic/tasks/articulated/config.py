@@ -32,7 +32,7 @@ from contactmimic.envs.config import (
     Scene,
     TerminationTermCfg,
 )
-from contactmimic.envs.mixed import MixedEnvCfg, split_worlds
+from contactmimic.envs.mixed import MixedEnvCfg, with_sim
 from contactmimic.errors import ConfigError, check
 from contactmimic.sim.backend import SimCfg
 from contactmimic.tasks.articulated import mdp as task_mdp
@@ -70,8 +70,8 @@ def build_articulated_scene(object_name: str, hand: HandCfg | None = None) -> tu
     return Scene(model=model, contact=hand_contact_spec(info), actuators=JOINT_NAMES), info
 
 
-def articulated_env_cfg(*, object: str = "drawer_wide", num_envs: int = 64, num_threads: int | None = None,
-                        seed: int = 0, damping_range: tuple[float, float] = DAMPING_TRAIN,
+def articulated_env_cfg(*, object: str = "drawer_wide", seed: int = 0,
+                        damping_range: tuple[float, float] = DAMPING_TRAIN,
                         history_length: int = HISTORY_LENGTH, success: str = "demo",
                         privileged_critic: bool = True, terminate_on_success: bool = True,
                         hand: HandCfg | None = None) -> EnvCfg:
@@ -82,8 +82,7 @@ def articulated_env_cfg(*, object: str = "drawer_wide", num_envs: int = 64, num_
     success_q = success_threshold(info, success)
     joint = OBJECT_PREFIX + info.joint
     handle = OBJECT_PREFIX + info.handle_site
-    threads = {} if num_threads is None else {"num_threads": num_threads}
-    sim = SimCfg(num_envs=num_envs, decimation=DECIMATION, **threads)
+    sim = SimCfg(decimation=DECIMATION)
     step_dt = DECIMATION * TIMESTEP
     palm = {"palm_site": PALM_SITE, "handle_site": handle}
     actor = {
@@ -133,16 +132,14 @@ def articulated_env_cfg(*, object: str = "drawer_wide", num_envs: int = 64, num_
     )
 
 
-def articulated_mixed_cfg(*, num_envs: int = 70, num_threads: int | None = None, seed: int = 0,
-                          objects: tuple[str, ...] | None = None, **kwargs) -> MixedEnvCfg:
-    """The opening task over several objects (default: all seven), worlds split evenly among them."""
+def articulated_mixed_cfg(*, seed: int = 0, objects: tuple[str, ...] | None = None, **kwargs) -> MixedEnvCfg:
+    """The opening task over several objects (default: all seven), 70 worlds split evenly among them
+    (``with_sim(cfg, num_envs=N)`` re-splits)."""
     from contactmimic.assets.articulated.objects import DEFAULT_OBJECTS
 
     objects = tuple(objects or DEFAULT_OBJECTS)
-    sizes = split_worlds(num_envs, len(objects))
-    return MixedEnvCfg(parts=tuple(
-        (name, articulated_env_cfg(object=name, num_envs=n, num_threads=num_threads, seed=seed + i, **kwargs))
-        for i, (name, n) in enumerate(zip(objects, sizes, strict=True))))
+    parts = tuple((name, articulated_env_cfg(object=name, seed=seed + i, **kwargs)) for i, name in enumerate(objects))
+    return with_sim(MixedEnvCfg(parts=parts), num_envs=70)
 
 
 def with_fixed_damping(cfg: EnvCfg, scale: float) -> EnvCfg:

@@ -43,7 +43,7 @@ from contactmimic.envs.config import (
     Scene,
     TerminationTermCfg,
 )
-from contactmimic.envs.mixed import MixedEnvCfg, split_worlds
+from contactmimic.envs.mixed import MixedEnvCfg, with_sim
 from contactmimic.errors import check
 from contactmimic.motion.augment import NO_AUGMENTATION, AugmentCfg
 from contactmimic.motion.clip import MotionClip
@@ -115,11 +115,10 @@ def randomization_events(props) -> dict[str, EventTermCfg]:
     return events
 
 
-def sit_env_cfg(*, num_envs: int = 64, num_threads: int | None = None, seed: int = 0, contact: bool = True,
+def sit_env_cfg(*, seed: int = 0, contact: bool = True,
                 randomize: bool = True, augment: AugmentCfg | bool = True, **kwargs) -> EnvCfg:
     """The built-in sitting clip onto the chair (task ``sit-chair``); ``kwargs`` as ``tracking_env_cfg``."""
-    return tracking_env_cfg(sitting_clip, num_envs=num_envs, num_threads=num_threads, seed=seed, contact=contact,
-                            randomize=randomize, augment=augment, **kwargs)
+    return tracking_env_cfg(sitting_clip, seed=seed, contact=contact, randomize=randomize, augment=augment, **kwargs)
 
 
 def paired_clip_path(clip) -> Path | None:
@@ -130,8 +129,8 @@ def paired_clip_path(clip) -> Path | None:
     return None
 
 
-def tracking_env_cfg(clip, *, num_envs: int = 64, num_threads: int | None = None, seed: int = 0,
-                     contact: bool = True, randomize: bool = True, episode_length_s: float | None = None,
+def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bool = True,
+                     episode_length_s: float | None = None,
                      sparse_lambda: float | None = None, paired=None,
                      augment: AugmentCfg | bool = True, state_estimation: bool = True,
                      command_noise: float = 0.1) -> EnvCfg:
@@ -150,8 +149,7 @@ def tracking_env_cfg(clip, *, num_envs: int = 64, num_threads: int | None = None
     ``command_noise``: the uniform noise on the observed contact command."""
     augment = AugmentCfg() if augment is True else (NO_AUGMENTATION if augment is False else augment)
     paired = paired if paired is not None else paired_clip_path(clip)
-    threads = {} if num_threads is None else {"num_threads": num_threads}
-    sim = SimCfg(num_envs=num_envs, decimation=DECIMATION, timestep=TIMESTEP, **threads)
+    sim = SimCfg(decimation=DECIMATION, timestep=TIMESTEP)
     step_dt = DECIMATION * TIMESTEP
     loaded = _clip_of(clip)
     contact = contact and bool(loaded.object_names) and bool(loaded.contact_body_names)
@@ -210,18 +208,16 @@ def tracking_env_cfg(clip, *, num_envs: int = 64, num_threads: int | None = None
     )
 
 
-def tracking_set_cfg(clips, *, num_envs: int = 64, num_threads: int | None = None, seed: int = 0,
-                     contact: bool = True, randomize: bool = True) -> MixedEnvCfg:
+def tracking_set_cfg(clips, *, seed: int = 0, contact: bool = True, randomize: bool = True) -> MixedEnvCfg:
     """One task over a motion set: the worlds split evenly among the clip files ``clips`` (their
     props must give the same contact parts, so the command has one shape); episodes are bounded by
     the longest clip, each ends at its own clip's last frame."""
     clips = [str(c) for c in clips]
     check(len(clips) >= 1, "a motion set needs at least one clip.")
     longest = max(_clip_of(c).duration for c in clips) + 10 * DECIMATION * TIMESTEP
-    sizes = split_worlds(num_envs, len(clips))
     names = [Path(c).stem for c in clips]
     check(len(set(names)) == len(names), f"clip names in a motion set must be unique, got {names}.")
-    return MixedEnvCfg(parts=tuple(
-        (name, tracking_env_cfg(c, num_envs=n, num_threads=num_threads, seed=seed + i, contact=contact,
-                                randomize=randomize, episode_length_s=longest))
-        for i, (name, c, n) in enumerate(zip(names, clips, sizes, strict=True))))
+    parts = tuple((name, tracking_env_cfg(c, seed=seed + i, contact=contact, randomize=randomize,
+                                          episode_length_s=longest))
+                  for i, (name, c) in enumerate(zip(names, clips, strict=True)))
+    return with_sim(MixedEnvCfg(parts=parts), num_envs=64)

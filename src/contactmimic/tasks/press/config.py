@@ -22,11 +22,9 @@ DECIMATION = 10
 """Physics at 500 Hz (the scene's 2 ms timestep) under a 50 Hz policy, as contact-rich tasks use."""
 
 
-def press_env_cfg(*, num_envs: int = 64, num_threads: int | None = None, history_length: int = 8,
-                  seed: int = 0) -> EnvCfg:
+def press_env_cfg(*, history_length: int = 8, seed: int = 0) -> EnvCfg:
     """A fresh config of the press task."""
-    threads = {} if num_threads is None else {"num_threads": num_threads}
-    sim = SimCfg(num_envs=num_envs, decimation=DECIMATION, **threads)
+    sim = SimCfg(decimation=DECIMATION)
     proprio = {
         "joint_pos": ObsTermCfg(mdp.JointPos, {"joints": JOINTS}),
         "joint_vel": ObsTermCfg(mdp.JointVel, {"joints": JOINTS}, scale=0.1),

@@ -17,7 +17,7 @@ import torch
 
 from contactmimic.atomic import replacing
 from contactmimic.errors import ConfigError
-from contactmimic.rl.runner import policy_from_checkpoint
+from contactmimic.runs.train import policy_from_checkpoint
 
 
 def env_metadata(env, groups: list[str]) -> dict:
