@@ -2,20 +2,16 @@
 
 The replay is physical: the hand's PD targets follow the pure-geometry demo while the part moves
 only through contact, exactly as the tests check; the video shows what the simulator did, not the
-kinematic plan. Headless machines render through EGL (``MUJOCO_GL=egl``, set here when unset,
-before MuJoCo creates a GL context); where no GL can be had, ``RenderUnavailableError`` says so.
+kinematic plan. Headless machines render through EGL: ``MUJOCO_GL=egl`` before MuJoCo is first
+imported (the ``contactmimic`` command sets it when unset); where no GL can be had,
+``RenderUnavailableError`` says so.
 """
 
 from __future__ import annotations
 
 import logging
-import os
-import sys
 from dataclasses import dataclass
 from pathlib import Path
-
-if "mujoco" not in sys.modules:  # MuJoCo picks its GL backend when first imported
-    os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np
 

@@ -1,0 +1,142 @@
+"""CLI commands of ``bench``: performance benchmarks (``sim``, ``dataset``) and experiment sweeps
+(``dragmesh``, ``contactmimic``, ``act``). The sweeps take their real configs (``DragmeshCfg`` through
+its presets, ``ContactMimicCfg`` as it is) and continue an interrupted run when re-run.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, replace
+
+import tyro
+
+from contactmimic.bench.contactmimic import ContactMimicCfg
+from contactmimic.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class BenchSim:
+    """Env steps/s of TASK against raw MuJoCo stepping of the same model, in one run."""
+
+    task: tyro.conf.Positional[str]
+    """Task id (see `contactmimic list`)."""
+    num_envs: int = 64
+    """Parallel worlds."""
+    num_threads: int = 2
+    """Threads stepping the worlds (for both the env and the raw baseline)."""
+    steps: int = 300
+    """Control steps per round."""
+    rounds: int = 5
+    """Interleaved measurement rounds; medians are reported."""
+    mechanisms: bool = True
+    """Also measure mujoco.rollout and a Python thread pool as stepping mechanisms (cpu backend)."""
+    backend: str = "cpu"
+    """Physics backend: 'cpu' (MuJoCo C engine) or 'warp' (MuJoCo Warp; the [gpu] extra)."""
+    device: str = "cpu"
+    """Device of the warp backend: 'cuda', 'cuda:N' or 'cpu' (Warp's CPU device, slow)."""
+    json: bool = False
+    """Print one JSON object (else a short summary)."""
+
+
+def run_bench_sim(cmd: BenchSim, ctx) -> int:
+    from contactmimic import registry
+    from contactmimic.bench.sim import bench_sim
+
+    if min(cmd.num_envs, cmd.num_threads, cmd.steps, cmd.rounds) < 1:
+        raise ConfigError("bench sim: --num-envs, --num-threads, --steps and --rounds must all be >= 1.")
+    registry.get_task(cmd.task)  # fail fast on a bad task id
+    result = bench_sim(task=cmd.task, num_envs=cmd.num_envs, num_threads=cmd.num_threads, steps=cmd.steps,
+                       rounds=cmd.rounds, mechanisms=cmd.mechanisms, backend=cmd.backend, device=cmd.device)
+    if cmd.json:
+        print(json.dumps(result))
+    else:
+        print(f"{cmd.task}: env {result['env_steps_per_s']:.0f} steps/s, raw {result['raw_steps_per_s']:.0f} "
+              f"steps/s, ratio {result['ratio']:.3f}")
+    return 0
+
+
+@dataclass(frozen=True)
+class BenchDragmesh:
+    """Train every method, evaluate with the baselines at damping x1/x2/x4, write JSON, report, video.
+    Re-running the same command continues an interrupted run. Unset fields keep the preset's."""
+
+    preset: str = "full"
+    """'full' (7 objects x 7 methods x 3 seeds, 150 iterations) or 'demo' (make demo)."""
+    objects: tuple[str, ...] | None = None
+    methods: tuple[str, ...] | None = None
+    seeds: tuple[int, ...] | None = None
+    iterations: int | None = None
+    num_envs: int | None = None
+    episodes: int | None = None
+    out: str | None = None
+    workers: int | None = None
+    over_all: bool | None = None
+    """One policy per method and seed trained over all objects (open-all) instead of one per object."""
+    executor: str | None = None
+    """'local' processes (default) or 'ray' tasks (the [ray] extra; --ray-address to join a cluster)."""
+    ray_address: str | None = None
+    curve: bool | None = None
+    """Run every saved checkpoint once per object (success by training iteration; default on)."""
+
+
+def run_bench_dragmesh(cmd: BenchDragmesh, ctx) -> int:
+    from dataclasses import asdict
+
+    from contactmimic.bench.dragmesh import preset, run_dragmesh
+
+    overrides = {k: v for k, v in asdict(cmd).items() if k != "preset"}
+    cfg = preset(cmd.preset, **overrides)
+    written = run_dragmesh(cfg, command="contactmimic " + " ".join(ctx.argv))
+    print(written.pop("table"))
+    print(json.dumps(written))
+    return 0
+
+
+def run_bench_contactmimic(cmd: ContactMimicCfg, ctx) -> int:
+    from contactmimic.bench.contactmimic import run_contactmimic
+
+    print(json.dumps(run_contactmimic(cmd)))
+    return 0
+
+
+@dataclass(frozen=True)
+class BenchDataset:
+    """Frames/s of the visual-tactile generator (with and without rendering) and of the reader, as JSON."""
+
+    seconds: float = 2.0
+    """Episode length for the generator without rendering (4 episodes: each task once)."""
+    render_seconds: float = 1.0
+    width: int = 848
+    height: int = 480
+
+
+def run_bench_dataset(cmd: BenchDataset, ctx) -> int:
+    from contactmimic.bench.dataset import bench_dataset
+
+    print(json.dumps(bench_dataset(seconds=cmd.seconds, render_seconds=cmd.render_seconds, width=cmd.width,
+                                   height=cmd.height)))
+    return 0
+
+
+@dataclass(frozen=True)
+class BenchAct:
+    """ACT-Dense against ACT-Sparse on a visual-tactile dataset: held-out action MAE and t-SNE silhouettes."""
+
+    dataset: tyro.conf.Positional[str]
+    out: str = "runs/act"
+    steps: int = 1000
+    eval_every: int = 250
+    seeds: tuple[int, ...] = (0, 1, 2)
+    tactile: str = "image"
+    """image (touch as an extra view through the backbone) or token."""
+    study: bool = False
+    """The study's full configuration (848 x 480, chunk 100, 100K steps: a GPU run) instead of the CPU one."""
+
+
+def run_bench_act(cmd: BenchAct, ctx) -> int:
+    from contactmimic.tactile.bench import CPU_CONFIG, STUDY_CONFIG, run_act_bench
+
+    base = STUDY_CONFIG if cmd.study else replace(CPU_CONFIG, steps=cmd.steps, eval_every=cmd.eval_every)
+    result = run_act_bench(cmd.dataset, cmd.out, replace(base, seeds=tuple(cmd.seeds), tactile=cmd.tactile))
+    print(json.dumps({"out": cmd.out, "summary": result["summary"]}))
+    return 0

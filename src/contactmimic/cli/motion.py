@@ -1,0 +1,147 @@
+"""CLI commands about motion clips: motion import, author, view, and deploy (an exported tracking
+policy run in plain MuJoCo on a clip)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import tyro
+
+from contactmimic.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class MotionImport:
+    """Convert a motion file (BeyondMimic/mjlab .npz, LAFAN-style G1 .csv, GMR .pkl, or a HUMOTO sequence:
+    its directory or .pkl, retargeted to the G1) into a contactmimic clip; with props, derive its
+    contact labels and contact points from the geometry (a HUMOTO sequence needs a prop named after
+    each of its objects, e.g. --prop chair:name=chair01,height=0.45, placed by the sequence)."""
+
+    path: tyro.conf.Positional[str]
+    out: str
+    """The clip to write (.npz)."""
+    prop: tuple[str, ...] = ()
+    """Props the motion interacts with, each KIND[:field=value,...][@x,y,z]: a parametric chair, table,
+    whiteboard or box (PropCfg fields, e.g. chair:height=0.32,depth=0.3), placed at x,y,z unless the
+    file carries that object's poses (name = kind unless name=... is given)."""
+
+
+def run_motion_import(cmd: MotionImport, ctx) -> int:
+    from contactmimic.assets.g1.robot import g1_spec
+    from contactmimic.motion.humoto import import_humoto, is_humoto
+    from contactmimic.motion.importers import import_motion
+    from contactmimic.motion.kinematics import Robot
+    from contactmimic.motion.scene import label_clip, label_summary, parse_prop
+
+    if not cmd.out.endswith(".npz"):
+        raise ConfigError(f"motion import: --out must be an .npz file, got {cmd.out}.")
+    parsed = [parse_prop(text) for text in cmd.prop]
+    if is_humoto(cmd.path):
+        clip = import_humoto(cmd.path, {p.body_name: p for p, _ in parsed})
+        clip.save(cmd.out)
+        print(json.dumps({"out": cmd.out, "duration_s": clip.duration, "format": "humoto",
+                          "derived": [label_summary(clip)]}))
+        return 0
+    clip, report = import_motion(cmd.path, Robot.from_model(g1_spec().compile()))
+    if parsed:
+        clip = label_clip(clip, [p for p, _ in parsed], {p.body_name: at for p, at in parsed if at is not None})
+        report.derived.append(label_summary(clip))
+    clip.save(cmd.out)
+    print(json.dumps({"out": cmd.out, "duration_s": clip.duration, **asdict(report)}))
+    return 0
+
+
+@dataclass(frozen=True)
+class MotionAuthor:
+    """Solve a library motion (or all ten) with IK and write the clip, its inflated-geometry variant
+    (``NAME_inflated.npz``) and the checks (label/sensor agreement, foot sliding, penetration) as JSON."""
+
+    name: tyro.conf.Positional[str | None] = None
+    """A library motion; omit with --all."""
+    all: bool = False
+    out: str = "motions"
+    inflated: bool = True
+    """Also write the inflated-geometry variant."""
+
+
+def run_motion_author(cmd: MotionAuthor, ctx) -> int:
+    from contactmimic.motion.library import MOTIONS, author_library
+
+    if cmd.all == (cmd.name is not None):
+        raise ConfigError(f"motion author: give one motion name or --all; motions: {list(MOTIONS)}.")
+    names = list(MOTIONS) if cmd.all else [cmd.name]
+    print(json.dumps(author_library(names, cmd.out, inflated=cmd.inflated), indent=1))
+    return 0
+
+
+@dataclass(frozen=True)
+class MotionView:
+    """Render a clip (.npz) to mp4, contact bodies drawn red while their label is on."""
+
+    clip: tyro.conf.Positional[str]
+    out: str = "motion.mp4"
+    width: int = 640
+    height: int = 480
+
+
+def run_motion_view(cmd: MotionView, ctx) -> int:
+    from contactmimic.motion.clip import MotionClip
+    from contactmimic.motion.view import render_clip
+
+    frames = render_clip(MotionClip.load(cmd.clip), cmd.out, width=cmd.width, height=cmd.height)
+    print(json.dumps({"video": cmd.out, "frames": frames}))
+    return 0
+
+
+@dataclass(frozen=True)
+class Deploy:
+    """Run an exported ONNX tracking policy in plain MuJoCo as the robot runs it (own 1 kHz PD, IMU and
+    encoder observations), optionally switching contact commands mid-episode; prints a JSON summary."""
+
+    policy: tyro.conf.Positional[str]
+    """The exported policy (.onnx, from `contactmimic export`), trained with state_estimation=False."""
+    clip: str | None = None
+    """A clip file; or --motion."""
+    motion: str | None = None
+    """A library motion (authored on the fly)."""
+    steps: int | None = None
+    """Control steps (default: the clip's length)."""
+    switch: tuple[str, ...] = ()
+    """STEP:BODY=on|off|clip, e.g. 100:pelvis=off."""
+    video: str | None = None
+    """Also write an mp4 of the command as in the clip (left) against every command off (right)."""
+
+
+def run_deploy(cmd: Deploy, ctx) -> int:
+    from contactmimic.deploy.sim2sim import Sim2Sim, render_on_off
+    from contactmimic.motion.clip import MotionClip
+
+    if (cmd.clip is None) == (cmd.motion is None):
+        raise ConfigError("deploy: give the motion as --clip FILE.npz or --motion NAME (one of them).")
+    if not Path(cmd.policy).is_file():
+        raise ConfigError(f"deploy: no policy file {cmd.policy}.")
+    if cmd.clip is not None:
+        clip = MotionClip.load(cmd.clip)
+    else:
+        from contactmimic.motion.library import library_clip, motion_spec
+
+        motion_spec(cmd.motion)  # a clear error for an unknown name
+        clip = library_clip(cmd.motion)
+    switches: dict[int, dict] = {}
+    for item in cmd.switch:
+        step, _, rest = item.partition(":")
+        body, _, state = rest.partition("=")
+        if not step.isdigit() or state not in ("on", "off", "clip"):
+            raise ConfigError(f"deploy: --switch takes STEP:BODY=on|off|clip, got {item!r}.")
+        switches.setdefault(int(step), {})[body] = {"on": True, "off": False, "clip": None}[state]
+    out = Sim2Sim.from_onnx(cmd.policy, clip).run(cmd.steps or clip.num_frames - 1, switches=switches)
+    summary = {"steps": len(out["pelvis_height"]), "final_pelvis_height": float(out["pelvis_height"][-1]),
+               "min_pelvis_height": float(out["pelvis_height"].min()),
+               "steps_in_contact": float(out["measured"].reshape(len(out["measured"]), -1).any(axis=1).mean())}
+    if cmd.video:
+        summary["video_frames"] = render_on_off(cmd.policy, clip, cmd.video, steps=cmd.steps)
+        summary["video"] = cmd.video
+    print(json.dumps(summary))
+    return 0
