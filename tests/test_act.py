@@ -130,9 +130,15 @@ def test_bench_act_reports_dense_and_sparse(tiny_dataset, tmp_path):
     assert json.loads((tmp_path / "r/results.json").read_text())["summary"].keys() == {"dense", "sparse"}
     assert len(result["runs"]) == 4 and all(len(r["curve"]) == 2 for r in result["runs"])
     for name in ("dense", "sparse"):
+        mine = [r for r in result["runs"] if r["input"] == name]
+        maes = [r["final"]["mae"] for r in mine]
         mean, lo, hi = result["summary"][name]["mae"]
-        assert lo <= mean <= hi  # an interval over the two seeds
-        assert -1 <= result["summary"][name]["silhouette_task"][0] <= 1
+        # by hand: the mean over the two seeds, and the t interval with 1 dof (t = 12.706) of their spread
+        half = 12.706 * abs(maes[0] - maes[1]) / 2
+        assert mean == pytest.approx(sum(maes) / 2) and (lo, hi) == pytest.approx((mean - half, mean + half), rel=1e-3)
+        sil = [r["silhouette_task"] for r in mine]
+        assert result["summary"][name]["silhouette_task"][0] == pytest.approx(sum(sil) / 2)
+        assert sil[0] != sil[1]  # each seed's own embedding, not one map copied
         assert set(result["summary"][name]["mae_by_task"]) == {"Towel Strong", "Towel Weak", "Sponge Strong",
                                                                 "Sponge Weak"}
     # the two inputs differ only in the tactile image's content: same episodes per seed

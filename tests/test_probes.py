@@ -9,7 +9,18 @@ import torch
 from torch import nn
 
 from contactmimic.errors import ConfigError
-from contactmimic.eval.probes import ActivationRecorder, probe_layers, record_policy, split_by_episode
+from contactmimic.eval.probes import ActivationRecorder, probe_layers, split_by_episode
+
+
+def record_policy(actor: torch.nn.Module, observations: torch.Tensor) -> dict[str, np.ndarray]:
+    """Run ``actor`` on ``observations`` (S, D) once, returning the recorded layers."""
+    recorder = ActivationRecorder(actor)
+    try:
+        with torch.inference_mode():
+            actor(observations)
+    finally:
+        recorder.close()
+    return recorder.arrays()
 
 
 def test_probe_recovers_a_planted_signal_and_controls_sit_at_chance():

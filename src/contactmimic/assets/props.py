@@ -54,6 +54,26 @@ class PropCfg:
         return self.name or self.kind
 
 
+FREE_SUFFIX = "/free"
+"""A free prop's joint is ``<body>/free``."""
+
+
+def free_joint_name(body_name: str) -> str:
+    """The free joint of the prop ``body_name``."""
+    return body_name + FREE_SUFFIX
+
+
+def prop_of_free_joint(joint_name: str) -> str | None:
+    """The prop body whose free joint is ``joint_name``, or None for any other joint."""
+    return joint_name[:-len(FREE_SUFFIX)] if joint_name.endswith(FREE_SUFFIX) else None
+
+
+def part_name(body_name: str, part: str, *, num_props: int) -> str:
+    """The contact part's name in a scene of ``num_props`` props: the bare part (``seat``) with one
+    prop, ``<prop>/<part>`` (``chair/seat``) with several, so parts of two props never collide."""
+    return part if num_props == 1 else f"{body_name}/{part}"
+
+
 def part_geoms(cfg: PropCfg) -> dict[str, tuple[str, ...]]:
     """Part name -> geom names of a prop (the contact spec's ``parts``)."""
     n = cfg.body_name
@@ -68,7 +88,7 @@ def add_prop(spec: mujoco.MjSpec, cfg: PropCfg, *, pos=(0.0, 0.0, 0.0), quat=(1.
     """Add the prop's body to ``spec``'s worldbody at ``pos``/``quat``; returns the body."""
     body = spec.worldbody.add_body(name=cfg.body_name, pos=list(pos), quat=list(quat))
     if cfg.free:
-        body.add_freejoint(name=f"{cfg.body_name}/free")
+        body.add_freejoint(name=free_joint_name(cfg.body_name))
     boxes = _boxes(cfg)
     volume = sum(8 * hx * hy * hz for _, _, (hx, hy, hz) in boxes)
     for name, center, half in boxes:

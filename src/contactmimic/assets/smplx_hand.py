@@ -38,7 +38,7 @@ import mujoco
 import numpy as np
 
 from contactmimic.errors import check
-from contactmimic.sim.spec import rotation_to_quat
+from contactmimic.sim.spec import add_pd_actuator, rotation_to_quat
 
 SIDE = "right"
 FINGERS = ("index", "middle", "ring", "pinky", "thumb")
@@ -104,8 +104,6 @@ WRIST_JOINTS = tuple(f"{WRIST}_{a}" for a in WRIST_SLIDES + WRIST_HINGES)
 FINGER_JOINTS = tuple(f"{link}_{axis}" for link in FINGER_LINKS for axis, _ in AXES)
 JOINT_NAMES = WRIST_JOINTS + FINGER_JOINTS
 """All 51 hand DoF in actuator (and action) order: 6 wrist, then 15 links x (abd, flex, twist)."""
-HAND_BODIES = (WRIST, *FINGER_LINKS)
-FINGERTIP_SITES = tuple(f"{finger}_tip" for finger in FINGERS)
 
 
 @dataclass(frozen=True)
@@ -151,14 +149,9 @@ def _add_hinges(spec: mujoco.MjSpec, body: mujoco.MjsBody, ranges, cfg: HandCfg)
         name = f"{body.name}_{axis_name}"
         body.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_HINGE, axis=list(axis), range=list(rng),
                        damping=cfg.finger_damping, armature=cfg.finger_armature)
-        _add_position_actuator(spec, name, rng, cfg.finger_kp, cfg.finger_torque)
+        add_pd_actuator(spec, joint=name, kp=cfg.finger_kp, ctrlrange=rng, force=cfg.finger_torque)
 
 
-def _add_position_actuator(spec: mujoco.MjSpec, joint: str, ctrlrange, kp: float, force: float) -> None:
-    spec.add_actuator(name=joint, target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT,
-                      gaintype=mujoco.mjtGain.mjGAIN_FIXED, biastype=mujoco.mjtBias.mjBIAS_AFFINE,
-                      gainprm=[kp] + [0] * 9, biasprm=[0, -kp, 0] + [0] * 7,
-                      ctrllimited=True, ctrlrange=list(ctrlrange), forcelimited=True, forcerange=[-force, force])
 
 
 def _add_capsule_link(body: mujoco.MjsBody, length: float, radius: float, cfg: HandCfg) -> None:
@@ -215,14 +208,15 @@ def add_hand(spec: mujoco.MjSpec, mount: mujoco.MjsBody, cfg: HandCfg | None = N
         wrist.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis.tolist(),
                         range=[-WRIST_SLIDE_RANGE, WRIST_SLIDE_RANGE], damping=cfg.slide_damping,
                         armature=cfg.wrist_armature)
-        _add_position_actuator(spec, name, (-WRIST_SLIDE_RANGE, WRIST_SLIDE_RANGE), cfg.slide_kp, cfg.slide_force)
+        add_pd_actuator(spec, joint=name, kp=cfg.slide_kp, ctrlrange=(-WRIST_SLIDE_RANGE, WRIST_SLIDE_RANGE),
+                        force=cfg.slide_force)
     for axis_name in WRIST_HINGES:
         name = f"{WRIST}_{axis_name}"
         axis = {"rz": [0, 0, 1], "ry": [0, 1, 0], "rx": [1, 0, 0]}[axis_name]
         rng = WRIST_HINGE_RANGES[axis_name]
         wrist.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_HINGE, axis=axis, range=list(rng),
                         damping=cfg.hinge_damping, armature=cfg.wrist_armature)
-        _add_position_actuator(spec, name, rng, cfg.hinge_kp, cfg.hinge_torque)
+        add_pd_actuator(spec, joint=name, kp=cfg.hinge_kp, ctrlrange=rng, force=cfg.hinge_torque)
     breadth, thickness = PALM_BREADTH_RATIO * hl, PALM_THICKNESS_RATIO * hl
     palm_length = SEGMENT_RATIOS["middle"][0] * hl
     wrist.add_geom(name="palm", type=mujoco.mjtGeom.mjGEOM_BOX, pos=[palm_length / 2, 0, 0],

@@ -15,6 +15,7 @@ import torch
 
 from contactmimic import quat
 from contactmimic.assets import smplx_hand as hand_mod
+from contactmimic.sim import names as sensor_names
 from contactmimic.tasks.articulated.demo import Grasp
 from contactmimic.tasks.articulated.scene import OBJECT_PREFIX
 
@@ -30,8 +31,8 @@ class ParallelJaw:
         self._rel_pos, self._rel_rot = grasp.wrist_in_handle
         self._mount_pos, self._mount_rot = grasp.mount.pos, grasp.mount.rot
         site = OBJECT_PREFIX + handle_site
-        self._pos = env.sensors.slice(f"framepos:{site}")
-        self._quat = env.sensors.slice(f"framequat:{site}")
+        self._pos = env.sensors.slice(sensor_names.framepos(site))
+        self._quat = env.sensors.slice(sensor_names.framequat(site))
         fingers = np.array(grasp.ctrl, dtype=float)
         for i, joint in enumerate(hand_mod.JOINT_NAMES[6:], start=6):
             if not any(f"_{finger}" in joint for finger in PINCH_LINKS):

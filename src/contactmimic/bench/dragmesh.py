@@ -18,14 +18,16 @@ import time
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
+from contactmimic.assets.articulated.objects import DEFAULT_OBJECTS
 from contactmimic.atomic import write_json
 from contactmimic.bench.jobs import JobsCfg, check_executor, run_jobs
 from contactmimic.errors import check, unknown_name
+from contactmimic.rl.configs import METHODS
 
 log = logging.getLogger(__name__)
-LEARNED = ("pica", "state_only", "flat_history", "gru", "transformer", "gla_no_pica", "pica_no_gla")
+LEARNED = tuple(METHODS)
 BASELINES = ("parallel_jaw", "tracking")
-ALL_OBJECTS = ("drawer_wide", "drawer_tall", "door_left", "door_right", "door_wide", "dishwasher", "microwave")
+ALL_OBJECTS = tuple(DEFAULT_OBJECTS)
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,7 @@ import numpy as np
 from contactmimic import quat
 from contactmimic.errors import ConfigError, check
 from contactmimic.motion.clip import MotionClip
+from contactmimic.sim import names as sensor_names
 
 PD_DT = 0.001
 SUPPORTED_TERMS = ("reference", "anchor_ori_error", "joint_pos", "joint_vel", "last_action", "contact_command")
@@ -73,8 +74,8 @@ class Sim2Sim:
             self.model.actuator_biasprm[act, :] = 0.0
         self.data = mujoco.MjData(self.model)
         self._sensor = {name: (self.model.sensor(name).adr[0], self.model.sensor(name).dim[0])
-                        for name in [f"jointpos:{j}" for j in joints] + [f"jointvel:{j}" for j in joints]
-                        + [f"framequat:{ANCHOR}"]}
+                        for name in [*map(sensor_names.jointpos, joints), *map(sensor_names.jointvel, joints),
+                                     sensor_names.framequat(ANCHOR)]}
         self.kp, self.kd = np.array(metadata["kp"]), np.array(metadata["kd"])
         self.effort = np.array(metadata["effort_limit"])
         self.default = np.array(metadata["default_joint_pos"])
@@ -103,10 +104,10 @@ class Sim2Sim:
         return self.data.sensordata[adr:adr + dim]
 
     def joint_pos(self) -> np.ndarray:
-        return np.array([self._read(f"jointpos:{j}")[0] for j in self.meta["joint_names"]])
+        return np.array([self._read(sensor_names.jointpos(j))[0] for j in self.meta["joint_names"]])
 
     def joint_vel(self) -> np.ndarray:
-        return np.array([self._read(f"jointvel:{j}")[0] for j in self.meta["joint_names"]])
+        return np.array([self._read(sensor_names.jointvel(j))[0] for j in self.meta["joint_names"]])
 
     # -- the contact command --------------------------------------------------------------------------
 
@@ -136,7 +137,7 @@ class Sim2Sim:
             if name == "reference":
                 value = np.concatenate([self._ref_q[t], self._ref_qd[t] * 0.1])
             elif name == "anchor_ori_error":
-                rot = quat.to_matrix(self._read(f"framequat:{ANCHOR}").copy())
+                rot = quat.to_matrix(self._read(sensor_names.framequat(ANCHOR)).copy())
                 ref = self._ref_anchor[t]
                 value = np.concatenate([rot.T @ ref[:, 0], rot.T @ ref[:, 1]])
             elif name == "joint_pos":

@@ -34,6 +34,7 @@ from contactmimic.envs.env import ContactEnv
 from contactmimic.envs.mixed import with_sim
 from contactmimic.errors import ConfigError
 from contactmimic.eval.stats import bootstrap_mean
+from contactmimic.sim import names as sensor_names
 from contactmimic.tasks.articulated import articulated_env_cfg, with_fixed_damping
 from contactmimic.tasks.articulated.config import success_threshold
 from contactmimic.tasks.articulated.scene import OBJECT_PREFIX, TIMESTEP
@@ -68,7 +69,7 @@ def _run_episodes(env: ContactEnv, policy: Policy, *, stochastic: bool, seed: in
     env.generator.manual_seed(seed)
     obs = env.reset()
     info = env.object_info
-    joint_cols = env.sensors.columns([f"jointpos:{OBJECT_PREFIX}{info.joint}"])
+    joint_cols = env.sensors.columns([sensor_names.jointpos(f"{OBJECT_PREFIX}{info.joint}")])
     demo_q, range_q = success_threshold(info, "demo"), success_threshold(info, "range")
     strict_q = env.strict_success_q
     handle = env.contact_sensor.spec.part_index("handle")

@@ -28,11 +28,13 @@ import mujoco
 import numpy as np
 import torch
 
+from contactmimic.assets.props import prop_of_free_joint
 from contactmimic.atomic import write_json
 from contactmimic.errors import ConfigError, check
 from contactmimic.eval import humanoid as metrics
 from contactmimic.eval.stats import bootstrap_mean
 from contactmimic.motion.augment import CONDITIONS, AugmentCfg
+from contactmimic.sim import names as sensor_names
 
 RESULTS_FORMAT = "contactmimic-contact-eval/1"
 METRICS = ("contact_f1", "contact_precision", "contact_recall", "contact_bodies", "contact_steps", "contact_impulse",
@@ -78,11 +80,11 @@ def record_episodes(env, policy: Callable, *, seed: int = 0, probe_module=None,
     env.generator.manual_seed(seed)
     n = env.num_envs
     joints = joint_order()
-    torque_cols = env.sensors.columns([f"actuatorfrc:{j}" for j in joints])
-    joint_cols = env.sensors.columns([f"jointpos:{j}" for j in joints])
-    pos_cols = env.sensors.columns([f"framepos:{b}" for b in TRACKED_BODIES])
+    torque_cols = env.sensors.columns([sensor_names.actuatorfrc(j) for j in joints])
+    joint_cols = env.sensors.columns([sensor_names.jointpos(j) for j in joints])
+    pos_cols = env.sensors.columns([sensor_names.framepos(b) for b in TRACKED_BODIES])
     free = [int(env.model.jnt_qposadr[j]) for j in range(env.model.njnt)
-            if env.model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE and env.model.joint(j).name.endswith("/free")]
+            if env.model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE and prop_of_free_joint(env.model.joint(j).name)]
     with torch.inference_mode():
         obs = env.reset()
         steps: list[dict] = []

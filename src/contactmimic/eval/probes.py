@@ -19,7 +19,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import torch
 from torch import nn
 
 from contactmimic.errors import check
@@ -129,14 +128,3 @@ def probe_layers(layers: dict[str, np.ndarray], contact: np.ndarray, episodes: n
                                                shuffled=float(shuffled),
                                                positives_test=int(yte.sum())).as_dict()
     return out
-
-
-def record_policy(actor: nn.Module, observations: torch.Tensor) -> dict[str, np.ndarray]:
-    """Run ``actor`` on ``observations`` (S, D) once, returning the recorded layers."""
-    recorder = ActivationRecorder(actor)
-    try:
-        with torch.inference_mode():
-            actor(observations)
-    finally:
-        recorder.close()
-    return recorder.arrays()

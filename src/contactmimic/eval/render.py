@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from contactmimic.errors import ConfigError, check
+from contactmimic.sim import names as sensor_names
 from contactmimic.video import RenderUnavailableError, write_mp4
 from contactmimic.video import make_renderer as _renderer
 
@@ -114,7 +115,7 @@ def render_policy(checkpoint: str | Path, object_name: str, out: str | Path, *, 
     info = env.object_info
     data = mujoco.MjData(env.model)
     renderer = _renderer(env.model, width, height)
-    joint = env.sensors.columns([f"jointpos:{OBJECT_PREFIX}{info.joint}"])[0]
+    joint = env.sensors.columns([sensor_names.jointpos(f"{OBJECT_PREFIX}{info.joint}")])[0]
     handle = env.contact_sensor.spec.part_index("handle")
     every = max(1, round(1.0 / (fps * env.step_dt)))
     obs, frames, camera, done, t = env.get_observations(), [], None, False, 0

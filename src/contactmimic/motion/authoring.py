@@ -38,7 +38,7 @@ import numpy as np
 from contactmimic.assets.g1.bodies import CONTACT_BODIES
 from contactmimic.assets.g1.robot import ROOT_JOINT, add_g1, home_qpos
 from contactmimic.assets.g1.sites import EXTRA_SITES, GEOM_SITES, add_ik_sites, site_radius
-from contactmimic.assets.props import PropCfg, add_prop, part_geoms
+from contactmimic.assets.props import PropCfg, add_prop, part_geoms, part_name
 from contactmimic.errors import ConfigError, check
 from contactmimic.motion.clip import MotionClip
 from contactmimic.motion.kinematics import Robot, clip_from_joints
@@ -196,7 +196,7 @@ class MotionSpec:
 
 def scene_part_names(props: Sequence[PropCfg]) -> list[str]:
     """Scene part names as ``scene.scene_parts`` names them."""
-    return [part if len(props) == 1 else f"{p.body_name}/{part}" for p in props for part in part_geoms(p)]
+    return [part_name(p.body_name, part, num_props=len(props)) for p in props for part in part_geoms(p)]
 
 
 def ik_model(props: Sequence[PropCfg], inflate: float = 0.0) -> mujoco.MjModel:
@@ -363,7 +363,7 @@ def _part_geoms(model: mujoco.MjModel, props: Sequence[PropCfg]) -> dict[str, li
     out = {}
     for prop in props:
         for part, geoms in part_geoms(prop).items():
-            out[part if len(props) == 1 else f"{prop.body_name}/{part}"] = [model.geom(g).id for g in geoms]
+            out[part_name(prop.body_name, part, num_props=len(props))] = [model.geom(g).id for g in geoms]
     return out
 
 

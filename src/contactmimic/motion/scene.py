@@ -19,7 +19,7 @@ import numpy as np
 
 from contactmimic.assets.g1.bodies import CONTACT_BODIES, CONTACT_FRAME_LINKS
 from contactmimic.assets.g1.robot import ROOT_JOINT, add_g1
-from contactmimic.assets.props import PropCfg, add_prop, part_geoms
+from contactmimic.assets.props import PropCfg, add_prop, free_joint_name, part_geoms, part_name
 from contactmimic.contact.spec import ContactSpec, add_contact_sensors
 from contactmimic.errors import ConfigError
 from contactmimic.motion.clip import MotionClip
@@ -52,7 +52,7 @@ def scene_parts(props: Sequence[PropCfg]) -> dict[str, tuple[str, ...]]:
     parts: dict[str, tuple[str, ...]] = {}
     for prop in props:
         for part, geoms in part_geoms(prop).items():
-            parts[part if len(props) == 1 else f"{prop.body_name}/{part}"] = geoms
+            parts[part_name(prop.body_name, part, num_props=len(props))] = geoms
     return parts
 
 
@@ -83,7 +83,7 @@ def clip_qpos(model: mujoco.MjModel, clip: MotionClip, props: Sequence[PropCfg])
         qpos[:, model.jnt_qposadr[model.joint(name).id]] = clip.joint_pos[:, j]
     for o, prop in enumerate(props):
         if prop.free:
-            adr = model.jnt_qposadr[model.joint(f"{prop.body_name}/free").id]
+            adr = model.jnt_qposadr[model.joint(free_joint_name(prop.body_name)).id]
             qpos[:, adr:adr + 3], qpos[:, adr + 3:adr + 7] = clip.object_pos_w[:, o], clip.object_quat_w[:, o]
     return qpos
 

@@ -15,6 +15,7 @@ import numpy as np
 import torch
 
 from contactmimic.errors import ConfigError, check, unknown_name
+from contactmimic.sim import names as sensor_names
 
 FLOOR_GEOM = "floor"
 
@@ -65,22 +66,49 @@ def _require(kind: str, names: Iterable[str], valid: Iterable[str]) -> None:
             raise unknown_name(kind, name, valid)
 
 
-def add_frame_sensors(spec: mujoco.MjSpec, bodies: Sequence[str]) -> None:
-    """``framepos:<body>`` (world position, 3) and ``framequat:<body>`` (world wxyz, 4) per body."""
-    _require("body", bodies, _names(spec.bodies))
-    for body in bodies:
-        for kind, stype in (("framepos", mujoco.mjtSensor.mjSENS_FRAMEPOS),
-                            ("framequat", mujoco.mjtSensor.mjSENS_FRAMEQUAT)):
-            spec.add_sensor(name=f"{kind}:{body}", type=stype, objtype=mujoco.mjtObj.mjOBJ_XBODY, objname=body)
+_FRAME_SENSORS = {
+    "pos": (sensor_names.framepos, mujoco.mjtSensor.mjSENS_FRAMEPOS),
+    "quat": (sensor_names.framequat, mujoco.mjtSensor.mjSENS_FRAMEQUAT),
+    "linvel": (sensor_names.framelinvel, mujoco.mjtSensor.mjSENS_FRAMELINVEL),
+    "angvel": (sensor_names.frameangvel, mujoco.mjtSensor.mjSENS_FRAMEANGVEL),
+}
+
+
+def add_frame_sensors(spec: mujoco.MjSpec, objects: Sequence[str], *, of: str = "body",
+                      kinds: Sequence[str] = ("pos", "quat")) -> None:
+    """World-frame sensors per body (``of='body'``) or site (``of='site'``): ``kinds`` among ``pos``
+    (``framepos:<name>``, 3), ``quat`` (``framequat:<name>``, wxyz, 4), ``linvel`` and ``angvel`` (3)."""
+    check(of in ("body", "site"), f"add_frame_sensors: of must be 'body' or 'site', got {of!r}.")
+    for kind in kinds:
+        if kind not in _FRAME_SENSORS:
+            raise unknown_name("frame sensor kind", kind, _FRAME_SENSORS)
+    _require(of, objects, _names(spec.bodies if of == "body" else spec.sites))
+    objtype = mujoco.mjtObj.mjOBJ_XBODY if of == "body" else mujoco.mjtObj.mjOBJ_SITE
+    for obj in objects:
+        for kind in kinds:
+            name, stype = _FRAME_SENSORS[kind]
+            spec.add_sensor(name=name(obj), type=stype, objtype=objtype, objname=obj)
+
+
+def add_pd_actuator(spec: mujoco.MjSpec, *, joint: str, kp: float, kd: float = 0.0, name: str | None = None,
+                    ctrlrange: Sequence[float] | None = None, force: float | None = None) -> None:
+    """A joint-space PD servo on ``joint``: force = kp (ctrl - q) - kd qdot, the control a position
+    target (clamped to ``ctrlrange`` when given), the force clamped to +-``force`` when given.
+    (MuJoCo's ``position`` shortcut writes the same gain and bias parameters.)"""
+    spec.add_actuator(name=name or joint, target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                      gaintype=mujoco.mjtGain.mjGAIN_FIXED, biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+                      gainprm=[kp] + [0] * 9, biasprm=[0, -kp, -kd] + [0] * 7,
+                      ctrllimited=ctrlrange is not None, ctrlrange=list(ctrlrange or (0.0, 0.0)),
+                      forcelimited=force is not None, forcerange=[-(force or 0.0), force or 0.0])
 
 
 def add_joint_sensors(spec: mujoco.MjSpec, joints: Sequence[str]) -> None:
     """``jointpos:<joint>`` and ``jointvel:<joint>`` per hinge or slide joint."""
     _require("joint", joints, _names(spec.joints))
     for joint in joints:
-        spec.add_sensor(name=f"jointpos:{joint}", type=mujoco.mjtSensor.mjSENS_JOINTPOS,
+        spec.add_sensor(name=sensor_names.jointpos(joint), type=mujoco.mjtSensor.mjSENS_JOINTPOS,
                         objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=joint)
-        spec.add_sensor(name=f"jointvel:{joint}", type=mujoco.mjtSensor.mjSENS_JOINTVEL,
+        spec.add_sensor(name=sensor_names.jointvel(joint), type=mujoco.mjtSensor.mjSENS_JOINTVEL,
                         objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=joint)
 
 
@@ -88,7 +116,7 @@ def add_actuator_force_sensors(spec: mujoco.MjSpec, actuators: Sequence[str]) ->
     """``actuatorfrc:<actuator>``: the force each actuator applied, in joint space."""
     _require("actuator", actuators, _names(spec.actuators))
     for act in actuators:
-        spec.add_sensor(name=f"actuatorfrc:{act}", type=mujoco.mjtSensor.mjSENS_ACTUATORFRC,
+        spec.add_sensor(name=sensor_names.actuatorfrc(act), type=mujoco.mjtSensor.mjSENS_ACTUATORFRC,
                         objtype=mujoco.mjtObj.mjOBJ_ACTUATOR, objname=act)
 
 
@@ -117,9 +145,3 @@ class SensorIndex:
         check(len(names) > 0, "SensorIndex.columns needs at least one sensor name.")
         cols = [np.arange(self.slice(n).start, self.slice(n).stop) for n in names]
         return torch.from_numpy(np.concatenate(cols)).long()
-
-    def gather(self, sensordata: torch.Tensor, names: Sequence[str], dim: int) -> torch.Tensor:
-        """(num_envs, len(names), dim) the outputs of ``names``, each of width ``dim``."""
-        cols = self.columns(names)
-        check(cols.numel() == len(names) * dim, f"gather: sensors {list(names)[:3]}... are not all of width {dim}.")
-        return sensordata[:, cols].reshape(sensordata.shape[0], len(names), dim)

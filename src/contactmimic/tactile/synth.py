@@ -31,6 +31,7 @@ import mujoco
 import numpy as np
 
 from contactmimic.errors import ConfigError, check
+from contactmimic.sim.spec import add_pd_actuator
 from contactmimic.tactile.layout import RAW_MAX, Region, TaxelLayout
 
 log = logging.getLogger(__name__)
@@ -162,9 +163,7 @@ def _add_hand(spec: mujoco.MjSpec, hand: str, layout: TaxelLayout, y0: float) ->
     for name in ACTUATED:
         joint = f"{hand}_{name}" if name in gains or name.startswith("thumb") else f"{hand}_{name}_flex"
         kp = gains.get(name, 1.5)
-        spec.add_actuator(name=f"{hand}_{name}", target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT,
-                          gaintype=mujoco.mjtGain.mjGAIN_FIXED, biastype=mujoco.mjtBias.mjBIAS_AFFINE,
-                          gainprm=[kp] + [0] * 9, biasprm=[0, -kp, -0.1 * kp] + [0] * 7)
+        add_pd_actuator(spec, name=f"{hand}_{name}", joint=joint, kp=kp, kd=0.1 * kp)
 
 
 def synth_spec(kind: str, layout: TaxelLayout | None = None) -> mujoco.MjSpec:

@@ -23,6 +23,7 @@ import mujoco
 import numpy as np
 
 from contactmimic.errors import ConfigError
+from contactmimic.sim.spec import add_pd_actuator
 
 TIMESTEP = 0.005
 DECIMATION = 4
@@ -93,10 +94,7 @@ def add_g1(spec: mujoco.MjSpec, parent: mujoco.MjsBody | None = None, *, facts: 
             raise ConfigError(f"G1 facts: joint {name!r} of the joint order has no actuator facts.")
         motor, rng = actuated[name]
         kp, kd, effort = motor["stiffness"], motor["damping"], motor["effort_limit"]
-        spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT,
-                          gaintype=mujoco.mjtGain.mjGAIN_FIXED, biastype=mujoco.mjtBias.mjBIAS_AFFINE,
-                          gainprm=[kp] + [0] * 9, biasprm=[0, -kp, -kd] + [0] * 7,
-                          ctrllimited=True, ctrlrange=rng, forcelimited=True, forcerange=[-effort, effort])
+        add_pd_actuator(spec, joint=name, kp=kp, kd=kd, ctrlrange=rng, force=effort)
     return built[facts["bodies"][0]["name"]]
 
 

@@ -9,6 +9,7 @@ import mujoco
 import torch
 
 from contactmimic.errors import ConfigError, unknown_name
+from contactmimic.sim import names as sensor_names
 
 
 def alive(env: Any) -> torch.Tensor:
@@ -46,7 +47,7 @@ class JointPosLimits:
         low, high = torch.as_tensor(model.jnt_range[ids], dtype=torch.float32, device=env.device).T
         width = high - low
         self._soft_low, self._soft_high = low + margin * width, high - margin * width
-        self._cols = env.sensors.columns([f"jointpos:{j}" for j in joints])
+        self._cols = env.sensors.columns([sensor_names.jointpos(j) for j in joints])
 
     def __call__(self, env: Any) -> torch.Tensor:
         q = env.sensordata[:, self._cols]
@@ -59,7 +60,7 @@ class ActuatorForceL2:
     """Squared norm of actuator forces, from ``actuatorfrc`` sensors."""
 
     def __init__(self, env: Any, actuators: Sequence[str]) -> None:
-        self._cols = env.sensors.columns([f"actuatorfrc:{a}" for a in actuators])
+        self._cols = env.sensors.columns([sensor_names.actuatorfrc(a) for a in actuators])
 
     def __call__(self, env: Any) -> torch.Tensor:
         return env.sensordata[:, self._cols].square().sum(dim=1)

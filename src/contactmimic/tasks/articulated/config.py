@@ -46,8 +46,6 @@ HISTORY_LENGTH = 16
 ACTION_STEP = 0.05
 """Largest PD target increment per step (rad or m)."""
 DAMPING_TRAIN = (1.0, 2.0)
-DAMPING_WIDE = (1.0, 4.0)
-DAMPING_EVAL = (1.0, 2.0, 4.0)
 SUCCESS_DEFINITIONS = ("demo", "range")
 
 

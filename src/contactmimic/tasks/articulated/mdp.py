@@ -11,6 +11,7 @@ import mujoco
 import torch
 
 from contactmimic.errors import ConfigError
+from contactmimic.sim import names as sensor_names
 from contactmimic.sim.backend import WorldParam
 
 
@@ -22,7 +23,7 @@ class SitePose:
     """(N, 7) world position and wxyz orientation of a site, from its frame sensors."""
 
     def __init__(self, env: Any, site: str) -> None:
-        self._cols = _cols(env, [f"framepos:{site}", f"framequat:{site}"])
+        self._cols = _cols(env, [sensor_names.framepos(site), sensor_names.framequat(site)])
 
     def __call__(self, env: Any) -> torch.Tensor:
         return env.sensordata[:, self._cols]
@@ -32,8 +33,8 @@ class PalmToHandle:
     """(N, 4) the vector from the palm site to the handle site (world frame, m) and its length."""
 
     def __init__(self, env: Any, palm_site: str, handle_site: str) -> None:
-        self._palm = _cols(env, [f"framepos:{palm_site}"])
-        self._handle = _cols(env, [f"framepos:{handle_site}"])
+        self._palm = _cols(env, [sensor_names.framepos(palm_site)])
+        self._handle = _cols(env, [sensor_names.framepos(handle_site)])
 
     def vector(self, env: Any) -> torch.Tensor:
         return env.sensordata[:, self._handle] - env.sensordata[:, self._palm]
@@ -53,8 +54,8 @@ class PartOpening:
     def __init__(self, env: Any, joint: str, opening: float) -> None:
         if not opening > 0:
             raise ConfigError(f"PartOpening: opening must be > 0, got {opening}.")
-        self._q = _cols(env, [f"jointpos:{joint}"])
-        self._qd = _cols(env, [f"jointvel:{joint}"])
+        self._q = _cols(env, [sensor_names.jointpos(joint)])
+        self._qd = _cols(env, [sensor_names.jointvel(joint)])
         self.opening = opening
 
     def q(self, env: Any) -> torch.Tensor:
@@ -86,7 +87,7 @@ class TrackingError:
     def __init__(self, env: Any, joints: Sequence[str]) -> None:
         if len(joints) != env.num_actions:
             raise ConfigError(f"TrackingError needs one joint per action ({env.num_actions}), got {len(joints)}.")
-        self._cols = _cols(env, [f"jointpos:{j}" for j in joints])
+        self._cols = _cols(env, [sensor_names.jointpos(j) for j in joints])
 
     def __call__(self, env: Any) -> torch.Tensor:
         return (env.targets - env.sensordata[:, self._cols].double()).float()

@@ -20,7 +20,7 @@ from contactmimic.assets import smplx_hand as hand_mod
 from contactmimic.assets.articulated.objects import ObjectInfo
 from contactmimic.assets.smplx_hand import FINGERS, HandCfg, finger_links
 from contactmimic.contact.spec import ContactSpec, add_contact_sensors
-from contactmimic.sim.spec import add_joint_sensors, attach, rotation_to_quat, scene_spec
+from contactmimic.sim.spec import add_frame_sensors, add_joint_sensors, attach, rotation_to_quat, scene_spec
 
 OBJECT_PREFIX = "obj/"
 MOUNT_BODY = "hand_mount"
@@ -82,14 +82,6 @@ def hand_contact_spec(info: ObjectInfo, prefix: str = OBJECT_PREFIX) -> ContactS
     return ContactSpec(bodies=bodies, parts=parts, distance_parts=("handle",))
 
 
-def _add_site_sensors(spec: mujoco.MjSpec, site: str, *, quat: bool) -> None:
-    spec.add_sensor(name=f"framepos:{site}", type=mujoco.mjtSensor.mjSENS_FRAMEPOS,
-                    objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site)
-    if quat:
-        spec.add_sensor(name=f"framequat:{site}", type=mujoco.mjtSensor.mjSENS_FRAMEQUAT,
-                        objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site)
-
-
 def articulated_spec(object_spec: mujoco.MjSpec, info: ObjectInfo, mount: Mount, hand: HandCfg | None = None,
                      *, timestep: float = TIMESTEP) -> mujoco.MjSpec:
     """The task scene with every sensor the task reads."""
@@ -104,7 +96,7 @@ def articulated_spec(object_spec: mujoco.MjSpec, info: ObjectInfo, mount: Mount,
     mount_body = scene.worldbody.add_body(name=MOUNT_BODY, pos=mount.pos.tolist(), quat=mount.quat)
     hand_mod.add_hand(scene, mount_body, hand)
     add_joint_sensors(scene, [*list(hand_mod.JOINT_NAMES), OBJECT_PREFIX + info.joint])
-    _add_site_sensors(scene, OBJECT_PREFIX + info.handle_site, quat=True)
-    _add_site_sensors(scene, hand_mod.PALM_SITE, quat=False)
+    add_frame_sensors(scene, [OBJECT_PREFIX + info.handle_site], of="site")
+    add_frame_sensors(scene, [hand_mod.PALM_SITE], of="site", kinds=("pos",))
     add_contact_sensors(scene, hand_contact_spec(info))
     return scene

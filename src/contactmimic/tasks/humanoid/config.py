@@ -50,17 +50,8 @@ from contactmimic.motion.clip import MotionClip
 from contactmimic.motion.library.sitting import sitting_clip
 from contactmimic.motion.scene import clip_props, tracking_scene_spec
 from contactmimic.sim.backend import SimCfg
-from contactmimic.sim.spec import add_actuator_force_sensors, add_joint_sensors
+from contactmimic.sim.spec import add_actuator_force_sensors, add_frame_sensors, add_joint_sensors
 from contactmimic.tasks.humanoid import mdp as hmdp
-
-
-def _frame_sensors(spec: mujoco.MjSpec, bodies) -> None:
-    kinds = (("framepos", mujoco.mjtSensor.mjSENS_FRAMEPOS), ("framequat", mujoco.mjtSensor.mjSENS_FRAMEQUAT),
-             ("framelinvel", mujoco.mjtSensor.mjSENS_FRAMELINVEL),
-             ("frameangvel", mujoco.mjtSensor.mjSENS_FRAMEANGVEL))
-    for body in bodies:
-        for kind, stype in kinds:
-            spec.add_sensor(name=f"{kind}:{body}", type=stype, objtype=mujoco.mjtObj.mjOBJ_XBODY, objname=body)
 
 
 def _clip_of(source) -> MotionClip:
@@ -87,7 +78,7 @@ def build_tracking_scene(clip_source) -> Scene:
     add_link_contact_sensors(spec, [link for link in collision_links() if link not in hmdp.ALLOWED_CONTACT_LINKS])
     add_joint_sensors(spec, joint_order())
     add_actuator_force_sensors(spec, joint_order())  # joint torques, for the evaluation's torque metric
-    _frame_sensors(spec, hmdp.TRACKED_BODIES)
+    add_frame_sensors(spec, hmdp.TRACKED_BODIES, kinds=("pos", "quat", "linvel", "angvel"))
     model = spec.compile()
     spec.add_key(name="home", qpos=home_qpos(model).tolist(), ctrl=home_ctrl(model).tolist())
     return Scene(model=spec.compile(), contact=contact, actuators=tuple(joint_order()))

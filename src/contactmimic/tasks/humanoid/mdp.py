@@ -18,6 +18,7 @@ import torch
 
 from contactmimic import quat
 from contactmimic.assets.g1.robot import ROOT_JOINT
+from contactmimic.assets.props import free_joint_name, prop_of_free_joint
 from contactmimic.contact.rewards import contact_distance, label_matching
 from contactmimic.contact.spec import link_contact_sensor_name
 from contactmimic.errors import ConfigError
@@ -183,15 +184,15 @@ class ResetToReference:
         self._root_q, self._root_v = int(model.jnt_qposadr[root]), int(model.jnt_dofadr[root])
         # free props (``<object>/free``) start at the clip's object pose of the start frame
         names = env.motion.object_names
-        self._props = [(names.index(model.joint(j).name[:-len("/free")]), int(model.jnt_qposadr[j]))
-                       for j in free if j != root and model.joint(j).name[:-len("/free")] in names]
+        self._props = [(names.index(prop_of_free_joint(model.joint(j).name)), int(model.jnt_qposadr[j]))
+                       for j in free if j != root and prop_of_free_joint(model.joint(j).name) in names]
         joints = [int(model.actuator_trnid[i, 0]) for i in env.actuator_ids.tolist()]
         self._joint_q = torch.tensor([int(model.jnt_qposadr[j]) for j in joints])
         self._joint_v = torch.tensor([int(model.jnt_dofadr[j]) for j in joints])
         self._pos_noise, self._joint_noise, self._margin = pos_noise, joint_noise, margin_frames
         # fixed props (no free joint): object removal moves their bodies, per world
         fixed = [model.body(name).id for name in names
-                 if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{name}/free") < 0
+                 if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, free_joint_name(name)) < 0
                  and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name) >= 0]
         self._fixed_props = torch.tensor(fixed, dtype=torch.long)
         self._fixed_pos = torch.as_tensor(model.body_pos[fixed], dtype=torch.float64, device=env.device).reshape(

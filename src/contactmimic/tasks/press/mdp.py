@@ -9,6 +9,7 @@ from typing import Any
 import torch
 
 from contactmimic.envs.mdp.window import RecentWindow
+from contactmimic.sim import names as sensor_names
 
 
 class PressPicaTargets:
@@ -18,8 +19,8 @@ class PressPicaTargets:
     def __init__(self, env: Any, joints: Sequence[str], window: int = 5) -> None:
         spec = env.contact_sensor.spec
         self._b, self._p = spec.body_index("tip"), spec.part_index("pad")
-        self._tip_z = env.sensors.columns(["framepos:tip"])[2]
-        self._joint_cols = env.sensors.columns([f"jointpos:{j}" for j in joints])
+        self._tip_z = env.sensors.columns([sensor_names.framepos("tip")])[2]
+        self._joint_cols = env.sensors.columns([sensor_names.jointpos(j) for j in joints])
         self._window = RecentWindow(env.num_envs, window, 4, env.device)
 
     def __call__(self, env: Any) -> torch.Tensor:

@@ -15,7 +15,13 @@ import mujoco
 
 from contactmimic.contact.spec import ContactSpec, add_contact_sensors
 from contactmimic.envs.config import Scene
-from contactmimic.sim.spec import add_actuator_force_sensors, add_frame_sensors, add_joint_sensors, scene_spec
+from contactmimic.sim.spec import (
+    add_actuator_force_sensors,
+    add_frame_sensors,
+    add_joint_sensors,
+    add_pd_actuator,
+    scene_spec,
+)
 
 SHOULDER_POS = (0.0, 0.0, 0.5)
 LINK_LENGTH = 0.35
@@ -66,10 +72,7 @@ def _arm(spec: mujoco.MjSpec, *, kp: float, damping: float) -> None:
     tip.add_geom(name="tip", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[TIP_RADIUS, 0, 0], mass=0.05,
                  rgba=[0.9, 0.4, 0.2, 1.0])
     for joint, ctrlrange in zip(JOINTS, ([-1.0, 2.0], [0.0, 2.6]), strict=True):
-        spec.add_actuator(name=joint, target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT,
-                          gainprm=[kp] + [0] * 9, biasprm=[0, -kp, 0] + [0] * 7,
-                          gaintype=mujoco.mjtGain.mjGAIN_FIXED, biastype=mujoco.mjtBias.mjBIAS_AFFINE,
-                          ctrllimited=True, ctrlrange=ctrlrange, forcelimited=True, forcerange=[-40, 40])
+        add_pd_actuator(spec, joint=joint, kp=kp, ctrlrange=ctrlrange, force=40.0)
 
 
 def _block(spec: mujoco.MjSpec) -> None:
