@@ -1,11 +1,10 @@
 #!/usr/bin/env bash
-# GPU check of the Warp backend (issue 10), for a session lent a device machine (H100 / H200).
-# Not yet run on a GPU: no session has been lent one since the backend was built.
+# GPU check of the Warp backend, for a machine with a GPU (H100 / H200). Not yet run on a GPU.
 #
-# The device machine has Python 3.12 with torch but no mujoco / warp / rsl_rl, and no network, so
+# The GPU machine this was prepared for has Python 3.12 with torch but no mujoco / warp / rsl_rl, and no network, so
 # the wheels travel with the working tree (64 MiB per call; warp-lang's wheel alone is 150 MB):
 #   here:   bash scripts/gpu_check.sh --fetch      # py3.12 wheels into .whl/, warp-lang split in parts
-#   device: three calls in a row on the warm machine (it stays warm 30 s after each call):
+#   GPU machine: three calls in a row on the warm machine (it stays warm 30 s after each call):
 #             run(carry=[".whl/part1"], command="bash scripts/gpu_check.sh --stage part1")
 #             run(carry=[".whl/part2"], command="bash scripts/gpu_check.sh --stage part2")
 #             run(carry=[".whl/part3"], command="bash scripts/gpu_check.sh --run", timeout_s=540)
