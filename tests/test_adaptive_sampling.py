@@ -50,16 +50,17 @@ def test_bad_settings_fail_clearly():
 
 def test_reset_event_records_terminated_worlds():
     from contactmimic.envs.env import ContactEnv
+    from contactmimic.tasks.humanoid.commands import motion_command
     from contactmimic.tasks.humanoid.config import sit_env_cfg
 
     env = ContactEnv(with_sim(sit_env_cfg(randomize=False, augment=False), num_envs=4, num_threads=1))
     try:
-        start = next(t for n, t, _ in env.event_manager._by_mode["reset"] if n == "start")
-        sampler = start.sampler
+        command = motion_command(env)
+        sampler = command.sampler
         assert sampler is not None and float(sampler.failures.sum()) == 0.0
-        env.motion.time[:] = torch.tensor([5, 60, 120, 170])
+        command.set_time(torch.tensor([5, 60, 120, 170]))
         env.termination_manager.terminated = torch.tensor([False, True, False, True])
-        start(env, torch.arange(4))  # worlds 1 and 3 failed at frames 60 (bin 1) and 170 (bin 3)
+        command.reset(torch.arange(4))  # worlds 1 and 3 failed at frames 60 (bin 1) and 170 (bin 3)
         expected = torch.zeros(sampler.num_bins, dtype=torch.float64)
         expected[[1, 3]] = sampler.cfg.alpha
         torch.testing.assert_close(sampler.failures, expected)

@@ -111,7 +111,7 @@ def _set_state(env: ContactEnv, qpos: torch.Tensor) -> None:
     ids = torch.arange(env.num_envs)
     env.sim.reset(ids, qpos=qpos, qvel=torch.zeros(env.num_envs, env.model.nv, dtype=torch.float64),
                   ctrl=env.default_ctrl.repeat(env.num_envs, 1))
-    env.sensordata.copy_(env.sim.sensordata)
+    env.sync_sensors()
 
 
 def test_observation_and_action_contract(env):

@@ -13,6 +13,7 @@ from contactmimic.errors import ConfigError
 from contactmimic.motion.augment import NO_AUGMENTATION, REMOVED_OFFSET, AugmentCfg, command, draw
 from contactmimic.motion.library.sitting import sitting_clip
 from contactmimic.sim.backend import WorldParam
+from contactmimic.tasks.humanoid.commands import motion_command
 from contactmimic.tasks.humanoid.config import tracking_env_cfg
 
 ONLY = dict.fromkeys(("flip", "mask", "remove", "paired", "swap", "stand_still"), 0.0)
@@ -103,27 +104,27 @@ def test_env_stand_still_holds_the_first_frame():
     env = _env(_cfg(stand_still=1.0))
     for _ in range(5):
         env.step(torch.zeros(env.num_envs, env.num_actions))
-    assert (env.motion.local_time == 0).all()
+    assert (motion_command(env).state.local_time == 0).all()
     env.close()
 
 
 def test_env_paired_clip_and_swap():
     clip, variant = sitting_clip(), _variant()
     env = _env(_cfg(paired=1.0), paired=variant)
-    m = env.motion
+    m = motion_command(env).state
     assert (m.offset == m.num_frames).all() and m.num_frames == clip.num_frames
     t = m.local_time
     np.testing.assert_allclose(m.root_pos[m.time].numpy(), variant.root_pos[t.numpy()], atol=1e-6)
     assert not env.commands["contact"].any()  # the variant's own labels: no contact
     env.close()
     env = _env(_cfg(swap=1.0), paired=variant)  # original keypoints, the variant's (empty) labels
-    m = env.motion
+    m = motion_command(env).state
     assert (m.offset == 0).all() and (m.label_offset == m.num_frames).all()
     env.close()
     env = _env(_cfg(paired=1.0, swap=1.0), paired=variant, n=8)  # variant keypoints, the original's contacts
     for _ in range(3):
         env.step(torch.zeros(env.num_envs, env.num_actions))
-    m = env.motion
+    m = motion_command(env).state
     expected = torch.as_tensor(clip.contact_labels)[m.local_time]
     assert torch.equal(env.commands["contact"], expected)
     env.close()
@@ -133,7 +134,7 @@ def test_env_without_augmentation_commands_the_clip_labels():
     env = _env(False)
     for _ in range(3):
         env.step(torch.zeros(env.num_envs, env.num_actions))
-    m = env.motion
+    m = motion_command(env).state
     assert torch.equal(env.commands["contact"], m.labels[m.time])
     env.close()
 
@@ -151,7 +152,7 @@ def test_env_logs_how_often_each_augmentation_was_drawn():
 
 def test_evaluation_condition_starts_every_episode_at_the_first_frame():
     env = _env(AugmentCfg(condition="original-off"), n=8)
-    assert (env.motion.local_time == 0).all() and not env.commands["contact"].any()
+    assert (motion_command(env).state.local_time == 0).all() and not env.commands["contact"].any()
     env.close()
     with pytest.raises(ConfigError, match="original-on"):
         AugmentCfg(condition="original")

@@ -12,6 +12,7 @@ from contactmimic.envs.mixed import with_sim
 from contactmimic.errors import ConfigError
 from contactmimic.registry import make_env_cfg
 from contactmimic.tasks.humanoid import mdp as hmdp
+from contactmimic.tasks.humanoid.commands import motion_command
 from contactmimic.tasks.humanoid.config import sit_env_cfg
 from contactmimic.tasks.humanoid.tracking import tracking_state
 
@@ -21,8 +22,9 @@ def env():
     from dataclasses import replace
 
     cfg = with_sim(sit_env_cfg(augment=False), num_envs=3, num_threads=1)
-    start = replace(cfg.events["start"], params={"pos_noise": 0.0, "joint_noise": 0.0})
-    env = ContactEnv(replace(cfg, events=dict(cfg.events) | {"start": start}))
+    motion = replace(cfg.commands["motion"], params=dict(cfg.commands["motion"].params) | {"pos_noise": 0.0,
+                                                                                             "joint_noise": 0.0})
+    env = ContactEnv(replace(cfg, commands={"motion": motion}))
     yield env
     env.close()
 
@@ -31,7 +33,7 @@ def test_observations_and_contact_command(env):
     obs = env.get_observations()
     assert tuple(obs["actor"].shape) == (3, 58 + 9 + 58 + 29 + 36)
     assert tuple(obs["critic"].shape) == (3, 190 + 3 + 36)  # + base linear velocity, true contact labels
-    labels = env.motion.labels[env.motion.time]
+    labels = motion_command(env).state.labels[motion_command(env).state.time]
     assert torch.equal(env.commands["contact"], labels)
 
 
@@ -50,7 +52,7 @@ def test_reference_state_start_tracks_the_reference(env):
     assert hmdp.ContactDistanceReward(env)(env)[with_contact].min() > 0.99
     vel = hmdp.TrackingReward(env, "body_lin_vel", 1.0).error(env)
     assert vel.max() < 1e-3  # velocities from the clip's finite differences
-    m, t = env.motion, env.motion.time
+    m, t = motion_command(env).state, motion_command(env).state.time
     expected = quat.rotate_inverse(m.root_quat[t], m.root_lin_vel[t])  # the critic's base velocity, body frame
     torch.testing.assert_close(hmdp.root_lin_vel_b(env), expected, atol=1e-4, rtol=1e-4)
     assert not hmdp.AnchorTermination(env)(env).any() and not hmdp.EndEffectorTermination(env)(env).any()
@@ -58,18 +60,18 @@ def test_reference_state_start_tracks_the_reference(env):
 
 def test_clock_advances_and_terminations_fire(env):
     env.reset()
-    t0 = env.motion.time.clone()
+    t0 = motion_command(env).state.time.clone()
     env.step(torch.zeros(3, 29))
-    assert torch.equal(env.motion.time, (t0 + 1).clamp(max=env.motion.num_frames - 1))
-    assert torch.equal(env.commands["contact"], env.motion.labels[env.motion.time])
+    assert torch.equal(motion_command(env).state.time, (t0 + 1).clamp(max=motion_command(env).state.num_frames - 1))
+    assert torch.equal(env.commands["contact"], motion_command(env).state.labels[motion_command(env).state.time])
     ids = torch.arange(3)
     qpos = env.sim.qpos.clone()
     qpos[:, 2] -= 0.3  # the whole robot 0.3 m below its reference
     env.sim.reset(ids, qpos=qpos, qvel=torch.zeros_like(env.sim.qvel), ctrl=env.sim.ctrl.clone())
-    env.sensordata.copy_(env.sim.sensordata)
+    env.sync_sensors()
     assert hmdp.AnchorTermination(env, height=0.25)(env).all()
     assert hmdp.EndEffectorTermination(env, height=0.25)(env).all()
-    env.motion.time[:] = env.motion.num_frames - 1
+    motion_command(env).set_time(motion_command(env).state.num_frames - 1)
     assert hmdp.motion_ended(env).all()
 
 
@@ -88,13 +90,13 @@ def test_undesired_contacts_count_links_off_the_command(env):
     qpos = stand.repeat(3, 1)
     ids = torch.arange(3)
     env.sim.reset(ids, qpos=qpos, qvel=torch.zeros_like(env.sim.qvel), ctrl=env.sim.ctrl.clone())
-    env.sensordata.copy_(env.sim.sensordata)
+    env.sync_sensors()
     env.commands["contact"][:] = False
     assert term(env).tolist() == [0.0, 0.0, 0.0]
     # sunk 0.55 m into the floor: both shins (knee links) touch it, wanted by no command
     qpos[1, 2] -= 0.55
     env.sim.reset(ids, qpos=qpos, qvel=torch.zeros_like(env.sim.qvel), ctrl=env.sim.ctrl.clone())
-    env.sensordata.copy_(env.sim.sensordata)
+    env.sync_sensors()
     counts = term(env)
     assert counts.tolist() == [0.0, 2.0, 0.0]
     # commanding every body to touch makes those same contacts wanted

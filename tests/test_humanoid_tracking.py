@@ -12,13 +12,14 @@ import torch
 from contactmimic import quat
 from contactmimic.envs.env import ContactEnv
 from contactmimic.envs.mixed import with_sim
+from contactmimic.tasks.humanoid.commands import motion_command
 from contactmimic.tasks.humanoid.config import sit_env_cfg
 from contactmimic.tasks.humanoid.tracking import BodyFrames, _kernel_state, _torch_state
 
 
 def _slow_state(env):
     """The reference formulas: heading frames by yaw quaternions, errors by quaternion products."""
-    m = env.motion
+    m = motion_command(env).state
     pos, q, lin, ang = BodyFrames(env).get(env)
     t, a = m.time, m.anchor
     rpos, rq, rlin, rang = m.body_pos[t], m.body_quat[t], m.body_lin_vel[t], m.body_ang_vel[t]
@@ -63,7 +64,7 @@ def test_fast_geometry_matches_the_quaternion_formulas(env):
         turn = torch.stack([torch.cos(yaw / 2), 0 * yaw, 0 * yaw, torch.sin(yaw / 2)], dim=-1)
         qpos[:, 3:7] = quat.mul(turn, qpos[:, 3:7])
         env.sim.reset(torch.arange(16), qpos=qpos, qvel=env.sim.qvel.clone(), ctrl=env.sim.ctrl.clone())
-        env.sensordata.copy_(env.sim.sensordata)
+        env.sync_sensors()
         errors, gravity, obs = _slow_state(env)
         compiled, torch_path = _kernel_state(env, BodyFrames(env)), _torch_state(env, BodyFrames(env))
         torch.testing.assert_close(compiled.contact_point_distance, torch_path.contact_point_distance,

@@ -14,6 +14,7 @@ from contactmimic.errors import ConfigError
 from contactmimic.motion.authoring import ContactWindow, Key, MotionSpec, PlacedProp, Track
 from contactmimic.motion.clip import MotionClip
 from contactmimic.motion.library import MOTIONS, author_library, motion_spec
+from contactmimic.tasks.humanoid.commands import motion_command
 
 
 @pytest.fixture(scope="module")
@@ -133,7 +134,8 @@ def test_library_motion_task_pairs_its_inflated_variant():
     from contactmimic.registry import make_env_cfg
 
     env = ContactEnv(make_env_cfg("motion-kick_chair", num_envs=2, num_threads=1))
-    assert env.motion.num_segments == 2 and env.motion.augment.enabled
+    m = motion_command(env).state
+    assert m.num_segments == 2 and m.augment.enabled
     _obs, reward, _, _ = env.step(torch.zeros(2, env.num_actions))
     assert torch.isfinite(reward).all()
     env.close()

@@ -14,6 +14,7 @@ from contactmimic.errors import ConfigError
 from contactmimic.motion.library.sitting import sitting_clip
 from contactmimic.motion.scene import clip_props, clip_qpos
 from contactmimic.runs.export import env_metadata
+from contactmimic.tasks.humanoid.commands import motion_command
 from contactmimic.tasks.humanoid.config import tracking_env_cfg
 
 
@@ -34,14 +35,10 @@ def test_observation_parity_with_the_training_env(frame):
     qpos[:, 7:] += torch.from_numpy(rng.normal(0.0, 0.05, qpos.shape[1] - 7))  # a state off the reference
     qvel = torch.from_numpy(rng.normal(0.0, 0.3, (1, env.model.nv)))
     env.sim.reset(torch.tensor([0]), qpos=qpos, qvel=qvel)
-    env.sensordata.copy_(env.sim.sensordata)  # as the env does after its own resets
-    env._contact = None
-    env.motion.time[:] = frame
+    env.sync_sensors()  # as the env does after its own resets
+    motion_command(env).set_time(frame)  # publishes the contact command of that frame
     action = torch.from_numpy(rng.uniform(-1, 1, (1, env.num_actions))).float()
     env.actions[:] = action
-    from contactmimic.tasks.humanoid.mdp import _publish
-
-    _publish(env)
     expected = env.observation_manager.compute()["actor"][0].numpy()
     meta = env_metadata(env, ["actor"]) | {"history_group": None}
     env.close()
@@ -81,11 +78,12 @@ def test_contact_command_switches_mid_episode():
 
 @pytest.mark.slow
 def test_exported_policy_runs_in_the_runner(tmp_path):
+    from contactmimic.runs.train import train
+
     from contactmimic.deploy.sim2sim import Sim2Sim, read_metadata
     from contactmimic.rl.configs import TrainCfg
     from contactmimic.rl.runner import latest_checkpoint
     from contactmimic.runs.export import export_onnx
-    from contactmimic.runs.train import train
 
     cfg = TrainCfg(method="state_only", iterations=1, num_steps_per_env=4, seed=0, save_interval=1)
     run = train("sit-chair", cfg, num_envs=2, num_threads=1, run_dir=tmp_path / "deploy",

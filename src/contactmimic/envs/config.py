@@ -74,6 +74,20 @@ class TerminationTermCfg(TermCfg):
 
 
 @dataclass(frozen=True)
+class CommandTermCfg(TermCfg):
+    """A command: what the policy is asked to do, owned by one term (as mjlab's command manager).
+
+    ``func`` is a class built once as ``cls(env, **params)``; it provides ``reset(env_ids)`` (new
+    episodes: resample the command, and it may write the worlds' start state into
+    ``env.reset_qpos``/``reset_qvel``/``reset_ctrl``) and ``step(dt)`` (after each physics step:
+    move the command on). It may publish tensors in ``env.commands`` for other terms to read."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check(isinstance(self.func, type), f"A command term must be a class, got {self.func!r}.")
+
+
+@dataclass(frozen=True)
 class EventTermCfg(TermCfg):
     mode: Literal["startup", "reset", "interval"] = "reset"
     """When the event runs: once at construction, at every reset of a world, or every interval_s."""
@@ -126,6 +140,8 @@ class EnvCfg:
     rewards: Mapping[str, RewardTermCfg] = field(default_factory=dict)
     terminations: Mapping[str, TerminationTermCfg] = field(default_factory=dict)
     events: Mapping[str, EventTermCfg] = field(default_factory=dict)
+    commands: Mapping[str, CommandTermCfg] = field(default_factory=dict)
+    """Command terms by name (``envs.managers.CommandManager``); reset before the reset events."""
     seed: int = 0
     """Seeds the env's torch generator."""
     reward_per_second: bool = True

@@ -1,7 +1,8 @@
 """The batched env: the rsl_rl ``VecEnv`` contract over a physics backend and four term managers.
 
-One control step: actions -> PD targets -> ``decimation`` physics substeps -> interval events ->
-terminations -> rewards -> resets of finished (and diverged) worlds -> observations. Contact is
+One control step: actions -> PD targets -> ``decimation`` physics substeps -> commands -> interval
+events -> terminations -> rewards -> resets of finished (and diverged) worlds (commands, then reset
+events) -> observations. Contact is
 decoded from the bulk ``sensordata`` at most once per step, on first use (``env.contact``).
 """
 
@@ -17,7 +18,13 @@ from tensordict import TensorDict
 
 from contactmimic.contact.sensor import ContactSensor, ContactState
 from contactmimic.envs.config import EnvCfg
-from contactmimic.envs.managers import EventManager, ObservationManager, RewardManager, TerminationManager
+from contactmimic.envs.managers import (
+    CommandManager,
+    EventManager,
+    ObservationManager,
+    RewardManager,
+    TerminationManager,
+)
 from contactmimic.errors import ConfigError, unknown_name
 from contactmimic.sim import make_backend
 from contactmimic.sim.spec import SensorIndex
@@ -64,7 +71,7 @@ class ContactEnv(VecEnv):
         """(N, A) float64 the PD targets of the driven actuators after the last action."""
         self.prev_actions = torch.zeros_like(self.actions)
         self.commands: dict[str, torch.Tensor] = {}
-        """Task commands by name, e.g. ``contact`` (N, B, P) bool; set by command events."""
+        """Task commands by name, e.g. ``contact`` (N, B, P) bool; published by command terms."""
         self.reset_qpos = torch.zeros(0, self.model.nq, dtype=torch.float64, device=self.device)
         """During reset events: (n, nq) initial qpos of the worlds being reset; events may edit it."""
         self.reset_qvel = torch.zeros(0, self.model.nv, dtype=torch.float64, device=self.device)
@@ -73,12 +80,15 @@ class ContactEnv(VecEnv):
         self.sensordata = torch.zeros(self.num_envs, self.model.nsensordata, device=self.device)
         """(N, nsensordata) float32 copy of the backend's sensordata, refreshed after every step and reset:
         terms read this, so each step converts once rather than once per term."""
+        self.sensor_version = 0
+        """Counts refreshes of ``sensordata`` (after every step and reset): a cache key for terms."""
         self._contact: ContactState | None = None
         self._diverged_total = 0
         self.log_providers: list = []
         """Zero-argument callables whose dicts join ``extras["log"]`` on steps with resets (terms
         register them, e.g. the motion reference's augmentation counts)."""
 
+        self.command_manager = CommandManager(self, dict(cfg.commands))
         self.event_manager = EventManager(self, dict(cfg.events))
         self.observation_manager = ObservationManager(self, dict(cfg.observations))
         self.reward_manager = RewardManager(self, dict(cfg.rewards))
@@ -136,8 +146,10 @@ class ContactEnv(VecEnv):
 
         diverged = self.sim.step().to(self.device)
         self.sensordata.copy_(self.sim.sensordata)
+        self.sensor_version += 1
         self._contact = None
         self.episode_length_buf += 1
+        self.command_manager.step(self.step_dt)
         self.event_manager.step(self.step_dt)
         terminated, time_outs = self.termination_manager.compute()
         time_outs |= self.episode_length_buf >= self.max_episode_length
@@ -185,14 +197,23 @@ class ContactEnv(VecEnv):
         self.reset_qpos = self.default_qpos.unsqueeze(0).repeat(n, 1)
         self.reset_qvel = torch.zeros(n, self.model.nv, dtype=torch.float64, device=self.device)
         self.reset_ctrl = self.default_ctrl.unsqueeze(0).repeat(n, 1)
+        self.command_manager.reset(env_ids)
         self.event_manager.apply("reset", env_ids)
         self.sim.reset(env_ids, qpos=self.reset_qpos, qvel=self.reset_qvel, ctrl=self.reset_ctrl)
         self.targets[env_ids] = self.reset_ctrl[:, self.actuator_ids]
         self.sensordata.copy_(self.sim.sensordata)
+        self.sensor_version += 1
         self._contact = None
         self.episode_length_buf[env_ids] = 0
         self.actions[env_ids] = 0.0
         self.prev_actions[env_ids] = 0.0
+
+    def sync_sensors(self) -> None:
+        """Read the backend's sensordata again (after writing the backend's state by hand, as tests
+        and tools do); caches keyed on ``sensor_version`` then recompute."""
+        self.sensordata.copy_(self.sim.sensordata)
+        self.sensor_version += 1
+        self._contact = None
 
     def close(self) -> None:
         self.sim.close()

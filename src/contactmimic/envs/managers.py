@@ -1,4 +1,4 @@
-"""The four term managers of an env: observations, rewards, terminations, events.
+"""The five term managers of an env: commands, observations, rewards, terminations, events.
 
 Each owns its terms (built once from config), their weights and their per-episode logging; the env
 calls them in a fixed order every step. They hold no task knowledge.
@@ -11,9 +11,9 @@ from typing import Any
 import torch
 from tensordict import TensorDict
 
-from contactmimic.envs.config import EventTermCfg, ObsGroupCfg, RewardTermCfg, TerminationTermCfg
+from contactmimic.envs.config import CommandTermCfg, EventTermCfg, ObsGroupCfg, RewardTermCfg, TerminationTermCfg
 from contactmimic.envs.term import build_term
-from contactmimic.errors import ConfigError
+from contactmimic.errors import ConfigError, unknown_name
 
 
 def _as_column(name: str, value: torch.Tensor, num_envs: int) -> torch.Tensor:
@@ -30,6 +30,27 @@ def _reset_terms(terms, env_ids: torch.Tensor) -> None:
         reset = getattr(term, "reset", None)
         if reset is not None:
             reset(env_ids)
+
+
+class CommandManager:
+    """Owns the command terms: resets them for new episodes, steps them after the physics, and
+    hands them out by name (``term``) to the terms that read them."""
+
+    def __init__(self, env: Any, terms: dict[str, CommandTermCfg]) -> None:
+        self._terms = {name: build_term(env, name, cfg) for name, cfg in terms.items()}
+
+    def term(self, name: str) -> Any:
+        if name not in self._terms:
+            raise unknown_name("command", name, self._terms)
+        return self._terms[name]
+
+    def reset(self, env_ids: torch.Tensor) -> None:
+        for term in self._terms.values():
+            term.reset(env_ids)
+
+    def step(self, dt: float) -> None:
+        for term in self._terms.values():
+            term.step(dt)
 
 
 class ObservationManager:

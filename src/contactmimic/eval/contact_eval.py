@@ -35,6 +35,7 @@ from contactmimic.eval import humanoid as metrics
 from contactmimic.eval.stats import bootstrap_mean
 from contactmimic.motion.augment import CONDITIONS, AugmentCfg
 from contactmimic.sim import names as sensor_names
+from contactmimic.tasks.humanoid.commands import motion_command
 
 RESULTS_FORMAT = "contactmimic-contact-eval/1"
 METRICS = ("contact_f1", "contact_precision", "contact_recall", "contact_bodies", "contact_steps", "contact_impulse",
@@ -109,7 +110,7 @@ def record_episodes(env, policy: Callable, *, seed: int = 0, probe_module=None,
             ended_by_fall |= ended & ~extras["time_outs"]
             live = alive & ~ended  # worlds that ended were reset inside step(): their state is the next episode's
             if live.any():
-                m = env.motion
+                m = motion_command(env).state
                 qpos = env.sim.qpos
                 steps.append({
                     "live": live.clone(), "commanded": env.commands["contact"].clone(),

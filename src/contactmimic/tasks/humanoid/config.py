@@ -35,6 +35,7 @@ from contactmimic.contact.spec import add_link_contact_sensors
 from contactmimic.envs import mdp
 from contactmimic.envs.config import (
     ActionCfg,
+    CommandTermCfg,
     EnvCfg,
     EventTermCfg,
     ObsGroupCfg,
@@ -52,6 +53,7 @@ from contactmimic.motion.scene import clip_props, tracking_scene_spec
 from contactmimic.sim.backend import SimCfg
 from contactmimic.sim.spec import add_actuator_force_sensors, add_frame_sensors, add_joint_sensors
 from contactmimic.tasks.humanoid import mdp as hmdp
+from contactmimic.tasks.humanoid.commands import MOTION, MotionCommand
 
 
 def _clip_of(source) -> MotionClip:
@@ -188,13 +190,10 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
             "anchor": TerminationTermCfg(hmdp.AnchorTermination, {"height": 0.25, "gravity": 0.8}),
             "end_effector": TerminationTermCfg(hmdp.EndEffectorTermination, {"height": 0.25}),
         },
-        events={
-            "motion": EventTermCfg(hmdp.MotionReference, {
-                "clip": functools.partial(_clip_of, clip), "augment": augment,
-                "paired": None if paired is None else functools.partial(_clip_of, paired)}, mode="startup"),
-            "start": EventTermCfg(hmdp.ResetToReference),
-            "advance": EventTermCfg(hmdp.advance_motion, mode="interval", interval_s=step_dt),
-        } | (randomization_events(clip_props(loaded)) if randomize else {}),
+        commands={MOTION: CommandTermCfg(MotionCommand, {
+            "clip": functools.partial(_clip_of, clip), "augment": augment,
+            "paired": None if paired is None else functools.partial(_clip_of, paired)})},
+        events=randomization_events(clip_props(loaded)) if randomize else {},
         seed=seed,
     )
 

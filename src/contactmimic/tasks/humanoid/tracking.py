@@ -97,7 +97,7 @@ def compute_tracking_state(env: Any, frames: BodyFrames) -> TrackingState:
 
 
 def _torch_state(env: Any, frames: BodyFrames) -> TrackingState:
-    m = env.motion
+    m = env.command_manager.term("motion").state
     n, a, t = env.num_envs, m.anchor, m.time
     pos, q, lin, ang = frames.get(env)
     rpos, rq, rlin, rang = (x.index_select(0, t) for x in (m.body_pos, m.body_quat, m.body_lin_vel, m.body_ang_vel))
@@ -219,7 +219,7 @@ def _kernel_state(env: Any, frames: BodyFrames) -> TrackingState:
     the same memory: about 0.14 ms a step for 64 worlds (most of it gathering the sensor columns and
     wrapping the outputs), against 1.0-1.4 ms for the torch operations and 0.7 ms for the same
     formulas as numpy array operations (each costs 5-10 us here)."""
-    m = env.motion
+    m = env.command_manager.term("motion").state
     n, t = env.num_envs, m.time.numpy()
     pos, q, lin, ang = frames.get_numpy(env)
     ee = m.end_effectors.numpy()
@@ -240,15 +240,13 @@ def _kernel_state(env: Any, frames: BodyFrames) -> TrackingState:
 
 def tracking_state(env: Any) -> TrackingState:
     """The tracking geometry of this step, computed on the first call after the robot's state
-    (``sensordata``) or the reference clocks change, then shared by every term."""
-    m = env.motion
-    stamp = (env.sensordata._version, m.time._version)
-    cached = getattr(m, "_tracking", None)
+    (``env.sensor_version``) or the reference clocks (the motion command's ``clock``) change, then
+    shared by every term."""
+    command = env.command_manager.term("motion")
+    stamp = (env.sensor_version, command.clock)
+    cached = command.tracking_cache
     if cached is not None and cached[0] == stamp:
         return cached[1]
-    frames = getattr(m, "_frames", None)
-    if frames is None:
-        frames = m._frames = BodyFrames(env)
-    state = compute_tracking_state(env, frames)
-    m._tracking = (stamp, state)
+    state = compute_tracking_state(env, command.frames)
+    command.tracking_cache = (stamp, state)
     return state

@@ -1,0 +1,173 @@
+"""The motion command of the tracking task (as mjlab's ``MotionCommand``): the term that owns the
+reference clip, each world's clock and augmentation, starts episodes in the reference state, and
+publishes the clip's contact labels as ``env.commands["contact"]``.
+
+``reset(env_ids)`` draws each new episode's start frame (``AdaptiveSampler``: per-bin failure
+rate, BeyondMimic; uniform with ``adaptive=None``) and augmentation, and writes the reference state
+plus uniform noise on the root and joints into the worlds' initial state (reference-state
+initialization); ``step(dt)`` moves every world's clock one frame (worlds stop at their clip's last
+frame; worlds standing still stay at frame 0). Terms reach it through ``motion_command(env)``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import mujoco
+import torch
+
+from contactmimic import quat
+from contactmimic.assets.g1.robot import ROOT_JOINT
+from contactmimic.assets.props import free_joint_name, prop_of_free_joint
+from contactmimic.errors import ConfigError
+from contactmimic.motion.augment import NO_AUGMENTATION, REMOVED_OFFSET, AugmentCfg
+from contactmimic.motion.augment import command as augment_command
+from contactmimic.motion.augment import draw as draw_augmentation
+from contactmimic.sim.backend import WorldParam
+from contactmimic.tasks.humanoid.motion_state import MotionState
+from contactmimic.tasks.humanoid.sampling import DEFAULT_ADAPTIVE, AdaptiveCfg, AdaptiveSampler
+from contactmimic.tasks.humanoid.tracking import BodyFrames
+
+MOTION = "motion"
+"""The name the tracking task gives its motion command (``EnvCfg.commands``)."""
+
+
+def motion_command(env: Any) -> MotionCommand:
+    """The env's motion command."""
+    return env.command_manager.term(MOTION)
+
+
+class MotionCommand:
+    """``clip`` (a MotionClip or a zero-argument factory), its optional ``paired`` clip (same forms),
+    the augmentation config, and the reference-state start: ``pos_noise`` (m) on the root,
+    ``joint_noise`` (rad) on the joints, starts drawn from all but the last ``margin_frames``."""
+
+    def __init__(self, env: Any, clip, paired=None, augment: AugmentCfg = NO_AUGMENTATION, pos_noise: float = 0.02,
+                 joint_noise: float = 0.05, margin_frames: int = 10,
+                 adaptive: AdaptiveCfg | None = DEFAULT_ADAPTIVE) -> None:
+        clip = clip() if callable(clip) else clip
+        paired = paired() if callable(paired) else paired
+        self.state = MotionState(env, clip, paired, augment)
+        """The reference as tensors, each world's frame (``time``) and augmentation."""
+        self.frames = BodyFrames(env)
+        """The robot's tracked-body frames, read from the sensors."""
+        self.clock = 0
+        """Counts changes of the worlds' frames (cache key of the per-step tracking geometry)."""
+        self.tracking_cache: tuple | None = None
+        """((env.sensor_version, clock), TrackingState) of the last ``tracking.tracking_state``."""
+        m = self.state
+        if augment.enabled:  # how often each augmentation was drawn, for the logs
+            env.log_providers.append(lambda: {f"Augment/{k}": v for k, v in m.augment_stats.fractions().items()})
+        self._contact = None
+        if env.contact_sensor is not None:
+            shape = (env.num_envs, env.contact_sensor.num_bodies, env.contact_sensor.num_parts)
+            if tuple(m.labels.shape[1:]) != shape[1:]:
+                raise ConfigError(f"clip labels {tuple(m.labels.shape[1:])} do not match the scene's contact bodies x "
+                                  f"parts {shape[1:]}.")
+            self._contact = torch.zeros(shape, dtype=torch.bool, device=env.device)
+            env.commands["contact"] = self._contact
+        self._env = env
+        self._resolve_reset(env, pos_noise, joint_noise, margin_frames)
+        self.sampler = None if adaptive is None else AdaptiveSampler(
+            m.num_frames, m.fps, max(m.num_frames - margin_frames, 1), adaptive)
+
+    def _resolve_reset(self, env: Any, pos_noise: float, joint_noise: float, margin_frames: int) -> None:
+        model = env.model
+        free = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
+        root = model.joint(ROOT_JOINT).id
+        self._root_q, self._root_v = int(model.jnt_qposadr[root]), int(model.jnt_dofadr[root])
+        # free props (``<object>/free``) start at the clip's object pose of the start frame
+        names = self.state.object_names
+        self._props = [(names.index(prop_of_free_joint(model.joint(j).name)), int(model.jnt_qposadr[j]))
+                       for j in free if j != root and prop_of_free_joint(model.joint(j).name) in names]
+        joints = [int(model.actuator_trnid[i, 0]) for i in env.actuator_ids.tolist()]
+        self._joint_q = torch.tensor([int(model.jnt_qposadr[j]) for j in joints])
+        self._joint_v = torch.tensor([int(model.jnt_dofadr[j]) for j in joints])
+        self._pos_noise, self._joint_noise, self._margin = pos_noise, joint_noise, margin_frames
+        # fixed props (no free joint): object removal moves their bodies, per world
+        fixed = [model.body(name).id for name in names
+                 if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, free_joint_name(name)) < 0
+                 and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name) >= 0]
+        self._fixed_props = torch.tensor(fixed, dtype=torch.long)
+        self._fixed_pos = torch.as_tensor(model.body_pos[fixed], dtype=torch.float64, device=env.device).reshape(
+            len(fixed), 3)
+
+    # -- the command contract ---------------------------------------------------------------------
+
+    def set_time(self, frames: torch.Tensor, env_ids: torch.Tensor | None = None) -> None:
+        """Put worlds at ``frames`` of the stacked clips (all worlds when ``env_ids`` is None)."""
+        if env_ids is None:
+            self.state.time[:] = frames
+        else:
+            self.state.time[env_ids] = frames
+        self.clock += 1
+        self._publish()
+
+    def step(self, dt: float) -> None:
+        """After the physics: every world's clock moves one frame."""
+        m = self.state
+        local = (m.local_time + (~m.stand_still).long()).clamp(max=m.num_frames - 1)
+        self.set_time(m.offset + local)
+
+    def reset(self, env_ids: torch.Tensor) -> None:
+        """New episodes in ``env_ids``: start frames, augmentations, and the reference start state."""
+        env, m = self._env, self.state
+        n = env_ids.numel()
+        if self.sampler is None:
+            local = torch.randint(0, max(m.num_frames - self._margin, 1), (n,), generator=env.generator,
+                                  device=env.device)
+        else:
+            failed = env.termination_manager.terminated[env_ids]
+            self.sampler.record(m.local_time[env_ids][failed])
+            local = self.sampler.sample(n, env.generator)
+        self._augment(env_ids)
+        local = torch.where(m.stand_still[env_ids], 0, local)
+        if m.augment.condition is not None:  # an evaluation condition: every episode from the first frame
+            local = torch.zeros_like(local)
+        start = m.offset[env_ids] + local
+        self.set_time(start, env_ids)
+        self._write_start_state(env_ids, start)
+
+    # -- internals --------------------------------------------------------------------------------
+
+    def _publish(self) -> None:
+        if self._contact is not None:
+            m = self.state
+            self._contact[:] = augment_command(m.labels, m.label_offset + m.local_time, m.flip, m.off)
+
+    def _augment(self, env_ids: torch.Tensor) -> None:
+        """Draw the worlds' augmentations (``motion.augment``) and set their clip offsets."""
+        m = self.state
+        d = draw_augmentation(m.augment, env_ids.numel(), m.active_pairs, has_paired=m.num_segments > 1,
+                              generator=self._env.generator)
+        m.augment_stats.add(d)
+        m.flip[env_ids], m.off[env_ids] = d.flip, d.off
+        m.removed[env_ids], m.stand_still[env_ids] = d.removed, d.stand_still
+        m.offset[env_ids] = d.segment * m.num_frames
+        m.label_offset[env_ids] = d.label_segment * m.num_frames
+
+    def _write_start_state(self, env_ids: torch.Tensor, start: torch.Tensor) -> None:
+        """The reference state at ``start`` plus noise, into the env's reset state of ``env_ids``."""
+        env, m, n = self._env, self.state, env_ids.numel()
+
+        def noise(scale: float, *shape: int) -> torch.Tensor:
+            return (torch.rand(shape, generator=env.generator, dtype=torch.float64, device=env.device) * 2 - 1) * scale
+
+        q, v = env.reset_qpos, env.reset_qvel
+        q[:, self._root_q:self._root_q + 3] = m.root_pos[start].double() + noise(self._pos_noise, n, 3)
+        q[:, self._root_q + 3:self._root_q + 7] = m.root_quat[start].double()
+        q[:, self._joint_q] = m.joint_pos[start].double() + noise(self._joint_noise, n, len(self._joint_q))
+        v[:, self._root_v:self._root_v + 3] = m.root_lin_vel[start].double()
+        # a free joint's angular velocity is in the body frame
+        v[:, self._root_v + 3:self._root_v + 6] = quat.rotate_inverse(m.root_quat[start],
+                                                                       m.root_ang_vel[start]).double()
+        v[:, self._joint_v] = m.joint_vel[start].double()
+        away = m.removed[env_ids].double()[:, None] * torch.tensor([REMOVED_OFFSET, 0.0, 0.0], dtype=torch.float64,
+                                                                   device=env.device)
+        for obj, adr in self._props:
+            q[:, adr:adr + 3] = m.object_pos[start, obj].double() + away
+            q[:, adr + 3:adr + 7] = m.object_quat[start, obj].double()
+        if self._fixed_props.numel():
+            pos = self._fixed_pos[None].expand(n, -1, -1) + away[:, None, :]
+            env.sim.set_param(WorldParam.BODY_POS, pos, env_ids=env_ids, index=self._fixed_props)
+        env.reset_ctrl[:, env.actuator_ids] = q[:, self._joint_q]
