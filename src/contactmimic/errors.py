@@ -7,8 +7,11 @@ import difflib
 from collections.abc import Iterable
 
 
-class ConfigError(ValueError):
-    """A configuration value or a name is not valid; the message says what is allowed."""
+class ConfigError(Exception):
+    """A configuration value or a name is not valid; the message says what is allowed.
+
+    Not a ``ValueError`` on purpose: tyro turns a ``ValueError`` raised while it builds a config
+    into its own boxed message; a ``ConfigError`` passes through, so the CLI prints it as one line."""
 
 
 def unknown_name(kind: str, name: str, valid: Iterable[str]) -> ConfigError:

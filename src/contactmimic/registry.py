@@ -1,4 +1,5 @@
-"""Task ids -> config factories. One record per task; every lookup hands out a fresh config."""
+"""Task ids -> (env config factory, training recipe). One record per task, as mjlab registers a
+task's env and RL configs together; every lookup hands out a fresh config."""
 
 from __future__ import annotations
 
@@ -12,6 +13,8 @@ from pathlib import Path
 from contactmimic.envs.config import EnvCfg
 from contactmimic.envs.mixed import MixedEnvCfg, with_sim
 from contactmimic.errors import ConfigError, unknown_name
+from contactmimic.rl.configs import TrainCfg
+from contactmimic.rl.recipes import hand_recipe, tracking_recipe
 
 
 @dataclass(frozen=True)
@@ -20,6 +23,8 @@ class TaskRecord:
     description: str
     env_cfg: Callable[..., EnvCfg | MixedEnvCfg]
     """Factory of a fresh env config (the default ``SimCfg``); accepts at least ``seed``."""
+    recipe: Callable[[], TrainCfg] = hand_recipe
+    """Factory of the task's training config (``rl.recipes``)."""
 
 
 def _records() -> dict[str, TaskRecord]:
@@ -37,7 +42,7 @@ def _records() -> dict[str, TaskRecord]:
     from contactmimic.tasks.humanoid.config import tracking_env_cfg
 
     records.append(TaskRecord("sit-chair", "G1 tracks the built-in sitting clip onto a chair under its contact command "
-                              "(CONTACTMimic)", functools.partial(tracking_env_cfg, sitting_clip)))
+                              "(CONTACTMimic)", functools.partial(tracking_env_cfg, sitting_clip), tracking_recipe))
     records.append(TaskRecord("open-all", "51-DoF hand opens all seven default objects, worlds split evenly among them",
                               articulated_mixed_cfg))
     from contactmimic.motion.library import MOTIONS, library_clip
@@ -50,7 +55,8 @@ def _records() -> dict[str, TaskRecord]:
             records.append(TaskRecord(
                 f"motion-{name}{suffix}", f"G1 tracks the library motion {name!r} {text}, paired with its inflated "
                 "variant", functools.partial(tracking_env_cfg, functools.partial(library_clip, name),
-                                             paired=functools.partial(library_clip, name, inflated=True), **overrides)))
+                                             paired=functools.partial(library_clip, name, inflated=True), **overrides),
+                tracking_recipe))
     records += _motion_records()
     return {r.task_id: r for r in records}
 
@@ -74,10 +80,11 @@ def _motion_records() -> list[TaskRecord]:
                  if not (c.stem.endswith("_inflated") and (folder / f"{c.stem[:-len('_inflated')]}.npz").is_file())]
         for clip in clips:
             records.append(TaskRecord(f"track-{clip.stem}", f"G1 tracks the clip {clip} under its contact command",
-                                      functools.partial(tracking_env_cfg, clip)))
+                                      functools.partial(tracking_env_cfg, clip), tracking_recipe))
         if clips:
             records.append(TaskRecord(f"track-set-{folder.name}", f"G1 tracks the {len(clips)} clips of {folder}, "
-                                      "worlds split evenly among them", functools.partial(tracking_set_cfg, clips)))
+                                      "worlds split evenly among them", functools.partial(tracking_set_cfg, clips),
+                                      tracking_recipe))
     return records
 
 

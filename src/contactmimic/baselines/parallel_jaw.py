@@ -15,6 +15,7 @@ import torch
 
 from contactmimic import quat
 from contactmimic.assets import smplx_hand as hand_mod
+from contactmimic.errors import ConfigError
 from contactmimic.sim import names as sensor_names
 from contactmimic.tasks.articulated.demo import Grasp
 from contactmimic.tasks.articulated.scene import OBJECT_PREFIX
@@ -51,7 +52,7 @@ class ParallelJaw:
             local_rot = self._mount_rot.T @ wrist_rot[i]
             try:
                 out[i] = hand_mod.wrist_qpos_from_pose(local_pos, local_rot)
-            except ValueError:  # the pose left the wrist's range: hold the current targets
+            except ConfigError:  # the pose left the wrist's range: hold the current targets
                 out[i] = env.targets[i, :6].numpy()
         return torch.as_tensor(out)
 

@@ -64,15 +64,17 @@ def _run_dir(cfg: ContactMimicCfg, variant: str, seed: int) -> Path:
 def _train_job(cfg_dict: dict, variant: str, seed: int) -> str:
     import contextlib
     import io
+    from dataclasses import replace
 
-    from contactmimic.rl.configs import TrainCfg
+    from contactmimic.registry import get_task
     from contactmimic.runs.train import train
 
     cfg = ContactMimicCfg(**cfg_dict)
-    tcfg = TrainCfg(method=cfg.method, iterations=cfg.iterations, num_steps_per_env=cfg.num_steps_per_env, seed=seed,
-                    save_interval=max(1, cfg.iterations // 4))
+    task = f"motion-{cfg.motion}{VARIANTS[variant]}"
+    tcfg = replace(get_task(task).recipe(), method=cfg.method, iterations=cfg.iterations,
+                   num_steps_per_env=cfg.num_steps_per_env, seed=seed, save_interval=max(1, cfg.iterations // 4))
     with contextlib.redirect_stdout(io.StringIO()):  # rsl_rl prints a block per iteration
-        train(f"motion-{cfg.motion}{VARIANTS[variant]}", tcfg, num_envs=cfg.num_envs, num_threads=1,
+        train(task, tcfg, num_envs=cfg.num_envs, num_threads=1,
               run_dir=_run_dir(cfg, variant, seed))
     return f"train {variant} s{seed}"
 

@@ -34,7 +34,9 @@ def _parse(table: dict, argv: list[str]):
     """Pick the subcommand by its leading words, then let tyro parse the rest into its dataclass."""
     for words, command in table.items():
         if tuple(argv[: len(words)]) == words:
-            return command, tyro.cli(command.cfg, args=argv[len(words):], prog="contactmimic " + " ".join(words))
+            rest = argv[len(words):]
+            default = command.default(rest) if command.default is not None else None
+            return command, tyro.cli(command.cfg, args=rest, prog="contactmimic " + " ".join(words), default=default)
     if argv and argv[0] in ("-h", "--help"):
         print(__doc__)
         raise SystemExit(0)
@@ -54,8 +56,8 @@ def main(argv: list[str] | None = None) -> int:
     from contactmimic.video import RenderUnavailableError
 
     argv = sys.argv[1:] if argv is None else list(argv)
-    command, cfg = _parse(COMMANDS, argv)
     try:
+        command, cfg = _parse(COMMANDS, argv)
         return command.handler(cfg, Context(argv=tuple(argv)))
     except ConfigError as err:
         print(f"contactmimic: error: {err}", file=sys.stderr)

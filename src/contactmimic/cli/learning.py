@@ -24,6 +24,7 @@ class Train:
     task: tyro.conf.Positional[str]
     """Task id (see `contactmimic list`)."""
     train: tyro.conf.OmitArgPrefixes[TrainCfg] = field(default_factory=TrainCfg)
+    """The training config: the task's registered recipe, with these flags overriding its fields."""
     num_envs: int | None = None
     """Parallel worlds (default: the task's; a resumed run keeps its own)."""
     num_threads: int | None = None
@@ -38,6 +39,15 @@ class Train:
     """Device of the warp backend and of PPO: 'cuda', 'cuda:N' or 'cpu'."""
     gpus: int = 1
     """GPUs on this node: N > 1 re-runs this command under torchrun, one process per GPU (warp backend)."""
+
+
+def train_defaults(args: list[str]) -> Train | None:
+    """``train TASK ...`` starts from TASK's registered recipe (``rl.recipes``); flags override it."""
+    from contactmimic import registry
+
+    if not args or args[0].startswith("-") or args[0] not in registry.task_ids():
+        return None  # no task yet, or a bad one: the handler names the valid ids
+    return Train(task=args[0], train=registry.get_task(args[0]).recipe())
 
 
 def parse_overrides(items: tuple[str, ...], *, flag: str) -> dict:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 from contactmimic.bench.contactmimic import ContactMimicCfg
 from contactmimic.cli import bench, datasets, learning, motion, objects
@@ -26,11 +27,13 @@ class Context:
 class Command:
     cfg: type
     handler: Callable[..., int]
+    default: Callable[[list[str]], Any] | None = None
+    """The defaults from the command's first words (``train TASK`` starts from the task's recipe)."""
 
 
 COMMANDS: dict[tuple[str, ...], Command] = {
     ("list",): Command(objects.ListTasks, objects.run_list),
-    ("train",): Command(learning.Train, learning.run_train),
+    ("train",): Command(learning.Train, learning.run_train, learning.train_defaults),
     ("eval",): Command(learning.Eval, learning.run_eval),
     ("export",): Command(learning.Export, learning.run_export),
     ("play",): Command(learning.Play, learning.run_play),

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from contactmimic.errors import check, unknown_name
 
 MODEL = "contactmimic.rl.models:HistoryModel"
+SCHEDULES = ("adaptive", "fixed")
 METHODS: dict[str, tuple[str, bool]] = {
     "pica": ("gla", True),
     "state_only": ("none", False),
@@ -52,9 +53,19 @@ class TrainCfg:
     pica: dict = field(default_factory=dict)
     """Overrides of ``PicaCfg`` (weight, warm-up, bound, mode)."""
     hidden_dims: tuple[int, ...] = (256, 128)
+    """The head's hidden layers (after the state encoder and the history encoder)."""
+    state_dims: tuple[int, ...] = (256,)
+    """Hidden layers of the state encoder, before its output of ``state_feature_dim``."""
+    state_feature_dim: int = 128
     num_learning_epochs: int = 5
     num_mini_batches: int = 4
     entropy_coef: float = 0.0
+    init_std: float = 1.0
+    """Initial standard deviation of a learned Gaussian (``fixed_std=None``)."""
+    schedule: str = "adaptive"
+    """'adaptive' (rsl_rl: the rate /1.5 when a minibatch's KL > 2 desired_kl, x1.5 when < desired_kl / 2,
+    within [1e-5, 1e-2]) or 'fixed'."""
+    desired_kl: float = 0.01
     critic_encoder: str = "none"
     """The critic's history encoder, the same for every method: its ``critic`` group holds privileged
     state (the true damping, contact forces), so it needs no history to estimate values."""
@@ -67,23 +78,30 @@ class TrainCfg:
         check(self.learning_rate > 0, f"learning_rate must be > 0, got {self.learning_rate}.")
         check(self.save_interval >= 1, f"save_interval must be >= 1, got {self.save_interval}.")
         check(self.fixed_std is None or self.fixed_std > 0, f"fixed_std must be > 0, got {self.fixed_std}.")
+        check(self.init_std > 0, f"init_std must be > 0, got {self.init_std}.")
+        check(self.schedule in SCHEDULES, f"schedule must be one of {SCHEDULES}, got {self.schedule!r}.")
+        check(self.desired_kl > 0, f"desired_kl must be > 0, got {self.desired_kl}.")
+        check(self.num_mini_batches >= 1 and self.num_learning_epochs >= 1,
+              "num_mini_batches and num_learning_epochs must be >= 1.")
 
 
 def runner_cfg(cfg: TrainCfg, *, obs_groups: dict[str, list[str]] | None = None) -> dict:
     """The rsl_rl ``OnPolicyRunner`` train config of ``cfg``."""
     encoder, use_pica = METHODS[cfg.method]
     if cfg.fixed_std is None:
-        distribution = {"class_name": "GaussianDistribution", "init_std": 1.0, "std_type": "scalar"}
+        distribution = {"class_name": "GaussianDistribution", "init_std": cfg.init_std, "std_type": "scalar"}
     else:
         distribution = {"class_name": "GaussianDistribution", "init_std": cfg.fixed_std, "learn_std": False}
-    actor = {"class_name": MODEL, "hidden_dims": list(cfg.hidden_dims), "activation": "elu",
+    dims = {"hidden_dims": list(cfg.hidden_dims), "state_dims": list(cfg.state_dims),
+            "state_feature_dim": cfg.state_feature_dim}
+    actor = {"class_name": MODEL, **dims, "activation": "elu",
              "obs_normalization": True, "encoder": encoder, "distribution_cfg": distribution,
              "aux_outputs": 4 if use_pica else 0}
-    critic = {"class_name": MODEL, "hidden_dims": list(cfg.hidden_dims), "activation": "elu",
+    critic = {"class_name": MODEL, **dims, "activation": "elu",
               "obs_normalization": True, "encoder": cfg.critic_encoder}
     algorithm = {"class_name": "contactmimic.rl.pica:PicaPPO" if use_pica else "PPO",
                  "learning_rate": cfg.learning_rate,
-                 "schedule": "adaptive", "desired_kl": 0.01, "num_learning_epochs": cfg.num_learning_epochs,
+                 "schedule": cfg.schedule, "desired_kl": cfg.desired_kl, "num_learning_epochs": cfg.num_learning_epochs,
                  "num_mini_batches": cfg.num_mini_batches, "clip_param": 0.2, "gamma": 0.99, "lam": 0.95,
                  "value_loss_coef": 1.0, "entropy_coef": cfg.entropy_coef, "max_grad_norm": 1.0}
     if use_pica:

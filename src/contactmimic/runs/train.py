@@ -19,7 +19,7 @@ import torch
 from contactmimic.atomic import write_json
 from contactmimic.envs.mixed import make_env
 from contactmimic.errors import ConfigError
-from contactmimic.registry import make_env_cfg
+from contactmimic.registry import get_task, make_env_cfg
 from contactmimic.rl.configs import TrainCfg, runner_cfg
 from contactmimic.rl.distributed import current_rank
 from contactmimic.rl.runner import (
@@ -51,17 +51,21 @@ def build(task: str, cfg: TrainCfg, *, num_envs: int | None = None, num_threads:
     return env, runner
 
 
-def train(task: str, cfg: TrainCfg, *, num_envs: int | None = None, num_threads: int | None = None,
+def train(task: str, cfg: TrainCfg | None = None, *, num_envs: int | None = None, num_threads: int | None = None,
           runs_root: str | Path = "runs", resume: str | Path | None = None, run_dir: str | Path | None = None,
           task_overrides: dict | None = None, backend: str | None = None, device: str | None = None) -> Path | None:
-    """Train (or resume) and return the run directory. ``run_dir``: use this directory, resuming
-    from its latest checkpoint if it has one (how benchmark sweeps continue after an interruption).
+    """Train (or resume) and return the run directory. ``cfg``: the training config (None: the task's
+    registered recipe). ``run_dir``: use this directory, resuming from its latest checkpoint if it
+    has one (how benchmark sweeps continue after an interruption); a resume keeps the run's config
+    and takes only ``cfg.iterations``.
 
     Under torchrun (``rl.distributed``) every rank trains on its own GPU with the warp backend and
     its seed offset by its rank; rank 0 alone writes (and returns) the run directory, the others
     return None. A setting that cannot hold is refused, never silently replaced: another backend
     under torchrun, or on resume a ``num_envs`` other than the run's."""
     rank = current_rank()
+    if cfg is None and resume is None and not (run_dir is not None and list(Path(run_dir).glob("model_*.pt"))):
+        cfg = get_task(task).recipe()
     if rank.distributed:
         if backend not in (None, "warp"):
             raise ConfigError(f"train under torchrun: every rank runs the warp backend on its GPU; backend "
@@ -81,7 +85,7 @@ def train(task: str, cfg: TrainCfg, *, num_envs: int | None = None, num_threads:
                               "change it (leave --num-envs out, or start a new run).")
         task, num_envs = run["task"], run["num_envs"]
         task_overrides = run.get("task_overrides")
-        cfg = TrainCfg(**{**run["train_cfg"], "iterations": cfg.iterations})
+        cfg = TrainCfg(**{**run["train_cfg"], **({"iterations": cfg.iterations} if cfg is not None else {})})
     elif run_dir is not None:
         run_dir = Path(run_dir)
         run_dir.mkdir(parents=True, exist_ok=True)
