@@ -51,11 +51,10 @@ def test_episode_metrics_from_a_hand_built_log():
 
 @pytest.mark.slow
 def test_protocol_end_to_end_on_a_tiny_run(tmp_path, capsys):
-    from contactmimic.runs.train import train
-
     from contactmimic.cli import main
     from contactmimic.rl.configs import TrainCfg
     from contactmimic.rl.runner import latest_checkpoint
+    from contactmimic.runs.train import train
 
     cfg = TrainCfg(method="state_only", iterations=1, num_steps_per_env=4, seed=0, save_interval=1)
     runs = {}

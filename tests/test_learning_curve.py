@@ -13,9 +13,8 @@ from contactmimic.eval.report import STUDY_TARGETS, curve_table, target_lines
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
     """Two tiny trainings on the wide drawer, a checkpoint after each iteration."""
-    from contactmimic.runs.train import train
-
     from contactmimic.rl.configs import TrainCfg
+    from contactmimic.runs.train import train
 
     root = tmp_path_factory.mktemp("curve")
     out = {}

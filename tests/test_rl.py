@@ -14,7 +14,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from contactmimic.runs.train import policy_from_checkpoint, train
 
 from contactmimic.errors import ConfigError
 from contactmimic.rl.configs import METHODS, TrainCfg
@@ -22,6 +21,7 @@ from contactmimic.rl.encoders import build_encoder
 from contactmimic.rl.gla import GatedLinearAttention, gla_chunked, gla_recurrent
 from contactmimic.rl.pica import PicaCfg, bound_loss, pica_losses, warmup_weight
 from contactmimic.rl.runner import latest_checkpoint, load_checkpoint
+from contactmimic.runs.train import policy_from_checkpoint, train
 
 
 def _gla_inputs(t: int, seed: int = 0):

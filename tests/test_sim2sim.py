@@ -78,12 +78,11 @@ def test_contact_command_switches_mid_episode():
 
 @pytest.mark.slow
 def test_exported_policy_runs_in_the_runner(tmp_path):
-    from contactmimic.runs.train import train
-
     from contactmimic.deploy.sim2sim import Sim2Sim, read_metadata
     from contactmimic.rl.configs import TrainCfg
     from contactmimic.rl.runner import latest_checkpoint
     from contactmimic.runs.export import export_onnx
+    from contactmimic.runs.train import train
 
     cfg = TrainCfg(method="state_only", iterations=1, num_steps_per_env=4, seed=0, save_interval=1)
     run = train("sit-chair", cfg, num_envs=2, num_threads=1, run_dir=tmp_path / "deploy",
