@@ -11,8 +11,8 @@ import pytest
 
 from contactmimic.assets.props import PropCfg
 from contactmimic.errors import ConfigError
-from contactmimic.motion.authoring import ContactWindow, Key, MotionSpec, PlacedProp, Track
 from contactmimic.motion.clip import MotionClip
+from contactmimic.motion.keyframes import ContactWindow, Key, MotionSpec, PlacedProp, Track
 from contactmimic.motion.library import MOTIONS, author_library, motion_spec
 from contactmimic.tasks.humanoid.commands import motion_command
 

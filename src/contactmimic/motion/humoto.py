@@ -35,9 +35,10 @@ import numpy as np
 from contactmimic.assets.g1.robot import home_qpos
 from contactmimic.assets.props import PropCfg
 from contactmimic.errors import ConfigError, check
-from contactmimic.motion.authoring import ContactWindow, Key, MotionSpec, PlacedProp, Track, author, ik_model
+from contactmimic.motion.authoring import author, ik_model
 from contactmimic.motion.clip import MotionClip
 from contactmimic.motion.gmr import load_data_pickle
+from contactmimic.motion.keyframes import ContactWindow, Key, MotionSpec, PlacedProp, Track
 
 FPS_IN = 30.0
 PREFIX = "mixamorig:"

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from contactmimic.errors import unknown_name
-from contactmimic.motion.authoring import MotionSpec
+from contactmimic.motion.keyframes import MotionSpec
 from contactmimic.motion.library import seated, standing
 
 log = logging.getLogger(__name__)

@@ -9,7 +9,7 @@ G1's home pose: pelvis sphere centre 0.704 m (radius 0.07), thigh capsule centre
 
 from __future__ import annotations
 
-from contactmimic.motion.authoring import CONTACT_DEPTH, Key, Track
+from contactmimic.motion.keyframes import CONTACT_DEPTH, Key, Track
 from contactmimic.quat import from_rpy as rpy_quat
 
 SOLE_X, SOLE_Y = 0.023, 0.118

@@ -8,7 +8,7 @@ at SEATED_X over the seat and the soles stay planted where the robot stood.
 from __future__ import annotations
 
 from contactmimic.assets.props import PropCfg
-from contactmimic.motion.authoring import CONTACT_DEPTH, ContactWindow, Key, MotionSpec, PlacedProp
+from contactmimic.motion.keyframes import CONTACT_DEPTH, ContactWindow, Key, MotionSpec, PlacedProp
 from contactmimic.motion.library.common import (
     HAND_R,
     PELVIS_R,

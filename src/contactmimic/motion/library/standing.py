@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 
 from contactmimic.assets.props import PropCfg
-from contactmimic.motion.authoring import CONTACT_DEPTH, ContactWindow, Key, MotionSpec, PlacedProp, Track
+from contactmimic.motion.keyframes import CONTACT_DEPTH, ContactWindow, Key, MotionSpec, PlacedProp, Track
 from contactmimic.motion.library.common import (
     FOOT_R,
     HAND_R,
