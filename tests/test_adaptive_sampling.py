@@ -61,6 +61,8 @@ def test_reset_event_records_terminated_worlds():
         command.set_time(torch.tensor([5, 60, 120, 170]))
         env.termination_manager.terminated = torch.tensor([False, True, False, True])
         command.reset(torch.arange(4))  # worlds 1 and 3 failed at frames 60 (bin 1) and 170 (bin 3)
+        assert float(sampler.failures.sum()) == 0.0  # counted at the next step: one EMA update per step
+        command.step(env.step_dt)
         expected = torch.zeros(sampler.num_bins, dtype=torch.float64)
         expected[[1, 3]] = sampler.cfg.alpha
         torch.testing.assert_close(sampler.failures, expected)

@@ -22,8 +22,8 @@ def env():
     from dataclasses import replace
 
     cfg = with_sim(sit_env_cfg(augment=False), num_envs=3, num_threads=1)
-    motion = replace(cfg.commands["motion"], params=dict(cfg.commands["motion"].params) | {"pos_noise": 0.0,
-                                                                                             "joint_noise": 0.0})
+    motion = replace(cfg.commands["motion"], params=dict(cfg.commands["motion"].params) | {
+        "pose_noise": (0.0,) * 6, "velocity_noise": (0.0,) * 6, "joint_noise": 0.0})
     env = ContactEnv(replace(cfg, commands={"motion": motion}))
     yield env
     env.close()
@@ -31,8 +31,10 @@ def env():
 
 def test_observations_and_contact_command(env):
     obs = env.get_observations()
-    assert tuple(obs["actor"].shape) == (3, 58 + 9 + 58 + 29 + 36)
-    assert tuple(obs["critic"].shape) == (3, 190 + 3 + 36)  # + base linear velocity, true contact labels
+    # reference joints, anchor position and orientation errors, base linear and angular velocity,
+    # projected gravity, joint positions and velocities, last action, contact command
+    assert tuple(obs["actor"].shape) == (3, 58 + 3 + 6 + 3 + 3 + 3 + 58 + 29 + 36)
+    assert tuple(obs["critic"].shape) == (3, 199 + 14 * 9 + 36)  # + body poses in the anchor frame, true labels
     labels = motion_command(env).state.labels[motion_command(env).state.time]
     assert torch.equal(env.commands["contact"], labels)
 
@@ -137,3 +139,37 @@ def test_domain_randomization_and_pushes(env):
 def test_without_randomization_the_model_is_nominal():
     cfg = with_sim(sit_env_cfg(randomize=False, augment=False), num_envs=2, num_threads=1)
     assert not {"link_masses", "push"} & set(cfg.events)
+
+
+def test_actions_scale_per_joint_around_the_knees_bent_pose(env):
+    """mjlab's scale by hand: 0.25 x effort / stiffness, e.g. hip pitch 0.25 x 88 / 40.179 = 0.548."""
+    from contactmimic.assets.g1.robot import KNEES_BENT, joint_order
+
+    order = joint_order()
+    scale = dict(zip(order, env.action_scale.tolist(), strict=True))
+    assert scale["left_hip_pitch_joint"] == pytest.approx(0.25 * 88.0 / 40.17923864, abs=1e-6)
+    assert scale["right_knee_joint"] == pytest.approx(0.25 * 139.0 / 99.09842778, abs=1e-6)
+    assert scale["left_ankle_pitch_joint"] == pytest.approx(0.25 * 50.0 / 28.5012462, abs=1e-6)
+    assert scale["left_wrist_yaw_joint"] == pytest.approx(0.25 * 5.0 / 16.77832748, abs=1e-6)
+    default = dict(zip(order, env.default_ctrl[env.actuator_ids].tolist(), strict=True))
+    assert default["left_knee_joint"] == pytest.approx(KNEES_BENT["left_knee_joint"]) == 0.669
+    env.reset()
+    action = torch.zeros(3, 29)
+    action[:, order.index("left_knee_joint")] = 1.0
+    env.step(action)
+    knee = env.targets[0, order.index("left_knee_joint")].item()
+    assert knee == pytest.approx(0.669 + scale["left_knee_joint"])
+
+
+def test_imu_observations_and_actor_noise(env):
+    """Upright and still at the reference start: gravity (0, 0, -1) in the pelvis frame within the
+    start's tilt; the actor's copy carries its noise, the critic's is clean."""
+    env.reset()
+    gravity = hmdp.projected_gravity_b(env)
+    assert torch.allclose(gravity[:, 2], torch.full((3,), -1.0), atol=0.05)
+    obs = env.observation_manager.compute()
+    layout = dict(env.observation_manager.layout["actor"])
+    start = sum(w for name, w in env.observation_manager.layout["actor"][:list(layout).index("projected_gravity")])
+    actor_gravity = obs["actor"][:, start:start + 3]
+    noise = (actor_gravity - gravity).abs()
+    assert 0 < noise.max() <= 0.05 + 1e-6  # mjlab's +-0.05 on the projected gravity

@@ -37,7 +37,7 @@ def _slow_state(env):
               "body_lin_vel": (lin - rlin).square().sum(-1).mean(-1),
               "body_ang_vel": (ang - rang).square().sum(-1).mean(-1)}
     down = torch.tensor([0.0, 0.0, -1.0]).expand(env.num_envs, 3)
-    gravity = (quat.rotate_inverse(q[:, a], down) - quat.rotate_inverse(rq[:, a], down)).norm(dim=-1)
+    gravity = (quat.rotate_inverse(q[:, a], down)[:, 2] - quat.rotate_inverse(rq[:, a], down)[:, 2]).abs()
     rel_q = quat.mul(quat.conj(q[:, a]), rq[:, a])
     obs = torch.cat([quat.rotate_inverse(q[:, a], rpos[:, a] - pos[:, a]),
                      quat.rotate(rel_q, torch.tensor([1.0, 0.0, 0.0]).expand(env.num_envs, 3)),

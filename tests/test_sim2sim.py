@@ -20,7 +20,7 @@ from contactmimic.tasks.humanoid.config import tracking_env_cfg
 
 def _deploy_env():
     cfg = with_sim(tracking_env_cfg(sitting_clip, randomize=False, augment=False, state_estimation=False,
-                                    command_noise=0.0), num_envs=1, num_threads=1)
+                                    command_noise=0.0, observation_noise=False), num_envs=1, num_threads=1)
     return ContactEnv(cfg)
 
 
@@ -51,7 +51,8 @@ def test_observation_parity_with_the_training_env(frame):
     runner.time, runner.last_action = frame, action[0].numpy().astype(float)
     np.testing.assert_allclose(runner.observation(), expected, atol=1e-5)
     names = [n for n, _ in meta["state_layout"]["actor"]]
-    assert "anchor_ori_error" in names and "anchor_error" not in names
+    assert "anchor_ori_error" in names and "anchor_pos_error" not in names and "base_lin_vel" not in names
+    assert "base_ang_vel" in names and "projected_gravity" in names
 
 
 def test_contact_command_switches_mid_episode():

@@ -5,14 +5,15 @@
   action scale and clip, target ranges, effort limits): torques tau = kp (q* - q) - kd qd, clipped,
   applied as joint forces; the model's own servos are switched off. (Training simulates the servos
   as MuJoCo position actuators at 200 Hz with an implicit integrator: the difference is the sim-to-sim gap.)
-- Observations are rebuilt from raw sensors only: joint encoders (``jointpos``/``jointvel``) and
-  the torso IMU's orientation (``framequat`` of ``torso_link``), plus what the robot's own software
-  holds: the reference motion at its clock, the last action and the contact command.
+- Observations are rebuilt from raw sensors only: joint encoders (``jointpos``/``jointvel``), the
+  torso's orientation (``framequat`` of ``torso_link``) and the pelvis IMU (its orientation and
+  angular velocity), plus what the robot's own software holds: the reference motion at its clock,
+  the last action and the contact command.
 - ``set_contact(body, on)`` switches a body's contact command mid-episode (None: follow the clip).
 
 Only policies trained without state estimation deploy (``state_estimation=False`` in the task: the
-actor has ``anchor_ori_error``, not ``anchor_error``, whose anchor position needs the robot's world
-position); the runner says so otherwise.
+actor has ``anchor_ori_error`` but neither ``anchor_pos_error``, whose anchor position needs the
+robot's world position, nor ``base_lin_vel``); the runner says so otherwise.
 """
 
 from __future__ import annotations
@@ -29,8 +30,13 @@ from contactmimic.motion.clip import MotionClip
 from contactmimic.sim import names as sensor_names
 
 PD_DT = 0.001
-SUPPORTED_TERMS = ("reference", "anchor_ori_error", "joint_pos", "joint_vel", "last_action", "contact_command")
+SUPPORTED_TERMS = ("reference", "anchor_ori_error", "base_ang_vel", "projected_gravity", "joint_pos", "joint_vel",
+                   "last_action", "contact_command")
+ESTIMATED_TERMS = ("anchor_pos_error", "base_lin_vel")
+"""Terms a real G1 cannot measure without a state estimator."""
 ANCHOR = "torso_link"
+IMU = "pelvis"
+"""The body whose IMU gives the angular velocity and the gravity direction."""
 
 
 def read_metadata(onnx_path: str | Path) -> dict:
@@ -47,10 +53,10 @@ class Sim2Sim:
         from contactmimic.tasks.humanoid.config import build_tracking_scene
 
         terms = [name for name, _ in metadata["state_layout"]["actor"]]
-        if "anchor_error" in terms:
-            raise ConfigError("this policy observes the reference anchor's position relative to the robot "
-                              "(anchor_error), which a real G1 cannot measure without a state estimator; train with "
-                              "state_estimation=False to deploy it.")
+        estimated = [t for t in terms if t in ESTIMATED_TERMS]
+        if estimated:
+            raise ConfigError(f"this policy observes {estimated}, which a real G1 cannot measure without a state "
+                              "estimator; train with state_estimation=False to deploy it.")
         unknown = [t for t in terms if t not in SUPPORTED_TERMS]
         if unknown:
             raise ConfigError(f"the deployment runner cannot rebuild the observation terms {unknown}; it supports "
@@ -75,12 +81,13 @@ class Sim2Sim:
         self.data = mujoco.MjData(self.model)
         self._sensor = {name: (self.model.sensor(name).adr[0], self.model.sensor(name).dim[0])
                         for name in [*map(sensor_names.jointpos, joints), *map(sensor_names.jointvel, joints),
-                                     sensor_names.framequat(ANCHOR)]}
+                                     sensor_names.framequat(ANCHOR), sensor_names.framequat(IMU),
+                                     sensor_names.frameangvel(IMU)]}
         self.kp, self.kd = np.array(metadata["kp"]), np.array(metadata["kd"])
         self.effort = np.array(metadata["effort_limit"])
         self.default = np.array(metadata["default_joint_pos"])
         self.ctrl_low, self.ctrl_high = np.array(metadata["ctrl_range"]).T
-        self.action_scale, self.action_clip = metadata["action_scale"], metadata["action_clip"]
+        self.action_scale, self.action_clip = np.asarray(metadata["action_scale"]), metadata["action_clip"]
         cols = clip.joint_index(joints)
         self._ref_q, self._ref_qd = clip.joint_pos[:, cols], clip.joint_vel[:, cols]
         anchor = clip.body_names.index(ANCHOR)
@@ -140,6 +147,12 @@ class Sim2Sim:
                 rot = quat.to_matrix(self._read(sensor_names.framequat(ANCHOR)).copy())
                 ref = self._ref_anchor[t]
                 value = np.concatenate([rot.T @ ref[:, 0], rot.T @ ref[:, 1]])
+            elif name == "base_ang_vel":  # the gyro: the pelvis's angular velocity in its own frame
+                rot = quat.to_matrix(self._read(sensor_names.framequat(IMU)).copy())
+                value = rot.T @ self._read(sensor_names.frameangvel(IMU))
+            elif name == "projected_gravity":
+                rot = quat.to_matrix(self._read(sensor_names.framequat(IMU)).copy())
+                value = rot.T @ np.array([0.0, 0.0, -1.0])
             elif name == "joint_pos":
                 value = self.joint_pos() - self.default
             elif name == "joint_vel":

@@ -14,7 +14,7 @@ from typing import Any, Literal
 import mujoco
 
 from contactmimic.contact.spec import ContactSpec
-from contactmimic.errors import check
+from contactmimic.errors import check, unknown_name
 from contactmimic.sim.backend import SimCfg
 
 
@@ -55,10 +55,17 @@ class ObsGroupCfg:
     """Terms concatenated, in order, along the last axis."""
     history_length: int = 0
     """0: the group is (N, D). K > 0: the last K frames, oldest first, (N, K, D)."""
+    noise: Mapping[str, float] = field(default_factory=dict)
+    """Term name -> half-width of uniform noise added to that term in this group only (after scale
+    and clip), e.g. the actor's corrupted joint velocities while the critic reads them clean."""
 
     def __post_init__(self) -> None:
         check(len(self.terms) > 0, "An observation group needs at least one term.")
         check(self.history_length >= 0, f"history_length must be >= 0, got {self.history_length}.")
+        for name, width in self.noise.items():
+            if name not in self.terms:
+                raise unknown_name("observation term to add noise to", name, self.terms)
+            check(width >= 0, f"observation noise of {name!r} must be >= 0, got {width}.")
 
 
 @dataclass(frozen=True)
@@ -116,14 +123,16 @@ class ActionCfg:
     (increments; the targets start at the reset state's ctrl each episode).
     """
 
-    scale: float = 0.5
-    """Radians (or metres) of target offset (or increment) per unit action."""
+    scale: float | tuple[float, ...] = 0.5
+    """Radians (or metres) of target offset (or increment) per unit action: one for every actuator,
+    or one per driven actuator in action order (e.g. mjlab's 0.25 x effort / stiffness per joint)."""
     clip: float | None = None
     """Clip raw actions to [-clip, clip] before scaling, when set."""
     mode: Literal["offset", "delta"] = "offset"
 
     def __post_init__(self) -> None:
-        check(self.scale > 0, f"actions.scale must be > 0, got {self.scale}.")
+        scales = self.scale if isinstance(self.scale, tuple) else (self.scale,)
+        check(len(scales) > 0 and all(s > 0 for s in scales), f"actions.scale must be > 0, got {self.scale}.")
         check(self.clip is None or self.clip > 0, f"actions.clip must be > 0, got {self.clip}.")
         check(self.mode in ("offset", "delta"), f"actions.mode must be 'offset' or 'delta', got {self.mode!r}.")
 

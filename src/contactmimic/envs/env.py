@@ -64,6 +64,12 @@ class ContactEnv(VecEnv):
         self._ctrl_low = torch.where(limited, ctrlrange[:, 0], -inf)
         self._ctrl_high = torch.where(limited, ctrlrange[:, 1], inf)
 
+        scale = cfg.actions.scale
+        if isinstance(scale, tuple) and len(scale) != self.num_actions:
+            raise ConfigError(f"actions.scale has {len(scale)} values for {self.num_actions} actions; give one "
+                              "value, or one per driven actuator in action order.")
+        self.action_scale = torch.as_tensor(scale, dtype=torch.float64, device=self.device).expand(self.num_actions)
+        """(A,) target offset (or increment) per unit action, per actuator."""
         self.max_episode_length = math.ceil(cfg.episode_length_s / self.step_dt)
         self.episode_length_buf = torch.zeros(self.num_envs, dtype=torch.long, device=self.device)
         self.actions = torch.zeros(self.num_envs, self.num_actions, device=self.device)
@@ -140,7 +146,7 @@ class ContactEnv(VecEnv):
         self.prev_actions = self.actions
         self.actions = actions
         base = self.targets if self.cfg.actions.mode == "delta" else self.default_ctrl[self.actuator_ids]
-        targets = base + self.cfg.actions.scale * actions.double()
+        targets = base + self.action_scale * actions.double()
         self.targets = torch.maximum(torch.minimum(targets, self._ctrl_high), self._ctrl_low)
         self.sim.ctrl[:, self.actuator_ids] = self.targets.to(self.sim.ctrl.dtype)
 

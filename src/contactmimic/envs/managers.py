@@ -71,6 +71,7 @@ class ObservationManager:
                     built[id(term_cfg)] = build_term(env, name, term_cfg)
                 self._groups[group].append((name, built[id(term_cfg)], term_cfg))
         self._history_length = {g: cfg.history_length for g, cfg in groups.items()}
+        self._noise = {g: dict(cfg.noise) for g, cfg in groups.items()}
         self._history: dict[str, torch.Tensor] = {}
         self._layout: dict[str, list[tuple[str, int]]] = {}
 
@@ -90,6 +91,10 @@ class ObservationManager:
                 if cfg.clip is not None:
                     value = value.clamp(-cfg.clip, cfg.clip)
                 cache[id(cfg)] = value
+            width = self._noise[group].get(name)
+            if width:
+                noise = torch.rand(value.shape, generator=self._env.generator, device=value.device) * 2 - 1
+                value = value + width * noise
             parts.append(value)
         self._layout[group] = [(name, int(p.shape[-1])) for (name, _, _), p in zip(self._groups[group], parts,
                                                                                    strict=True)]

@@ -192,7 +192,7 @@ def evaluate_contact(methods: dict[str, list[str]], *, episodes: int = 16, condi
                 task = load_checkpoint(checkpoint)["run"]["task"]
                 tasks[name] = task
                 env = ContactEnv(make_env_cfg(task, num_envs=episodes, num_threads=num_threads, randomize=False,
-                                              augment=AugmentCfg(condition=condition)))
+                                              observation_noise=False, augment=AugmentCfg(condition=condition)))
                 actor = actor_from_checkpoint(checkpoint, env)
                 body_names = list(env.contact_sensor.spec.bodies)
                 logs = record_episodes(env, lambda obs, actor=actor: actor(obs), seed=1000 + len(by_seed),
@@ -323,7 +323,7 @@ def render_on_off(checkpoint: str | Path, out: str | Path, *, keypoints: str = "
     if out.suffix != ".mp4":
         raise ConfigError(f"the video must be an .mp4 file, got {out}.")
     task = load_checkpoint(checkpoint)["run"]["task"]
-    envs = [ContactEnv(make_env_cfg(task, num_envs=1, num_threads=num_threads, randomize=False,
+    envs = [ContactEnv(make_env_cfg(task, num_envs=1, num_threads=num_threads, randomize=False, observation_noise=False,
                                     augment=AugmentCfg(condition=f"{keypoints}-{cmd}"))) for cmd in ("on", "off")]
     actors = [actor_from_checkpoint(checkpoint, env) for env in envs]
     datas = [mujoco.MjData(env.model) for env in envs]

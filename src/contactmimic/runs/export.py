@@ -34,7 +34,7 @@ def env_metadata(env, groups: list[str]) -> dict:
         "state_layout": {g: layout[g] for g in groups},
         "state_scales": {g: [first.cfg.observations[g].terms[name].scale for name, _ in layout[g]] for g in groups},
         "action_mode": first.cfg.actions.mode,
-        "action_scale": first.cfg.actions.scale,
+        "action_scale": first.action_scale.tolist(),
         "action_clip": first.cfg.actions.clip,
         "joint_names": [model.actuator(i).name for i in ids],
         "control_dt": first.step_dt,

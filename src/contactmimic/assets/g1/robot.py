@@ -116,6 +116,33 @@ def home_ctrl(model: mujoco.MjModel) -> np.ndarray:
     return np.array([qpos[model.jnt_qposadr[model.actuator_trnid[i, 0]]] for i in range(model.nu)])
 
 
+KNEES_BENT = {"left_hip_pitch_joint": -0.312, "right_hip_pitch_joint": -0.312, "left_knee_joint": 0.669,
+              "right_knee_joint": 0.669, "left_ankle_pitch_joint": -0.363, "right_ankle_pitch_joint": -0.363,
+              "left_elbow_joint": 0.6, "right_elbow_joint": 0.6, "left_shoulder_roll_joint": 0.2,
+              "right_shoulder_roll_joint": -0.2, "left_shoulder_pitch_joint": 0.2, "right_shoulder_pitch_joint": 0.2}
+"""mjlab's knees-bent G1 pose (joints not listed at 0): the offset tracking actions are taken around."""
+ACTION_SCALE_FACTOR = 0.25
+"""mjlab's per-joint action scale is this times the joint's effort limit over its stiffness."""
+
+
+def _actuator_facts() -> dict[str, dict]:
+    return {j["name"]: j["actuator"] for b in g1_facts()["bodies"] for j in b.get("joints", []) if "actuator" in j}
+
+
+def action_scale(joints: list[str] | None = None) -> tuple[float, ...]:
+    """Per-joint action scale (rad per unit action) in ``joints`` order (default: the joint order):
+    0.25 x effort limit / stiffness, as mjlab scales G1 actions, so a unit action asks for a quarter of
+    the joint's torque limit (hip pitch 0.548, knee 0.351, ankles 0.439, wrist pitch 0.075)."""
+    facts = _actuator_facts()
+    return tuple(ACTION_SCALE_FACTOR * facts[j]["effort_limit"] / facts[j]["stiffness"]
+                 for j in joints or joint_order())
+
+
+def knees_bent_ctrl() -> np.ndarray:
+    """(29,) the knees-bent pose's joint targets in the joint order."""
+    return np.array([KNEES_BENT.get(j, 0.0) for j in joint_order()])
+
+
 def g1_spec(*, timestep: float = TIMESTEP, floor: bool = True) -> mujoco.MjSpec:
     """A scene with the G1 (and a floor), its ``home`` keyframe added."""
     from contactmimic.sim.spec import scene_spec

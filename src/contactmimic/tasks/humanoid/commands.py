@@ -28,6 +28,10 @@ from contactmimic.tasks.humanoid.motion_state import MotionState
 from contactmimic.tasks.humanoid.sampling import DEFAULT_ADAPTIVE, AdaptiveCfg, AdaptiveSampler
 from contactmimic.tasks.humanoid.tracking import BodyFrames
 
+POSE_NOISE = (0.05, 0.05, 0.01, 0.1, 0.1, 0.2)
+"""mjlab's tracking start-pose ranges: x, y, z (m), roll, pitch, yaw (rad)."""
+VELOCITY_NOISE = (0.5, 0.5, 0.2, 0.52, 0.52, 0.78)
+"""mjlab's tracking start-velocity ranges: linear (m/s), angular (rad/s)."""
 MOTION = "motion"
 """The name the tracking task gives its motion command (``EnvCfg.commands``)."""
 
@@ -39,12 +43,17 @@ def motion_command(env: Any) -> MotionCommand:
 
 class MotionCommand:
     """``clip`` (a MotionClip or a zero-argument factory), its optional ``paired`` clip (same forms),
-    the augmentation config, and the reference-state start: ``pos_noise`` (m) on the root,
-    ``joint_noise`` (rad) on the joints, starts drawn from all but the last ``margin_frames``."""
+    the augmentation config, and the reference-state start, uniform noise of mjlab's ranges:
+    ``pose_noise`` on the root (x, y, z in m; roll, pitch, yaw in rad, applied in the world frame),
+    ``velocity_noise`` on its velocity (linear m/s, angular rad/s, world), ``joint_noise`` (rad) on
+    the joints; starts drawn from all but the last ``margin_frames``."""
 
-    def __init__(self, env: Any, clip, paired=None, augment: AugmentCfg = NO_AUGMENTATION, pos_noise: float = 0.02,
-                 joint_noise: float = 0.05, margin_frames: int = 10,
+    def __init__(self, env: Any, clip, paired=None, augment: AugmentCfg = NO_AUGMENTATION,
+                 pose_noise: tuple[float, ...] = POSE_NOISE, velocity_noise: tuple[float, ...] = VELOCITY_NOISE,
+                 joint_noise: float = 0.1, margin_frames: int = 10,
                  adaptive: AdaptiveCfg | None = DEFAULT_ADAPTIVE) -> None:
+        if len(pose_noise) != 6 or len(velocity_noise) != 6:
+            raise ConfigError("MotionCommand: pose_noise and velocity_noise take 6 values (x, y, z, roll, pitch, yaw).")
         clip = clip() if callable(clip) else clip
         paired = paired() if callable(paired) else paired
         self.state = MotionState(env, clip, paired, augment)
@@ -67,11 +76,14 @@ class MotionCommand:
             self._contact = torch.zeros(shape, dtype=torch.bool, device=env.device)
             env.commands["contact"] = self._contact
         self._env = env
-        self._resolve_reset(env, pos_noise, joint_noise, margin_frames)
+        self._pose_noise = torch.tensor(pose_noise, dtype=torch.float64, device=env.device)
+        self._velocity_noise = torch.tensor(velocity_noise, dtype=torch.float64, device=env.device)
+        self._failed_frames = torch.zeros(0, dtype=torch.long)
+        self._resolve_reset(env, joint_noise, margin_frames)
         self.sampler = None if adaptive is None else AdaptiveSampler(
             m.num_frames, m.fps, max(m.num_frames - margin_frames, 1), adaptive)
 
-    def _resolve_reset(self, env: Any, pos_noise: float, joint_noise: float, margin_frames: int) -> None:
+    def _resolve_reset(self, env: Any, joint_noise: float, margin_frames: int) -> None:
         model = env.model
         free = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
         root = model.joint(ROOT_JOINT).id
@@ -83,7 +95,7 @@ class MotionCommand:
         joints = [int(model.actuator_trnid[i, 0]) for i in env.actuator_ids.tolist()]
         self._joint_q = torch.tensor([int(model.jnt_qposadr[j]) for j in joints])
         self._joint_v = torch.tensor([int(model.jnt_dofadr[j]) for j in joints])
-        self._pos_noise, self._joint_noise, self._margin = pos_noise, joint_noise, margin_frames
+        self._joint_noise, self._margin = joint_noise, margin_frames
         # fixed props (no free joint): object removal moves their bodies, per world
         fixed = [model.body(name).id for name in names
                  if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, free_joint_name(name)) < 0
@@ -104,7 +116,11 @@ class MotionCommand:
         self._publish()
 
     def step(self, dt: float) -> None:
-        """After the physics: every world's clock moves one frame."""
+        """After the physics: every world's clock moves one frame; the start sampler's failure
+        estimate takes one update per step (with the frames where worlds failed since the last)."""
+        if self.sampler is not None:
+            self.sampler.record(self._failed_frames)
+            self._failed_frames = self._failed_frames[:0]
         m = self.state
         local = (m.local_time + (~m.stand_still).long()).clamp(max=m.num_frames - 1)
         self.set_time(m.offset + local)
@@ -118,7 +134,7 @@ class MotionCommand:
                                   device=env.device)
         else:
             failed = env.termination_manager.terminated[env_ids]
-            self.sampler.record(m.local_time[env_ids][failed])
+            self._failed_frames = torch.cat([self._failed_frames, m.local_time[env_ids][failed].cpu()])
             local = self.sampler.sample(n, env.generator)
         self._augment(env_ids)
         local = torch.where(m.stand_still[env_ids], 0, local)
@@ -154,13 +170,16 @@ class MotionCommand:
             return (torch.rand(shape, generator=env.generator, dtype=torch.float64, device=env.device) * 2 - 1) * scale
 
         q, v = env.reset_qpos, env.reset_qvel
-        q[:, self._root_q:self._root_q + 3] = m.root_pos[start].double() + noise(self._pos_noise, n, 3)
-        q[:, self._root_q + 3:self._root_q + 7] = m.root_quat[start].double()
+        pose = noise(1.0, n, 6) * self._pose_noise
+        twist = noise(1.0, n, 6) * self._velocity_noise
+        q[:, self._root_q:self._root_q + 3] = m.root_pos[start].double() + pose[:, :3]
+        root_quat = quat.mul(_rpy_quat(pose[:, 3:]), m.root_quat[start].double())  # turned in the world frame
+        q[:, self._root_q + 3:self._root_q + 7] = root_quat
         q[:, self._joint_q] = m.joint_pos[start].double() + noise(self._joint_noise, n, len(self._joint_q))
-        v[:, self._root_v:self._root_v + 3] = m.root_lin_vel[start].double()
+        v[:, self._root_v:self._root_v + 3] = m.root_lin_vel[start].double() + twist[:, :3]
         # a free joint's angular velocity is in the body frame
-        v[:, self._root_v + 3:self._root_v + 6] = quat.rotate_inverse(m.root_quat[start],
-                                                                       m.root_ang_vel[start]).double()
+        v[:, self._root_v + 3:self._root_v + 6] = quat.rotate_inverse(root_quat,
+                                                                       m.root_ang_vel[start].double() + twist[:, 3:])
         v[:, self._joint_v] = m.joint_vel[start].double()
         away = m.removed[env_ids].double()[:, None] * torch.tensor([REMOVED_OFFSET, 0.0, 0.0], dtype=torch.float64,
                                                                    device=env.device)
@@ -171,3 +190,14 @@ class MotionCommand:
             pos = self._fixed_pos[None].expand(n, -1, -1) + away[:, None, :]
             env.sim.set_param(WorldParam.BODY_POS, pos, env_ids=env_ids, index=self._fixed_props)
         env.reset_ctrl[:, env.actuator_ids] = q[:, self._joint_q]
+
+
+def _rpy_quat(rpy: torch.Tensor) -> torch.Tensor:
+    """(n, 4) wxyz of extrinsic x-y-z rotations by the angles ``rpy`` (n, 3) in radians."""
+    half = 0.5 * rpy
+    c, s = torch.cos(half), torch.sin(half)
+    zero = torch.zeros_like(c[:, 0])
+    qx = torch.stack([c[:, 0], s[:, 0], zero, zero], dim=-1)
+    qy = torch.stack([c[:, 1], zero, s[:, 1], zero], dim=-1)
+    qz = torch.stack([c[:, 2], zero, zero, s[:, 2]], dim=-1)
+    return quat.mul(qz, quat.mul(qy, qx))

@@ -2,9 +2,13 @@
 is the built-in sitting clip) or a motion set (``tracking_set_cfg``, worlds split among clips).
 
 BeyondMimic-style tracking (anchor ``torso_link``, 14 tracked bodies) with the contact command of
-the clip's labels, as DESIGN.md and the humanoid issue describe. Actor: reference joints (58),
-anchor error (9), joint positions and velocities (58), last action (29), the contact command with
-+-0.1 noise (36); critic adds the base linear velocity (3) and the true contact labels (36).
+the clip's labels, aligned with mjlab's tracking task term by term (docs/humanoid.md). Actor:
+reference joints (58), anchor position (3, with state estimation) and orientation (6) errors, base
+linear (3, with state estimation) and angular velocity (3), projected gravity (3), joint positions
+(relative to the knees-bent pose) and velocities (58), last action (29), the contact command with
++-0.1 noise (36), each with mjlab's uniform noise (``ACTOR_NOISE``); critic: the same clean, plus
+the base linear velocity, every tracked body's pose in the anchor frame (126) and the true contact
+labels (36). Actions: joint targets around the knees-bent pose, 0.25 x effort / stiffness per joint.
 Rewards (rates, x control period): anchor position and orientation (0.5, std 0.3 / 0.4), body
 positions and orientations relative to the anchor (1.0, std 0.3 / 0.4), body linear and angular
 velocities (1.0, std 1.0 / 3.14), action rate (-0.1), joint limits (-10), undesired contacts
@@ -22,13 +26,15 @@ import mujoco
 
 from contactmimic.assets.g1.robot import (
     DECIMATION,
+    KNEES_BENT,
     ROOT_JOINT,
     TIMESTEP,
+    action_scale,
     body_names,
     collision_links,
-    home_ctrl,
     home_qpos,
     joint_order,
+    knees_bent_ctrl,
 )
 from contactmimic.assets.props import part_geoms
 from contactmimic.contact.spec import add_link_contact_sensors
@@ -82,7 +88,10 @@ def build_tracking_scene(clip_source) -> Scene:
     add_actuator_force_sensors(spec, joint_order())  # joint torques, for the evaluation's torque metric
     add_frame_sensors(spec, hmdp.TRACKED_BODIES, kinds=("pos", "quat", "linvel", "angvel"))
     model = spec.compile()
-    spec.add_key(name="home", qpos=home_qpos(model).tolist(), ctrl=home_ctrl(model).tolist())
+    qpos = home_qpos(model)  # the knees-bent pose: the default the actions are offsets from (mjlab's)
+    for joint, value in KNEES_BENT.items():
+        qpos[model.jnt_qposadr[model.joint(joint).id]] = value
+    spec.add_key(name="knees_bent", qpos=qpos.tolist(), ctrl=knees_bent_ctrl().tolist())
     return Scene(model=spec.compile(), contact=contact, actuators=tuple(joint_order()))
 
 
@@ -122,11 +131,17 @@ def paired_clip_path(clip) -> Path | None:
     return None
 
 
+ACTOR_NOISE = {"anchor_pos_error": 0.25, "anchor_ori_error": 0.05, "base_lin_vel": 0.5, "base_ang_vel": 0.2,
+               "projected_gravity": 0.05, "joint_pos": 0.01, "joint_vel": 0.5 * 0.05}
+"""mjlab's uniform observation noise of the tracking policy (the critic reads clean values); the
+joint velocities' noise is 0.5 rad/s, times their observation scale 0.05."""
+
+
 def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bool = True,
                      episode_length_s: float | None = None,
                      sparse_lambda: float | None = None, paired=None,
                      augment: AugmentCfg | bool = True, state_estimation: bool = True,
-                     command_noise: float = 0.1) -> EnvCfg:
+                     command_noise: float = 0.1, observation_noise: bool = True) -> EnvCfg:
     """The tracking task of one clip (a MotionClip, a zero-argument factory of one, or a clip file).
 
     ``contact=False`` (or a clip without props) is the keypoint-only baseline: no contact command,
@@ -139,7 +154,8 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
     nothing to augment). ``state_estimation=False`` drops what a real G1 cannot observe without a state
     estimator from the actor (the reference anchor's position relative to the robot's; only the
     orientation error stays), so the policy deploys on IMU and encoders alone (``deploy.sim2sim``).
-    ``command_noise``: the uniform noise on the observed contact command."""
+    ``command_noise``: the uniform noise on the observed contact command. ``observation_noise``: the
+    actor's uniform noise of mjlab's ranges (``ACTOR_NOISE``); off for evaluation and deployment."""
     augment = AugmentCfg() if augment is True else (NO_AUGMENTATION if augment is False else augment)
     paired = paired if paired is not None else paired_clip_path(clip)
     sim = SimCfg(decimation=DECIMATION, timestep=TIMESTEP)
@@ -149,19 +165,25 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
     if not contact and augment.condition is None:  # nothing to augment without a command (an evaluation
         augment, paired = NO_AUGMENTATION, None  # condition still picks the keypoints and the logged command)
     joints = tuple(joint_order())
+    estimated = {"anchor_pos_error": ObsTermCfg(hmdp.anchor_position_error),
+                 "base_lin_vel": ObsTermCfg(hmdp.root_lin_vel_b)}
     actor = {
         "reference": ObsTermCfg(hmdp.reference_joints),
-        **({"anchor_error": ObsTermCfg(hmdp.anchor_error)} if state_estimation else
-           {"anchor_ori_error": ObsTermCfg(hmdp.anchor_orientation_error)}),
+        **({"anchor_pos_error": estimated["anchor_pos_error"]} if state_estimation else {}),
+        "anchor_ori_error": ObsTermCfg(hmdp.anchor_orientation_error),
+        **({"base_lin_vel": estimated["base_lin_vel"]} if state_estimation else {}),
+        "base_ang_vel": ObsTermCfg(hmdp.base_ang_vel_b),
+        "projected_gravity": ObsTermCfg(hmdp.projected_gravity_b),
         "joint_pos": ObsTermCfg(mdp.JointPos, {"joints": joints}),
         "joint_vel": ObsTermCfg(mdp.JointVel, {"joints": joints}, scale=0.05),
         "last_action": ObsTermCfg(mdp.last_action),
     }
     if contact:
         actor["contact_command"] = ObsTermCfg(hmdp.NoisyContactCommand, {"noise": command_noise})
-    critic = dict(actor) | {"base_lin_vel": ObsTermCfg(hmdp.root_lin_vel_b)}
+    critic = dict(actor) | estimated | {"body_pose": ObsTermCfg(hmdp.body_pose_b)}
     if loaded.object_names:
         critic["contact_labels"] = ObsTermCfg(mdp.contact_labels)
+    noise = {name: width for name, width in ACTOR_NOISE.items() if name in actor and observation_noise}
     track = lambda kind, std, w: RewardTermCfg(hmdp.TrackingReward, {"kind": kind, "std": std}, weight=w)  # noqa: E731
     rewards = {
         "anchor_pos": track("anchor_pos", 0.3, 0.5),
@@ -182,8 +204,8 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
         scene=functools.partial(build_tracking_scene, clip),
         sim=sim,
         episode_length_s=episode_length_s or loaded.duration + 10 * step_dt,
-        actions=ActionCfg(scale=0.25),
-        observations={"actor": ObsGroupCfg(actor), "critic": ObsGroupCfg(critic)},
+        actions=ActionCfg(scale=action_scale(list(joints))),
+        observations={"actor": ObsGroupCfg(actor, noise=noise), "critic": ObsGroupCfg(critic)},
         rewards=rewards,
         terminations={
             "motion_end": TerminationTermCfg(hmdp.motion_ended, time_out=True),

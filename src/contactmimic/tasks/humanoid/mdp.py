@@ -43,8 +43,8 @@ class TrackingReward:
 
 
 class AnchorTermination:
-    """The anchor's height error above ``height`` m, or its orientation error (gravity direction in
-    the anchor frame, robot vs reference, norm of the difference) above ``gravity``."""
+    """The anchor's height error above ``height`` m, or its tilt error (the z component of gravity in
+    the anchor frame, robot vs reference, as mjlab's) above ``gravity``."""
 
     def __init__(self, env: Any, height: float = 0.25, gravity: float = 0.8) -> None:
         self.height, self.gravity = height, gravity
@@ -143,16 +143,51 @@ def reference_joints(env: Any) -> torch.Tensor:
     return torch.cat([m.joint_pos[m.time], m.joint_vel[m.time] * 0.1], dim=1)
 
 
+def anchor_position_error(env: Any) -> torch.Tensor:
+    """(N, 3) the reference anchor's position in the robot anchor's frame (needs a state estimator)."""
+    return tracking_state(env).anchor_observation[:, :3]
+
+
+def _pelvis_frame(env: Any) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """(N, 4), (N, 3), (N, 3): the pelvis's orientation, linear and angular velocity (world)."""
+    _, q, lin, ang = motion_command(env).frames.get(env)
+    pelvis = TRACKED_BODIES.index("pelvis")
+    return q[:, pelvis], lin[:, pelvis], ang[:, pelvis]
+
+
+def base_ang_vel_b(env: Any) -> torch.Tensor:
+    """(N, 3) the pelvis's angular velocity in its own frame (what the pelvis IMU's gyro reads)."""
+    q, _, ang = _pelvis_frame(env)
+    return quat.rotate_inverse(q, ang)
+
+
+_DOWN: dict = {}
+
+
+def projected_gravity_b(env: Any) -> torch.Tensor:
+    """(N, 3) the gravity direction in the pelvis frame (what the IMU's orientation estimate gives)."""
+    q, _, _ = _pelvis_frame(env)
+    key = (q.dtype, q.device)
+    if key not in _DOWN:
+        _DOWN[key] = torch.tensor([0.0, 0.0, -1.0], dtype=q.dtype, device=q.device)
+    return quat.rotate_inverse(q, _DOWN[key].expand_as(q[:, 1:]))
+
+
+def body_pose_b(env: Any) -> torch.Tensor:
+    """(N, B * 9) privileged: every tracked body's position (3) and orientation (first two rotation
+    columns, 6) in the robot anchor's frame (mjlab's critic ``body_pos`` and ``body_ori``)."""
+    pos, q, _, _ = motion_command(env).frames.get(env)
+    a = TRACKED_BODIES.index("torso_link")
+    anchor_q = q[:, a:a + 1].expand_as(q)
+    rel = quat.rotate_inverse(anchor_q, pos - pos[:, a:a + 1])  # (N, B, 3)
+    rot = quat.to_matrix(quat.mul(quat.conj(anchor_q), q))  # (N, B, 3, 3)
+    return torch.cat([rel, rot[..., :2].transpose(-1, -2).flatten(-2)], dim=-1).flatten(1)
+
+
 def anchor_orientation_error(env: Any) -> torch.Tensor:
     """(N, 6) the reference anchor's orientation (first two rotation columns) in the robot anchor's
-    frame: the part of ``anchor_error`` an IMU and the reference give without a state estimator."""
+    frame: what an IMU and the reference give without a state estimator."""
     return tracking_state(env).anchor_observation[:, 3:]
-
-
-def anchor_error(env: Any) -> torch.Tensor:
-    """(N, 9) the reference anchor's position (3) and orientation (first two rotation columns, 6)
-    in the robot anchor's frame."""
-    return tracking_state(env).anchor_observation
 
 
 class NoisyContactCommand:

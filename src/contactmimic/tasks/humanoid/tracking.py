@@ -68,7 +68,9 @@ class TrackingState:
     anchor_height_error: torch.Tensor
     """(N,) |z_robot - z_reference| of the anchor (m)."""
     gravity_error: torch.Tensor
-    """(N,) norm of the difference of the gravity direction in the robot's and the reference's anchor frame."""
+    """(N,) |z component of gravity in the reference's anchor frame - the same in the robot's| (mjlab's
+    orientation termination: it ignores heading and reads how far the anchor tilted from the
+    reference's tilt)."""
     end_effector_height_error: torch.Tensor
     """(N, E) |z_robot - z_reference| of each end effector (m)."""
     anchor_observation: torch.Tensor
@@ -121,7 +123,7 @@ def _torch_state(env: Any, frames: BodyFrames) -> TrackingState:
               "body_lin_vel": (lin - rlin).square().sum(-1).mean(-1),
               "body_ang_vel": (ang - rang).square().sum(-1).mean(-1)}
     # R^T (0, 0, -1) is minus the third row of R
-    gravity_error = (rot_ref[:, 2] - rot[:, 2]).norm(dim=-1)
+    gravity_error = (rot_ref[:, 2, 2] - rot[:, 2, 2]).abs()
     local = rot.transpose(1, 2) @ torch.stack([rpos[:, a] - pos[:, a], rot_ref[:, :, 0], rot_ref[:, :, 1]], dim=-1)
     ee = m.end_effectors
     links = m.contact_links
@@ -182,11 +184,7 @@ def _tracking_kernel(pos, q, lin, ang, clip_pos, clip_quat, clip_lin, clip_ang, 
         errors[i, 0], errors[i, 1] = dx * dx + dy * dy + dz * dz, angle * angle
         errors[i, 2], errors[i, 3], errors[i, 4], errors[i, 5] = body_pos / b, body_ori / b, body_lin / b, body_ang / b
         height[i] = abs(dz)
-        g = 0.0
-        for k in range(3):
-            dg = rot_ref[2, k] - rot[2, k]
-            g += dg * dg
-        gravity[i] = np.sqrt(g)
+        gravity[i] = abs(rot_ref[2, 2] - rot[2, 2])
         for e in range(ee.shape[0]):
             ee_height[i, e] = abs(pos[i, ee[e], 2] - rpos[ee[e], 2])
         for c in range(links.shape[0]):  # contact points: the body's, carried by its link, to the part's
