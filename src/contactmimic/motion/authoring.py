@@ -36,7 +36,7 @@ import numpy as np
 
 from contactmimic.assets.g1.bodies import CONTACT_BODIES
 from contactmimic.assets.g1.robot import ROOT_JOINT, add_g1, home_qpos
-from contactmimic.assets.g1.sites import EXTRA_SITES, GEOM_SITES, add_ik_sites, site_radius
+from contactmimic.assets.g1.sites import EXTRA_SITES, GEOM_SITES, SOLE_GEOMS, add_ik_sites, site_radius
 from contactmimic.assets.props import PropCfg, add_prop, part_geoms, part_name
 from contactmimic.errors import ConfigError, check
 from contactmimic.motion.clip import MotionClip
@@ -163,6 +163,8 @@ def solve_ik(spec: MotionSpec, *, inflate: float = 0.0, clearance: float = CLEAR
                                      orientation_cost=tr.orientation_cost if tr.oriented else 0.0)
              for tr in spec.tracks}
     limits_cache: dict[frozenset, list] = {}
+    com = mink.ComTask(cost=0.0)
+    com.set_target(np.zeros(3))
     body_geoms = _robot_body_geoms(model)
     part_ids = _part_geoms(model, props)
     out = np.zeros((len(t), model.nq))
@@ -192,17 +194,63 @@ def solve_ik(spec: MotionSpec, *, inflate: float = 0.0, clearance: float = CLEAR
         if commanded not in limits_cache:
             limits_cache[commanded] = [mink.ConfigurationLimit(model),
                                        *_avoidance(mink, model, body_geoms, part_ids, commanded, clearance)]
-        for _ in range(iterations if i else 8 * iterations):
+        com.set_cost(0.0)
+        for attempt in range(1 + BALANCE_ROUNDS):
+            for _ in range(iterations if i or attempt else 8 * iterations):
+                configuration.update()
+                vel = mink.solve_ik(configuration, [*tasks.values(), posture, com], IK_DT, "daqp", damping=1e-3,
+                                    limits=limits_cache[commanded])
+                configuration.integrate_inplace(vel, IK_DT)
             configuration.update()
-            vel = mink.solve_ik(configuration, [*tasks.values(), posture], IK_DT, "daqp", damping=1e-3,
-                                limits=limits_cache[commanded])
-            configuration.integrate_inplace(vel, IK_DT)
-        configuration.update()
+            target = balanced_com(model, configuration.data, commanded, body_geoms, part_ids)
+            if target is None:  # the CoM is over the support, BALANCE_MARGIN inside
+                break
+            com.set_target(target)  # pull the CoM inside: the body leans before it leaves its feet
+            com.set_cost(np.array([BALANCE_COST, BALANCE_COST, 0.0]))
         out[i] = configuration.q
         for site in error:
             if site in targets:
                 error[site][i] = float(np.linalg.norm(configuration.data.site(site).xpos - targets[site][0][i]))
     return IkResult(qpos=out, site_error=error)
+
+
+BALANCE_MARGIN = 0.03
+"""The IK keeps the CoM's floor projection this far (m) inside the support polygon."""
+BALANCE_COST = 20.0
+"""Cost of the CoM task (x, y) when the CoM must move inside; the site tasks' costs are 1-ish, so
+balance wins over where a keyframe put the pelvis."""
+BALANCE_ROUNDS = 3
+
+
+def balanced_com(model: mujoco.MjModel, data: mujoco.MjData, commanded, body_geoms, part_ids
+                 ) -> np.ndarray | None:
+    """A CoM target BALANCE_MARGIN inside the support polygon (feet on the floor, plus the geoms of
+    the bodies commanded onto a part), or None when the CoM is already there."""
+    from contactmimic.motion.balance import FOOT_CONTACT_HEIGHT, _geom_bottoms, signed_distance
+
+    soles = [model.geom(f"{side}_{g}").id for side in ("left", "right") for g in SOLE_GEOMS]
+    bottoms = np.concatenate([_geom_bottoms(model, data, g) for g in soles])
+    support = [bottoms[bottoms[:, 2] < FOOT_CONTACT_HEIGHT, :2]]
+    for body, _part in commanded:
+        support.append(data.geom_xpos[body_geoms[body], :2])
+    support = np.concatenate(support)
+    root_body = int(model.jnt_bodyid[model.joint(ROOT_JOINT).id])
+    com = data.subtree_com[root_body].copy()
+    if len(support) == 0 or signed_distance(com[:2], support) <= -BALANCE_MARGIN:
+        return None
+    centre = support.mean(axis=0)
+    lo, hi = 0.0, 1.0  # the smallest step toward the support's centre that puts the CoM inside by the margin
+    if signed_distance(centre, support) > -BALANCE_MARGIN:
+        lo = 1.0
+    for _ in range(20 if lo < 1.0 else 0):
+        mid = 0.5 * (lo + hi)
+        if signed_distance(com[:2] + mid * (centre - com[:2]), support) <= -BALANCE_MARGIN:
+            hi = mid
+        else:
+            lo = mid
+    target = com.copy()
+    target[:2] = com[:2] + hi * (centre - com[:2])
+    return target
 
 
 def _home_site(model: mujoco.MjModel, site: str) -> np.ndarray:

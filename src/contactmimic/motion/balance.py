@@ -1,0 +1,123 @@
+"""Can a body perform the clip? The quasi-static balance check: the robot's centre of mass, projected
+on the floor, must stay over its support polygon, the convex hull of the feet's floor contacts and
+of every labelled contact with a prop (a seat under the pelvis, a hand on the table: those carry
+weight too).
+
+Why quasi-static: the library motions are slow (minimum-jerk keyframes, <= 0.3 m/s^2 of CoM
+acceleration), so the zero-moment point is within millimetres of the CoM's projection; holding a
+CoM 9 cm behind the heels would need 2-4 m/s^2 of forward CoM acceleration, which no authored
+profile has. A clip fails when the CoM stays outside by more than ``TOLERANCE`` for longer than
+``MAX_OUTSIDE_S``; an imported clip gets the same check as a warning.
+
+The support points are the ends of the G1's sole geoms (their lowest points) that lie within
+``FOOT_CONTACT_HEIGHT`` of the floor, and the labelled contact points on the parts
+(``clip.contact_points_w``). Written here rather than taken from a library: the hull and the
+signed distance are a few lines over scipy's ``ConvexHull``; the choice of support is the project's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from contactmimic.assets.g1.robot import ROOT_JOINT
+from contactmimic.assets.g1.sites import SOLE_GEOMS
+from contactmimic.motion.clip import MotionClip
+
+FOOT_CONTACT_HEIGHT = 0.02
+"""A sole geom's lowest point this close to the floor (m) supports the robot."""
+TOLERANCE = 0.01
+"""How far (m) outside the support the CoM may be without counting (the polygon is built from the
+sole geoms' axis ends, about a centimetre inside the feet's true outline)."""
+MAX_OUTSIDE_S = 0.2
+"""The longest the CoM may stay outside the support (s) before a clip fails the check."""
+
+
+@dataclass(frozen=True)
+class BalanceCheck:
+    max_outside_m: float
+    """Largest distance (m) of the CoM's floor projection outside the support polygon (<= 0: inside)."""
+    longest_outside_s: float
+    """Longest stretch (s) with the CoM more than ``TOLERANCE`` outside the support."""
+    passed: bool
+
+    def as_dict(self) -> dict:
+        return {"com_max_outside_m": self.max_outside_m, "com_longest_outside_s": self.longest_outside_s,
+                "balance_passed": self.passed}
+
+
+def _geom_bottoms(model: mujoco.MjModel, data: mujoco.MjData, gid: int) -> np.ndarray:
+    """(k, 3) the lowest points of a sphere or capsule geom (a capsule: under each end of its axis)."""
+    pos, radius = data.geom_xpos[gid], float(model.geom_size[gid, 0])
+    if model.geom_type[gid] == mujoco.mjtGeom.mjGEOM_CAPSULE:
+        axis = data.geom_xmat[gid].reshape(3, 3)[:, 2] * float(model.geom_size[gid, 1])
+        ends = np.stack([pos + axis, pos - axis])
+    else:
+        ends = pos[None]
+    return ends - np.array([0.0, 0.0, radius])
+
+
+def signed_distance(point: np.ndarray, support: np.ndarray) -> float:
+    """Distance (m) of ``point`` (2,) outside the convex hull of ``support`` (k, 2); negative inside
+    (minus the distance to the nearest edge); +inf without support."""
+    if len(support) == 0:
+        return float("inf")
+    if len(support) < 3 or np.linalg.matrix_rank(support - support[0]) < 2:  # a point or a segment
+        return float(min(_segment_distance(point, a, b) for a in support for b in support))
+    from scipy.spatial import ConvexHull
+
+    hull = ConvexHull(support)
+    # hull.equations: n . x + d <= 0 inside, with unit normals n
+    offsets = hull.equations[:, :2] @ point + hull.equations[:, 2]
+    if (offsets <= 0).all():
+        return float(offsets.max())
+    ring = support[hull.vertices]
+    return float(min(_segment_distance(point, ring[i], ring[(i + 1) % len(ring)]) for i in range(len(ring))))
+
+
+def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    ab = b - a
+    s = 0.0 if not ab.any() else float(np.clip((p - a) @ ab / (ab @ ab), 0.0, 1.0))
+    return float(np.linalg.norm(p - (a + s * ab)))
+
+
+def com_margin(clip: MotionClip, model: mujoco.MjModel | None = None) -> np.ndarray:
+    """(T,) the signed distance of the CoM's floor projection outside the support, per frame."""
+    from contactmimic.motion.authoring import ik_model
+
+    model = model if model is not None else ik_model([])
+    data = mujoco.MjData(model)
+    root = model.jnt_qposadr[model.joint(ROOT_JOINT).id]
+    root_body = int(model.jnt_bodyid[model.joint(ROOT_JOINT).id])
+    adr = [model.jnt_qposadr[model.joint(n).id] for n in clip.joint_names]
+    soles = [model.geom(f"{side}_{g}").id for side in ("left", "right") for g in SOLE_GEOMS]
+    points = clip.contact_points_w  # (T, C, P, 3) on the parts, where labelled
+    out = np.zeros(clip.num_frames)
+    for t in range(clip.num_frames):
+        data.qpos[root:root + 3], data.qpos[root + 3:root + 7] = clip.root_pos[t], clip.root_quat[t]
+        data.qpos[adr] = clip.joint_pos[t]
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        bottoms = np.concatenate([_geom_bottoms(model, data, g) for g in soles])
+        support = [bottoms[bottoms[:, 2] < FOOT_CONTACT_HEIGHT, :2]]
+        if points.size:
+            labelled = clip.contact_labels[t]  # (C, P)
+            support.append(points[t][labelled][:, :2])
+        out[t] = signed_distance(data.subtree_com[root_body, :2], np.concatenate(support))
+    return out
+
+
+def check_balance(clip: MotionClip, *, tolerance: float = TOLERANCE, max_outside_s: float = MAX_OUTSIDE_S
+                  ) -> BalanceCheck:
+    """Whether the clip keeps its CoM over its support (see the module docstring)."""
+    margin = com_margin(clip)
+    outside = margin > tolerance
+    longest = run = 0
+    for flag in outside:
+        run = run + 1 if flag else 0
+        longest = max(longest, run)
+    longest_s = longest / clip.fps
+    return BalanceCheck(max_outside_m=float(margin.max()), longest_outside_s=float(longest_s),
+                        passed=bool(longest_s <= max_outside_s))
