@@ -85,10 +85,10 @@ def test_keypoint_only_baseline_drops_the_contact_terms():
 def test_undesired_contacts_count_links_off_the_command(env):
     term = hmdp.UndesiredContacts(env)
     from contactmimic.assets.g1.robot import home_qpos
-    from contactmimic.motion.library.sitting import START_X
+    from contactmimic.motion.library.sitting import sitting_clip
 
     stand = torch.as_tensor(home_qpos(env.model))
-    stand[0] = START_X  # the clip's first frame: standing in front of the chair, only the feet touch
+    stand[0] = float(sitting_clip().root_pos[0, 0])  # the clip's first frame: in front of the chair, only feet touch
     qpos = stand.repeat(3, 1)
     ids = torch.arange(3)
     env.sim.reset(ids, qpos=qpos, qvel=torch.zeros_like(env.sim.qvel), ctrl=env.sim.ctrl.clone())
@@ -162,11 +162,17 @@ def test_actions_scale_per_joint_around_the_knees_bent_pose(env):
 
 
 def test_imu_observations_and_actor_noise(env):
-    """Upright and still at the reference start: gravity (0, 0, -1) in the pelvis frame within the
-    start's tilt; the actor's copy carries its noise, the critic's is clean."""
+    """Posed exactly at the reference start (the fixture has no start noise): gravity in the pelvis
+    frame is the reference pelvis's R^T (0, 0, -1); the actor's copy carries its noise."""
+    from contactmimic import quat
+    from contactmimic.tasks.humanoid.tracking import TRACKED_BODIES
+
     env.reset()
     gravity = hmdp.projected_gravity_b(env)
-    assert torch.allclose(gravity[:, 2], torch.full((3,), -1.0), atol=0.05)
+    m = motion_command(env).state
+    pelvis_q = m.body_quat[m.time, TRACKED_BODIES.index("pelvis")]
+    expected = quat.rotate_inverse(pelvis_q, torch.tensor([0.0, 0.0, -1.0]).expand(3, 3))
+    torch.testing.assert_close(gravity, expected, atol=1e-4, rtol=1e-4)
     obs = env.observation_manager.compute()
     layout = dict(env.observation_manager.layout["actor"])
     start = sum(w for name, w in env.observation_manager.layout["actor"][:list(layout).index("projected_gravity")])
