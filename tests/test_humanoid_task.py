@@ -179,3 +179,35 @@ def test_imu_observations_and_actor_noise(env):
     actor_gravity = obs["actor"][:, start:start + 3]
     noise = (actor_gravity - gravity).abs()
     assert 0 < noise.max() <= 0.05 + 1e-6  # mjlab's +-0.05 on the projected gravity
+
+
+def test_labels_reach_the_command_by_name_not_by_position():
+    """A clip with its contact bodies and parts stored in another order commands the same contacts;
+    a clip whose names are not the scene's is refused, naming both."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    from contactmimic.motion.library.sitting import sitting_clip
+
+    clip = sitting_clip()
+    b = np.random.default_rng(0).permutation(len(clip.contact_body_names))
+    p = np.array([2, 0, 1])
+    permuted = clip.with_(contact_body_names=tuple(clip.contact_body_names[i] for i in b),
+                          part_names=tuple(clip.part_names[i] for i in p),
+                          contact_labels=clip.contact_labels[:, b][:, :, p],
+                          contact_points_w=clip.contact_points_w[:, b][:, :, p],
+                          contact_points_b=clip.contact_points_b[:, b][:, :, p],
+                          contact_frame_links=tuple(clip.contact_frame_links[i] for i in b))
+    assert not np.array_equal(permuted.contact_labels, clip.contact_labels)
+    commands = []
+    for source in (clip, permuted):
+        cfg = with_sim(sit_env_cfg(augment=False, randomize=False), num_envs=2, num_threads=1)
+        motion = replace(cfg.commands["motion"], params=dict(cfg.commands["motion"].params) | {"clip": source})
+        env = ContactEnv(replace(cfg, commands={"motion": motion}))
+        motion_command(env).set_time(torch.tensor([150, 150]))
+        commands.append(env.commands["contact"].clone())
+        env.close()
+    assert torch.equal(commands[0], commands[1]) and commands[0].any()
+    with pytest.raises(ConfigError, match=r"contact parts .* are not the scene's"):
+        clip.contacts_as(tuple(clip.contact_body_names), ("seat", "backrest", "arm"))

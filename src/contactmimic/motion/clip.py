@@ -181,6 +181,27 @@ class MotionClip:
     def with_(self, **changes) -> MotionClip:
         return replace(self, **changes)
 
+    def contacts_as(self, body_names: tuple[str, ...], part_names: tuple[str, ...]) -> MotionClip:
+        """The clip with its contact labels (and contact points and frame links) in the order of a
+        scene's ``body_names`` x ``part_names``, matched by name, never by position. A clip whose
+        names are not the scene's is refused, naming both."""
+        if set(self.contact_body_names) != set(body_names) or len(self.contact_body_names) != len(body_names):
+            raise ConfigError(f"the clip's contact bodies {list(self.contact_body_names)} are not the scene's "
+                              f"{list(body_names)}.")
+        if set(self.part_names) != set(part_names) or len(self.part_names) != len(part_names):
+            raise ConfigError(f"the clip's contact parts {list(self.part_names)} are not the scene's "
+                              f"{list(part_names)}.")
+        b = [self.contact_body_names.index(n) for n in body_names]
+        p = [self.part_names.index(n) for n in part_names]
+        changes = {"contact_body_names": tuple(body_names), "part_names": tuple(part_names),
+                   "contact_labels": self.contact_labels[:, b][:, :, p]}
+        if self.contact_points_w.size:
+            changes |= {"contact_points_w": self.contact_points_w[:, b][:, :, p],
+                        "contact_points_b": self.contact_points_b[:, b][:, :, p]}
+        if self.contact_frame_links:
+            changes["contact_frame_links"] = tuple(self.contact_frame_links[i] for i in b)
+        return self.with_(**changes)
+
 
 def clip_arrays_equal(a: MotionClip, b: MotionClip, atol: float = 0.0) -> bool:
     for f in fields(MotionClip):

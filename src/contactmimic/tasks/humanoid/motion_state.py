@@ -28,6 +28,10 @@ class MotionState:
 
     def __init__(self, env: Any, clip: MotionClip, paired: MotionClip | None = None,
                  augment: AugmentCfg = NO_AUGMENTATION) -> None:
+        if env.contact_sensor is not None and clip.contact_body_names:  # labels by name, in the scene's order
+            names = (tuple(env.contact_sensor.spec.bodies), tuple(env.contact_sensor.spec.parts))
+            clip = clip.contacts_as(*names)
+            paired = None if paired is None else paired.contacts_as(*names)
         if paired is not None:
             _check_pair(clip, paired)
             clip = _stacked(clip, paired)
