@@ -14,15 +14,17 @@ from __future__ import annotations
 
 import torch
 
+from contactmimic.contact.metrics import score_contacts
+
 
 def label_matching(measured: torch.Tensor, commanded: torch.Tensor, *, sparse_lambda: float | None = None
                    ) -> torch.Tensor:
-    """(N,) r_lm of bool maps (N, B, P); ``sparse_lambda`` switches to TPR - lambda FPR."""
-    m, c = measured.flatten(1).float(), commanded.flatten(1).float()
-    pos, neg = c.sum(1), (1 - c).sum(1)
-    tp, fp = (m * c).sum(1), (m * (1 - c)).sum(1)
-    tpr = torch.where(pos > 0, tp / pos.clamp(min=1), torch.ones_like(pos))
-    fpr = torch.where(neg > 0, fp / neg.clamp(min=1), torch.zeros_like(neg))
+    """(N,) r_lm of bool maps (N, B, P); ``sparse_lambda`` switches to TPR - lambda FPR. Scored by
+    ``contact.metrics`` (the evaluation's implementation), per world over its pairs."""
+    # the pairs on the leading axis, the worlds as the scored axis: (B * P, N, 1) -> scores (N, 1)
+    scores = score_contacts(measured.flatten(1).T[..., None], commanded.flatten(1).T[..., None])
+    tpr = torch.nan_to_num(scores.tpr[:, 0], nan=1.0).float()  # nothing commanded: nothing to miss
+    fpr = torch.nan_to_num(1.0 - scores.tnr[:, 0], nan=0.0).float()  # everything commanded: nothing to avoid
     if sparse_lambda is not None:
         return tpr - sparse_lambda * fpr
     return 0.5 * (tpr + (1 - fpr))

@@ -11,7 +11,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+import torch
 
+from contactmimic.contact.metrics import score_contacts
 from contactmimic.errors import check
 
 KEY_JOINT_WORDS = ("hip", "knee", "shoulder", "elbow")
@@ -61,13 +63,13 @@ def contact_precision_recall_f1(commanded: np.ndarray, measured: np.ndarray) -> 
     """Per body (B,), over steps and parts: precision = made and commanded / made, recall = made and
     commanded / commanded, F1 their harmonic mean. NaN where undefined (nothing made / commanded)."""
     _same(commanded, measured)
-    tp = (commanded & measured).sum(axis=(0, 2)).astype(float)
-    made, asked = measured.sum(axis=(0, 2)).astype(float), commanded.sum(axis=(0, 2)).astype(float)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        precision = np.where(made > 0, tp / made, np.nan)
-        recall = np.where(asked > 0, tp / asked, np.nan)
-        f1 = np.where((precision + recall) > 0, 2 * precision * recall / (precision + recall), np.nan)
-    f1 = np.where(np.isnan(precision) | np.isnan(recall), np.nan, f1)
+    # scored by ``contact.metrics`` (the rewards' implementation): steps and parts on the leading
+    # axes, the bodies as the scored axis: (T, P, B, 1) -> scores (B, 1)
+    as_pairs = lambda x: torch.from_numpy(np.ascontiguousarray(x.transpose(0, 2, 1)))[..., None]  # noqa: E731
+    scores = score_contacts(as_pairs(measured), as_pairs(commanded))
+    precision, recall = scores.precision[:, 0].numpy(), scores.recall[:, 0].numpy()
+    undefined = np.isnan(precision) | np.isnan(recall) | (precision + recall == 0)  # as the harmonic mean's
+    f1 = np.where(undefined, np.nan, scores.f1[:, 0].numpy())
     return {"precision": precision, "recall": recall, "f1": f1}
 
 

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from contactmimic.assets.g1.robot import ROOT_JOINT
+from contactmimic.assets.g1.robot import ROOT_JOINT, g1_spec
 from contactmimic.assets.g1.sites import SOLE_GEOMS
 from contactmimic.motion.clip import MotionClip
 
@@ -85,9 +85,7 @@ def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
 
 def com_margin(clip: MotionClip, model: mujoco.MjModel | None = None) -> np.ndarray:
     """(T,) the signed distance of the CoM's floor projection outside the support, per frame."""
-    from contactmimic.motion.authoring import ik_model
-
-    model = model if model is not None else ik_model([])
+    model = model if model is not None else g1_spec().compile()
     data = mujoco.MjData(model)
     root = model.jnt_qposadr[model.joint(ROOT_JOINT).id]
     root_body = int(model.jnt_bodyid[model.joint(ROOT_JOINT).id])
