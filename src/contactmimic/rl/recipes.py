@@ -4,9 +4,11 @@ CLI's flags and ``runs.train.train``'s caller override its fields.
 
 - ``hand_recipe``: the DragMesh-2 reference's settings (``TrainCfg``'s defaults; docs/learning.md).
 - ``tracking_recipe``: mjlab's G1 motion-tracking PPO (rsl_rl): a learned Gaussian from sigma 1.0,
-  entropy 0.005, learning rate 1e-3, 5 epochs x 4 minibatches, gamma 0.99, lambda 0.95, clip 0.2,
-  an ELU MLP of 512-256-128 for actor and critic (here: the state encoder's 512 -> 256 and a head of
-  128), 24 steps per env and iteration. Where we differ, docs/humanoid.md says why.
+  entropy 0.005, 5 epochs x 4 minibatches, gamma 0.99, lambda 0.95, clip 0.2, an ELU MLP of
+  512-256-128 for actor and critic (here: the state encoder's 512 -> 256 and a head of 128), 24 steps
+  per env and iteration. One deviation, chosen from curves (docs/humanoid.md): a fixed learning rate
+  of 3e-4 instead of mjlab's adaptive schedule from 1e-3, which at our 64 worlds sits at rsl_rl's
+  1e-5 floor from the first iteration (Adam's steps alone give a KL above twice the desired 0.01).
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ def hand_recipe() -> TrainCfg:
 
 def tracking_recipe() -> TrainCfg:
     """mjlab's G1 tracking PPO (state-only MLP policy)."""
-    return TrainCfg(method="state_only", iterations=2000, num_steps_per_env=24, learning_rate=1e-3, fixed_std=None,
+    return TrainCfg(method="state_only", iterations=2000, num_steps_per_env=24, learning_rate=3e-4, fixed_std=None,
                     init_std=1.0, entropy_coef=0.005, state_dims=(512,), state_feature_dim=256, hidden_dims=(128,),
-                    num_learning_epochs=5, num_mini_batches=4, schedule="adaptive", desired_kl=0.01,
+                    num_learning_epochs=5, num_mini_batches=4, schedule="fixed", desired_kl=0.01,
                     save_interval=50)
