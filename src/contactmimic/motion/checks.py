@@ -1,6 +1,6 @@
 """Checks of an authored (or imported) clip against physics: do its labels match what MuJoCo's
 contact detection sees, do planted feet stay put, does the robot pass through objects where it
-should not touch them.
+should not touch them, does it keep its balance (``motion.balance``).
 
 The agreement check replays the clip kinematically (each frame posed, ``mj_forward``) and compares
 the labels with the contact sensors' "found" field, MuJoCo's own contact detection: in a posed
@@ -17,6 +17,7 @@ import numpy as np
 import torch
 
 from contactmimic.contact.sensor import ContactSensor
+from contactmimic.motion.balance import BalanceCheck, check_balance
 from contactmimic.motion.clip import MotionClip
 from contactmimic.motion.labels import contact_geometry
 from contactmimic.motion.scene import clip_props, clip_qpos, tracking_scene_spec
@@ -33,10 +34,12 @@ class ClipCheck:
     """Largest horizontal drift (m) of a sole within one of its planted phases."""
     max_uncommanded_penetration: float
     """Deepest penetration (m, >= 0) of a robot body into a part it is not commanded to touch."""
+    balance: BalanceCheck
+    """Whether the CoM stays over the support (``motion.balance``)."""
 
     def as_dict(self) -> dict:
         return {"label_agreement": self.label_agreement, "max_foot_slide_m": self.max_foot_slide,
-                "max_uncommanded_penetration_m": self.max_uncommanded_penetration}
+                "max_uncommanded_penetration_m": self.max_uncommanded_penetration, **self.balance.as_dict()}
 
 
 def clip_scene(clip: MotionClip):
@@ -129,4 +132,4 @@ def uncommanded_penetration(clip: MotionClip, spec) -> float:
 
 def check_clip(clip: MotionClip, spec) -> ClipCheck:
     return ClipCheck(label_agreement=label_agreement(clip), max_foot_slide=foot_slide(clip, spec),
-                     max_uncommanded_penetration=uncommanded_penetration(clip, spec))
+                     max_uncommanded_penetration=uncommanded_penetration(clip, spec), balance=check_balance(clip))

@@ -53,7 +53,6 @@ def library_clip(name: str, inflated: bool = False):
 def author_library(names: list[str], out: str | Path, *, inflated: bool = True) -> dict:
     """Author ``names`` into ``out`` (``NAME.npz``, ``NAME_inflated.npz``); per motion, its checks
     and wall time. Each file is written atomically (``MotionClip.save``)."""
-    from contactmimic.motion.authoring import author, author_inflated
     from contactmimic.motion.checks import check_clip, sensor_labels
 
     out = Path(out)
@@ -62,11 +61,11 @@ def author_library(names: list[str], out: str | Path, *, inflated: bool = True) 
     for name in names:
         spec = motion_spec(name)
         start = time.perf_counter()
-        clip = author(spec)
+        clip = library_clip(name)  # authored once per process, shared with the tasks
         entry = {"frames": clip.num_frames, "duration_s": clip.duration, **check_clip(clip, spec).as_dict()}
         clip.save(out / f"{name}.npz")
         if inflated:
-            variant = author_inflated(spec)
+            variant = library_clip(name, inflated=True)
             dist = np.linalg.norm(variant.body_pos_w - clip.body_pos_w, axis=-1)
             entry["inflated"] = {"mean_keypoint_distance_m": float(dist.mean()),
                                  "frames_without_contact": float(1.0 - sensor_labels(variant).any(axis=(1, 2)).mean()),
