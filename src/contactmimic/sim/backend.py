@@ -1,6 +1,6 @@
 """The physics-backend contract: N worlds of one compiled model, stepped in bulk.
 
-Every backend (the MuJoCo C engine on CPU threads here; MuJoCo Warp on GPU later) owns ``num_envs``
+Every backend (the MuJoCo C engine on CPU threads, ``sim/cpu.py``; MuJoCo Warp, ``sim/warp.py``) owns ``num_envs``
 worlds of one ``mujoco.MjModel`` and exposes their state as batched torch tensors. Env code talks
 only to this interface, so a task runs unchanged on every backend.
 
