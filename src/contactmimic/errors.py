@@ -3,8 +3,9 @@ valid choices, never a traceback from deep inside."""
 
 from __future__ import annotations
 
+import contextlib
 import difflib
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 
 
 class ConfigError(Exception):
@@ -27,3 +28,23 @@ def check(condition: bool, message: str) -> None:
     """Raise ``ConfigError(message)`` unless ``condition`` holds."""
     if not condition:
         raise ConfigError(message)
+
+
+@contextlib.contextmanager
+def reading(path, what: str) -> Iterator[None]:
+    """Turn any failure while reading the user's file ``path`` into one ``ConfigError`` naming the
+    file and what it should have been: a truncated zip, random bytes, a broken JSON or protobuf
+    otherwise surface as numpy's, json's or onnx's own exception types deep inside a reader.
+    A ``ConfigError`` raised inside gets the file's name in front unless it names it already;
+    interrupts are never caught."""
+    try:
+        yield
+    except ConfigError as err:
+        if str(getattr(path, "name", path)) in str(err):
+            raise
+        raise ConfigError(f"{path}: {err}") from err
+    except (KeyboardInterrupt, SystemExit, MemoryError):
+        raise
+    except Exception as err:  # whatever the parser raised: the user's file is not what it should be
+        detail = str(err).strip().splitlines()[0][:200] if str(err).strip() else type(err).__name__
+        raise ConfigError(f"{path} is not a readable {what} ({type(err).__name__}: {detail}).") from err

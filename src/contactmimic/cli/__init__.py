@@ -15,8 +15,9 @@
     contactmimic dataset synth|validate|view ...
 
 Each command's flags are the fields of its dataclass (``contactmimic COMMAND --help``). Errors in
-what the user gave print one line, ``contactmimic: error: ...``, and exit 2 (3 where offscreen
-rendering is unavailable, 130 on Ctrl-C).
+what the user gave (a bad value, a missing, empty, truncated or foreign file) print one line,
+``contactmimic: error: ...`` naming the file and what is wrong, write nothing, and exit 2 (3 where
+offscreen rendering is unavailable, 130 on Ctrl-C); ``--debug`` adds the traceback.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from __future__ import annotations
 import logging
 import os
 import sys
+import traceback
 
 import tyro
 
@@ -56,10 +58,14 @@ def main(argv: list[str] | None = None) -> int:
     from contactmimic.video import RenderUnavailableError
 
     argv = sys.argv[1:] if argv is None else list(argv)
+    debug = "--debug" in argv
+    argv = [a for a in argv if a != "--debug"]
     try:
         command, cfg = _parse(COMMANDS, argv)
         return command.handler(cfg, Context(argv=tuple(argv)))
     except ConfigError as err:
+        if debug:
+            traceback.print_exc()
         print(f"contactmimic: error: {err}", file=sys.stderr)
         return 2
     except RenderUnavailableError as err:

@@ -135,7 +135,9 @@ class BenchAct:
 
 def run_bench_act(cmd: BenchAct, ctx) -> int:
     from contactmimic.tactile.bench import CPU_CONFIG, STUDY_CONFIG, run_act_bench
+    from contactmimic.tactile.dataset import Dataset
 
+    Dataset.open(cmd.dataset)  # the dataset's problems first, before the run's settings
     base = STUDY_CONFIG if cmd.study else replace(CPU_CONFIG, steps=cmd.steps, eval_every=cmd.eval_every)
     result = run_act_bench(cmd.dataset, cmd.out, replace(base, seeds=tuple(cmd.seeds), tactile=cmd.tactile))
     print(json.dumps({"out": cmd.out, "summary": result["summary"]}))

@@ -25,7 +25,7 @@ import mujoco
 import numpy as np
 
 from contactmimic import quat
-from contactmimic.errors import ConfigError, check
+from contactmimic.errors import ConfigError, check, reading
 from contactmimic.motion.clip import MotionClip
 from contactmimic.sim import names as sensor_names
 
@@ -42,8 +42,15 @@ IMU = "pelvis"
 def read_metadata(onnx_path: str | Path) -> dict:
     import onnx
 
-    model = onnx.load(str(onnx_path), load_external_data=False)
-    return {p.key: json.loads(p.value) for p in model.metadata_props}
+    path = Path(onnx_path)
+    if not path.is_file():
+        raise ConfigError(f"no policy file {path} (or it is not a file).")
+    with reading(path, "ONNX policy exported by `contactmimic export`"):
+        meta = {p.key: json.loads(p.value) for p in onnx.load(str(path), load_external_data=False).metadata_props}
+    missing = [k for k in ("state_layout", "state_scales", "joint_names", "control_dt") if k not in meta]
+    if missing:
+        raise ConfigError(f"{path} lacks the metadata {missing}; export the policy with `contactmimic export`.")
+    return meta
 
 
 class Sim2Sim:
@@ -101,8 +108,10 @@ class Sim2Sim:
     def from_onnx(cls, onnx_path: str | Path, clip: MotionClip) -> Sim2Sim:
         import onnxruntime as ort
 
-        session = ort.InferenceSession(str(onnx_path), providers=["CPUExecutionProvider"])
-        return cls(read_metadata(onnx_path), clip, policy=session)
+        meta = read_metadata(onnx_path)
+        with reading(onnx_path, "ONNX policy"):
+            session = ort.InferenceSession(str(onnx_path), providers=["CPUExecutionProvider"])
+        return cls(meta, clip, policy=session)
 
     # -- the robot's state, as its sensors give it ----------------------------------------------------
 

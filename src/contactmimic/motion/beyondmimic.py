@@ -52,6 +52,13 @@ def import_beyondmimic(path: str | Path, robot: Robot) -> tuple[MotionClip, Impo
         arrays = {k: np.asarray(data[k]) for k in keys}
     fps = float(np.asarray(arrays["fps"]).reshape(-1)[0])
     joint_pos = arrays["joint_pos"].astype(float)
+    if joint_pos.ndim != 2:
+        raise ConfigError(f"motion import: joint_pos must be (T, J), got {joint_pos.shape}.")
+    for key, value in arrays.items():
+        if value.dtype.kind == "f" and not np.isfinite(value).all():
+            raise ConfigError(f"motion import: {key} has NaN or infinite values.")
+    if not (np.isfinite(fps) and fps > 0):
+        raise ConfigError(f"motion import: fps must be a positive number, got {fps}.")
     joint_vel = arrays["joint_vel"].astype(float) if "joint_vel" in arrays else None
     n_robot = len(robot.joint_names)
     report = ImportReport("beyondmimic-npz", len(joint_pos), fps, 0)

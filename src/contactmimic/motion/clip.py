@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from contactmimic.atomic import replacing
-from contactmimic.errors import ConfigError
+from contactmimic.errors import ConfigError, reading
 
 SCHEMA_VERSION = 1
 QUAT_ORDER = "wxyz"
@@ -161,7 +161,12 @@ class MotionClip:
         """Read a clip written by ``save`` (validated)."""
         path = Path(path)
         if not path.is_file():
-            raise ConfigError(f"motion clip {path} does not exist.")
+            raise ConfigError(f"motion clip {path} does not exist (or is not a file).")
+        with reading(path, "contactmimic motion clip (.npz)"):
+            return cls._load(path)
+
+    @classmethod
+    def _load(cls, path: Path) -> MotionClip:
         with np.load(path, allow_pickle=False) as data:
             if "meta" not in data:
                 raise ConfigError(f"{path} is not a contactmimic motion clip (no meta); import it with "

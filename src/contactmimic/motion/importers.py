@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from contactmimic.errors import ConfigError
+from contactmimic.errors import ConfigError, reading
 from contactmimic.motion.beyondmimic import import_beyondmimic
 from contactmimic.motion.clip import MotionClip
 from contactmimic.motion.gmr import import_gmr_pkl
@@ -28,7 +28,12 @@ def import_motion(path: str | Path, robot: Robot) -> tuple[MotionClip, ImportRep
     ``.pkl`` (GMR)."""
     path = Path(path)
     if path.suffix in (".csv", ".npz", ".pkl") and not path.is_file():
-        raise ConfigError(f"motion import: no such file {path}.")
+        raise ConfigError(f"motion import: no such file {path} (or it is not a file).")
+    with reading(path, f"motion file ({path.suffix})"):
+        return _import(path, robot)
+
+
+def _import(path: Path, robot: Robot) -> tuple[MotionClip, ImportReport]:
     if path.suffix == ".csv":
         return import_lafan_csv(path, robot)
     if path.suffix == ".pkl":
@@ -40,5 +45,6 @@ def import_motion(path: str | Path, robot: Robot) -> tuple[MotionClip, ImportRep
             clip = MotionClip.load(path).validate(joint_names=robot.joint_names)
             return clip, ImportReport("contactmimic-clip", clip.num_frames, clip.fps, len(clip.joint_names))
         return import_beyondmimic(path, robot)
-    raise ConfigError(f"motion import: unsupported file type {path.suffix!r}; supported: .npz (BeyondMimic/mjlab), "
+    raise ConfigError(f"motion import: {path} has an unsupported file type {path.suffix!r}; supported: "
+                      ".npz (BeyondMimic/mjlab), "
                       ".csv (LAFAN-style G1), .pkl (GMR).")

@@ -34,7 +34,7 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from contactmimic.atomic import replacing, write_json
-from contactmimic.errors import ConfigError, check
+from contactmimic.errors import ConfigError, check, reading
 from contactmimic.tactile.layout import RAW_MAX
 
 CODEBASE_VERSION = "v3.0"
@@ -263,7 +263,14 @@ class Dataset:
         root = Path(root)
         if not (root / INFO_PATH).is_file():
             raise ConfigError(f"{root} is not a LeRobotDataset v3.0 dataset (no {INFO_PATH}).")
+        with reading(root, "LeRobotDataset v3.0 dataset"):
+            return cls._open(root)
+
+    @classmethod
+    def _open(cls, root: Path) -> Dataset:
         info = json.loads((root / INFO_PATH).read_text())
+        if not isinstance(info, dict):
+            raise ConfigError(f"{root / INFO_PATH} is not a JSON object.")
         if info.get("codebase_version") != CODEBASE_VERSION:
             raise ConfigError(f"{root}: codebase_version {info.get('codebase_version')!r}, "
                               f"expected {CODEBASE_VERSION}.")

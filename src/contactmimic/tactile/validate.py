@@ -19,6 +19,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
+from contactmimic.errors import ConfigError
 from contactmimic.tactile.dataset import (
     CODEBASE_VERSION,
     EPISODES_PATH,
@@ -39,6 +40,10 @@ def validate(root: str | Path) -> dict:
     from contactmimic.video import count_mp4_frames
 
     root = Path(root)
+    if not root.is_dir():
+        raise ConfigError(f"{root} is not a dataset directory (LeRobotDataset v3.0: a folder with {INFO_PATH}).")
+    if not (root / INFO_PATH).is_file():
+        raise ConfigError(f"{root} is not a LeRobotDataset v3.0 dataset (no {INFO_PATH}).")
     problems: list[str] = []
     notes: list[str] = []
     try:
