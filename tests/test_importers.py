@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 import mujoco
+import numpy as np
 import pytest
 import torch
 import trimesh
@@ -248,3 +249,28 @@ def test_target_joint_defaults_to_the_largest_motion(tmp_path):
     summary = import_mjcf(src, joint=None, handle="grip", out=tmp_path / "o")
     assert summary["joint"] == "door_hinge"
     assert any("largest motion range" in n for n in summary["notes"])
+
+
+def test_a_joint_opening_toward_negative_angles_imports_as_the_same_motion(tmp_path):
+    """The foreign door with its hinge written the other way round (axis +z, range [-70, 0] degrees,
+    a common convention): accepted, with the axis reversed, and it opens exactly as the original."""
+    flipped = FOREIGN_DOOR.replace('axis="0 0 -1" range="0 70"', 'axis="0 0 1" range="-70 0"')
+    assert flipped != FOREIGN_DOOR
+    (tmp_path / "a.xml").write_text(FOREIGN_DOOR)
+    (tmp_path / "b.xml").write_text(flipped)
+    original = import_mjcf(tmp_path / "a.xml", joint="door_hinge", handle="grip", out=tmp_path / "a")
+    summary = import_mjcf(tmp_path / "b.xml", joint="door_hinge", handle="grip", out=tmp_path / "b")
+    assert summary["range"] == pytest.approx(original["range"])
+    assert any("opens toward negative values" in note for note in summary["notes"])
+    final, opening = _replay_opening(tmp_path / "b")
+    assert final == pytest.approx(opening, rel=0.10)
+    for name in ("a", "b"):  # the handle at the same place when the door is opened by the same amount
+        _, spec, info = resolve_object(str(tmp_path / name))
+        model = spec.compile()
+        data = mujoco.MjData(model)
+        data.qpos[model.jnt_qposadr[model.joint(info.joint).id]] = 0.5
+        mujoco.mj_kinematics(model, data)
+        if name == "a":
+            reference = data.site(info.handle_site).xpos.copy()
+        else:
+            np.testing.assert_allclose(data.site(info.handle_site).xpos, reference, atol=1e-6)

@@ -221,9 +221,21 @@ def prepare_object(spec: mujoco.MjSpec, *, name: str, joint: str | None, handle:
     else:
         lo, hi = (0.0, math.pi) if revolute else (0.0, 0.5)
         notes.append(f"joint {joint!r} had no range; gave it [{lo}, {hi:.3g}]")
+    if lo < 0.0 <= hi <= 1e-9:  # opens toward negative values: the same joint with its axis reversed
+        target = next(j for j in spec.joints if j.name == joint)
+        target.axis = [-float(a) for a in target.axis]
+        unit = 180.0 / math.pi if revolute and spec.compiler.degree else 1.0
+        target.range = [-hi * unit, -lo * unit]
+        lo, hi = -hi, -lo
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            model = spec.compile()
+        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint)
+        notes.append(f"joint {joint!r} opens toward negative values; its axis was reversed so the opening reads "
+                     f"as a positive value in [{lo:.3g}, {hi:.3g}] (the same motion)")
     if not lo <= 0.0 < hi:
         raise ConfigError(f"object import: joint {joint!r} range [{lo:.3g}, {hi:.3g}] must contain 0 (the closed "
-                          "pose) and open toward positive values.")
+                          "pose) at one of its ends or inside.")
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
     handle_geoms, points, handle_body = _resolve_handle(model, data, handle)
