@@ -274,3 +274,42 @@ def test_a_joint_opening_toward_negative_angles_imports_as_the_same_motion(tmp_p
             reference = data.site(info.handle_site).xpos.copy()
         else:
             np.testing.assert_allclose(data.site(info.handle_site).xpos, reference, atol=1e-6)
+
+
+def test_mjcf_with_relative_assets_and_an_include_imports_self_contained(tmp_path):
+    """Textures in a sibling folder, a mesh under <compiler meshdir>, the movable part in an
+    <include>: every asset is copied, and the output loads after being moved elsewhere."""
+    import shutil
+
+    import trimesh
+    from PIL import Image
+
+    src = tmp_path / "src"
+    for folder in ("models", "textures", "meshes"):
+        (src / folder).mkdir(parents=True)
+    Image.fromarray(np.full((4, 4, 3), 120, dtype=np.uint8)).save(src / "textures" / "wood.png")
+    trimesh.creation.box(extents=(0.02, 0.02, 0.14)).export(src / "meshes" / "bar.obj")
+    (src / "models" / "door_part.xml").write_text(
+        FOREIGN_DOOR[FOREIGN_DOOR.index('<body name="door"'):FOREIGN_DOOR.index("</body>\n    </body>") + 7]
+        .replace('<geom class="collision" name="bar" type="capsule" size="0.011" '
+                 'fromto="-0.055 -0.4 -0.07 -0.055 -0.4 0.07"/>',
+                 '<geom class="collision" name="bar" type="mesh" mesh="bar" pos="-0.055 -0.4 0"/>')
+        .replace('name="door_panel" type="box"', 'name="door_panel" material="wood" type="box"')
+        .join(["<mujoco>", "</mujoco>"]))
+    main_xml = (FOREIGN_DOOR.replace('<compiler angle="degree"/>', '<compiler angle="degree" meshdir="../meshes" '
+                                     'texturedir="../textures"/>\n  <asset><texture name="wood" type="2d" '
+                                     'file="wood.png"/><material name="wood" texture="wood"/><mesh name="bar" '
+                                     'file="bar.obj"/></asset>'))
+    start, end = main_xml.index('<body name="door"'), main_xml.index("</body>\n    </body>") + 7
+    main_xml = main_xml[:start] + '<include file="door_part.xml"/>\n' + main_xml[end:]  # inside the cabinet
+    (src / "models" / "door.xml").write_text(main_xml)
+    summary = import_mjcf(src / "models" / "door.xml", joint="door_hinge", handle="grip", out=tmp_path / "door")
+    assert summary["assets"] == ["meshes/bar.obj", "textures/wood.png"]
+    moved = tmp_path / "elsewhere" / "door"
+    moved.parent.mkdir()
+    shutil.move(tmp_path / "door", moved)
+    shutil.rmtree(src)  # nothing of the source is needed any more
+    model = mujoco.MjModel.from_xml_path(str(moved / "object.xml"))
+    assert model.nmesh == 1 and model.ntex == 1
+    _, _, info = resolve_object(str(moved))
+    assert info.joint == "door_hinge" and info.handle_geoms == ("bar",)

@@ -309,8 +309,9 @@ def prepare_object(spec: mujoco.MjSpec, *, name: str, joint: str | None, handle:
 
 
 def write_object(spec: mujoco.MjSpec, info: ObjectInfo, out: str | Path,
-                 assets: dict[str, bytes] | None = None) -> Path:
-    """Write ``object.xml``, ``object.json`` and mesh assets to ``out``, atomically."""
+                 assets: dict[str, bytes] | None = None, places: dict[str, str] | None = None) -> Path:
+    """Write ``object.xml``, ``object.json`` and the asset files to ``out``, atomically. ``places``:
+    the spec's absolute asset paths -> their paths in ``out`` (written into the XML)."""
     out = Path(out)
     if out.exists() and not (out / OBJECT_JSON).is_file():
         raise ConfigError(f"object import: {out} exists and is not an imported object; refusing to overwrite it.")
@@ -323,10 +324,18 @@ def write_object(spec: mujoco.MjSpec, info: ObjectInfo, out: str | Path,
             target.write_bytes(blob)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            xml = spec.to_xml()
+            try:
+                xml = spec.to_xml()
+            except Exception as err:  # MuJoCo compiles to write; a file it cannot open surfaces here
+                raise ConfigError(f"object import: the object cannot be written: {err}") from err
+        for absolute, relative in (places or {}).items():
+            xml = xml.replace(f'file="{absolute}"', f'file="{relative}"')
         (tmp / OBJECT_XML).write_text(xml)
         (tmp / OBJECT_JSON).write_text(json.dumps(info_to_json(info), indent=2))
-        mujoco.MjSpec.from_file(str(tmp / OBJECT_XML)).compile()  # what we wrote must load
+        try:
+            mujoco.MjSpec.from_file(str(tmp / OBJECT_XML)).compile()  # what we wrote must load
+        except Exception as err:
+            raise ConfigError(f"object import: the written object does not load ({err}); nothing was written.") from err
         if out.exists():
             old = out.with_name(f".{out.name}.old")
             shutil.rmtree(old, ignore_errors=True)
