@@ -80,3 +80,23 @@ def test_contact_bodies_map_to_g1_links():
     assert len(CONTACT_BODIES) == 12
     links = [link for group in CONTACT_BODIES.values() for link in group]
     assert set(links) <= names and len(links) == len(set(links))  # every link exists, none in two bodies
+
+
+def test_prop_origin_bottom_or_center_by_hand():
+    """A 0.3 m box: with origin=bottom its geom's centre is 0.15 m above the frame, with
+    origin=center at the frame (the mocap convention: the object's pose is its centroid)."""
+    import mujoco
+
+    from contactmimic.assets.props import PropCfg, add_prop
+    from contactmimic.errors import ConfigError
+    from contactmimic.sim.spec import scene_spec
+
+    for origin, z in (("bottom", 0.15), ("center", 0.0)):
+        spec = scene_spec()
+        add_prop(spec, PropCfg("box", width=0.3, depth=0.3, height=0.3, origin=origin), pos=(0.0, 0.0, 1.0))
+        model = spec.compile()
+        data = mujoco.MjData(model)
+        mujoco.mj_kinematics(model, data)
+        assert data.geom_xpos[model.geom("box/box").id][2] == pytest.approx(1.0 + z)
+    with pytest.raises(ConfigError, match="Unknown prop origin 'top'"):
+        PropCfg("box", origin="top")

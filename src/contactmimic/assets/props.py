@@ -19,6 +19,7 @@ from contactmimic.errors import check, unknown_name
 
 PROP_CONTYPE, PROP_CONAFFINITY = 2, 1
 KINDS = ("chair", "table", "whiteboard", "box")
+ORIGINS = ("bottom", "center")
 
 
 @dataclass(frozen=True)
@@ -41,10 +42,16 @@ class PropCfg:
     friction: float = 0.8
     free: bool = False
     """A free body (a box to lift) instead of one fixed to the world."""
+    origin: str = "bottom"
+    """Where the prop's frame (the pose a clip gives it) sits: ``bottom``, on the floor under its
+    centre (the library's convention), or ``center``, at the centre of its bounding box (what mocap
+    and retargeting tools record for an object: its mesh centroid)."""
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
             raise unknown_name("prop kind", self.kind, KINDS)
+        if self.origin not in ORIGINS:
+            raise unknown_name("prop origin", self.origin, ORIGINS)
         for field in ("width", "depth", "height", "thickness", "mass", "friction"):
             check(getattr(self, field) > 0, f"PropCfg.{field} must be > 0, got {getattr(self, field)}.")
         check(self.thickness < min(self.width, self.depth), "PropCfg.thickness must be below width and depth.")
@@ -90,6 +97,10 @@ def add_prop(spec: mujoco.MjSpec, cfg: PropCfg, *, pos=(0.0, 0.0, 0.0), quat=(1.
     if cfg.free:
         body.add_freejoint(name=free_joint_name(cfg.body_name))
     boxes = _boxes(cfg)
+    if cfg.origin == "center":  # the frame at the bounding box's centre: the geoms sit around it
+        low = min(c[2] - h[2] for _, c, h in boxes)
+        high = max(c[2] + h[2] for _, c, h in boxes)
+        boxes = [(n, (c[0], c[1], c[2] - 0.5 * (low + high)), h) for n, c, h in boxes]
     volume = sum(8 * hx * hy * hz for _, _, (hx, hy, hz) in boxes)
     for name, center, half in boxes:
         body.add_geom(name=f"{cfg.body_name}/{name}", type=mujoco.mjtGeom.mjGEOM_BOX, pos=list(center),

@@ -3,6 +3,7 @@ policy run in plain MuJoCo on a clip)."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -25,7 +26,9 @@ class MotionImport:
     prop: tuple[str, ...] = ()
     """Props the motion interacts with, each KIND[:field=value,...][@x,y,z]: a parametric chair, table,
     whiteboard or box (PropCfg fields, e.g. chair:height=0.32,depth=0.3), placed at x,y,z unless the
-    file carries that object's poses (name = kind unless name=... is given)."""
+    file carries that object's poses (name = kind unless name=... is given). A prop the file places
+    has its frame at its centre (origin=center, as mocap records objects); one placed with @x,y,z at
+    its bottom (origin=bottom); origin=... overrides either."""
 
 
 def run_motion_import(cmd: MotionImport, ctx) -> int:
@@ -44,6 +47,10 @@ def run_motion_import(cmd: MotionImport, ctx) -> int:
         print(json.dumps({"out": cmd.out, "duration_s": clip.duration, "format": "humoto",
                           "derived": [label_summary(clip)]}))
         return 0
+    # a prop the file places is a mocap object: its pose is its centre unless told otherwise (a HUMOTO
+    # sequence above places its own props by its own convention)
+    parsed = [(dataclasses.replace(p, origin="center") if at is None and "origin=" not in text else p, at)
+              for (p, at), text in zip(parsed, cmd.prop, strict=True)]
     clip, report = import_motion(cmd.path, Robot.from_model(g1_spec().compile()))
     if parsed:
         clip = label_clip(clip, [p for p, _ in parsed], {p.body_name: at for p, at in parsed if at is not None})
