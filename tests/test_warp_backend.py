@@ -115,13 +115,15 @@ def test_per_world_parameters_and_pushes_match_cpu():
     chair = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "chair")
     assert chair > 0 and model.body_weldid[chair] == 0  # a fixed prop: its geoms are static
     torso = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "torso_link")
+    start = sims["cpu"].qpos.clone()
+    start[:, 2] += 0.5  # in the air: no contact begins in the 50 steps below (a fall of 0.31 m)
     for sim in sims.values():
         sim.set_param(WorldParam.JOINT_DAMPING, torch.tensor([[5.0], [9.0]]), env_ids=worlds, index=torch.arange(6, 12))
         sim.set_param(WorldParam.GEOM_FRICTION, torch.tensor([0.3, 0.005, 1e-4]), env_ids=torch.tensor([1]))
         sim.set_param(WorldParam.BODY_MASS, torch.tensor([[30.0]]), env_ids=worlds, index=torch.tensor([torso]))
         sim.set_param(WorldParam.BODY_POS, torch.tensor([[[0.0, 0.0, -5.0]]]), env_ids=torch.tensor([2]),
                       index=torch.tensor([chair]))
-        sim.reset(torch.arange(3), qpos=sims["cpu"].qpos.clone(), qvel=torch.zeros(3, model.nv))
+        sim.reset(torch.arange(3), qpos=start, qvel=torch.zeros(3, model.nv))
     for name in ("JOINT_DAMPING", "GEOM_FRICTION", "BODY_MASS", "BODY_POS"):
         param = WorldParam[name]
         assert torch.allclose(sims["cpu"].get_param(param), sims["warp"].get_param(param), atol=1e-6), name

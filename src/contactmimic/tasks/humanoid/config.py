@@ -91,6 +91,12 @@ def build_tracking_scene(clip_source) -> Scene:
     qpos = home_qpos(model)  # the knees-bent pose: the default the actions are offsets from (mjlab's)
     for joint, value in KNEES_BENT.items():
         qpos[model.jnt_qposadr[model.joint(joint).id]] = value
+    data = mujoco.MjData(model)
+    data.qpos[:] = qpos
+    mujoco.mj_kinematics(model, data)
+    feet = [g for g in range(model.ngeom) if "foot" in model.geom(g).name]
+    lowest = min(float(data.geom_xpos[g][2] - model.geom_size[g, 0]) for g in feet)
+    qpos[model.jnt_qposadr[model.joint(ROOT_JOINT).id] + 2] -= lowest + 0.001  # standing, soles 1 mm in the floor
     spec.add_key(name="knees_bent", qpos=qpos.tolist(), ctrl=knees_bent_ctrl().tolist())
     return Scene(model=spec.compile(), contact=contact, actuators=tuple(joint_order()))
 
