@@ -60,10 +60,12 @@ def test_standing_passes_and_leaning_ten_centimetres_behind_the_heels_fails():
     assert check.max_outside_m == pytest.approx(0.10, abs=0.01)  # the heels' points are the support's back edge
 
 
-KNOWN_UNBALANCED = {"kick_chair", "step_foot_on_chair", "sit_on_table"}
-"""Library motions the balance IK does not yet hold over their support (docs/humanoid.md): single
-support (a kick, a foot on the seat) and backing onto a table top. Listed so that a regression, or a
-fix, fails this test and gets the list updated."""
+KNOWN_UNBALANCED = {"kick_chair", "step_foot_on_chair", "sit_on_table", "sit_in_front_of_table",
+                    "lean_on_backrest_1", "lean_on_backrest_2"}
+"""Library motions not yet held over their support (docs/humanoid.md): the balance IK does not
+manage single support (a kick, a foot on the seat) or backing onto a table top, and on three seated
+motions it is off (``MotionSpec.balance``) because it broke their label agreement or moved their
+inflated variants more than 5 cm. Listed so that a regression, or a fix, fails this test."""
 
 
 @pytest.mark.slow

@@ -121,7 +121,7 @@ def push_out_of_props(points_w: np.ndarray, props: Sequence[PropCfg], prop_poses
 
 
 def solve_ik(spec: MotionSpec, *, inflate: float = 0.0, clearance: float = CLEARANCE,
-             iterations: int = IK_ITERATIONS) -> IkResult:
+             iterations: int = IK_ITERATIONS, com_path: np.ndarray | None = None) -> IkResult:
     """Solve ``spec`` frame by frame (see the module docstring); ``inflate`` grows the props' geometry
     (and moves every tracked site's targets out of it, by the site's radius plus ``clearance``),
     ``clearance`` is the distance kept from parts a body must not touch."""
@@ -195,14 +195,19 @@ def solve_ik(spec: MotionSpec, *, inflate: float = 0.0, clearance: float = CLEAR
             limits_cache[commanded] = [mink.ConfigurationLimit(model),
                                        *_avoidance(mink, model, body_geoms, part_ids, commanded, clearance)]
         com.set_cost(0.0)
-        for attempt in range(1 + BALANCE_ROUNDS):
+        if com_path is not None:  # follow a given CoM path (the original's, for its inflated variant)
+            com.set_target(com_path[i])
+            com.set_cost(np.array([BALANCE_COST, BALANCE_COST, 0.0]))
+        rounds = BALANCE_ROUNDS if spec.balance and com_path is None else 0
+        for attempt in range(1 + rounds):
             for _ in range(iterations if i or attempt else 8 * iterations):
                 configuration.update()
                 vel = mink.solve_ik(configuration, [*tasks.values(), posture, com], IK_DT, "daqp", damping=1e-3,
                                     limits=limits_cache[commanded])
                 configuration.integrate_inplace(vel, IK_DT)
             configuration.update()
-            target = balanced_com(model, configuration.data, commanded, body_geoms, part_ids)
+            target = None if not rounds else balanced_com(model, configuration.data, commanded, body_geoms,
+                                                           part_ids)
             if target is None:  # the CoM is over the support, BALANCE_MARGIN inside
                 break
             com.set_target(target)  # pull the CoM inside: the body leans before it leaves its feet
@@ -226,7 +231,7 @@ def balanced_com(model: mujoco.MjModel, data: mujoco.MjData, commanded, body_geo
                  ) -> np.ndarray | None:
     """A CoM target BALANCE_MARGIN inside the support polygon (feet on the floor, plus the geoms of
     the bodies commanded onto a part), or None when the CoM is already there."""
-    from contactmimic.motion.balance import FOOT_CONTACT_HEIGHT, _geom_bottoms, signed_distance
+    from contactmimic.motion.balance import FOOT_CONTACT_HEIGHT, _geom_bottoms, distance_to
 
     soles = [model.geom(f"{side}_{g}").id for side in ("left", "right") for g in SOLE_GEOMS]
     bottoms = np.concatenate([_geom_bottoms(model, data, g) for g in soles])
@@ -236,15 +241,16 @@ def balanced_com(model: mujoco.MjModel, data: mujoco.MjData, commanded, body_geo
     support = np.concatenate(support)
     root_body = int(model.jnt_bodyid[model.joint(ROOT_JOINT).id])
     com = data.subtree_com[root_body].copy()
-    if len(support) == 0 or signed_distance(com[:2], support) <= -BALANCE_MARGIN:
+    signed_distance = distance_to(support)
+    if len(support) == 0 or signed_distance(com[:2]) <= -BALANCE_MARGIN:
         return None
     centre = support.mean(axis=0)
     lo, hi = 0.0, 1.0  # the smallest step toward the support's centre that puts the CoM inside by the margin
-    if signed_distance(centre, support) > -BALANCE_MARGIN:
+    if signed_distance(centre) > -BALANCE_MARGIN:
         lo = 1.0
     for _ in range(20 if lo < 1.0 else 0):
         mid = 0.5 * (lo + hi)
-        if signed_distance(com[:2] + mid * (centre - com[:2]), support) <= -BALANCE_MARGIN:
+        if signed_distance(com[:2] + mid * (centre - com[:2])) <= -BALANCE_MARGIN:
             hi = mid
         else:
             lo = mid
@@ -308,14 +314,35 @@ def author(spec: MotionSpec, *, iterations: int = IK_ITERATIONS) -> MotionClip:
 
 
 def author_inflated(spec: MotionSpec, *, margin: float = INFLATE_MARGIN, clearance: float = INFLATED_CLEARANCE,
-                    iterations: int = IK_ITERATIONS) -> MotionClip:
+                    iterations: int = IK_ITERATIONS, original: MotionClip | None = None) -> MotionClip:
     """The inflated-geometry variant of ``spec``: the same targets solved with every prop grown by
     ``margin`` and no contact commanded, so the keypoints stay close to the original's while every
-    body stays clear of the real props; labels from the real geometry (all off)."""
+    body stays clear of the real props; labels from the real geometry (all off). With ``spec``
+    balanced, the variant follows the original's CoM path (``original``: its clip, authored here
+    when not given): its own support has no seat, so balancing it anew would keep it off the seat."""
     check(margin > 0 and clearance > 0, "author_inflated: margin and clearance must be > 0.")
     plain = dataclasses.replace(spec, contacts=())
-    result = solve_ik(plain, inflate=margin, clearance=clearance, iterations=iterations)
+    com_path = None
+    if spec.balance:
+        com_path = clip_com(original if original is not None else author(spec, iterations=iterations))
+    result = solve_ik(plain, inflate=margin, clearance=clearance, iterations=iterations, com_path=com_path)
     return _clip_from_ik(spec, result, f" (inflated geometry +{margin:g} m, contacts off)")
+
+
+def clip_com(clip: MotionClip) -> np.ndarray:
+    """(T, 3) the robot's CoM along a clip (forward kinematics of the IK model)."""
+    model = ik_model([])
+    data = mujoco.MjData(model)
+    root = model.jnt_qposadr[model.joint(ROOT_JOINT).id]
+    adr = [model.jnt_qposadr[model.joint(n).id] for n in clip.joint_names]
+    out = np.zeros((clip.num_frames, 3))
+    for t in range(clip.num_frames):
+        data.qpos[root:root + 3], data.qpos[root + 3:root + 7] = clip.root_pos[t], clip.root_quat[t]
+        data.qpos[adr] = clip.joint_pos[t]
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        out[t] = data.subtree_com[1]
+    return out
 
 
 def _clip_from_ik(spec: MotionSpec, result: IkResult, note: str) -> MotionClip:

@@ -62,19 +62,28 @@ def _geom_bottoms(model: mujoco.MjModel, data: mujoco.MjData, gid: int) -> np.nd
 def signed_distance(point: np.ndarray, support: np.ndarray) -> float:
     """Distance (m) of ``point`` (2,) outside the convex hull of ``support`` (k, 2); negative inside
     (minus the distance to the nearest edge); +inf without support."""
+    return distance_to(support)(point)
+
+
+def distance_to(support: np.ndarray):
+    """``signed_distance`` to one support polygon as a function of the point (the hull built once)."""
     if len(support) == 0:
-        return float("inf")
+        return lambda point: float("inf")
     if len(support) < 3 or np.linalg.matrix_rank(support - support[0]) < 2:  # a point or a segment
-        return float(min(_segment_distance(point, a, b) for a in support for b in support))
+        return lambda point: float(min(_segment_distance(point, a, b) for a in support for b in support))
     from scipy.spatial import ConvexHull
 
     hull = ConvexHull(support)
-    # hull.equations: n . x + d <= 0 inside, with unit normals n
-    offsets = hull.equations[:, :2] @ point + hull.equations[:, 2]
-    if (offsets <= 0).all():
-        return float(offsets.max())
+    normals, offsets0 = hull.equations[:, :2], hull.equations[:, 2]  # n . x + d <= 0 inside, unit n
     ring = support[hull.vertices]
-    return float(min(_segment_distance(point, ring[i], ring[(i + 1) % len(ring)]) for i in range(len(ring))))
+
+    def distance(point: np.ndarray) -> float:
+        offsets = normals @ point + offsets0
+        if (offsets <= 0).all():
+            return float(offsets.max())
+        return float(min(_segment_distance(point, ring[i], ring[(i + 1) % len(ring)]) for i in range(len(ring))))
+
+    return distance
 
 
 def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:

@@ -135,6 +135,8 @@ class MotionSpec:
     posture: dict[str, float] = field(default_factory=dict)
     """Joint name -> value for the posture task's target (others: the home pose)."""
     posture_cost: float = 0.05
+    balance: bool = True
+    """Whether the IK pulls the CoM over the support (``authoring.balanced_com``)."""
 
     def __post_init__(self) -> None:
         check(self.duration > 0, f"motion {self.name!r}: duration must be > 0.")

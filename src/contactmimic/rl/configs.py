@@ -43,11 +43,16 @@ class TrainCfg:
     """What `contactmimic train` varies; everything else is the shared recipe below."""
 
     method: str = "pica"
+    """Which history encoder and whether PICA's losses are on (the table above)."""
     iterations: int = 150
+    """PPO iterations of the run (a resumed run continues up to this count)."""
     num_steps_per_env: int = 32
+    """Environment steps per world collected before each PPO update."""
     learning_rate: float = 3e-4
+    """Adam's learning rate (the start of the adaptive schedule, or the fixed one)."""
     seed: int = 0
     save_interval: int = 25
+    """Iterations between checkpoints (the last iteration is always saved)."""
     fixed_std: float | None = math.exp(-2.0)
     """Gaussian actor with this fixed standard deviation (the reference: log sigma = -2); None learns it."""
     pica: dict = field(default_factory=dict)
@@ -58,7 +63,9 @@ class TrainCfg:
     """Hidden layers of the state encoder, before its output of ``state_feature_dim``."""
     state_feature_dim: int = 128
     num_learning_epochs: int = 5
+    """Passes over each rollout per update."""
     num_mini_batches: int = 4
+    """Minibatches each pass splits the rollout into (num_envs x num_steps_per_env samples)."""
     entropy_coef: float = 0.0
     init_std: float = 1.0
     """Initial standard deviation of a learned Gaussian (``fixed_std=None``)."""

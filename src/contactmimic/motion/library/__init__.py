@@ -47,7 +47,7 @@ def library_clip(name: str, inflated: bool = False):
     from contactmimic.motion.authoring import author, author_inflated
 
     spec = motion_spec(name)
-    return author_inflated(spec) if inflated else author(spec)
+    return author_inflated(spec, original=library_clip(name)) if inflated else author(spec)
 
 
 def author_library(names: list[str], out: str | Path, *, inflated: bool = True) -> dict:

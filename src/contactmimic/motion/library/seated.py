@@ -73,7 +73,8 @@ def sit_in_front_of_table() -> MotionSpec:
          *hands),
         contacts=(*_seat_windows(2.2, 9.0, "chair/seat"),
                   ContactWindow("left_wrist", "table/top", 4.4, 6.9),
-                  ContactWindow("right_wrist", "table/top", 4.4, 6.9)))
+                  ContactWindow("right_wrist", "table/top", 4.4, 6.9)),
+        balance=False)  # the balance IK breaks its label agreement (0.91) and the inflated variant (5.2 cm)
 
 
 def lean_on_backrest_1() -> MotionSpec:
@@ -89,7 +90,8 @@ def lean_on_backrest_1() -> MotionSpec:
                (7.0, 0, 0, 0, 5)),
          point("back", (4.0, back_x, 0.0, seat_z + 0.25), (6.0, back_x, 0.0, seat_z + 0.25),
                (6.2, back_x + 0.06, 0.0, seat_z + 0.25), (7.0, None, None, None), start=2.8)),
-        contacts=(*_seat_windows(2.2, 8.0), ContactWindow("torso", "backrest", 3.9, 6.6)))
+        contacts=(*_seat_windows(2.2, 8.0), ContactWindow("torso", "backrest", 3.9, 6.6)),
+        balance=False)  # the balance IK moves its inflated variant 6.2 cm off
 
 
 def lean_on_backrest_2() -> MotionSpec:
@@ -116,7 +118,8 @@ def lean_on_backrest_2() -> MotionSpec:
          *arms, back),
         contacts=(*_seat_windows(2.2, 8.0),
                   *(ContactWindow(b, "backrest", 3.9, 6.6)
-                    for b in ("torso", "left_shoulder", "right_shoulder", "left_wrist", "right_wrist"))))
+                    for b in ("torso", "left_shoulder", "right_shoulder", "left_wrist", "right_wrist"))),
+        balance=False)  # the balance IK breaks its label agreement (0.90) and the inflated variant (5.6 cm)
 
 
 def sit_on_table() -> MotionSpec:
