@@ -61,6 +61,12 @@ def _run_dir(cfg: ContactMimicCfg, variant: str, seed: int) -> Path:
     return Path(cfg.out) / "train" / f"{variant}_s{seed}"
 
 
+def _eval_path(cfg: ContactMimicCfg, variant: str) -> Path:
+    """The evaluation of ``variant``'s checkpoints after ``cfg.iterations``: a rerun with more
+    iterations continues the trainings and evaluates them again."""
+    return Path(cfg.out) / "eval" / f"{variant}_it{cfg.iterations}.json"
+
+
 def _train_job(cfg_dict: dict, variant: str, seed: int) -> str:
     import contextlib
     import io
@@ -72,7 +78,8 @@ def _train_job(cfg_dict: dict, variant: str, seed: int) -> str:
     cfg = ContactMimicCfg(**cfg_dict)
     task = f"motion-{cfg.motion}{VARIANTS[variant]}"
     tcfg = replace(get_task(task).recipe(), method=cfg.method, iterations=cfg.iterations,
-                   num_steps_per_env=cfg.num_steps_per_env, seed=seed, save_interval=max(1, cfg.iterations // 4))
+                   num_steps_per_env=cfg.num_steps_per_env, seed=seed,
+                   save_interval=max(1, min(50, cfg.iterations // 4)))  # a killed job loses <= 50 iterations
     with contextlib.redirect_stdout(io.StringIO()):  # rsl_rl prints a block per iteration
         train(task, tcfg, num_envs=cfg.num_envs, num_threads=1,
               run_dir=_run_dir(cfg, variant, seed))
@@ -86,7 +93,7 @@ def _eval_job(cfg_dict: dict, variant: str) -> str:
     cfg = ContactMimicCfg(**cfg_dict)
     checkpoints = [str(latest_checkpoint(_run_dir(cfg, variant, s))) for s in cfg.seeds]
     results = evaluate_contact({variant: checkpoints}, episodes=cfg.episodes, num_threads=1, probes=cfg.probes)
-    save_results(results, Path(cfg.out) / "eval" / f"{variant}.json")
+    save_results(results, _eval_path(cfg, variant))
     return f"eval {variant}"
 
 
@@ -110,9 +117,9 @@ def run_contactmimic(cfg: ContactMimicCfg) -> dict:
     cfg_dict = asdict(cfg)
     run_jobs([(_train_job, cfg_dict, v, s) for v in cfg.variants for s in cfg.seeds
               if not finished(_run_dir(cfg, v, s), cfg.iterations)], jobs, "train")
-    run_jobs([(_eval_job, cfg_dict, v) for v in cfg.variants if not (out / "eval" / f"{v}.json").is_file()],
+    run_jobs([(_eval_job, cfg_dict, v) for v in cfg.variants if not _eval_path(cfg, v).is_file()],
              jobs, "eval")
-    parts = [json.loads((out / "eval" / f"{v}.json").read_text()) for v in cfg.variants]
+    parts = [json.loads(_eval_path(cfg, v).read_text()) for v in cfg.variants]
     results = save_results(merge(parts) | {"sweep": cfg_dict}, out / "results.json")
     report = write_report(json.loads(results.read_text()), out)
     return {"results": str(results), "report": str(report)}

@@ -92,7 +92,7 @@ def _warp_runner(env: ContactEnv, controls: np.ndarray):
 
     wp, mjw = import_warp()
     sim = env.sim
-    device = sim._wp_device
+    device = sim.wp_device
     with wp.ScopedDevice(device):
         model = put_model(sim.model)
         data = mjw.make_data(sim.model, nworld=sim.num_envs, nconmax=sim.nconmax, njmax=sim.njmax)

@@ -105,14 +105,15 @@ class WarpBackend(PhysicsBackend):
         check(cfg.backend == "warp", f"WarpBackend needs sim.backend='warp', got {cfg.backend!r}.")
         wp, mjw = import_warp()
         self._wp, self._mjw = wp, mjw
-        self._wp_device = warp_device(cfg.device)
+        self.wp_device = warp_device(cfg.device)
+        """Warp's name of the device the worlds live on ('cuda:0', 'cpu')."""
         super().__init__(model, cfg)
         model = self.model
-        self.device = torch.device(self._wp_device)
+        self.device = torch.device(self.wp_device)
         self._default_key = 0 if model.nkey > 0 else -1
-        nconmax, njmax = _buffer_sizes(model, self._default_key, cfg, self._wp_device)
+        nconmax, njmax = _buffer_sizes(model, self._default_key, cfg, self.wp_device)
         self.nconmax, self.njmax = nconmax, njmax
-        with wp.ScopedDevice(self._wp_device):
+        with wp.ScopedDevice(self.wp_device):
             self._m = put_model(model)
             self._d = mjw.make_data(model, nworld=cfg.num_envs, nconmax=nconmax, njmax=njmax)
         self._m.opt.warn_overflow = 0  # overflows are checked here and raised as errors
@@ -141,8 +142,8 @@ class WarpBackend(PhysicsBackend):
 
     def step(self) -> torch.Tensor:
         start = time.perf_counter()
-        with self._wp.ScopedDevice(self._wp_device):
-            if self._wp_device.startswith("cuda") and self.cfg.cuda_graph:
+        with self._wp.ScopedDevice(self.wp_device):
+            if self.wp_device.startswith("cuda") and self.cfg.cuda_graph:
                 if self._graph is None:
                     with self._wp.ScopedCapture() as capture:
                         self._substeps()
@@ -150,7 +151,7 @@ class WarpBackend(PhysicsBackend):
                 self._wp.capture_launch(self._graph)
             else:
                 self._substeps()
-            self._wp.synchronize_device(self._wp_device)
+            self._wp.synchronize_device(self.wp_device)
         self.physics_seconds += time.perf_counter() - start
         self._check_overflow()
         diverged = self._find_diverged()
@@ -204,7 +205,7 @@ class WarpBackend(PhysicsBackend):
         wp, mjw = self._wp, self._mjw
         keep = ~mask
         saved = self.sensordata[keep].clone()
-        with wp.ScopedDevice(self._wp_device):
+        with wp.ScopedDevice(self.wp_device):
             mjw.reset_data(self._m, self._d, reset=wp.from_torch(mask.contiguous(), dtype=wp.bool))
             self.qpos[mask] = qpos.to(self.device, torch.float32)
             self.qvel[mask] = qvel.to(self.device, torch.float32)
@@ -215,7 +216,7 @@ class WarpBackend(PhysicsBackend):
                 self._place_static_geoms(moved)
                 self._moved_static &= ~moved
             mjw.forward(self._m, self._d)
-            wp.synchronize_device(self._wp_device)
+            wp.synchronize_device(self.wp_device)
         self.sensordata[keep] = saved
         self._overflow.zero_()  # set only by the step that follows
 
@@ -288,7 +289,7 @@ class WarpBackend(PhysicsBackend):
         worlds get their previous values back, so a write touches only the worlds it names."""
         derived = [self._wp.to_torch(getattr(self._m, n)) for n in _DERIVED_FROM_INERTIA if getattr(self._m, n).size]
         kept = [field[~mask].clone() for field in derived]
-        with self._wp.ScopedDevice(self._wp_device):
+        with self._wp.ScopedDevice(self.wp_device):
             self._mjw.set_const(self._m, self._d)
         for field, rows in zip(derived, kept, strict=True):
             field[~mask] = rows
@@ -299,7 +300,7 @@ class WarpBackend(PhysicsBackend):
         array = getattr(self._m, name, None)
         if array is None or array.shape[0] == self.num_envs or array.size == 0:
             return
-        with wp.ScopedDevice(self._wp_device):
+        with wp.ScopedDevice(self.wp_device):
             tiled = wp.array(np.repeat(array.numpy(), self.num_envs, axis=0), dtype=array.dtype)
         tiled._is_batched = True
         setattr(self._m, name, tiled)

@@ -53,7 +53,8 @@ def sit_and_squat() -> MotionSpec:
                 (7.5, 0, 0, STAND_Z)),
          torso((0.5, 0, 0, 0, 0), (1.5, 0, 0, 0, 30), (2.5, 0, 0, 0, 15), (3.5, 0, 0, 0, 15), (5.0, 0, 0, 0, 40),
                (6.0, 0, 0, 0, 40), (7.5, 0, 0, 0, 0))),
-        contacts=_seat_windows(2.2, 4.0))
+        contacts=_seat_windows(2.2, 4.0),
+        balance=False)  # the balance IK holds it (8 cm for 0.1 s) but drives the pelvis 5 cm into the seat
 
 
 def sit_in_front_of_table() -> MotionSpec:
@@ -133,4 +134,5 @@ def sit_on_table() -> MotionSpec:
                 (5.8, -0.26, 0, seat_z + 0.08), (7.5, 0, 0, STAND_Z)),
          torso((0.5, 0, 0, 0, 0), (1.5, 0, 0, 0, 20), (2.5, 0, 0, 0, 5), (5.5, 0, 0, 0, 5), (6.5, 0, 0, 0, 25),
                (7.5, 0, 0, 0, 0))),
-        contacts=_seat_windows(2.2, 6.0, "top"))
+        contacts=_seat_windows(2.2, 6.0, "top"),
+        balance=False)  # the balance IK does not hold it (12 cm) and drives the thighs 4 cm into the table

@@ -100,7 +100,8 @@ def kick_chair() -> MotionSpec:
          pelvis((0.4, 0, 0, STAND_Z), (1.0, 0.0, 0.06, STAND_Z - 0.02), (2.2, 0.03, 0.06, STAND_Z - 0.03, 0),
                 (3.4, 0.0, 0.06, STAND_Z - 0.02), (4.6, 0, 0, STAND_Z)),
          torso((0.4, 0, 0, 0, 0), (2.2, 0, 0, 0, -5), (4.6, 0, 0, 0, 0))),
-        contacts=(ContactWindow("right_ankle", "legs", 2.0, 3.0),))
+        contacts=(ContactWindow("right_ankle", "legs", 2.0, 3.0),),
+        balance=False)  # single support: the balance IK does not hold it (5 cm either way)
 
 
 def pick_up_box() -> MotionSpec:
