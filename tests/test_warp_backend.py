@@ -42,6 +42,13 @@ MOTION_TASKS = [t for t in task_ids() if t.startswith("motion-") and not t.endsw
 
 def _env(task: str, backend: str, num_envs: int = 2) -> ContactEnv:
     cfg = make_env_cfg(task, num_envs=num_envs, num_threads=1, seed=3)
+    if "motion" in cfg.commands:
+        # the tracking start without mjlab's start-velocity noise (up to 0.5 m/s, 0.78 rad/s): with it
+        # the G1 under random actions falls sooner and the two backends' float32/float64 contact
+        # timing diverges chaotically (5.8 cm on wipe_whiteboard), which says nothing of the backend
+        motion = cfg.commands["motion"]
+        params = dict(motion.params) | {"velocity_noise": (0.0,) * 6, "pose_noise": (0.0,) * 6}
+        cfg = dataclasses.replace(cfg, commands={"motion": dataclasses.replace(motion, params=params)})
     return ContactEnv(dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, backend=backend)))
 
 
