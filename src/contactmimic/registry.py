@@ -111,5 +111,4 @@ def make_env_cfg(task_id: str, *, num_envs: int | None = None, num_threads: int 
         names = sorted(n for n in inspect.signature(factory).parameters if n not in ("clip", "clips"))
         raise ConfigError(f"task {task_id!r} does not take the overrides {sorted(overrides)}; "
                           f"its config takes {names}.") from err
-    settings = {"num_envs": num_envs, "num_threads": num_threads, "backend": backend, "device": device}
-    return with_sim(cfg, **{k: v for k, v in settings.items() if v is not None})
+    return with_sim(cfg, num_envs=num_envs, num_threads=num_threads, backend=backend, device=device)

@@ -41,7 +41,7 @@ from contactmimic.assets.props import PropCfg, add_prop, part_geoms, part_name
 from contactmimic.errors import ConfigError, check
 from contactmimic.motion.clip import MotionClip
 from contactmimic.motion.keyframes import FPS, MotionSpec
-from contactmimic.motion.kinematics import Robot, clip_from_joints
+from contactmimic.motion.kinematics import Robot, clip_from_joints, posed_frames
 from contactmimic.sim.spec import scene_spec
 
 log = logging.getLogger(__name__)
@@ -332,17 +332,8 @@ def author_inflated(spec: MotionSpec, *, margin: float = INFLATE_MARGIN, clearan
 def clip_com(clip: MotionClip) -> np.ndarray:
     """(T, 3) the robot's CoM along a clip (forward kinematics of the IK model)."""
     model = ik_model([])
-    data = mujoco.MjData(model)
-    root = model.jnt_qposadr[model.joint(ROOT_JOINT).id]
-    adr = [model.jnt_qposadr[model.joint(n).id] for n in clip.joint_names]
-    out = np.zeros((clip.num_frames, 3))
-    for t in range(clip.num_frames):
-        data.qpos[root:root + 3], data.qpos[root + 3:root + 7] = clip.root_pos[t], clip.root_quat[t]
-        data.qpos[adr] = clip.joint_pos[t]
-        mujoco.mj_kinematics(model, data)
-        mujoco.mj_comPos(model, data)
-        out[t] = data.subtree_com[1]
-    return out
+    root_body = int(model.jnt_bodyid[model.joint(ROOT_JOINT).id])
+    return np.stack([data.subtree_com[root_body].copy() for _, data in posed_frames(model, clip)])
 
 
 def _clip_from_ik(spec: MotionSpec, result: IkResult, note: str) -> MotionClip:

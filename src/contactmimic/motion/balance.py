@@ -25,6 +25,7 @@ import numpy as np
 from contactmimic.assets.g1.robot import ROOT_JOINT, g1_spec
 from contactmimic.assets.g1.sites import SOLE_GEOMS
 from contactmimic.motion.clip import MotionClip
+from contactmimic.motion.kinematics import posed_frames
 
 FOOT_CONTACT_HEIGHT = 0.02
 """A sole geom's lowest point this close to the floor (m) supports the robot."""
@@ -95,18 +96,11 @@ def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
 def com_margin(clip: MotionClip, model: mujoco.MjModel | None = None) -> np.ndarray:
     """(T,) the signed distance of the CoM's floor projection outside the support, per frame."""
     model = model if model is not None else g1_spec().compile()
-    data = mujoco.MjData(model)
-    root = model.jnt_qposadr[model.joint(ROOT_JOINT).id]
     root_body = int(model.jnt_bodyid[model.joint(ROOT_JOINT).id])
-    adr = [model.jnt_qposadr[model.joint(n).id] for n in clip.joint_names]
     soles = [model.geom(f"{side}_{g}").id for side in ("left", "right") for g in SOLE_GEOMS]
     points = clip.contact_points_w  # (T, C, P, 3) on the parts, where labelled
     out = np.zeros(clip.num_frames)
-    for t in range(clip.num_frames):
-        data.qpos[root:root + 3], data.qpos[root + 3:root + 7] = clip.root_pos[t], clip.root_quat[t]
-        data.qpos[adr] = clip.joint_pos[t]
-        mujoco.mj_kinematics(model, data)
-        mujoco.mj_comPos(model, data)
+    for t, data in posed_frames(model, clip):
         bottoms = np.concatenate([_geom_bottoms(model, data, g) for g in soles])
         support = [bottoms[bottoms[:, 2] < FOOT_CONTACT_HEIGHT, :2]]
         if points.size:

@@ -19,6 +19,7 @@ import torch
 from contactmimic.contact.sensor import ContactSensor
 from contactmimic.motion.balance import BalanceCheck, check_balance
 from contactmimic.motion.clip import MotionClip
+from contactmimic.motion.kinematics import posed_frames
 from contactmimic.motion.labels import contact_geometry
 from contactmimic.motion.scene import clip_props, clip_qpos, tracking_scene_spec
 
@@ -91,20 +92,9 @@ def planted_phases(spec, side: str) -> list[tuple[int, int]]:
 
 def sole_positions(clip: MotionClip, side: str) -> np.ndarray:
     """(T, 3) the sole site of ``side`` along the clip (by FK of the IK model)."""
-    from contactmimic.assets.g1.robot import ROOT_JOINT
     from contactmimic.motion.authoring import ik_model
 
-    model = ik_model([])
-    data = mujoco.MjData(model)
-    root = model.jnt_qposadr[model.joint(ROOT_JOINT).id]
-    adr = [model.jnt_qposadr[model.joint(n).id] for n in clip.joint_names]
-    out = np.zeros((clip.num_frames, 3))
-    for t in range(clip.num_frames):
-        data.qpos[root:root + 3], data.qpos[root + 3:root + 7] = clip.root_pos[t], clip.root_quat[t]
-        data.qpos[adr] = clip.joint_pos[t]
-        mujoco.mj_kinematics(model, data)
-        out[t] = data.site(f"{side}_sole").xpos
-    return out
+    return np.stack([data.site(f"{side}_sole").xpos.copy() for _, data in posed_frames(ik_model([]), clip)])
 
 
 def foot_slide(clip: MotionClip, spec) -> float:

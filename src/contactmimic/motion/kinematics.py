@@ -8,6 +8,7 @@ model. The robot model is passed in: any MjModel with a free root joint (``motio
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import mujoco
@@ -108,3 +109,18 @@ def resampled_clip(robot: Robot, root_pos: np.ndarray, root_quat: np.ndarray, jo
     return clip_from_joints(robot, fps=fps_out, root_pos=lerp(root_pos),
                             root_quat=quat.slerp(root_quat[idx], root_quat[idx + 1], s), joint_pos=lerp(joints),
                             joint_names=robot.joint_names, source=source)
+
+
+def posed_frames(model: mujoco.MjModel, clip: MotionClip) -> Iterator[tuple[int, mujoco.MjData]]:
+    """Each frame ``t`` of ``clip`` posed in ``model`` (its free root joint and the clip's joints by
+    name), with kinematics and the subtree CoMs computed: the one loop the clip checks share."""
+    data = mujoco.MjData(model)
+    free = next(j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE)
+    root = int(model.jnt_qposadr[free])
+    adr = [model.jnt_qposadr[model.joint(n).id] for n in clip.joint_names]
+    for t in range(clip.num_frames):
+        data.qpos[root:root + 3], data.qpos[root + 3:root + 7] = clip.root_pos[t], clip.root_quat[t]
+        data.qpos[adr] = clip.joint_pos[t]
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        yield t, data
