@@ -135,12 +135,13 @@ def test_killed_run_resumes_and_bad_checkpoints_are_refused(tmp_path):
     run_dir = next(runs.glob("press/*"))
     last = latest_checkpoint(run_dir)
     killed_at = load_checkpoint(last)
-    assert killed_at["iter"] >= 3 and not list(run_dir.glob("*.tmp"))
+    assert killed_at["iter"] >= 3  # the last complete checkpoint loads (a kill mid-write leaves only a temp file)
     steps_before = max(s["step"] for s in killed_at["optimizer_state_dict"]["state"].values())
     target = int(killed_at["iter"]) + 3
     _quiet_train("press", TrainCfg(method="gla_no_pica", iterations=target + 1), num_threads=1, resume=run_dir)
     resumed = load_checkpoint(latest_checkpoint(run_dir))
     assert resumed["iter"] == target  # the count went on from the checkpoint, iterations 0..target done
+    assert not list(run_dir.glob("*.tmp"))  # the resume removed what the kill left mid-write
     steps_after = max(s["step"] for s in resumed["optimizer_state_dict"]["state"].values())
     assert steps_after > steps_before  # Adam's state was restored, not restarted
     # a partial (truncated) and a foreign checkpoint are refused, saying so

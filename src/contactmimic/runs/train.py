@@ -79,6 +79,8 @@ def train(task: str, cfg: TrainCfg | None = None, *, num_envs: int | None = None
         checkpoint = resume if resume.is_file() else latest_checkpoint(resume)
         saved = load_checkpoint(checkpoint)
         run_dir = checkpoint.parent
+        for stale in run_dir.glob("tmp*.pt.tmp"):  # a write the kill interrupted; the checkpoint before it is whole
+            stale.unlink()
         run = saved["run"]
         if num_envs is not None and num_envs != run["num_envs"]:
             raise ConfigError(f"resume {run_dir}: the run trains {run['num_envs']} worlds; num_envs {num_envs} would "
