@@ -3,6 +3,8 @@ the task's success and detachment on hand-built states, its observation and acti
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import json
 import math
 
@@ -119,19 +121,44 @@ def test_observation_and_action_contract(env):
     assert tuple(obs["actor"].shape) == (4, 118)
     assert tuple(obs["history"].shape) == (4, 16, 102)
     assert tuple(obs["critic"].shape) == (4, 131)
-    start = env.targets.clone()
+    # relative actions: targets = the joints' positions before the step + 0.05 a (clipped to [-1, 1])
+    joint_cols = env.sensors.columns([f"jointpos:{j}" for j in hand_mod.JOINT_NAMES])
+    before = env.sim.qpos[:, env._joint_qpos_adr].double().clone()
+    torch.testing.assert_close(before.float(), env.sensordata[:, joint_cols])
     action = torch.zeros(4, 51)
     action[:, 0] = 1.0
     action[:, 1] = -7.0  # clipped to -1 before scaling
     env.step(action)
-    np.testing.assert_allclose(env.targets[:, 0], start[:, 0] + 0.05, atol=1e-9)
-    np.testing.assert_allclose(env.targets[:, 1], start[:, 1] - 0.05, atol=1e-9)
-    np.testing.assert_allclose(env.targets[:, 2:], start[:, 2:], atol=1e-12)
+    np.testing.assert_allclose(env.targets[:, 0], before[:, 0] + 0.05, atol=1e-9)
+    np.testing.assert_allclose(env.targets[:, 1], before[:, 1] - 0.05, atol=1e-9)
+    np.testing.assert_allclose(env.targets[:, 2:], before[:, 2:], atol=1e-12)
     # the history's newest frame holds the tracking error (target - position) and the action
     frame = env.get_observations()["history"][:, -1]
     joint_pos = env.sensordata[:, env.sensors.columns([f"jointpos:{j}" for j in hand_mod.JOINT_NAMES])]
     np.testing.assert_allclose(frame[:, :51], (env.targets - joint_pos.double()).float(), atol=1e-5)
     np.testing.assert_allclose(frame[:, 51:], action.clamp(-1, 1))
+
+
+def test_relative_actions_never_wind_up():
+    """Pushing for 40 steps (a = 0.25 on the wrist, fingers squeezing at 1) keeps every PD target
+    near its joint (one step's 0.05, plus what contact pushed the joint back within the step): the
+    integrating mode
+    (target = last target + 0.05 a) builds up half a metre on the blocked slide in the same steps."""
+    cfg = with_sim(articulated_env_cfg(object="drawer_wide"), num_envs=2, num_threads=1)
+    errors = {}
+    for mode in ("relative", "delta"):
+        env = ContactEnv(replace(cfg, actions=replace(cfg.actions, mode=mode)))
+        action = torch.zeros(2, 51)
+        action[:, :6] = 0.25
+        action[:, 6:] = 1.0
+        action[1, :6] = -0.25
+        for _ in range(40):
+            env.step(action)
+        cols = env.sensors.columns([f"jointpos:{j}" for j in hand_mod.JOINT_NAMES])
+        errors[mode] = (env.targets - env.sensordata[:, cols].double()).abs().amax().item()
+        env.close()
+    assert errors["relative"] <= 0.08, errors
+    assert errors["delta"] > 0.3, errors
 
 
 def test_success_and_detachment_on_hand_built_states(env):
@@ -167,6 +194,7 @@ def test_reward_terms_by_hand(env):
     joint, handle = OBJECT_PREFIX + info.joint, OBJECT_PREFIX + info.handle_site
     part_adr = int(env.model.jnt_qposadr[env.model.joint(joint).id])
     qpos = env.default_qpos.repeat(4, 1)
+    qpos[:, part_adr] = 0.0  # (the grasp's closing fingers nudge the held part by about 1e-4)
     _set_state(env, qpos)
     approach = task_mdp.HandleApproach(env, hand_mod.PALM_SITE, handle)
     palm = env.sensordata[:, env.sensors.slice(f"framepos:{hand_mod.PALM_SITE}")]

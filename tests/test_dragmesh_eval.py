@@ -110,26 +110,19 @@ def test_baselines_open_a_nominal_drawer(baseline):
 
 
 def test_damping_calibration_criterion():
-    """The nominal damping's criterion (objects.py): open-loop replay succeeds on >= 90 % of the seven
-    objects at x1 and on <= 50 % at x4, and S is the smallest power of two that does so: at S / 2,
-    whose x4 is our x2, the replay still succeeds on more than half."""
-    from contactmimic.assets.articulated.library import resolve_object
-    from contactmimic.baselines import TrajectoryTracking
-    from contactmimic.tasks.articulated import DEFAULT_OBJECTS
-    from contactmimic.tasks.articulated.demo import grasp_and_demo
+    """The nominal damping's two-sided criterion (objects.py, eval/calibration.py): the open-loop
+    replay succeeds on >= 90 % of the seven objects at x1 and <= 50 % at x4, the adaptive scripted
+    controller on >= 6 of 7 at x4; and S is the smallest power of two that passes: at S / 2 (whose
+    x4 is our x2) the replay still opens more than half."""
+    from contactmimic.assets.articulated.objects import DAMPING_CALIBRATION
+    from contactmimic.eval.calibration import calibration_row, passes
 
-    rate = {}
-    for multiplier in (1.0, 2.0, 4.0):
-        wins = []
-        for name in DEFAULT_OBJECTS:
-            key, spec, info = resolve_object(name)
-            _, demo = grasp_and_demo(key, lambda spec=spec, info=info: (spec, info))
-            env = make_eval_env(name, multiplier, episodes=1, num_threads=1)
-            wins.append(run_episodes(env, TrajectoryTracking(env, demo), stochastic=False, seed=0)[0].success_demo)
-            env.close()
-        rate[multiplier] = float(np.mean(wins))
-    assert rate[1.0] >= 0.9 and rate[4.0] <= 0.5, rate
-    assert rate[2.0] > 0.5, rate  # S / 2 would fail the criterion
+    row = calibration_row(DAMPING_CALIBRATION, cells=(("replay", 1.0), ("replay", 2.0), ("replay", 4.0),
+                                                      ("adaptive", 4.0)))
+    rate = {k: sum(v.values()) / len(v) for k, v in row.items()}
+    assert passes(row), row
+    assert rate["replay_x2"] > 0.5, row  # S / 2 fails side (a)
+    assert rate["replay_x4"] < rate["adaptive_x4"], row  # adapting wins where the replay fails
 
 
 @pytest.mark.slow

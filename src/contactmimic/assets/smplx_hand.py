@@ -114,18 +114,25 @@ class HandCfg:
     """Metres from the wrist crease to the middle fingertip (a typical adult hand is 0.17-0.21)."""
     density: float = 1100.0
     """kg/m^3 of every link (soft tissue and bone); the hand floats by gravity compensation."""
-    slide_kp: float = 2000.0
-    """N/m of the wrist translation PD; with ``slide_damping`` about critically damped for the hand."""
+    slide_kp: float = 20000.0
+    """N/m of the wrist translation PD. Under the task's relative actions (target = q + 0.05 a) the
+    force against a stop is kp x 0.05 x |a|: this kp makes |a| = 1 exactly the effort limit, so force
+    follows |a| linearly (the reference: kp 1e5, 1000 N, saturating at |a| = 0.2)."""
     slide_damping: float = 60.0
-    slide_force: float = 150.0
-    hinge_kp: float = 60.0
-    """N m/rad of the wrist rotation PD."""
+    slide_force: float = 1000.0
+    """N, the reference's effort limit of the wrist slides."""
+    hinge_kp: float = 2000.0
+    """N m/rad of the wrist rotation PD (|a| = 1 gives ``hinge_torque``)."""
     hinge_damping: float = 2.0
-    hinge_torque: float = 20.0
-    finger_kp: float = 8.0
-    """N m/rad of every finger PD."""
+    hinge_torque: float = 100.0
+    """N m (the reference: kp 5e3, 300 N m). Lower here because MuJoCo's explicit PD at 500 Hz is
+    stable only for kp / (inertia + armature) below about (2 / dt)^2: 2000 on the wrist's 0.014 kg m^2."""
+    finger_kp: float = 100.0
+    """N m/rad of every finger PD (|a| = 1 gives ``finger_torque``; the reference: kp 8e3, 5 N m,
+    saturating at |a| = 0.0125, which an explicit PD at 500 Hz cannot hold stably)."""
     finger_damping: float = 0.15
-    finger_torque: float = 4.0
+    finger_torque: float = 5.0
+    """N m, the reference's finger effort limit."""
     finger_armature: float = 0.002
     wrist_armature: float = 0.01
     friction: float = 1.2

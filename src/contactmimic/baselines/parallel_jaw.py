@@ -27,7 +27,6 @@ class ParallelJaw:
     name = "parallel_jaw"
 
     def __init__(self, env, grasp: Grasp, handle_site: str, lead: float = 0.03) -> None:
-        self._scale = env.cfg.actions.scale
         self._lead = lead
         self._rel_pos, self._rel_rot = grasp.wrist_in_handle
         self._mount_pos, self._mount_rot = grasp.mount.pos, grasp.mount.rot
@@ -47,15 +46,16 @@ class ParallelJaw:
         wrist_pos = pos + rot @ self._rel_pos + self._lead * rot[:, :, 0]
         wrist_rot = rot @ self._rel_rot
         out = np.empty((env.num_envs, 6))
+        held = env.target_base()[:, :6].numpy()
         for i in range(env.num_envs):
             local_pos = self._mount_rot.T @ (wrist_pos[i] - self._mount_pos)
             local_rot = self._mount_rot.T @ wrist_rot[i]
             try:
                 out[i] = hand_mod.wrist_qpos_from_pose(local_pos, local_rot)
             except ConfigError:  # the pose left the wrist's range: hold the current targets
-                out[i] = env.targets[i, :6].numpy()
+                out[i] = held[i]
         return torch.as_tensor(out)
 
     def __call__(self, env, obs, stochastic: bool = False) -> torch.Tensor:
         target = torch.cat([self.wrist_targets(env), self._finger_targets.expand(env.num_envs, -1)], dim=1)
-        return ((target - env.targets) / self._scale).clamp(-1.0, 1.0).float()
+        return env.actions_toward(target)

@@ -1,7 +1,8 @@
 """Trajectory tracking: replay the pure-geometry demo through the same PD controllers, open loop.
 
 Each step the action moves the PD targets toward the demo's frame for the world's episode step, as
-far as the action limit allows (0.05 rad or m per step); nothing is measured, so a heavier damping
+far as the action limit allows (0.05 rad or m from the current joint positions); nothing about the
+part is measured, so a heavier damping
 or a slipping grip goes uncorrected: the baseline the study contrasts with closed-loop policies.
 """
 
@@ -19,9 +20,8 @@ class TrajectoryTracking:
         if abs(demo.dt - env.step_dt) > 1e-9:
             raise ValueError(f"demo dt {demo.dt} differs from the env's control period {env.step_dt}.")
         self._frames = torch.as_tensor(demo.hand_qpos, dtype=torch.float64)  # (T, 51)
-        self._scale = env.cfg.actions.scale
 
     def __call__(self, env, obs, stochastic: bool = False) -> torch.Tensor:
         step = env.episode_length_buf.clamp(max=len(self._frames) - 1)
         target = self._frames[step]  # (N, 51): the frame this step should reach
-        return ((target - env.targets) / self._scale).clamp(-1.0, 1.0).float()
+        return env.actions_toward(target)

@@ -115,12 +115,18 @@ class EventTermCfg(TermCfg):
             check(self.interval_s is None or self.interval_s > 0, f"interval_s must be > 0, got {self.interval_s}.")
 
 
+ACTION_MODES = ("offset", "delta", "relative")
+
+
 @dataclass(frozen=True)
 class ActionCfg:
     """Joint position targets for PD position actuators, clipped to the actuators' control ranges.
 
     ``offset``: ctrl = default + scale * action. ``delta``: ctrl = previous ctrl + scale * action
-    (increments; the targets start at the reset state's ctrl each episode).
+    (increments; the targets start at the reset state's ctrl each episode). ``relative``: ctrl =
+    the joint's *current* position + scale * action (the DragMesh-2 reference's control: the target
+    never runs ahead of the joint, so against a stop the force is kp x scale x |a| up to the effort
+    limit, and a=0 exerts none; nothing winds up). ``relative`` needs joint-transmission actuators.
     """
 
     scale: float | tuple[float, ...] = 0.5
@@ -128,13 +134,13 @@ class ActionCfg:
     or one per driven actuator in action order (e.g. mjlab's 0.25 x effort / stiffness per joint)."""
     clip: float | None = None
     """Clip raw actions to [-clip, clip] before scaling, when set."""
-    mode: Literal["offset", "delta"] = "offset"
+    mode: Literal["offset", "delta", "relative"] = "offset"
 
     def __post_init__(self) -> None:
         scales = self.scale if isinstance(self.scale, tuple) else (self.scale,)
         check(len(scales) > 0 and all(s > 0 for s in scales), f"actions.scale must be > 0, got {self.scale}.")
         check(self.clip is None or self.clip > 0, f"actions.clip must be > 0, got {self.clip}.")
-        check(self.mode in ("offset", "delta"), f"actions.mode must be 'offset' or 'delta', got {self.mode!r}.")
+        check(self.mode in ACTION_MODES, f"actions.mode must be one of {ACTION_MODES}, got {self.mode!r}.")
 
 
 @dataclass(frozen=True)

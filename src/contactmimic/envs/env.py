@@ -70,6 +70,7 @@ class ContactEnv(VecEnv):
                               "value, or one per driven actuator in action order.")
         self.action_scale = torch.as_tensor(scale, dtype=torch.float64, device=self.device).expand(self.num_actions)
         """(A,) target offset (or increment) per unit action, per actuator."""
+        self._joint_qpos_adr = self._actuated_qpos_addresses() if cfg.actions.mode == "relative" else None
         self.max_episode_length = math.ceil(cfg.episode_length_s / self.step_dt)
         self.episode_length_buf = torch.zeros(self.num_envs, dtype=torch.long, device=self.device)
         self.actions = torch.zeros(self.num_envs, self.num_actions, device=self.device)
@@ -115,6 +116,34 @@ class ContactEnv(VecEnv):
                 raise unknown_name("actuator", name, valid)
         return torch.tensor([valid.index(n) for n in names])
 
+    def _actuated_qpos_addresses(self) -> torch.Tensor:
+        """(A,) qpos address of each driven actuator's joint (``relative`` actions read them)."""
+        adr = []
+        for i in self.actuator_ids.tolist():
+            joint = int(self.model.actuator_trnid[i, 0])
+            if int(self.model.actuator_trntype[i]) != int(mujoco.mjtTrn.mjTRN_JOINT) or \
+                    int(self.model.jnt_type[joint]) not in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)):
+                name = mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR, i)
+                raise ConfigError(f"actions.mode 'relative' needs hinge or slide joint actuators; {name!r} is not one.")
+            adr.append(int(self.model.jnt_qposadr[joint]))
+        return torch.tensor(adr)
+
+    def target_base(self) -> torch.Tensor:
+        """(N, A) float64 what an action is added to: the default ctrl (``offset``), the last targets
+        (``delta``) or the driven joints' current positions (``relative``)."""
+        mode = self.cfg.actions.mode
+        if mode == "delta":
+            return self.targets
+        if mode == "relative":
+            return self.sim.qpos[:, self._joint_qpos_adr].to(torch.float64)
+        return self.default_ctrl[self.actuator_ids].expand(self.num_envs, -1)
+
+    def actions_toward(self, targets: torch.Tensor) -> torch.Tensor:
+        """(N, A) the actions that move the PD targets toward ``targets`` (N, A) as far as the
+        action limit allows, in this env's action mode: how scripted controllers drive the env."""
+        limit = self.cfg.actions.clip if self.cfg.actions.clip is not None else 1.0
+        return ((targets.double() - self.target_base()) / self.action_scale).clamp(-limit, limit).float()
+
     def sensor(self, name: str) -> torch.Tensor:
         """(N, dim) the current output of one named sensor."""
         return self.sensordata[:, self.sensors.slice(name)]
@@ -145,8 +174,7 @@ class ContactEnv(VecEnv):
             actions = actions.clamp(-self.cfg.actions.clip, self.cfg.actions.clip)
         self.prev_actions = self.actions
         self.actions = actions
-        base = self.targets if self.cfg.actions.mode == "delta" else self.default_ctrl[self.actuator_ids]
-        targets = base + self.action_scale * actions.double()
+        targets = self.target_base() + self.action_scale * actions.double()
         self.targets = torch.maximum(torch.minimum(targets, self._ctrl_high), self._ctrl_low)
         self.sim.ctrl[:, self.actuator_ids] = self.targets.to(self.sim.ctrl.dtype)
 

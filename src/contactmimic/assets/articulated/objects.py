@@ -9,20 +9,21 @@ Four kinds, each a fixed body (a cabinet shell) and one articulated part with a 
 
 Object frame: the closed front face lies in the plane x = 0 and faces -x (where the hand is); the
 body extends toward +x, z is up, the object stands on z = 0. Joint positions are 0 when closed and
-grow as the part opens. The joint's damping (nominal 320) and friction loss (nominal 5) are explicit
+grow as the part opens. The joint's damping (nominal 80) and friction loss (nominal 5) are explicit
 parameters, in N s/m and N for drawers, N m s/rad and N m for doors.
 
-Why the nominal damping is 320 and not the reference's 10: the reference's value is in its own
-simulator's units against its own hand. Against ours (wrist 150 N, hook grasp) a damping of 10,
-even x4, asks a few newtons and every method, open-loop replay included, opens every object at
-every shift: the damping-shift evaluation measures nothing. We calibrate the damping to our hand
-with a criterion fixed before any policy was trained: the nominal value is 10 x S, with S the
-smallest power of two for which the open-loop demo replay (``baselines.TrajectoryTracking``)
-succeeds on >= 90 % of the seven default objects at x1 and on <= 50 % of them at x4, so that x4 is
-out of reach of a controller that does not adapt. Measured (one deterministic episode per object):
-S = 16 gives 7/7 at x1 and 5/7 at x4 (fails the criterion); S = 32 gives 7/7 at x1, 5/7 at x2 and
-2/7 at x4 (the two drawers; the doors, dishwasher and microwave detach or time out). A test
-re-checks both rows. The friction loss stays the reference's 5.
+Why the nominal damping is 80 and not the reference's 10: the reference's value is in its own
+simulator's units against its own hand. Against ours (the task's relative actions, 1000 N wrist
+slides, handle friction 5) a damping of 10, even x4, is opened by every controller, open-loop
+replay included: the damping-shift evaluation would measure nothing. We calibrate the damping to
+our hand with a two-sided criterion fixed before any policy was trained (``eval.calibration``):
+the nominal value is 10 x S, S the smallest power of two for which (a) the open-loop demo replay
+(``baselines.TrajectoryTracking``) succeeds on >= 90 % of the seven default objects at x1 and on
+<= 50 % at x4 (the shift matters), and (b) the closed-loop scripted controller that adapts
+(``baselines.AdaptiveOpener``) succeeds on >= 6 of 7 at x4 (adapting can win). Measured, one
+deterministic episode per object (replay x1 / replay x4 / adaptive x4, of 7): S = 1 and 4: 7 / 7 /
+7; S = 8: 7 / 3 / 7; S = 16: 7 / 2 / 6; S = 32: 3 / 2 / 4. So S = 8. Tests re-check the rows that
+decide it. The friction loss stays 5 (a small stiction that keeps parts where they are left).
 
 Annotations follow GAPartNet's: the part's geoms, the handle's geoms and an oriented handle box
 (centre, half sizes, orientation, in the object frame at the closed pose). Every name is fixed
@@ -51,7 +52,7 @@ JOINT = "part_joint"
 HANDLE_SITE = "handle"
 PART_BODY = "part"
 OBJECT_CONTYPE, OBJECT_CONAFFINITY = 2, 1
-DAMPING_CALIBRATION = 32
+DAMPING_CALIBRATION = 8
 """S: the nominal damping in units of the reference's value 10 (see the module docstring)."""
 NOMINAL_DAMPING = 10.0 * DAMPING_CALIBRATION
 NOMINAL_FRICTIONLOSS = 5.0

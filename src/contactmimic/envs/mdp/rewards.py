@@ -22,6 +22,12 @@ def action_l2(env: Any) -> torch.Tensor:
     return env.actions.square().sum(dim=1)
 
 
+def action_mean_square(env: Any) -> torch.Tensor:
+    """Mean over the action's components of its square (the DragMesh-2 reference's action penalty:
+    a mean, so its weight does not grow with the hand's 51 DoF)."""
+    return env.actions.square().mean(dim=1)
+
+
 def action_rate_l2(env: Any) -> torch.Tensor:
     """Squared norm of the change of action since the last step."""
     return (env.actions - env.prev_actions).square().sum(dim=1)

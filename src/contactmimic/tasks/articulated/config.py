@@ -5,11 +5,15 @@ velocities (51, x0.1), handle pose (7), palm-to-handle vector and distance (4), 
 and velocity (2), task features (3); ``history`` = the last K = 16 frames of PD tracking error
 (51) and action (51), (N, 16, 102); ``critic`` = actor + the true damping scale + hand-handle
 contact forces; ``pica`` = PICA's four targets over the last 5 steps (never a policy input).
-Action: 51 increments in [-1, 1] x 0.05 rad (or m) on the PD targets.
+Action: 51 values in [-1, 1]; the PD targets are the joints' *current* positions + 0.05 a rad (or
+m), the reference's control (``ActionCfg.mode="relative"``): against a stop the force is
+kp x 0.05 x |a| up to the effort limit, a = 0 exerts none, and the grip holds only while the
+fingers squeeze.
 
 Reward, per step (``reward_per_second=False``: the weights are the study's per-step values):
 palm approach -0.25 d + 0.10 exp(-5 d), opening progress +250 per unit of normalized opening,
-action -0.002 |a|^2, time -0.05, detachment -50 (terminal), success +100 (terminal).
+action -0.002 mean(a^2) (the reference's mean over the 51 components), contact distance
+-0.5 relu(d - 0.08)^2, time -0.05, detachment -50 (terminal), success +100 (terminal).
 """
 
 from __future__ import annotations
@@ -103,7 +107,7 @@ def articulated_env_cfg(*, object: str = "drawer_wide", seed: int = 0,
         scene=lambda: build_articulated_scene(object, hand)[0],
         sim=sim,
         episode_length_s=EPISODE_STEPS * step_dt,
-        actions=ActionCfg(scale=ACTION_STEP, clip=1.0, mode="delta"),
+        actions=ActionCfg(scale=ACTION_STEP, clip=1.0, mode="relative"),
         observations={"actor": ObsGroupCfg(actor), "critic": ObsGroupCfg(critic),
                       "history": ObsGroupCfg(history, history_length=history_length),
                       "pica": ObsGroupCfg(pica)},
@@ -111,7 +115,8 @@ def articulated_env_cfg(*, object: str = "drawer_wide", seed: int = 0,
             "approach": RewardTermCfg(task_mdp.HandleApproach, palm, weight=1.0),
             "progress": RewardTermCfg(task_mdp.OpeningProgress, {"joint": joint, "opening": info.demo_opening},
                                       weight=250.0),
-            "action": RewardTermCfg(mdp.action_l2, weight=-0.002),
+            "action": RewardTermCfg(mdp.action_mean_square, weight=-0.002),
+            "handle_distance": RewardTermCfg(task_mdp.HandleDistancePenalty, palm, weight=-0.5),
             "time": RewardTermCfg(mdp.alive, weight=-0.05),
             "detachment": RewardTermCfg(task_mdp.termination_flag, {"name": "detached"}, weight=-50.0),
         } | ({"success": RewardTermCfg(task_mdp.termination_flag, {"name": "success"}, weight=100.0)}

@@ -152,6 +152,19 @@ class HandleApproach(PalmToHandle):
         return -self._a * d + self._b * torch.exp(-self._c * d)
 
 
+class HandleDistancePenalty(PalmToHandle):
+    """relu(d - ``free``)^2 of the palm-handle distance d (m): the reference's contact-distance term
+    (weight -0.5, free distance 0.08 m), zero while the hand holds the handle (d is about 0.037 m at
+    the reference grasp) and growing as it drifts toward the 0.10 m detachment."""
+
+    def __init__(self, env: Any, palm_site: str, handle_site: str, free: float = 0.08) -> None:
+        super().__init__(env, palm_site, handle_site)
+        self._free = free
+
+    def __call__(self, env: Any) -> torch.Tensor:
+        return torch.relu(torch.linalg.vector_norm(self.vector(env), dim=1) - self._free).square()
+
+
 class OpeningProgress(PartOpening):
     """Normalized opening gained since the last step (negative when the part closes)."""
 

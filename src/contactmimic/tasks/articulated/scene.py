@@ -25,6 +25,9 @@ from contactmimic.sim.spec import add_frame_sensors, add_joint_sensors, attach, 
 OBJECT_PREFIX = "obj/"
 MOUNT_BODY = "hand_mount"
 TIMESTEP = 0.002
+HANDLE_FRICTION = 5.0
+"""Sliding friction of the handle's geoms: the reference's "friction 5" is the handle's shape
+friction (MuJoCo takes the larger of the two geoms' coefficients, so the grip's is 5)."""
 GRASP_GAP = 0.003
 """Metres between the open fingers and the bar when the hand is placed, before the fingers close."""
 SITE_TO_HAND = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
@@ -93,6 +96,9 @@ def articulated_spec(object_spec: mujoco.MjSpec, info: ObjectInfo, mount: Mount,
     scene.visual.global_.offwidth = 1280
     scene.visual.global_.offheight = 720
     attach(scene, object_spec.copy(), prefix=OBJECT_PREFIX)
+    for name in info.handle_geoms:
+        geom = scene.geom(OBJECT_PREFIX + name)
+        geom.friction = [HANDLE_FRICTION, geom.friction[1], geom.friction[2]]
     mount_body = scene.worldbody.add_body(name=MOUNT_BODY, pos=mount.pos.tolist(), quat=mount.quat)
     hand_mod.add_hand(scene, mount_body, hand)
     add_joint_sensors(scene, [*list(hand_mod.JOINT_NAMES), OBJECT_PREFIX + info.joint])
