@@ -3,10 +3,9 @@ the task's success and detachment on hand-built states, its observation and acti
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import json
 import math
+from dataclasses import replace
 
 import mujoco
 import numpy as np

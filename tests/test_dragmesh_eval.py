@@ -135,10 +135,12 @@ def test_bench_dragmesh_end_to_end_and_continues(tmp_path):
 
     cfg = DragmeshCfg(objects=("drawer_wide",), methods=("state_only",), seeds=(0,), iterations=2, num_envs=8,
                       num_steps_per_env=16, episodes=4, damping_levels=(1.0, 4.0), out=str(tmp_path / "dm"),
-                      workers=2, video=False)
+                      workers=2, video=False, checkpoints=("best", "last"), ema=0.5)
     written = run_dragmesh(cfg)
     results = json.loads((tmp_path / "dm" / "results.json").read_text())
-    assert set(results["summary"]) == {"state_only", "parallel_jaw", "tracking"}
+    assert set(results["summary"]) == {"state_only", "state_only_last", "state_only_ema", "parallel_jaw", "tracking",
+                                       "adaptive"}
+    assert results["seeds"]["state_only_ema"] == [0]
     assert set(results["summary"]["state_only"]) == {"deterministic", "stochastic"}
     assert set(results["summary"]["tracking"]) == {"deterministic"}  # baselines do not sample
     assert results["summary"]["tracking"]["deterministic"]["by_damping"]["1.0"]["success_demo"]["mean"] == 1.0

@@ -23,6 +23,8 @@ The hand's inverse kinematics is the wrist chain's closed form (``smplx_hand.wri
 
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 import torch
 
@@ -67,11 +69,9 @@ class AdaptiveOpener:
         wrist_rot = rot @ self._rel_rot
         out = env.target_base()[:, :6].numpy().copy()  # hold where the chain cannot reach
         for i in range(env.num_envs):
-            try:
+            with contextlib.suppress(ConfigError):
                 out[i] = hand_mod.wrist_qpos_from_pose(self._mount_rot.T @ (wrist_pos[i] - self._mount_pos),
                                                        self._mount_rot.T @ wrist_rot[i])
-            except ConfigError:
-                pass
         return torch.as_tensor(out)
 
     def __call__(self, env, obs, stochastic: bool = False) -> torch.Tensor:
@@ -96,5 +96,6 @@ class AdaptiveOpener:
         actions = env.actions_toward(torch.cat([self._wrist_targets(env, data, lead),
                                                 self._grasp_fingers.expand(env.num_envs, -1)], dim=1))
         flex = actions[:, 6:][:, self._flex]
-        actions[:, 6:][:, self._flex] = torch.as_tensor(squeeze, dtype=torch.float32)[:, None] * flex.sign().clamp(min=0)
+        closing = flex.sign().clamp(min=0)  # squeeze only the joints still short of the grasp's closing
+        actions[:, 6:][:, self._flex] = torch.as_tensor(squeeze, dtype=torch.float32)[:, None] * closing
         return actions

@@ -26,8 +26,9 @@ from contactmimic.rl.configs import METHODS
 
 log = logging.getLogger(__name__)
 LEARNED = tuple(METHODS)
-BASELINES = ("parallel_jaw", "tracking")
+BASELINES = ("parallel_jaw", "tracking", "adaptive")
 ALL_OBJECTS = tuple(DEFAULT_OBJECTS)
+CHECKPOINTS = ("best", "last")
 
 
 @dataclass(frozen=True)
@@ -55,6 +56,14 @@ class DragmeshCfg:
     curve: bool = True
     """Also run every saved checkpoint once per object (deterministic, nominal damping; ``eval.curve``):
     success by training iteration, and whether training changed the initialization's outcome."""
+    learned_std: bool = False
+    """Learn the Gaussian's sigma (from the reference's e^-2) instead of holding it at e^-2."""
+    checkpoints: tuple[str, ...] = ("last",)
+    """Which checkpoint of each training is evaluated: ``best`` (highest training return, as the
+    reference), ``last``, or both; with both, the last is reported as ``<method>_last``."""
+    ema: float | None = None
+    """Also evaluate the (first-listed) checkpoint with EMA-smoothed actions at play,
+    a_t = ema x policy_t + (1 - ema) a_(t-1), reported as ``<method>_ema``."""
 
     def __post_init__(self) -> None:
         for m in self.methods:
@@ -64,12 +73,19 @@ class DragmeshCfg:
             if b not in BASELINES:
                 raise unknown_name("baseline", b, BASELINES)
         check_executor(self.executor)
+        for c in self.checkpoints:
+            if c not in CHECKPOINTS:
+                raise unknown_name("checkpoint choice", c, CHECKPOINTS)
+        check(len(self.checkpoints) >= 1, "checkpoints must name at least one of 'best', 'last'.")
+        check(self.ema is None or 0 < self.ema <= 1, f"ema must be in (0, 1], got {self.ema}.")
         check(self.iterations >= 1 and self.episodes >= 1 and self.num_envs >= 1 and len(self.seeds) >= 1,
               "iterations, episodes, num_envs and seeds must be positive.")
 
 
 PRESETS = {
     "full": DragmeshCfg(),
+    "per_object": DragmeshCfg(methods=("pica", "state_only"), out="runs/dragmesh_per_object",
+                              checkpoints=("best", "last"), ema=0.5),
     "demo": DragmeshCfg(objects=("drawer_wide", "door_left"), methods=("pica", "state_only"), seeds=(0,),
                         iterations=60, num_envs=32, num_steps_per_env=32, episodes=16, out="runs/demo"),
 }
@@ -88,12 +104,15 @@ def _train_job(cfg_dict: dict, obj: str, method: str, seed: int) -> str:
     import contextlib
     import io
 
-    from contactmimic.rl.configs import TrainCfg
+    from contactmimic.rl.recipes import hand_recipe
     from contactmimic.runs.train import train
 
     cfg = DragmeshCfg(**cfg_dict)
-    tcfg = TrainCfg(method=method, iterations=cfg.iterations, num_steps_per_env=cfg.num_steps_per_env, seed=seed,
-                    save_interval=max(1, cfg.iterations // 6))
+    recipe = hand_recipe()
+    tcfg = replace(recipe, method=method, iterations=cfg.iterations, num_steps_per_env=cfg.num_steps_per_env,
+                   seed=seed, save_interval=max(1, cfg.iterations // 6),
+                   fixed_std=None if cfg.learned_std else recipe.fixed_std,
+                   init_std=recipe.fixed_std if cfg.learned_std else recipe.init_std)
     task = "open-all" if obj == "all" else f"open-{obj}"
     run_dir = Path(cfg.out) / "train" / obj / f"{method}_s{seed}"
     overrides = {"objects": tuple(cfg.objects)} if obj == "all" else None
@@ -110,14 +129,17 @@ def _trained(cfg: DragmeshCfg, obj: str, method: str, seed: int) -> bool:
 
 def _policy_factories(cfg: DragmeshCfg) -> dict:
     from contactmimic.assets.articulated.library import resolve_object
-    from contactmimic.baselines import ParallelJaw, TrajectoryTracking
-    from contactmimic.rl.runner import actor_from_checkpoint, latest_checkpoint
+    from contactmimic.baselines import AdaptiveOpener, ParallelJaw, TrajectoryTracking
+    from contactmimic.eval.articulated import EmaPolicy
+    from contactmimic.rl.runner import actor_from_checkpoint, best_checkpoint, latest_checkpoint
     from contactmimic.tasks.articulated.demo import grasp_and_demo
 
-    def learned(method):
+    def learned(method, choice="last", ema=None):
         def make(env, obj, seed):
-            actor = actor_from_checkpoint(latest_checkpoint(train_dir(cfg, obj, method, seed)), env)
-            return lambda env, obs, stochastic: actor(obs, stochastic_output=stochastic)
+            run = train_dir(cfg, obj, method, seed)
+            actor = actor_from_checkpoint(best_checkpoint(run) if choice == "best" else latest_checkpoint(run), env)
+            policy = lambda env, obs, stochastic: actor(obs, stochastic_output=stochastic)  # noqa: E731
+            return policy if ema is None else EmaPolicy(policy, ema)
         return make
 
     def baseline(name):
@@ -126,10 +148,20 @@ def _policy_factories(cfg: DragmeshCfg) -> dict:
             grasp, demo = grasp_and_demo(key, lambda: (spec, info))
             if name == "parallel_jaw":
                 return ParallelJaw(env, grasp, info.handle_site)
+            if name == "adaptive":
+                return AdaptiveOpener(env, grasp, info.handle_site, info.joint, info.demo_opening)
             return TrajectoryTracking(env, demo)
         return make
 
-    return {**{m: learned(m) for m in cfg.methods}, **{b: baseline(b) for b in cfg.baselines}}
+    factories = {}
+    for m in cfg.methods:
+        first = cfg.checkpoints[0]
+        factories[m] = learned(m, first)
+        if len(cfg.checkpoints) > 1:
+            factories[f"{m}_last"] = learned(m, "last")
+        if cfg.ema is not None:
+            factories[f"{m}_ema"] = learned(m, first, cfg.ema)
+    return factories | {b: baseline(b) for b in cfg.baselines}
 
 
 def _eval_job(cfg_dict: dict, obj: str, damping: float) -> str:
@@ -142,8 +174,9 @@ def _eval_job(cfg_dict: dict, obj: str, damping: float) -> str:
     factories = _policy_factories(cfg)
     results = []
     for name, factory in factories.items():
-        seeds = {name: list(cfg.seeds) if name in cfg.methods else [0]}
-        modes = MODES if name in cfg.methods else ("deterministic",)  # baselines ignore sampling
+        is_learned = name not in BASELINES
+        seeds = {name: list(cfg.seeds) if is_learned else [0]}
+        modes = MODES if is_learned else ("deterministic",)  # baselines ignore sampling
         part = evaluate({name: factory}, seeds, [obj], episodes=cfg.episodes, damping_levels=(damping,),
                         modes=modes, num_threads=1)
         results += part["results"]
@@ -188,7 +221,8 @@ def run_dragmesh(cfg: DragmeshCfg, *, command: str | None = None) -> dict:
     for o in cfg.objects:
         for d in cfg.damping_levels:
             results += json.loads((out / "eval" / f"{o}_x{d:g}.json").read_text())["results"]
-    seeds = {m: list(cfg.seeds) for m in cfg.methods} | {b: [0] for b in cfg.baselines}
+    learned_names = [m for m in _policy_factories(cfg) if m not in BASELINES]
+    seeds = {m: list(cfg.seeds) for m in learned_names} | {b: [0] for b in cfg.baselines}
     merged = results_header(episodes=cfg.episodes, damping_levels=cfg.damping_levels, modes=MODES, seeds=seeds,
                             objects=list(cfg.objects))
     merged |= {"results": results, "summary": summarize(results), "training": {

@@ -30,6 +30,7 @@ from contactmimic.sim import make_backend
 from contactmimic.sim.spec import SensorIndex
 
 log = logging.getLogger(__name__)
+_SCALAR_JOINTS = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
 
 
 class ContactEnv(VecEnv):
@@ -121,8 +122,8 @@ class ContactEnv(VecEnv):
         adr = []
         for i in self.actuator_ids.tolist():
             joint = int(self.model.actuator_trnid[i, 0])
-            if int(self.model.actuator_trntype[i]) != int(mujoco.mjtTrn.mjTRN_JOINT) or \
-                    int(self.model.jnt_type[joint]) not in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)):
+            is_joint = int(self.model.actuator_trntype[i]) == int(mujoco.mjtTrn.mjTRN_JOINT)
+            if not is_joint or int(self.model.jnt_type[joint]) not in _SCALAR_JOINTS:
                 name = mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR, i)
                 raise ConfigError(f"actions.mode 'relative' needs hinge or slide joint actuators; {name!r} is not one.")
             adr.append(int(self.model.jnt_qposadr[joint]))

@@ -1,7 +1,7 @@
 """The DragMesh-2 evaluation protocol: methods x objects x damping x mode, N episodes each.
 
-Every episode starts from the reference grasp with the part's damping fixed at x1, x2 or x4 of
-nominal, and runs until success by the stricter of the two definitions, detachment, or the
+Every episode starts from the reference grasp, each wrist joint offset by U(-5, 5) mm or mrad
+(``GRASP_NOISE``, so episodes differ), with the part's damping fixed at x1, x2 or x4 of nominal, and runs until success by the stricter of the two definitions, detachment, or the
 300-step limit (as in training, where success ends the episode; ending at the stricter threshold
 lets both definitions be observed). Per episode we record
 success by both definitions (the part passed half the demo's opening / half its joint range at any
@@ -36,7 +36,7 @@ from contactmimic.errors import ConfigError
 from contactmimic.eval.stats import bootstrap_mean
 from contactmimic.sim import names as sensor_names
 from contactmimic.tasks.articulated import articulated_env_cfg, with_fixed_damping
-from contactmimic.tasks.articulated.config import success_threshold
+from contactmimic.tasks.articulated.config import GRASP_NOISE, success_threshold
 from contactmimic.tasks.articulated.scene import OBJECT_PREFIX, TIMESTEP
 
 RESULTS_FORMAT = "contactmimic-dragmesh-eval/1"
@@ -109,25 +109,47 @@ def _run_episodes(env: ContactEnv, policy: Policy, *, stochastic: bool, seed: in
     return out
 
 
+class EmaPolicy:
+    """A policy whose actions are smoothed at play: a_t = alpha x policy_t + (1 - alpha) a_(t-1),
+    restarting from the policy's own action in each new episode (the reference's EMA at play)."""
+
+    def __init__(self, policy: Policy, alpha: float) -> None:
+        if not 0 < alpha <= 1:
+            raise ConfigError(f"EMA alpha must be in (0, 1], got {alpha}.")
+        self._policy, self._alpha = policy, alpha
+        self._last: torch.Tensor | None = None
+
+    def __call__(self, env: ContactEnv, obs, stochastic: bool = False) -> torch.Tensor:
+        action = self._policy(env, obs, stochastic)
+        fresh = (env.episode_length_buf == 0).unsqueeze(1)
+        if self._last is None or self._last.shape != action.shape:
+            self._last = action
+        self._last = torch.where(fresh, action, self._alpha * action + (1 - self._alpha) * self._last)
+        return self._last
+
+
 class EvalEnv(ContactEnv):
     """The opening task of one object for evaluation: damping fixed, one episode per world, ending
     at success by the stricter of the two definitions, so an evaluation episode ends as a training
     episode does and both definitions are observed."""
 
-    def __init__(self, object_name: str, damping: float, episodes: int, num_threads: int | None = None) -> None:
+    def __init__(self, object_name: str, damping: float, episodes: int, num_threads: int | None = None,
+                 grasp_noise: float = GRASP_NOISE) -> None:
         self.object_info: ObjectInfo = resolve_object(object_name)[2]
         """The object's facts (joint, range, handle, demo opening)."""
         strict = max(("demo", "range"), key=lambda d: success_threshold(self.object_info, d))
         self.strict_success_q = success_threshold(self.object_info, strict)
         """The part's joint value at which an episode ends as a success."""
-        cfg = with_sim(articulated_env_cfg(object=object_name, success=strict), num_envs=episodes,
-                       num_threads=num_threads)
+        cfg = with_sim(articulated_env_cfg(object=object_name, success=strict, grasp_noise=grasp_noise),
+                       num_envs=episodes, num_threads=num_threads)
         super().__init__(with_fixed_damping(cfg, damping))
 
 
-def make_eval_env(object_name: str, damping: float, episodes: int, num_threads: int | None = None) -> EvalEnv:
-    """``EvalEnv`` of ``object_name`` at ``damping`` x nominal, ``episodes`` worlds."""
-    return EvalEnv(object_name, damping, episodes, num_threads)
+def make_eval_env(object_name: str, damping: float, episodes: int, num_threads: int | None = None,
+                  grasp_noise: float = GRASP_NOISE) -> EvalEnv:
+    """``EvalEnv`` of ``object_name`` at ``damping`` x nominal, ``episodes`` worlds, each starting
+    ``grasp_noise`` (uniform, per wrist joint) off the reference grasp."""
+    return EvalEnv(object_name, damping, episodes, num_threads, grasp_noise)
 
 
 def summarize_episodes(by_seed: list[list[Episode]], *, seed: int = 0) -> dict:

@@ -27,7 +27,7 @@ def calibration_row(multiplier: float, *, objects=tuple(DEFAULT_OBJECTS), cells=
         grasp, demo = grasp_and_demo(key, lambda spec=spec, info=info: (spec, info))
         for shift in sorted({m for _, m in cells}):
             env = make_eval_env(name, REFERENCE_DAMPING * multiplier * shift / NOMINAL_DAMPING, episodes=1,
-                                num_threads=1)
+                                num_threads=1, grasp_noise=0.0)
             for controller, m in cells:
                 if m != shift:
                     continue

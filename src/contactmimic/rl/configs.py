@@ -75,7 +75,12 @@ class TrainCfg:
     desired_kl: float = 0.01
     critic_encoder: str = "none"
     """The critic's history encoder, the same for every method: its ``critic`` group holds privileged
-    state (the true damping, contact forces), so it needs no history to estimate values."""
+    state (the true damping, contact forces), so it needs no history to estimate values. ``shared``:
+    the critic reads the history through the actor's encoder (one trunk; state-only has none, so it
+    keeps ``none``)."""
+    output_init_scale: float | None = None
+    """Scale of the actor head's last-layer weights at initialization (bias 0): small values start the
+    mean action near 0. None keeps rsl_rl's initialization."""
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -90,6 +95,10 @@ class TrainCfg:
         check(self.desired_kl > 0, f"desired_kl must be > 0, got {self.desired_kl}.")
         check(self.num_mini_batches >= 1 and self.num_learning_epochs >= 1,
               "num_mini_batches and num_learning_epochs must be >= 1.")
+        check(self.critic_encoder in ("none", "shared"), f"critic_encoder must be 'none' or 'shared', got "
+              f"{self.critic_encoder!r}.")
+        check(self.output_init_scale is None or self.output_init_scale > 0,
+              f"output_init_scale must be > 0, got {self.output_init_scale}.")
 
 
 def runner_cfg(cfg: TrainCfg, *, obs_groups: dict[str, list[str]] | None = None) -> dict:
@@ -103,10 +112,12 @@ def runner_cfg(cfg: TrainCfg, *, obs_groups: dict[str, list[str]] | None = None)
             "state_feature_dim": cfg.state_feature_dim}
     actor = {"class_name": MODEL, **dims, "activation": "elu",
              "obs_normalization": True, "encoder": encoder, "distribution_cfg": distribution,
-             "aux_outputs": 4 if use_pica else 0}
+             "aux_outputs": 4 if use_pica else 0, "output_init_scale": cfg.output_init_scale}
+    shared = cfg.critic_encoder == "shared" and encoder != "none"
     critic = {"class_name": MODEL, **dims, "activation": "elu",
-              "obs_normalization": True, "encoder": cfg.critic_encoder}
-    algorithm = {"class_name": "contactmimic.rl.pica:PicaPPO" if use_pica else "PPO",
+              "obs_normalization": True, "encoder": encoder if shared else "none"}
+    algorithm = {"class_name": "contactmimic.rl.pica:PicaPPO" if use_pica else "contactmimic.rl.ppo:ContactPPO",
+                 "share_history_encoder": shared,
                  "learning_rate": cfg.learning_rate,
                  "schedule": cfg.schedule, "desired_kl": cfg.desired_kl, "num_learning_epochs": cfg.num_learning_epochs,
                  "num_mini_batches": cfg.num_mini_batches, "clip_param": 0.2, "gamma": 0.99, "lam": 0.95,

@@ -32,7 +32,8 @@ class HistoryModel(MLPModel):
                  obs_normalization: bool = True, distribution_cfg: dict | None = None,
                  history_group: str = "history", encoder: str = "none", encoder_cfg: dict | None = None,
                  state_dims: tuple[int, ...] | list[int] = (256,), state_feature_dim: int = 128,
-                 aux_outputs: int = 0, aux_hidden: int = 64, aux_target_group: str = "pica") -> None:
+                 aux_outputs: int = 0, aux_hidden: int = 64, aux_target_group: str = "pica",
+                 output_init_scale: float | None = None) -> None:
         groups = obs_groups[obs_set]
         self._history_group = history_group if encoder != "none" else None
         if self._history_group is not None:
@@ -59,12 +60,39 @@ class HistoryModel(MLPModel):
         if self._history_group is not None:
             self.history_shape = (int(steps), int(feat))
             self.history_normalizer = EmpiricalNormalization(int(feat)) if obs_normalization else nn.Identity()
+        if output_init_scale is not None:
+            # the head's last layer starts small, so the policy's mean action starts near 0 (the
+            # reference's initialization: with relative actions a = 0 exerts no force)
+            last = [m for m in self.mlp.modules() if isinstance(m, nn.Linear)][-1]
+            with torch.no_grad():
+                last.weight.mul_(output_init_scale)
+                last.bias.zero_()
         self.aux_head = MLP(self.latent_dim, aux_outputs, [aux_hidden], activation) if aux_outputs else None
         self.last_latent: torch.Tensor | None = None
         """The representation of the last forward pass (with its graph when gradients are on)."""
         self.aux_target_group = aux_target_group
         self.last_targets: torch.Tensor | None = None
         """The auxiliary targets (the ``aux_target_group`` observations) of the last forward pass."""
+
+    def share_history_encoder(self, actor: HistoryModel) -> None:
+        """Use ``actor``'s history encoder and its normalizer instead of this model's own (the
+        reference's shared actor-critic trunk: the value loss then shapes the encoder too). The
+        shared modules stay registered only in the actor, so the optimizer and the checkpoint hold
+        them once; this model's own encoder is dropped."""
+        if self._history_group is None or actor.history_encoder is None:
+            raise ConfigError("share_history_encoder: both models need a history encoder.")
+        if getattr(actor, "history_shape", None) != self.history_shape or actor._history_dim != self._history_dim:
+            raise ConfigError("share_history_encoder: the actor's history encoder has another shape.")
+        del self.history_encoder, self.history_normalizer
+        self.__dict__["_shared_from"] = actor  # a plain reference: not a submodule
+
+    @property
+    def shares_history_encoder(self) -> bool:
+        return "_shared_from" in self.__dict__
+
+    def _encoder_and_normalizer(self) -> tuple[nn.Module, nn.Module]:
+        owner = self.__dict__.get("_shared_from", self)
+        return owner.history_encoder, owner.history_normalizer
 
     @property
     def latent_dim(self) -> int:
@@ -75,14 +103,15 @@ class HistoryModel(MLPModel):
 
     def _history(self, obs: TensorDict) -> torch.Tensor:
         history = obs[self._history_group]
-        return self.history_normalizer(history.reshape(-1, history.shape[-1])).reshape(history.shape)
+        normalizer = self._encoder_and_normalizer()[1]
+        return normalizer(history.reshape(-1, history.shape[-1])).reshape(history.shape)
 
     def get_latent(self, obs: TensorDict, masks: torch.Tensor | None = None,
                    hidden_state: HiddenState = None) -> torch.Tensor:
         state = torch.cat([obs[g] for g in self.obs_groups], dim=-1)
         features = [self.state_encoder(self.obs_normalizer(state))]
-        if self.history_encoder is not None:
-            features.append(self.history_encoder(self._history(obs)))
+        if self._history_group is not None:
+            features.append(self._encoder_and_normalizer()[0](self._history(obs)))
         latent = torch.cat(features, dim=-1) if len(features) > 1 else features[0]
         self.last_latent = latent
         self.last_targets = obs.get(self.aux_target_group, None)
@@ -96,7 +125,7 @@ class HistoryModel(MLPModel):
 
     def update_normalization(self, obs: TensorDict) -> None:
         super().update_normalization(obs)
-        if self.obs_normalization and self._history_group is not None:
+        if self.obs_normalization and self._history_group is not None and not self.shares_history_encoder:
             history = obs[self._history_group]
             self.history_normalizer.update(history.reshape(-1, history.shape[-1]))
 

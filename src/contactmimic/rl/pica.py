@@ -16,10 +16,13 @@ distance, a detachment indicator (0/1) and the PD tracking-error stress. Two los
 L_bound = mean(relu(|mu| - threshold)^2) over the actor's mean actions discourages saturation.
 lambda ramps linearly from 0 at ``warmup_start`` to ``weight`` at ``warmup_end`` (iterations).
 
-How it plugs into rsl_rl: ``PicaPPO`` subclasses rsl_rl's PPO and leaves its update loop as it is.
-PPO's update calls ``optimizer.zero_grad()`` right before ``loss.backward()``; PicaPPO wraps that
-call. After zeroing, it evaluates the auxiliary and bound losses of the same mini-batch on
-detached copies of the actor's representation and mean action (so only the small auxiliary heads
+Logged per update: ``pica_grad_aux`` and ``pica_grad_ppo``, the norms of the auxiliary and of PPO's
+gradient on the actor's representation (the encoder's output): how much PICA shapes the encoder.
+
+How it plugs into rsl_rl: ``PicaPPO`` subclasses rsl_rl's PPO (through ``ContactPPO``) and leaves
+its update loop as it is. PPO's update calls ``optimizer.zero_grad()`` right before
+``loss.backward()``; PicaPPO wraps that call. After zeroing, it evaluates the auxiliary and
+bound losses of the same mini-batch on detached copies of the actor's representation and mean action (so only the small auxiliary heads
 are differentiated now), and hooks their gradients onto those two tensors: when PPO's backward
 reaches them, the hooks add the auxiliary gradients, and one backward pass through the encoder
 carries both. The result is exactly the gradient of the summed loss, and it goes through rsl_rl's
@@ -33,9 +36,9 @@ from dataclasses import dataclass
 
 import torch
 import torch.nn.functional as F
-from rsl_rl.algorithms import PPO
 
 from contactmimic.errors import ConfigError, check
+from contactmimic.rl.ppo import ContactPPO
 
 PICA_TARGETS = ("joint_response", "max_palm_distance", "detached", "tracking_stress")
 
@@ -102,7 +105,7 @@ def bound_loss(mean_actions: torch.Tensor, threshold: float) -> torch.Tensor:
     return F.relu(mean_actions.abs() - threshold).square().mean()
 
 
-class PicaPPO(PPO):
+class PicaPPO(ContactPPO):
     """rsl_rl PPO with PICA's auxiliary and bound losses (see the module docstring)."""
 
     def __init__(self, actor, critic, storage, pica_cfg: dict | None = None, **kwargs) -> None:
@@ -147,7 +150,14 @@ class PicaPPO(PPO):
         mean_d = mean.detach().requires_grad_(True)
         loss, logs = self.aux_loss(latent_d, mean_d)
         loss.backward()  # the auxiliary heads' grads, and d loss / d latent, d loss / d mean
-        latent.register_hook(lambda g, extra=latent_d.grad: g + extra)
+        extra = latent_d.grad
+        self._sums["pica_grad_aux"] += float(extra.norm())
+
+        def add_aux(g: torch.Tensor, extra: torch.Tensor = extra) -> torch.Tensor:
+            self._sums["pica_grad_ppo"] += float(g.norm())  # PPO's gradient on the representation
+            return g + extra
+
+        latent.register_hook(add_aux)
         if mean.requires_grad:
             mean.register_hook(lambda g, extra=mean_d.grad: g + extra)
         for key, value in logs.items():

@@ -2,7 +2,8 @@
 registers a task's env config and RL config together). A recipe is a ``TrainCfg`` factory; the
 CLI's flags and ``runs.train.train``'s caller override its fields.
 
-- ``hand_recipe``: the DragMesh-2 reference's settings (``TrainCfg``'s defaults; docs/learning.md).
+- ``hand_recipe``: the DragMesh-2 reference's settings (docs/learning.md): lr 3e-4 adaptive at
+  desired KL 0.01, 1 full-batch minibatch x 5 epochs, fixed sigma e^-2, shared actor-critic trunk.
 - ``tracking_recipe``: mjlab's G1 motion-tracking PPO (rsl_rl): a learned Gaussian from sigma 1.0,
   entropy 0.005, 5 epochs x 4 minibatches, gamma 0.99, lambda 0.95, clip 0.2, an ELU MLP of
   512-256-128 for actor and critic (here: the state encoder's 512 -> 256 and a head of 128), 24 steps
@@ -17,8 +18,10 @@ from contactmimic.rl.configs import TrainCfg
 
 
 def hand_recipe() -> TrainCfg:
-    """The DragMesh-2 reference's PPO (the hand task, and the built-in press task)."""
-    return TrainCfg()
+    """The DragMesh-2 reference's PPO (the hand task, and the built-in press task): one full-batch
+    minibatch x 5 epochs (the learning rate then stays off rsl_rl's floor: docs/learning.md), the
+    critic sharing the actor's history trunk, the mean action starting near 0."""
+    return TrainCfg(num_mini_batches=1, critic_encoder="shared", output_init_scale=0.01)
 
 
 def tracking_recipe() -> TrainCfg:

@@ -76,6 +76,32 @@ def latest_checkpoint(run_dir: Path) -> Path:
     return models[-1]
 
 
+def best_checkpoint(run_dir: str | Path, window: int = 5) -> Path:
+    """The saved checkpoint with the highest training return (the DragMesh-2 reference's choice):
+    TensorBoard's ``Train/mean_reward`` averaged over the ``window`` iterations up to each saved
+    iteration. Falls back to the latest checkpoint when the run logged no returns."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    run = Path(run_dir)
+    models = {int(p.stem.split("_")[1]): p for p in run.glob("model_*.pt")}
+    if not models:
+        raise ConfigError(f"{run} holds no model_*.pt checkpoint.")
+    returns: dict[int, float] = {}
+    for events in sorted(run.glob("events.out.tfevents.*")):
+        acc = EventAccumulator(str(events), size_guidance={"scalars": 0})
+        acc.Reload()
+        if "Train/mean_reward" in acc.Tags().get("scalars", []):
+            returns |= {e.step: e.value for e in acc.Scalars("Train/mean_reward")}
+    if not returns:
+        return latest_checkpoint(run)
+
+    def score(it: int) -> float:
+        near = [returns[i] for i in range(it - window + 1, it + 1) if i in returns]
+        return sum(near) / len(near) if near else -float("inf")
+
+    return models[max(sorted(models), key=score)]
+
+
 def finished(run_dir: str | Path, iterations: int) -> bool:
     """Whether ``run_dir`` holds a checkpoint of ``iterations`` iterations (how sweeps skip a training)."""
     run = Path(run_dir)

@@ -24,7 +24,7 @@ import mujoco
 
 from contactmimic.assets.articulated.library import resolve_object
 from contactmimic.assets.articulated.objects import ObjectInfo
-from contactmimic.assets.smplx_hand import JOINT_NAMES, PALM_SITE, HandCfg
+from contactmimic.assets.smplx_hand import JOINT_NAMES, PALM_SITE, WRIST_JOINTS, HandCfg
 from contactmimic.envs import mdp
 from contactmimic.envs.config import (
     ActionCfg,
@@ -50,6 +50,9 @@ HISTORY_LENGTH = 16
 ACTION_STEP = 0.05
 """Largest PD target increment per step (rad or m)."""
 DAMPING_TRAIN = (1.0, 2.0)
+GRASP_NOISE = 0.005
+"""Reset noise: each wrist joint starts U(-0.005, 0.005) m or rad off the reference grasp, so
+episodes differ (training and evaluation; the calibration uses 0)."""
 SUCCESS_DEFINITIONS = ("demo", "range")
 
 
@@ -76,10 +79,11 @@ def articulated_env_cfg(*, object: str = "drawer_wide", seed: int = 0,
                         damping_range: tuple[float, float] = DAMPING_TRAIN,
                         history_length: int = HISTORY_LENGTH, success: str = "demo",
                         privileged_critic: bool = True, terminate_on_success: bool = True,
-                        hand: HandCfg | None = None) -> EnvCfg:
+                        hand: HandCfg | None = None, grasp_noise: float = GRASP_NOISE) -> EnvCfg:
     """A fresh config of the opening task on ``object`` (a default name or an imported directory)."""
     check(len(damping_range) == 2 and 0 < damping_range[0] <= damping_range[1],
           f"damping_range must be (low, high) with 0 < low <= high, got {damping_range}.")
+    check(grasp_noise >= 0, f"grasp_noise must be >= 0, got {grasp_noise}.")
     _, info = build_articulated_scene(object, hand)
     success_q = success_threshold(info, success)
     joint = OBJECT_PREFIX + info.joint
@@ -129,7 +133,8 @@ def articulated_env_cfg(*, object: str = "drawer_wide", seed: int = 0,
         events={
             "damping": EventTermCfg(mdp.RandomizeParam, {"param": "joint_damping", "names": (joint,),
                                                          "low": damping_range[0], "high": damping_range[1]}),
-        },
+        } | ({"grasp_noise": EventTermCfg(mdp.ResetJointsUniform, {"joints": WRIST_JOINTS, "low": -grasp_noise,
+                                                                    "high": grasp_noise})} if grasp_noise else {}),
         seed=seed,
         reward_per_second=False,
     )
