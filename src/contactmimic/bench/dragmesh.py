@@ -208,7 +208,8 @@ def run_dragmesh(cfg: DragmeshCfg, *, command: str | None = None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     write_json(asdict(cfg), out / "config.json", indent=2)
     cfg_dict = asdict(cfg)
-    train_jobs = [(_train_job, cfg_dict, o, m, s) for m in cfg.methods for o in _train_units(cfg) for s in cfg.seeds
+    # seed-major, so a run stopped part-way holds complete seeds (every object and method of seed 0 first)
+    train_jobs = [(_train_job, cfg_dict, o, m, s) for s in cfg.seeds for o in _train_units(cfg) for m in cfg.methods
                   if not _trained(cfg, o, m, s)]
     run_jobs(train_jobs, jobs, "train")
     eval_jobs = [(_eval_job, cfg_dict, o, d) for o in cfg.objects for d in cfg.damping_levels

@@ -61,7 +61,8 @@ class BenchDragmesh:
     Re-running the same command continues an interrupted run. Unset fields keep the preset's."""
 
     preset: str = "full"
-    """'full' (7 objects x 7 methods x 3 seeds, 150 iterations) or 'demo' (make demo)."""
+    """'full' (7 objects x 7 methods x 3 seeds, 150 iterations), 'per_object' (the study's protocol
+    for pica and state-only: best and last checkpoints, EMA at play) or 'demo' (make demo)."""
     objects: tuple[str, ...] | None = None
     methods: tuple[str, ...] | None = None
     seeds: tuple[int, ...] | None = None
@@ -77,6 +78,12 @@ class BenchDragmesh:
     ray_address: str | None = None
     curve: bool | None = None
     """Run every saved checkpoint once per object (success by training iteration; default on)."""
+    learned_std: bool | None = None
+    """Learn sigma (from e^-2) instead of the reference's fixed e^-2."""
+    checkpoints: tuple[str, ...] | None = None
+    """Which checkpoint is evaluated: best (training return), last, or both."""
+    ema: float | None = None
+    """Also evaluate with EMA-smoothed actions at play (a_t = ema x policy + (1 - ema) a_(t-1))."""
 
 
 def run_bench_dragmesh(cmd: BenchDragmesh, ctx) -> int:

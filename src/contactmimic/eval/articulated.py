@@ -1,15 +1,15 @@
 """The DragMesh-2 evaluation protocol: methods x objects x damping x mode, N episodes each.
 
-Every episode starts from the reference grasp, each wrist joint offset by U(-5, 5) mm or mrad
-(``GRASP_NOISE``, so episodes differ), with the part's damping fixed at x1, x2 or x4 of nominal, and runs until success by the stricter of the two definitions, detachment, or the
-300-step limit (as in training, where success ends the episode; ending at the stricter threshold
-lets both definitions be observed). Per episode we record
-success by both definitions (the part passed half the demo's opening / half its joint range at any
-step), whether it ended by detachment before reaching success (a detachment failure), the final
-opening fraction (q / demo opening), the mean
-contact force between the hand and the handle, the action saturation (fraction of action
-components with |a| > 0.99, "clip0.99") and the length. Results are grouped by training seed and
-summarized with hierarchical bootstrap CIs (``stats.py``).
+Every episode starts from the reference grasp, each wrist joint offset by U(-2, 2) mm or mrad
+(``GRASP_NOISE``, so episodes differ), with the part's damping fixed at x1, x2 or x4 of nominal,
+and runs until success by the stricter of the two definitions, detachment, or the 300-step limit
+(as in training, where success ends the episode; ending at the stricter threshold lets both
+definitions be observed). Per episode we record success by both definitions (the part passed half
+the demo's opening / half its joint range at any step), whether it ended by detachment before
+reaching success (a detachment failure), the final opening fraction (q / demo opening), the mean
+contact force between the hand and the handle, the action saturation (fraction of action components
+with |a| > 0.99, "clip0.99") and the length. Results are grouped by training seed and summarized
+with hierarchical bootstrap CIs (``stats.py``).
 
 A method is a policy ``policy(env, obs, stochastic) -> actions``: a trained checkpoint (one per
 seed) or a baseline (deterministic; its "seeds" are evaluation seeds).

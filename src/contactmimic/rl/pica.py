@@ -21,12 +21,12 @@ gradient on the actor's representation (the encoder's output): how much PICA sha
 
 How it plugs into rsl_rl: ``PicaPPO`` subclasses rsl_rl's PPO (through ``ContactPPO``) and leaves
 its update loop as it is. PPO's update calls ``optimizer.zero_grad()`` right before
-``loss.backward()``; PicaPPO wraps that call. After zeroing, it evaluates the auxiliary and
-bound losses of the same mini-batch on detached copies of the actor's representation and mean action (so only the small auxiliary heads
-are differentiated now), and hooks their gradients onto those two tensors: when PPO's backward
-reaches them, the hooks add the auxiliary gradients, and one backward pass through the encoder
-carries both. The result is exactly the gradient of the summed loss, and it goes through rsl_rl's
-clipping, multi-GPU reduction and step like PPO's own.
+``loss.backward()``; PicaPPO wraps that call. After zeroing, it evaluates the auxiliary and bound
+losses of the same mini-batch on detached copies of the actor's representation and mean action (so
+only the small auxiliary heads are differentiated now), and hooks their gradients onto those two
+tensors: when PPO's backward reaches them, the hooks add the auxiliary gradients, and one backward
+pass through the encoder carries both. The result is exactly the gradient of the summed loss, and
+it goes through rsl_rl's clipping, multi-GPU reduction and step like PPO's own.
 """
 
 from __future__ import annotations

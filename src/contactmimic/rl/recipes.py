@@ -20,7 +20,8 @@ from contactmimic.rl.configs import TrainCfg
 def hand_recipe() -> TrainCfg:
     """The DragMesh-2 reference's PPO (the hand task, and the built-in press task): one full-batch
     minibatch x 5 epochs (the learning rate then stays off rsl_rl's floor: docs/learning.md), the
-    critic sharing the actor's history trunk, the mean action starting near 0."""
+    critic sharing the actor's history trunk, the mean action starting near 0, PICA's weight the
+    reference's 0.01 (0.25 was tried and lost by the stated rule: docs/learning.md)."""
     return TrainCfg(num_mini_batches=1, critic_encoder="shared", output_init_scale=0.01)
 
 

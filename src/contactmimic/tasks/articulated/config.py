@@ -50,8 +50,8 @@ HISTORY_LENGTH = 16
 ACTION_STEP = 0.05
 """Largest PD target increment per step (rad or m)."""
 DAMPING_TRAIN = (1.0, 2.0)
-GRASP_NOISE = 0.005
-"""Reset noise: each wrist joint starts U(-0.005, 0.005) m or rad off the reference grasp, so
+GRASP_NOISE = 0.002
+"""Reset noise: each wrist joint starts U(-0.002, 0.002) m or rad off the reference grasp, so
 episodes differ (training and evaluation; the calibration uses 0)."""
 SUCCESS_DEFINITIONS = ("demo", "range")
 
