@@ -33,6 +33,7 @@ import numpy as np
 from contactmimic.errors import ConfigError, check
 from contactmimic.sim.spec import add_pd_actuator
 from contactmimic.tactile.layout import RAW_MAX, Region, TaxelLayout
+from contactmimic.tactile.patch import ContactPatchModel
 
 log = logging.getLogger(__name__)
 
@@ -46,6 +47,7 @@ ACTUATED = ("x", "y", "z", "index", "middle", "ring", "little", "thumb_yaw", "th
 CARPET = (16, 16)
 CARPET_SIZE = 0.32  # m, square, centred under the object
 OBJECT_TOP = {"towel": 0.008, "sponge": 0.045}  # m, resting height of the object's top surface
+TOUCH_MODELS = ("patch", "sites")
 
 
 @dataclass(frozen=True)
@@ -66,13 +68,23 @@ class SynthCfg:
     flat rather than squeezed, the fingers flex to ``towel_grip_ratio`` of it."""
     weak_grip: float = 0.45
     towel_grip_ratio: float = 0.0
+    touch: str = "patch"
+    """Taxel model: ``patch`` (``tactile.patch``: contact forces spread over the pad by a Gaussian
+    kernel, read as pressure) or ``sites`` (one MuJoCo touch sensor per taxel box, the first model)."""
+    patch_sigma: float = 0.003
+    """Spread of the skin's kernel (m), the ``patch`` model."""
+    patch_pressure_scale: float = 5e4
+    """P0 of the saturating pressure curve (Pa), the ``patch`` model."""
+    taxel_noise: float = 6.0
+    """Read noise of every taxel (raw counts, Gaussian), the ``patch`` model."""
     taxel_force_scale: float = 5.0
-    """F0 of the saturating taxel curve (N)."""
+    """F0 of the saturating taxel curve (N), the ``sites`` model."""
     carpet_force_scale: float = 4.0
 
     def __post_init__(self) -> None:
         check(self.seconds > 0.3 and self.fps > 0, f"SynthCfg needs seconds > 0.3 and fps > 0, got {self}.")
         check(self.width % 2 == 0 and self.height % 2 == 0, "SynthCfg width and height must be even (H.264).")
+        check(self.touch in TOUCH_MODELS, f"SynthCfg.touch must be one of {TOUCH_MODELS}, got {self.touch!r}.")
 
 
 def _object_xml(kind: str) -> str:
@@ -104,7 +116,7 @@ def _region_sites(body: mujoco.MjsBody, region: Region, hand: str, center_y: flo
     return names
 
 
-def _add_hand(spec: mujoco.MjSpec, hand: str, layout: TaxelLayout, y0: float) -> None:
+def _add_hand(spec: mujoco.MjSpec, hand: str, layout: TaxelLayout, y0: float, touch_sensors: bool) -> None:
     """One arm (x, y, z slides) and hand, palm facing down, fingers along +x (away from the robot)."""
     side = 1.0 if hand == "left" else -1.0
     base = spec.worldbody.add_body(name=f"{hand}_arm", pos=[-0.02, y0, 0.16], mass=1.0, inertia=[0.01, 0.01, 0.01])
@@ -157,7 +169,7 @@ def _add_hand(spec: mujoco.MjSpec, hand: str, layout: TaxelLayout, y0: float) ->
     sites["thumb_tip"] = _region_sites(tdist, layout.region("thumb_tip"), hand, 0.031, 0.007, 0.002)
     ordered = sorted((int(n.rsplit(":", 1)[1]), n) for names in sites.values() for n in names)
     check([i for i, _ in ordered] == list(range(layout.num_taxels)), "synth: the hand's sites do not cover the layout.")
-    for _, name in ordered:
+    for _, name in ordered if touch_sensors else ():
         spec.add_sensor(name=name, type=mujoco.mjtSensor.mjSENS_TOUCH, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=name)
     gains = {"x": 800.0, "y": 800.0, "z": 1500.0}
     for name in ACTUATED:
@@ -166,8 +178,9 @@ def _add_hand(spec: mujoco.MjSpec, hand: str, layout: TaxelLayout, y0: float) ->
         add_pd_actuator(spec, name=f"{hand}_{name}", joint=joint, kp=kp, kd=0.1 * kp)
 
 
-def synth_spec(kind: str, layout: TaxelLayout | None = None) -> mujoco.MjSpec:
-    """The scene for ``kind`` (towel or sponge)."""
+def synth_spec(kind: str, layout: TaxelLayout | None = None, touch_sensors: bool = False) -> mujoco.MjSpec:
+    """The scene for ``kind`` (towel or sponge); ``touch_sensors`` adds a touch sensor per taxel site
+    (the ``sites`` taxel model)."""
     if kind not in OBJECTS:
         raise ConfigError(f"synth object must be one of {OBJECTS}, got {kind!r}.")
     layout = layout or TaxelLayout.vendor()
@@ -188,7 +201,7 @@ def synth_spec(kind: str, layout: TaxelLayout | None = None) -> mujoco.MjSpec:
             spec.add_sensor(name=name, type=mujoco.mjtSensor.mjSENS_TOUCH, objtype=mujoco.mjtObj.mjOBJ_SITE,
                             objname=name)
     for hand, y0 in (("left", 0.11), ("right", -0.11)):
-        _add_hand(spec, hand, layout, y0)
+        _add_hand(spec, hand, layout, y0, touch_sensors)
     for body in spec.bodies:  # the arms carry the hands' weight: only the PD targets press
         if body.name.startswith(HANDS):
             body.gravcomp = 1.0
@@ -230,10 +243,16 @@ class Generator:
     def __init__(self, kind: str, cfg: SynthCfg = SynthCfg(), layout: TaxelLayout | None = None) -> None:
         self.kind, self.cfg = kind, cfg
         self.layout = layout or TaxelLayout.vendor()
-        self.model = synth_spec(kind, self.layout).compile()
+        self.model = synth_spec(kind, self.layout, touch_sensors=cfg.touch == "sites").compile()
         self.data = mujoco.MjData(self.model)
         sensor = lambda name: self.model.sensor_adr[self.model.sensor(name).id]  # noqa: E731
-        self._taxels = {h: np.array([sensor(f"taxel:{h}:{i}") for i in range(self.layout.num_taxels)]) for h in HANDS}
+        taxel_names = {h: [f"taxel:{h}:{i}" for i in range(self.layout.num_taxels)] for h in HANDS}
+        if cfg.touch == "sites":
+            self._taxels = {h: np.array([sensor(n) for n in names]) for h, names in taxel_names.items()}
+        self.patch = ContactPatchModel(self.model, {h: [self.model.site(n).id for n in names]
+                                                    for h, names in taxel_names.items()},
+                                       sigma=cfg.patch_sigma, pressure_scale=cfg.patch_pressure_scale,
+                                       noise=cfg.taxel_noise)
         self._carpet = np.array([sensor(f"carpet:{i}") for i in range(CARPET[0] * CARPET[1])])
         self._act = {h: [self.model.actuator(f"{h}_{n}").id for n in ACTUATED] for h in HANDS}
         self._qpos = {h: [self.model.jnt_qposadr[self.model.actuator_trnid[a, 0]] for a in self._act[h]] for h in HANDS}
@@ -288,7 +307,7 @@ class Generator:
             action = action + rng.normal(0.0, 0.002, action.shape)  # teleoperator jitter
             for i, h in enumerate(HANDS):
                 d.ctrl[self._act[h]] = action[9 * i:9 * (i + 1)]
-            # sensors (2,380 touch sensors, each scanning every contact) only on the recorded substep
+            # sensors (the carpet's, and the taxels' in the ``sites`` model) only on the recorded substep
             m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
             for _ in range(substeps - 1):
                 mujoco.mj_step(m, d)
@@ -296,9 +315,12 @@ class Generator:
             mujoco.mj_step(m, d)
             if not np.isfinite(d.qacc).all():
                 raise RuntimeError(f"synth: the {self.kind} simulation diverged at frame {f}.")
-            out["observation.tactile.left"].append(_saturate(d.sensordata[self._taxels["left"]], cfg.taxel_force_scale))
-            out["observation.tactile.right"].append(_saturate(d.sensordata[self._taxels["right"]],
-                                                              cfg.taxel_force_scale))
+            if cfg.touch == "patch":
+                raw = self.patch.raw(d, rng)
+            else:
+                raw = {h: _saturate(d.sensordata[self._taxels[h]], cfg.taxel_force_scale) for h in HANDS}
+            out["observation.tactile.left"].append(raw["left"])
+            out["observation.tactile.right"].append(raw["right"])
             out["observation.tactile_carpet"].append(
                 _saturate(d.sensordata[self._carpet], cfg.carpet_force_scale).reshape(CARPET))
             out["observation.state"].append(np.concatenate([d.qpos[self._qpos[h]] for h in HANDS]).astype(np.float32))
