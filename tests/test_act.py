@@ -125,25 +125,31 @@ def test_bench_act_reports_dense_and_sparse(tiny_dataset, tmp_path):
 
     from contactmimic.tactile.bench import ActBenchCfg, run_act_bench
 
-    cfg = ActBenchCfg(steps=20, eval_every=10, seeds=(0, 1), train_fraction=0.75, d_model=32)
+    cfg = ActBenchCfg(steps=20, eval_every=10, seeds=(0, 1), train_fraction=0.75, d_model=32,
+                      fusions=("image", "token"))
     result = run_act_bench(tiny_dataset, tmp_path / "r", cfg)
-    assert json.loads((tmp_path / "r/results.json").read_text())["summary"].keys() == {"dense", "sparse"}
-    assert len(result["runs"]) == 4 and all(len(r["curve"]) == 2 for r in result["runs"])
-    for name in ("dense", "sparse"):
-        mine = [r for r in result["runs"] if r["input"] == name]
+    summary = json.loads((tmp_path / "r/results.json").read_text())["summary"]
+    assert summary.keys() == {"dense", "sparse", "dense_token", "sparse_token"}
+    assert len(result["runs"]) == 8 and all(len(r["curve"]) == 2 for r in result["runs"])
+    for name in ("dense", "sparse", "dense_token"):
+        mine = [r for r in result["runs"] if r["variant"] == name]
         maes = [r["final"]["mae"] for r in mine]
-        mean, lo, hi = result["summary"][name]["mae"]
+        entry = result["summary"][name]["mae"]
         # by hand: the mean over the two seeds, and the t interval with 1 dof (t = 12.706) of their spread
         half = 12.706 * abs(maes[0] - maes[1]) / 2
-        assert mean == pytest.approx(sum(maes) / 2) and (lo, hi) == pytest.approx((mean - half, mean + half), rel=1e-3)
+        assert entry["mean"] == pytest.approx(sum(maes) / 2)
+        assert entry["ci95"] == pytest.approx([entry["mean"] - half, entry["mean"] + half], rel=1e-3)
         sil = [r["silhouette_task"] for r in mine]
-        assert result["summary"][name]["silhouette_task"][0] == pytest.approx(sum(sil) / 2)
+        assert result["summary"][name]["silhouette_task"]["mean"] == pytest.approx(sum(sil) / 2)
         assert sil[0] != sil[1]  # each seed's own embedding, not one map copied
+        for probe in ("probe_pressure", "probe_task"):  # held-out accuracies
+            assert all(0.0 <= r[probe] <= 1.0 for r in mine)
+            assert result["summary"][name][probe]["mean"] == pytest.approx(sum(r[probe] for r in mine) / 2)
         assert set(result["summary"][name]["mae_by_task"]) == {"Towel Strong", "Towel Weak", "Sponge Strong",
                                                                 "Sponge Weak"}
-    # the two inputs differ only in the tactile image's content: same episodes per seed
-    by_seed = {(r["input"], r["seed"]): r["test_episodes"] for r in result["runs"]}
-    assert by_seed[("dense", 0)] == by_seed[("sparse", 0)] and by_seed[("dense", 0)] != by_seed[("dense", 1)]
+    # the variants differ only in how touch enters: same episodes per seed
+    by_seed = {(r["variant"], r["seed"]): r["test_episodes"] for r in result["runs"]}
+    assert by_seed[("dense", 0)] == by_seed[("sparse_token", 0)] and by_seed[("dense", 0)] != by_seed[("dense", 1)]
     report = (tmp_path / "r/report.md").read_text()
-    assert "ACT-Dense" in report and "ACT-Sparse" in report
+    assert "ACT-dense |" in report and "ACT-sparse_token" in report and "probe pressure" in report
     assert (tmp_path / "r/curves.png").is_file() and (tmp_path / "r/tsne.png").is_file()

@@ -12,11 +12,14 @@ from contactmimic.tactile.synth import CARPET, SynthCfg, synth_dataset, synth_sp
 from contactmimic.tactile.validate import validate
 
 
-def test_scene_has_a_touch_sensor_per_taxel_and_carpet_cell():
-    model = synth_spec("towel").compile()
+def test_scene_has_a_site_per_taxel_and_a_touch_sensor_per_carpet_cell():
     layout = TaxelLayout.vendor()
-    assert model.nsensor == 2 * layout.num_taxels + CARPET[0] * CARPET[1]
+    model = synth_spec("towel").compile()  # the contact-patch model reads the taxel sites, no sensors
+    assert sum(model.site(i).name.startswith("taxel:") for i in range(model.nsite)) == 2 * layout.num_taxels
+    assert model.nsensor == CARPET[0] * CARPET[1]
     assert model.nflex == 1 and model.nu == 2 * 9
+    sites_model = synth_spec("towel", touch_sensors=True).compile()  # the first model: a touch sensor each
+    assert sites_model.nsensor == 2 * layout.num_taxels + CARPET[0] * CARPET[1]
     with pytest.raises(Exception, match="towel"):
         synth_spec("blanket")
 

@@ -127,15 +127,21 @@ def run_bench_dataset(cmd: BenchDataset, ctx) -> int:
 
 @dataclass(frozen=True)
 class BenchAct:
-    """ACT-Dense against ACT-Sparse on a visual-tactile dataset: held-out action MAE and t-SNE silhouettes."""
+    """ACT-Dense against ACT-Sparse on a visual-tactile dataset: held-out action MAE, t-SNE silhouettes and
+    linear probes of pressure and task from the tactile embedding."""
 
     dataset: tyro.conf.Positional[str]
     out: str = "runs/act"
     steps: int = 1000
     eval_every: int = 250
     seeds: tuple[int, ...] = (0, 1, 2)
-    tactile: str = "image"
-    """image (touch as an extra view through the backbone) or token."""
+    fusions: tuple[str, ...] = ("image",)
+    """How touch enters ACT, each run beside the others: image (an extra view through the backbone),
+    token (one transformer token), or both."""
+    chunk_size: int | None = None
+    """Actions per chunk (default: the configuration's, 8 on CPU)."""
+    image_size: tuple[int, int] | None = None
+    """Height and width the camera frames are resized to (default: the configuration's, 64 x 96 on CPU)."""
     study: bool = False
     """The study's full configuration (848 x 480, chunk 100, 100K steps: a GPU run) instead of the CPU one."""
 
@@ -146,6 +152,8 @@ def run_bench_act(cmd: BenchAct, ctx) -> int:
 
     Dataset.open(cmd.dataset)  # the dataset's problems first, before the run's settings
     base = STUDY_CONFIG if cmd.study else replace(CPU_CONFIG, steps=cmd.steps, eval_every=cmd.eval_every)
-    result = run_act_bench(cmd.dataset, cmd.out, replace(base, seeds=tuple(cmd.seeds), tactile=cmd.tactile))
+    sizes = {k: v for k, v in (("chunk_size", cmd.chunk_size), ("image_size", cmd.image_size)) if v is not None}
+    result = run_act_bench(cmd.dataset, cmd.out, replace(base, seeds=tuple(cmd.seeds), fusions=tuple(cmd.fusions),
+                                                         **sizes))
     print(json.dumps({"out": cmd.out, "summary": result["summary"]}))
     return 0

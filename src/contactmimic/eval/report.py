@@ -13,6 +13,8 @@ from contactmimic.eval.articulated import MODES, load_results
 STUDY_TARGETS = {1.0: 0.89, 2.0: 0.80, 4.0: 0.56}
 """PICA's deterministic success averaged over the seven objects in the DragMesh-2 study, by damping
 multiplier, at the reference learning budget (64 worlds x 32 steps x 150 iterations)."""
+STUDY_STATE_ONLY = {1.0: 0.58, 2.0: 0.44, 4.0: 0.27}
+"""State-only PPO's deterministic success in the study, by damping multiplier."""
 REFERENCE_BUDGET = {"iterations": 150, "num_envs": 64, "num_steps_per_env": 32}
 
 
@@ -48,11 +50,20 @@ def target_lines(results: dict) -> list[str]:
     if results.get("training") != REFERENCE_BUDGET or len(results.get("objects", [])) != 7:
         lines.append("- This run's objects or learning budget are not the study's (seven objects, 64 worlds x "
                      "32 steps x 150 iterations): the comparison is for orientation only.")
+    state_only = summary.get("state_only", {}).get("deterministic", {}).get("by_damping", {})
+    ceiling = summary.get("adaptive", {}).get("deterministic", {}).get("by_damping", {})
     for level, target in STUDY_TARGETS.items():
         if str(level) in by:
             est = by[str(level)]["success_demo"]
             verdict = "met" if est["mean"] >= target else "**not met**"
-            lines.append(f"- x{level:g}: PICA {_fmt(est)} against the study's {target:.2f}: {verdict}.")
+            line = f"- x{level:g}: PICA {_fmt(est)} against the study's {target:.2f}: {verdict}"
+            if str(level) in state_only:
+                line += (f"; state-only {_fmt(state_only[str(level)]['success_demo'])} against the study's "
+                         f"{STUDY_STATE_ONLY[level]:.2f}")
+            if str(level) in ceiling:
+                top = ceiling[str(level)]["success_demo"]["mean"]
+                line += f"; the adaptive scripted controller's ceiling {top:.2f}"
+            lines.append(line + ".")
     top = str(max(float(d) for d in results["damping_levels"]))
     other = summary.get("state_only", {}).get("deterministic", {}).get("by_damping", {}).get(top)
     if other is not None and top in by:

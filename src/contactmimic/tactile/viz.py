@@ -162,3 +162,36 @@ def summary_plot(dataset, path: str | Path) -> dict[str, list[float]]:
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return out
+
+
+def press_patterns(dataset, path: str | Path, *, hand: str = "right", layout: TaxelLayout | None = None,
+                   hold: tuple[float, float] = (0.40, 0.75)) -> dict[str, float]:
+    """A PNG of each task's mean steady-press frame of one hand (unfolded, log color scale) and the
+    share of that hand's taxels active (above 18 counts) in it; returns the shares by task."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import LogNorm
+
+    layout = layout or TaxelLayout.vendor()
+    by_task: dict[str, list[np.ndarray]] = {}
+    for i, row in enumerate(dataset.episodes):
+        frames = dataset.episode(i, videos=False)[f"observation.tactile.{hand}"].astype(np.float64)
+        n = len(frames)
+        by_task.setdefault(row["tasks"][0], []).append(frames[int(hold[0] * (n - 1)):int(hold[1] * (n - 1)) + 1])
+    tasks = sorted(by_task)
+    fig, axes = plt.subplots(1, len(tasks), figsize=(3.2 * len(tasks), 4.2), squeeze=False)
+    active = {}
+    for ax, task in zip(axes[0], tasks, strict=True):
+        frames = np.concatenate(by_task[task])
+        active[task] = float((frames > 18).mean())
+        image = ax.imshow(np.clip(unfold(layout, frames.mean(axis=0), hand), 1.0, None), cmap="inferno",
+                          norm=LogNorm(vmin=1.0, vmax=RAW_MAX))
+        ax.set_title(f"{task}\n{100 * active[task]:.1f} % of taxels active", fontsize=9)
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.colorbar(image, ax=axes[0].tolist(), shrink=0.7, label="mean raw reading (log)")
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return active
