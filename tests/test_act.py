@@ -152,4 +152,9 @@ def test_bench_act_reports_dense_and_sparse(tiny_dataset, tmp_path):
     assert by_seed[("dense", 0)] == by_seed[("sparse_token", 0)] and by_seed[("dense", 0)] != by_seed[("dense", 1)]
     report = (tmp_path / "r/report.md").read_text()
     assert "ACT-dense |" in report and "ACT-sparse_token" in report and "probe pressure" in report
+    # a rerun of the same benchmark continues: every finished (variant, seed) run is kept, nothing retrained
+    stamps = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "r/runs").iterdir()}
+    again = run_act_bench(tiny_dataset, tmp_path / "r", cfg)
+    assert {p.name: p.stat().st_mtime_ns for p in (tmp_path / "r/runs").iterdir()} == stamps and len(stamps) == 8
+    assert again["summary"] == result["summary"]
     assert (tmp_path / "r/curves.png").is_file() and (tmp_path / "r/tsne.png").is_file()

@@ -142,6 +142,42 @@ def test_baseless_mjcf_gets_a_fixed_root(tmp_path):
     assert final == pytest.approx(opening, rel=0.10)
 
 
+FOREIGN_CABINET = """<mujoco model="cab">
+  <compiler angle="radian"/>
+  <default>
+    <default class="vis"><geom contype="0" conaffinity="0" group="2"/></default>
+    <default class="col"><geom group="3"/></default>
+  </default>
+  <worldbody>
+    <body name="shell" pos="0 0 0.3"><geom class="col" type="box" size="0.2 0.3 0.3" pos="0.2 0 0"/></body>
+    <body name="door" pos="-0.01 0.3 0.3">
+      <joint name="hinge" type="hinge" axis="0 0 1" range="0 1.7"/>
+      <geom class="col" type="box" size="0.01 0.3 0.3" pos="0 -0.3 0"/>
+      <geom class="vis" type="box" size="0.012 0.29 0.29" pos="0 -0.3 0"/>
+      <geom name="knob" class="col" type="capsule" size="0.01" fromto="-0.06 -0.5 0.1 -0.06 -0.5 -0.1"/>
+      <geom class="col" type="box" size="0.025 0.005 0.005" pos="-0.035 -0.5 0.09"/>
+      <geom class="col" type="box" size="0.025 0.005 0.005" pos="-0.035 -0.5 -0.09"/>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def test_top_level_part_with_default_classes_imports(tmp_path):
+    """A foreign MJCF whose movable part is its own top-level body and whose geoms use default
+    classes: gathering the bodies under one root keeps one copy of the classes (attaching them one
+    by one repeated them, and the written file did not load)."""
+    src = tmp_path / "cab.xml"
+    src.write_text(FOREIGN_CABINET)
+    summary = import_mjcf(src, joint=None, handle="knob", out=tmp_path / "cab")
+    assert any("gathered 2 top-level bodies" in n for n in summary["notes"])
+    assert summary["joint"] == "hinge" and summary["range"] == pytest.approx([0.0, 1.7])
+    text = (tmp_path / "cab" / "object.xml").read_text()
+    assert text.count('<default class="col"') == 1 and text.count('<default class="vis"') == 1
+    _, spec, info = resolve_object(str(tmp_path / "cab"))
+    assert spec.compile().njnt == 1 and info.handle_geoms == ("knob",)
+
+
 def test_unstable_object_is_rejected_and_nothing_written(tmp_path):
     src = tmp_path / "falling.xml"
     src.write_text(FALLING_DOOR)

@@ -7,7 +7,9 @@ units, with the mean-action baseline), and the tactile embeddings of the held-ou
 backbone's pooled features of the tactile view) projected with t-SNE (scikit-learn) and scored by
 silhouette by task and by pressure level, so "clearer clustering" is a number, and read by linear
 probes of pressure and of task fitted on the training episodes' embeddings (held-out accuracy).
-Each fusion in ``fusions`` (touch as an image view, or as one token) runs beside the others. Means over seeds
+Each fusion in ``fusions`` (touch as an image view, or as one token) runs beside the others. Each
+(variant, seed) run is saved atomically under ``runs/`` as it finishes; the same command run again
+skips finished runs, so an interrupted benchmark continues where it stopped. Means over seeds
 with 95 % CIs (t distribution). Writes ``results.json``, ``report.md`` and plots (training curves,
 t-SNE maps) into the output directory.
 """
@@ -144,7 +146,7 @@ def run_act_bench(dataset_root: str | Path, out: str | Path, cfg: ActBenchCfg = 
 
     ds = Dataset.open(dataset_root)
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    (out / "runs").mkdir(parents=True, exist_ok=True)
     features = ds.info["features"]
     cams = [k for k, f in features.items() if f["dtype"] == "video"]
     state_dim, action_dim = features["observation.state"]["shape"][0], features["action"]["shape"][0]
@@ -152,6 +154,10 @@ def run_act_bench(dataset_root: str | Path, out: str | Path, cfg: ActBenchCfg = 
     for seed in cfg.seeds:
         train_ids, test_ids = split_episodes(ds, cfg.train_fraction, seed=seed)
         for variant, name, fusion in cfg.variants:
+            done = out / "runs" / f"{variant}_s{seed}.json"
+            if done.is_file() and (out / f"tsne_{variant}_s{seed}.npz").is_file():
+                runs.append(json.loads(done.read_text()))  # finished by an earlier, interrupted call
+                continue
             act_cfg = ACTConfig(state_dim=state_dim, action_dim=action_dim, num_cameras=len(cams),
                                 image_size=cfg.image_size, chunk_size=cfg.chunk_size, d_model=cfg.d_model,
                                 n_heads=4, backbone_width=cfg.backbone_width, tactile=fusion,
@@ -173,7 +179,9 @@ def run_act_bench(dataset_root: str | Path, out: str | Path, cfg: ActBenchCfg = 
                    "silhouette_pressure": float(silhouette_score(xy, pressure)),
                    "probe_pressure": linear_probe(train_emb, train_pressure, emb, pressure),
                    "probe_task": linear_probe(train_emb, train_tasks, emb, tasks)}
-            np.savez(out / f"tsne_{variant}_s{seed}.npz", xy=xy, tasks=tasks, pressure=pressure)
+            with replacing(out / f"tsne_{variant}_s{seed}.npz") as tmp, open(tmp, "wb") as f:
+                np.savez(f, xy=xy, tasks=tasks, pressure=pressure)
+            write_json(run, done)  # atomic: a rerun of the same command skips this run
             runs.append(run)
             log.info("ACT %s seed %d: mae %.4f (mean action %.4f), silhouette task %.3f pressure %.3f, probe "
                      "pressure %.3f task %.3f", variant, seed, run["final"]["mae"], run["final"]["mean_action_mae"],

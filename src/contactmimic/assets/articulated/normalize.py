@@ -75,15 +75,19 @@ def _normalize_root(spec: mujoco.MjSpec) -> tuple[mujoco.MjSpec, list[str]]:
         raise ConfigError("object import: the MJCF has no bodies.")
     if len(tops) == 1 and not tops[0].joints:
         return spec, notes
-    new = mujoco.MjSpec()
-    new.compiler.degree = spec.compiler.degree
-    new.modelname = spec.modelname
-    new.meshdir = spec.meshdir
-    root = new.worldbody.add_body(name="object_base")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # empty attach prefix: names must stay as the user gave them
-        for body in tops:
-            root.add_frame().attach_body(body, "", "")
+    # wrap the top-level bodies in the XML rather than attaching them one by one: each attach copies
+    # the source's default classes again, and the written file then repeats them (a load error)
+    import xml.etree.ElementTree as ET
+
+    tree = ET.fromstring(spec.to_xml())
+    world = tree.find("worldbody")
+    root = ET.Element("body", name="object_base")
+    for child in list(world):
+        if child.tag == "body":
+            world.remove(child)
+            root.append(child)
+    world.append(root)
+    new = mujoco.MjSpec.from_string(ET.tostring(tree, encoding="unicode"))
     notes.append(f"gathered {len(tops)} top-level bodies under a fixed root 'object_base'")
     return new, notes
 
