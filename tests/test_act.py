@@ -123,15 +123,19 @@ def test_tiny_training_beats_the_mean_action(tiny_dataset):
 def test_bench_act_reports_dense_and_sparse(tiny_dataset, tmp_path):
     import json
 
+    from contactmimic.errors import ConfigError
     from contactmimic.tactile.bench import ActBenchCfg, run_act_bench
 
-    cfg = ActBenchCfg(steps=20, eval_every=10, seeds=(0, 1), train_fraction=0.75, d_model=32,
-                      fusions=("image", "token"))
+    both = ActBenchCfg(fusions=("image", "token"))
+    assert [v for v, _, _ in both.variants] == ["dense", "sparse", "dense_token", "sparse_token"]
+    with pytest.raises(ConfigError, match="camera"):  # the tiny dataset has none: token fusion needs one
+        run_act_bench(tiny_dataset, tmp_path / "t", ActBenchCfg(steps=2, eval_every=1, fusions=("token",)))
+    cfg = ActBenchCfg(steps=20, eval_every=10, seeds=(0, 1), train_fraction=0.75, d_model=32)
     result = run_act_bench(tiny_dataset, tmp_path / "r", cfg)
     summary = json.loads((tmp_path / "r/results.json").read_text())["summary"]
-    assert summary.keys() == {"dense", "sparse", "dense_token", "sparse_token"}
-    assert len(result["runs"]) == 8 and all(len(r["curve"]) == 2 for r in result["runs"])
-    for name in ("dense", "sparse", "dense_token"):
+    assert summary.keys() == {"dense", "sparse"}
+    assert len(result["runs"]) == 4 and all(len(r["curve"]) == 2 for r in result["runs"])
+    for name in ("dense", "sparse"):
         mine = [r for r in result["runs"] if r["variant"] == name]
         maes = [r["final"]["mae"] for r in mine]
         entry = result["summary"][name]["mae"]
@@ -149,12 +153,12 @@ def test_bench_act_reports_dense_and_sparse(tiny_dataset, tmp_path):
                                                                 "Sponge Weak"}
     # the variants differ only in how touch enters: same episodes per seed
     by_seed = {(r["variant"], r["seed"]): r["test_episodes"] for r in result["runs"]}
-    assert by_seed[("dense", 0)] == by_seed[("sparse_token", 0)] and by_seed[("dense", 0)] != by_seed[("dense", 1)]
+    assert by_seed[("dense", 0)] == by_seed[("sparse", 0)] and by_seed[("dense", 0)] != by_seed[("dense", 1)]
     report = (tmp_path / "r/report.md").read_text()
-    assert "ACT-dense |" in report and "ACT-sparse_token" in report and "probe pressure" in report
+    assert "ACT-dense |" in report and "ACT-sparse |" in report and "probe pressure" in report
     # a rerun of the same benchmark continues: every finished (variant, seed) run is kept, nothing retrained
     stamps = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "r/runs").iterdir()}
     again = run_act_bench(tiny_dataset, tmp_path / "r", cfg)
-    assert {p.name: p.stat().st_mtime_ns for p in (tmp_path / "r/runs").iterdir()} == stamps and len(stamps) == 8
+    assert {p.name: p.stat().st_mtime_ns for p in (tmp_path / "r/runs").iterdir()} == stamps and len(stamps) == 4
     assert again["summary"] == result["summary"]
     assert (tmp_path / "r/curves.png").is_file() and (tmp_path / "r/tsne.png").is_file()

@@ -103,3 +103,31 @@ def test_debug_shows_the_traceback(corpus, capsys):
     assert main(["motion", "import", str(corpus["random"]), "--out", "x.npz", "--debug"]) == 2
     err = capsys.readouterr().err
     assert "Traceback" in err and err.strip().splitlines()[-1].startswith("contactmimic: error: ")
+
+
+def test_an_unreadable_file_is_one_line(corpus, tmp_path, capsys, monkeypatch):
+    """A file the user may not read (permission denied) gets the same one-line error. As root a
+    chmod does not stop reading, so there the refusal is simulated at Python's open()."""
+    import builtins
+    import io
+
+    path = tmp_path / "locked.npz"
+    np.savez(path, joint_pos=np.zeros((5, 29)), fps=np.array([50.0]))
+    out = tmp_path / "out"
+    out.mkdir()
+    if os.geteuid() != 0:
+        path.chmod(0)
+    else:
+        real_open = builtins.open
+
+        def guarded(file, *args, **kwargs):
+            if isinstance(file, (str, os.PathLike)) and os.fspath(file) == str(path):
+                raise PermissionError(13, "Permission denied", str(path))
+            return real_open(file, *args, **kwargs)
+
+        monkeypatch.setattr(builtins, "open", guarded)
+        monkeypatch.setattr(io, "open", guarded)
+    for name, argv in _commands(path, out):
+        if name in ("object import", "dataset validate", "dataset view"):
+            continue  # C readers (MuJoCo's parser) or folders: not reached through open()
+        _check(argv, path, out, capsys)

@@ -69,3 +69,29 @@ def test_rendered_episode(tmp_path):
     assert count_mp4_frames(video) == 12
     frames = Dataset.open(tmp_path / "r").episode(0)["observation.images.third_person"]
     assert frames.shape == (12, 96, 160, 3) and frames.std() > 5  # an image, not a blank
+
+
+def test_an_interrupted_synth_continues_to_the_same_dataset(tmp_path):
+    """Episode k is seeded by (seed, k): a run stopped after 3 of its 8 episodes and then run again
+    with the same command gives exactly the dataset of one uninterrupted run."""
+    from contactmimic.tactile.dataset import INDEX_FEATURES, DatasetWriter
+
+    cfg = SynthCfg(seconds=0.4, render=False)
+    whole = synth_dataset(tmp_path / "whole", 2, cfg, seed=3)
+    first = Dataset.open(tmp_path / "whole")
+    features = {k: v for k, v in first.info["features"].items() if k not in INDEX_FEATURES}
+    writer = DatasetWriter(tmp_path / "cut", features, first.info["fps"])  # the state a stop after 3 leaves
+    for i in range(3):
+        e = first.episode(i, videos=False)
+        writer.add_episode({k: v for k, v in e.items() if k in features}, first.episodes[i]["tasks"][0])
+    report = synth_dataset(tmp_path / "cut", 2, cfg, seed=3)
+    assert report["continued_from"] == 3 and report["episodes"] == whole["episodes"] == 8
+    cut = Dataset.open(tmp_path / "cut")
+    for i in range(8):
+        a, b = first.episode(i, videos=False), cut.episode(i, videos=False)
+        np.testing.assert_array_equal(a["observation.tactile.left"], b["observation.tactile.left"])
+        np.testing.assert_array_equal(a["action"], b["action"])
+    # another plan (1 per task orders the tasks differently) is refused, not mixed in
+    synth_dataset(tmp_path / "other", 1, cfg, seed=3)
+    with pytest.raises(Exception, match="other settings"):
+        synth_dataset(tmp_path / "other", 2, cfg, seed=3)

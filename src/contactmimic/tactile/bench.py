@@ -150,6 +150,9 @@ def run_act_bench(dataset_root: str | Path, out: str | Path, cfg: ActBenchCfg = 
     features = ds.info["features"]
     cams = [k for k, f in features.items() if f["dtype"] == "video"]
     state_dim, action_dim = features["observation.state"]["shape"][0], features["action"]["shape"][0]
+    check(cams or "token" not in cfg.fusions,
+          f"bench act: token fusion needs a camera view and {dataset_root} has no video features; use fusions "
+          "('image',) or a dataset synthesized with rendering.")
     runs = []
     for seed in cfg.seeds:
         train_ids, test_ids = split_episodes(ds, cfg.train_fraction, seed=seed)

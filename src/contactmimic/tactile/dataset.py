@@ -155,6 +155,15 @@ class DatasetWriter:
     def video_keys(self) -> list[str]:
         return [k for k, f in self.features.items() if f["dtype"] == "video"]
 
+    @property
+    def num_episodes(self) -> int:
+        """Episodes the dataset holds (complete ones: each is written atomically)."""
+        return int(self._info["total_episodes"])
+
+    def episode_task(self, index: int) -> str:
+        """The task of episode ``index``."""
+        return self._episodes()[index]["tasks"][0]
+
     def _tasks(self) -> list[str]:
         path = self.root / TASKS_PATH
         if not path.is_file():

@@ -343,7 +343,12 @@ def state_names() -> list[str]:
 
 
 def synth_dataset(out: str | Path, episodes_per_task: int, cfg: SynthCfg = SynthCfg(), seed: int = 0) -> dict:
-    """Write ``episodes_per_task`` episodes of each of the four tasks to a dataset at ``out``."""
+    """Write ``episodes_per_task`` episodes of each of the four tasks to a dataset at ``out``.
+
+    Episode k draws its noise from its own generator, seeded by (``seed``, k), so a dataset the same
+    command was writing when it was stopped continues: the episodes already there are kept (each
+    is written atomically) and only the missing ones are generated, identical to an uninterrupted
+    run's."""
     from contactmimic.tactile.dataset import DatasetWriter, tactile_features
 
     check(episodes_per_task >= 1, f"episodes_per_task must be >= 1, got {episodes_per_task}.")
@@ -352,18 +357,26 @@ def synth_dataset(out: str | Path, episodes_per_task: int, cfg: SynthCfg = Synth
     if not cfg.render:
         features = {k: v for k, v in features.items() if v["dtype"] != "video"}
     writer = DatasetWriter(Path(out), features, cfg.fps, robot_type="cartesian_arms_two_inspire_like_hands")
-    rng = np.random.default_rng(seed)
-    written = 0
+    plan = [(kind, level) for kind in OBJECTS for level in LEVELS for _ in range(episodes_per_task)]
+    have = writer.num_episodes
+    check(have <= len(plan), f"dataset {out} already holds {have} episodes, more than the {len(plan)} asked for.")
+    for k, (kind, level) in enumerate(plan[:have]):
+        check(writer.episode_task(k) == TASKS[(kind, level)],
+              f"dataset {out} was written with other settings (episode {k} is not {TASKS[(kind, level)]!r}); "
+              "continue it with the same command or write a new dataset.")
+    written = have
     for kind in OBJECTS:
+        todo = [k for k in range(have, len(plan)) if plan[k][0] == kind]
+        if not todo:
+            continue
         gen = Generator(kind, cfg)
         try:
-            for level in LEVELS:
-                for _ in range(episodes_per_task):
-                    episode = gen.episode(level, rng)
-                    writer.add_episode(episode.frames, episode.task)
-                    written += 1
-                    log.info("synth: %s episode %d written", episode.task, written)
+            for k in todo:
+                episode = gen.episode(plan[k][1], np.random.default_rng((seed, k)))
+                writer.add_episode(episode.frames, episode.task)
+                written += 1
+                log.info("synth: %s episode %d written", episode.task, written)
         finally:
             gen.close()
     return {"out": str(out), "episodes": written, "frames": written * round(cfg.seconds * cfg.fps),
-            "render": cfg.render}
+            "render": cfg.render, "continued_from": have}
