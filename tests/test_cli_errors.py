@@ -21,12 +21,14 @@ def corpus(tmp_path_factory):
     np.savez(good, joint_pos=np.zeros((5, 29)), fps=np.array([50.0]))
     files = {"missing": root / "missing.npz", "empty": root / "empty.npz", "random": root / "random.npz",
              "truncated": root / "truncated.npz", "directory": root / "a_folder", "nan": root / "nan.npz",
-             "wrong_shape": root / "shape.npz", "wrong_names": root / "names.npz", "text": root / "notes.txt"}
+             "wrong_shape": root / "shape.npz", "wrong_names": root / "names.npz", "text": root / "notes.txt",
+             "inf": root / "inf.npz"}
     files["empty"].write_bytes(b"")
     files["random"].write_bytes(rng.bytes(4096))
     files["truncated"].write_bytes(good.read_bytes()[: good.stat().st_size // 2])
     files["directory"].mkdir()
     np.savez(files["nan"], joint_pos=np.full((5, 36), np.nan), fps=np.array([50.0]))
+    np.savez(files["inf"], joint_pos=np.where(np.arange(36) == 7, np.inf, 0.0) * np.ones((5, 1)), fps=np.array([50.0]))
     np.savez(files["wrong_shape"], joint_pos=np.zeros((5, 13)), fps=np.array([50.0]))
     np.savez(files["wrong_names"], joint_pos=np.zeros((5, 2)), joint_names=np.array(["knee", "elbow"]),
              fps=np.array([50.0]))
@@ -53,7 +55,7 @@ def _commands(path, out):
 
 FILE_KINDS = ("missing", "empty", "random", "truncated", "directory", "text")
 """Kinds every reader must refuse; the motion importer also gets the content errors below."""
-CONTENT_KINDS = ("nan", "wrong_shape", "wrong_names")
+CONTENT_KINDS = ("nan", "inf", "wrong_shape", "wrong_names")
 
 
 def _check(argv, path, out, capsys) -> None:
