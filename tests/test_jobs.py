@@ -45,7 +45,7 @@ def test_ray_sweep_matches_local(tmp_path):
     run_dragmesh(cfg)
     on_ray = json.loads((tmp_path / "ray" / "results.json").read_text())
     assert {r["damping"] for r in on_ray["results"]} == {1.0, 2.0}
-    assert {r["method"] for r in on_ray["results"]} == {"state_only", "parallel_jaw", "tracking"}
+    assert {r["method"] for r in on_ray["results"]} == {"state_only", "parallel_jaw", "tracking", "adaptive"}
     # the same evaluation jobs run locally, on the policy Ray trained, give the same results
     shutil.copytree(tmp_path / "ray" / "train", tmp_path / "local" / "train")
     run_dragmesh(replace(cfg, out=str(tmp_path / "local"), executor="local", workers=2))

@@ -31,7 +31,7 @@ def test_batched_checkpoints_equal_one_env_each(runs):
     rows = learning_curve("drawer_wide", runs, damping=2.0)
     assert [(r["seed"], r["iteration"]) for r in rows] == [(0, 0), (0, 1), (1, 0), (1, 1)]
     for row in rows[1:3]:  # one of each seed, checked against its own env
-        env = make_eval_env("drawer_wide", 2.0, 1, num_threads=1)
+        env = make_eval_env("drawer_wide", 2.0, 1, num_threads=1, grasp_noise=0.0)
         actor = actor_from_checkpoint(runs[("state_only", row["seed"])] / f"model_{row['iteration']}.pt", env)
         def policy(env, obs, stochastic, actor=actor):
             return actor(obs, stochastic_output=False)

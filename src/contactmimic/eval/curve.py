@@ -41,7 +41,8 @@ def learning_curve(object_name: str, runs: dict[tuple[str, int], Path], *, dampi
 
     units = [(method, seed, it, Path(run_dir) / f"model_{it}.pt")
              for (method, seed), run_dir in sorted(runs.items()) for it in checkpoint_iterations(run_dir)]
-    env = make_eval_env(object_name, damping, len(units), num_threads=num_threads)
+    # every world from the exact reference grasp (no reset noise), so one episode is the checkpoint's outcome
+    env = make_eval_env(object_name, damping, len(units), num_threads=num_threads, grasp_noise=0.0)
     try:
         actors = [actor_from_checkpoint(path, env) for *_, path in units]
 
