@@ -11,6 +11,7 @@ registered physics model (docs/scale.md):
 - actor observations within 0.2; measured <= 4e-3, and 0.07 / 0.09 on those two;
 - 99 % of sensor readings within 1e-2 in |a - b| / (1 + |a|); measured <= 3e-4 (single readings
   reach 112 where one engine's contact starts a substep before the other's);
+- rewards within 1e-2;
 - identical resets on every step (terminations agree exactly).
 """
 
@@ -59,8 +60,12 @@ def _agreement(task: str) -> dict:
     generator = torch.Generator().manual_seed(0)
     worst = {"qpos": 0.0, "obs": 0.0}
     sensor_errors = []
+    # the hand's actions are forces up to 1000 N (relative PD targets): random ones at the policy's own
+    # exploration sigma (e^-2), not 0.3, which slams the drawer into its stops and turns the float32 /
+    # float64 difference chaotic within 60 steps
+    sigma = 0.135 if task.startswith("open-") else 0.3
     for step in range(STEPS):
-        actions = 0.3 * torch.randn(2, cpu.num_actions, generator=generator)
+        actions = sigma * torch.randn(2, cpu.num_actions, generator=generator)
         (obs_c, rew_c, done_c, _), (obs_w, rew_w, done_w, _) = cpu.step(actions.clone()), warp.step(actions.clone())
         assert torch.equal(done_c, done_w), f"{task}: resets differ at step {step}: {done_c} vs {done_w}"
         worst["qpos"] = max(worst["qpos"], (cpu.sim.qpos - warp.sim.qpos.double()).abs().max().item())
