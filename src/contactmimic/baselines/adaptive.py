@@ -23,13 +23,11 @@ The hand's inverse kinematics is the wrist chain's closed form (``smplx_hand.wri
 
 from __future__ import annotations
 
-import contextlib
-
 import numpy as np
 import torch
 
-from contactmimic import quat
 from contactmimic.assets import smplx_hand as hand_mod
+from contactmimic.baselines.follow import HandleFollower
 from contactmimic.errors import ConfigError
 from contactmimic.sim import names as sensor_names
 from contactmimic.tasks.articulated.demo import Grasp
@@ -45,11 +43,7 @@ class AdaptiveOpener:
                  regrip_distance: float = 0.06) -> None:
         if not 0 < lead_min <= lead_max:
             raise ConfigError(f"AdaptiveOpener: need 0 < lead_min <= lead_max, got {lead_min}, {lead_max}.")
-        self._rel_pos, self._rel_rot = grasp.wrist_in_handle
-        self._mount_pos, self._mount_rot = grasp.mount.pos, grasp.mount.rot
-        site = OBJECT_PREFIX + handle_site
-        self._pos = env.sensors.slice(sensor_names.framepos(site))
-        self._quat = env.sensors.slice(sensor_names.framequat(site))
+        self._follow = HandleFollower(env, grasp, handle_site)
         self._palm = env.sensors.slice(sensor_names.framepos(hand_mod.PALM_SITE))
         self._q = env.sensors.slice(sensor_names.jointpos(OBJECT_PREFIX + joint))
         self._handle = env.contact_sensor.spec.part_index("handle")
@@ -62,17 +56,6 @@ class AdaptiveOpener:
         self._lead = np.full(env.num_envs, lead_min)
         self._history = np.zeros((window, env.num_envs))
         self._seen = np.zeros(env.num_envs, dtype=int)
-
-    def _wrist_targets(self, env, data: np.ndarray, lead: np.ndarray) -> torch.Tensor:
-        pos, rot = data[:, self._pos], quat.to_matrix(data[:, self._quat])
-        wrist_pos = pos + rot @ self._rel_pos + lead[:, None] * rot[:, :, 0]
-        wrist_rot = rot @ self._rel_rot
-        out = env.target_base()[:, :6].numpy().copy()  # hold where the chain cannot reach
-        for i in range(env.num_envs):
-            with contextlib.suppress(ConfigError):
-                out[i] = hand_mod.wrist_qpos_from_pose(self._mount_rot.T @ (wrist_pos[i] - self._mount_pos),
-                                                       self._mount_rot.T @ wrist_rot[i])
-        return torch.as_tensor(out)
 
     def __call__(self, env, obs, stochastic: bool = False) -> torch.Tensor:
         data = env.sim.sensordata.numpy().astype(np.float64)
@@ -87,13 +70,13 @@ class AdaptiveOpener:
         stalled = (self._seen >= self._window) & (gained < self._stall)
         self._lead = np.where(stalled, self._lead + self._lead_gain, self._lead - 0.5 * self._lead_gain)
         self._lead = np.clip(self._lead, self._lead_min, self._lead_max)
-        palm_gap = np.linalg.norm(data[:, self._pos] - data[:, self._palm], axis=1)
+        palm_gap = np.linalg.norm(data[:, self._follow.pos] - data[:, self._palm], axis=1)
         touching = env.contact.forces[:, 1:, self._handle].sum(dim=1).numpy() > 0.0  # fingers on the handle
         regrip = (palm_gap > self._regrip) | ~touching
         lead = np.where(regrip, 0.0, self._lead)
         squeeze = np.where(regrip, 1.0, self._squeeze_min + (1 - self._squeeze_min) * (self._lead - self._lead_min)
                            / max(self._lead_max - self._lead_min, 1e-9))
-        actions = env.actions_toward(torch.cat([self._wrist_targets(env, data, lead),
+        actions = env.actions_toward(torch.cat([self._follow.wrist_targets(env, lead),
                                                 self._grasp_fingers.expand(env.num_envs, -1)], dim=1))
         flex = actions[:, 6:][:, self._flex]
         closing = flex.sign().clamp(min=0)  # squeeze only the joints still short of the grasp's closing

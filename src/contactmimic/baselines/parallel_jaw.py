@@ -13,12 +13,9 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from contactmimic import quat
 from contactmimic.assets import smplx_hand as hand_mod
-from contactmimic.errors import ConfigError
-from contactmimic.sim import names as sensor_names
+from contactmimic.baselines.follow import HandleFollower
 from contactmimic.tasks.articulated.demo import Grasp
-from contactmimic.tasks.articulated.scene import OBJECT_PREFIX
 
 PINCH_LINKS = ("index", "thumb")
 
@@ -28,11 +25,7 @@ class ParallelJaw:
 
     def __init__(self, env, grasp: Grasp, handle_site: str, lead: float = 0.03) -> None:
         self._lead = lead
-        self._rel_pos, self._rel_rot = grasp.wrist_in_handle
-        self._mount_pos, self._mount_rot = grasp.mount.pos, grasp.mount.rot
-        site = OBJECT_PREFIX + handle_site
-        self._pos = env.sensors.slice(sensor_names.framepos(site))
-        self._quat = env.sensors.slice(sensor_names.framequat(site))
+        self._follow = HandleFollower(env, grasp, handle_site)
         fingers = np.array(grasp.ctrl, dtype=float)
         for i, joint in enumerate(hand_mod.JOINT_NAMES[6:], start=6):
             if not any(f"_{finger}" in joint for finger in PINCH_LINKS):
@@ -41,20 +34,7 @@ class ParallelJaw:
 
     def wrist_targets(self, env) -> torch.Tensor:
         """(N, 6) wrist joint targets: the grasp pose at the measured handle, led along its outward axis."""
-        data = env.sim.sensordata.numpy()
-        pos, rot = data[:, self._pos], quat.to_matrix(data[:, self._quat])
-        wrist_pos = pos + rot @ self._rel_pos + self._lead * rot[:, :, 0]
-        wrist_rot = rot @ self._rel_rot
-        out = np.empty((env.num_envs, 6))
-        held = env.target_base()[:, :6].numpy()
-        for i in range(env.num_envs):
-            local_pos = self._mount_rot.T @ (wrist_pos[i] - self._mount_pos)
-            local_rot = self._mount_rot.T @ wrist_rot[i]
-            try:
-                out[i] = hand_mod.wrist_qpos_from_pose(local_pos, local_rot)
-            except ConfigError:  # the pose left the wrist's range: hold the current targets
-                out[i] = held[i]
-        return torch.as_tensor(out)
+        return self._follow.wrist_targets(env, self._lead)
 
     def __call__(self, env, obs, stochastic: bool = False) -> torch.Tensor:
         target = torch.cat([self.wrist_targets(env), self._finger_targets.expand(env.num_envs, -1)], dim=1)
