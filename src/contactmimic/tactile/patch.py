@@ -85,8 +85,3 @@ class ContactPatchModel:
                 value = value + rng.normal(0.0, self.noise, value.shape)
             out[hand] = np.clip(np.round(value), 0, RAW_MAX).astype(np.uint16)
         return out
-
-    @property
-    def active_threshold(self) -> float:
-        """Raw counts above which a taxel counts as active: three noise standard deviations."""
-        return 3.0 * self.noise

@@ -167,7 +167,8 @@ def summary_plot(dataset, path: str | Path) -> dict[str, list[float]]:
 def press_patterns(dataset, path: str | Path, *, hand: str = "right", layout: TaxelLayout | None = None,
                    hold: tuple[float, float] = (0.40, 0.75)) -> dict[str, float]:
     """A PNG of each task's mean steady-press frame of one hand (unfolded, log color scale) and the
-    share of that hand's taxels active (above 18 counts) in it; returns the shares by task."""
+    share of that hand's taxels active in it (above 18 counts: three sigmas of the contact-patch
+    model's default read noise); returns the shares by task."""
     import matplotlib
 
     matplotlib.use("Agg")
