@@ -10,6 +10,7 @@ import pytest
 import torch
 
 from contactmimic.contact.rewards import contact_distance, label_matching
+from contactmimic.errors import ConfigError
 from contactmimic.motion.labels import LabelCfg, contact_distances, derive_labels, hysteresis, remove_short_runs
 
 # two bodies (left_wrist, pelvis) x two parts (seat, backrest); the command: left_wrist on the seat
@@ -34,6 +35,27 @@ def test_label_matching_by_hand():
     assert label_matching(_maps((0, 1)), COMMAND, sparse_lambda=0.5).item() == pytest.approx(-1 / 6)
     # no contact commanded and none made: nothing to miss, nothing wrong
     assert label_matching(_maps(), _maps()).item() == pytest.approx(1.0)
+
+
+def test_label_matching_over_the_motion_pairs_prices_a_false_contact_like_a_missed_one():
+    """One commanded pair among 24 (the G1's 12 bodies x a table's 2 parts): over all pairs a false
+    contact costs 1/24 of what a missed one does; over the motion's pairs both cost 0.5."""
+    off, on = torch.zeros(1, 12, 2, dtype=torch.bool), torch.zeros(1, 12, 2, dtype=torch.bool)
+    on[0, 0, 0] = True  # pelvis-top commanded
+    touching, motion_pairs = on.clone(), on[0].clone()
+    assert 1.0 - label_matching(touching, off).item() == pytest.approx(0.5 / 24, rel=1e-5)  # all pairs: a false contact
+    assert 1.0 - label_matching(off, on).item() == pytest.approx(0.5)  # a missed contact
+    assert 1.0 - label_matching(touching, off, pairs=motion_pairs).item() == pytest.approx(0.5)
+    assert 1.0 - label_matching(off, on, pairs=motion_pairs).item() == pytest.approx(0.5)
+    # a contact on a pair outside the motion's is left to the undesired-contact term
+    elsewhere = off.clone()
+    elsewhere[0, 5, 1] = True
+    assert label_matching(elsewhere, off, pairs=motion_pairs).item() == pytest.approx(1.0)
+    # no pair selected: every pair is scored
+    assert label_matching(touching, off, pairs=torch.zeros(12, 2, dtype=torch.bool)).item() == \
+        pytest.approx(label_matching(touching, off).item())
+    with pytest.raises(ConfigError, match="pairs must have shape"):
+        label_matching(touching, off, pairs=torch.ones(2, 2, dtype=torch.bool))
 
 
 def test_contact_distance_by_hand():

@@ -70,9 +70,14 @@ def motion_ended(env: Any) -> torch.Tensor:
     return m.local_time >= m.num_frames - 1
 
 
-def contact_label_matching(env: Any, sparse_lambda: float | None = None) -> torch.Tensor:
-    """r_lm = (TPR + TNR) / 2 of the measured labels against the command, or TPR - lambda FPR."""
-    return label_matching(env.contact.labels, env.commands["contact"], sparse_lambda=sparse_lambda)
+def contact_label_matching(env: Any, sparse_lambda: float | None = None, pairs: str = "motion") -> torch.Tensor:
+    """r_lm = (TPR + TNR) / 2 of the measured labels against the command, or TPR - lambda FPR, over
+    the (body, part) pairs the clip ever puts in contact (``pairs="motion"``, the default: then a
+    false contact costs what a missed one does) or over every pair (``"all"``)."""
+    if pairs not in ("motion", "all"):
+        raise ConfigError(f"contact_label_matching: pairs must be 'motion' or 'all', got {pairs!r}.")
+    scored = motion_command(env).state.active_pairs if pairs == "motion" else None
+    return label_matching(env.contact.labels, env.commands["contact"], sparse_lambda=sparse_lambda, pairs=scored)
 
 
 def root_lin_vel_b(env: Any) -> torch.Tensor:
