@@ -60,10 +60,10 @@ def test_standing_passes_and_leaning_ten_centimetres_behind_the_heels_fails():
     assert check.max_outside_m == pytest.approx(0.10, abs=0.01)  # the heels' points are the support's back edge
 
 
-KNOWN_UNBALANCED = {"kick_chair", "step_foot_on_chair", "sit_on_table", "sit_in_front_of_table",
-                    "lean_on_backrest_1", "lean_on_backrest_2", "sit_and_squat"}
+KNOWN_UNBALANCED = {"sit_on_table", "sit_in_front_of_table", "lean_on_backrest_1", "lean_on_backrest_2",
+                    "sit_and_squat"}
 """Library motions not yet held over their support (docs/humanoid.md): the balance IK does not
-manage single support (a kick, a foot on the seat) or backing onto a table top, and it is off
+back the body onto a seat or a table top (the single-support motions are held by their specs), and it is off
 (``MotionSpec.balance``) where it broke what the motion checks guarantee (label agreement, the
 inflated variant within 5 cm, no penetration) or gained nothing. Listed so that a regression, or a
 fix, fails this test."""

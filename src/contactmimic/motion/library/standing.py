@@ -28,6 +28,9 @@ from contactmimic.motion.library.common import (
 
 FACING = q(yaw=180.0)
 """A prop in front of the robot, turned to face it."""
+SHIFT_Y = 0.11
+"""The pelvis's shift (m) toward the stance foot (at y = SOLE_Y) before the other foot lifts, so that the
+CoM, pulled back toward the lifted leg, stays over the one foot's narrow support (motion.balance)."""
 
 
 def wipe_whiteboard() -> MotionSpec:
@@ -73,12 +76,14 @@ def step_foot_on_chair() -> MotionSpec:
         "step_foot_on_chair", "puts the right foot up on the seat of a chair in front, holds, steps back down",
         8.0, (PlacedProp(chair, (Key(0.0, (cx, 0.0, 0.0), FACING),)),),
         (foot("left", (0.0, SOLE_X, SOLE_Y, 0.0)),
-         foot("right", (0.5, SOLE_X, -SOLE_Y, 0.0), (1.5, 0.15, -SOLE_Y, chair.height + 0.12), (2.5, *on_seat),
-              (5.0, *on_seat), (6.0, 0.15, -SOLE_Y, chair.height + 0.12), (7.0, SOLE_X, -SOLE_Y, 0.0)),
-         pelvis((0.3, 0, 0, STAND_Z), (1.2, 0.02, 0.07, STAND_Z - 0.02), (2.5, 0.08, 0.05, STAND_Z - 0.02, 5),
-                (5.0, 0.08, 0.05, STAND_Z - 0.02, 5), (6.3, 0.02, 0.07, STAND_Z - 0.02), (7.5, 0, 0, STAND_Z)),
-         torso((0.3, 0, 0, 0, 0), (2.5, 0, 0, 0, 10), (5.0, 0, 0, 0, 10), (7.5, 0, 0, 0, 0))),
-        contacts=(ContactWindow("right_ankle", "seat", 2.4, 5.5),))
+         foot("right", (1.0, SOLE_X, -SOLE_Y, 0.0), (1.8, 0.15, -SOLE_Y, chair.height + 0.12), (2.6, *on_seat),
+              (5.4, *on_seat), (6.3, 0.15, -SOLE_Y, chair.height + 0.12), (7.1, SOLE_X, -SOLE_Y, 0.0)),
+         pelvis((0.3, 0, 0, STAND_Z), (1.0, 0.02, SHIFT_Y, STAND_Z - 0.02), (2.6, 0.03, SHIFT_Y, STAND_Z - 0.02, 5),
+                (3.2, 0.08, 0.05, STAND_Z - 0.02, 5), (4.8, 0.08, 0.05, STAND_Z - 0.02, 5),
+                (5.4, 0.02, SHIFT_Y, STAND_Z - 0.02),
+                (7.1, 0.02, SHIFT_Y, STAND_Z - 0.02), (7.9, 0, 0, STAND_Z)),
+         torso((0.3, 0, 0, 0, 0), (2.6, 0, 0, 0, 10), (4.8, 0, 0, 0, 10), (7.5, 0, 0, 0, 0))),
+        contacts=(ContactWindow("right_ankle", "seat", 2.5, 5.9),))
 
 
 def kick_chair() -> MotionSpec:
@@ -97,11 +102,11 @@ def kick_chair() -> MotionSpec:
         "kick_chair", "swings the right foot and kicks a free chair's front leg, pushing it away",
         6.0, (PlacedProp(chair, chair_keys),),
         (foot("left", (0.0, SOLE_X, SOLE_Y, 0.0)), foot("right", *keys),
-         pelvis((0.4, 0, 0, STAND_Z), (1.0, 0.0, 0.06, STAND_Z - 0.02), (2.2, 0.03, 0.06, STAND_Z - 0.03, 0),
-                (3.4, 0.0, 0.06, STAND_Z - 0.02), (4.6, 0, 0, STAND_Z)),
+         pelvis((0.4, 0, 0, STAND_Z), (1.0, 0.0, SHIFT_Y, STAND_Z - 0.02), (2.2, 0.03, SHIFT_Y, STAND_Z - 0.03, 0),
+                (4.2, 0.0, SHIFT_Y, STAND_Z - 0.02), (5.2, 0, 0, STAND_Z)),
          torso((0.4, 0, 0, 0, 0), (2.2, 0, 0, 0, -5), (4.6, 0, 0, 0, 0))),
         contacts=(ContactWindow("right_ankle", "legs", 2.0, 3.0),),
-        balance=False)  # single support: the balance IK does not hold it (5 cm either way)
+        balance=False)  # single support: held by the spec (the pelvis over the stance foot), not the balance IK
 
 
 def pick_up_box() -> MotionSpec:
