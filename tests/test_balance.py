@@ -60,17 +60,11 @@ def test_standing_passes_and_leaning_ten_centimetres_behind_the_heels_fails():
     assert check.max_outside_m == pytest.approx(0.10, abs=0.01)  # the heels' points are the support's back edge
 
 
-KNOWN_UNBALANCED = {"sit_on_table", "sit_in_front_of_table", "lean_on_backrest_1", "lean_on_backrest_2",
-                    "sit_and_squat"}
-"""Library motions not yet held over their support (docs/humanoid.md): the balance IK does not
-back the body onto a seat or a table top (the single-support motions are held by their specs), and it is off
-(``MotionSpec.balance``) where it broke what the motion checks guarantee (label agreement, the
-inflated variant within 5 cm, no penetration) or gained nothing. Listed so that a regression, or a
-fix, fails this test."""
-
 
 @pytest.mark.slow
 def test_the_built_in_motions_keep_their_balance():
+    """All eleven: the single-support motions shift the pelvis over the stance foot before a foot
+    lifts; the seated ones sit down through a squat over the feet and lean forward before rising."""
     from contactmimic.motion.library import MOTIONS, library_clip
     from contactmimic.motion.library.sitting import sitting_clip
 
@@ -79,4 +73,4 @@ def test_the_built_in_motions_keep_their_balance():
         check = check_balance(clip)
         if not check.passed:
             failed[name] = check.as_dict()
-    assert set(failed) == KNOWN_UNBALANCED, failed
+    assert not failed, failed

@@ -25,6 +25,10 @@ CHAIR_X = -0.27
 """Chair origin: seat x in [-0.445, -0.095], backrest front face at x = -0.415."""
 BACKREST_FACE_X = CHAIR_X - CHAIR.depth / 2 + CHAIR.thickness
 SEATED_X = -0.30
+SQUAT_X = -0.19
+"""Pelvis x of a squat over the feet (torso pitched 40 degrees): the CoM stays within a centimetre of the
+heels, so sitting down passes through it before backing onto the seat, and rising leans forward
+into it (motion.balance)."""
 SEAT_DEPTH = 0.009
 """The pelvis sits this much deeper than CONTACT_DEPTH, so the hip capsules beside it touch the seat too."""
 
@@ -37,6 +41,14 @@ def _chair() -> PlacedProp:
     return PlacedProp(CHAIR, (Key(0.0, (CHAIR_X, 0.0, 0.0)),))
 
 
+def _sit_down(seat_z: float, seat_height: float = CHAIR.height, x: float = SEATED_X,
+              squat_x: float = SQUAT_X) -> tuple[tuple, ...]:
+    """Pelvis keys from standing (0.5 s) down through the squat over the feet (1.9 s) and back onto
+    the seat (2.3 s), so the CoM leaves the feet's support only in the last 0.2 s before the seat
+    carries it."""
+    return ((0.5, 0, 0, STAND_Z), (1.9, squat_x, 0, seat_height + 0.20, 20), (2.3, x, 0, seat_z))
+
+
 def _seat_windows(start: float, end: float, part: str = "seat") -> tuple[ContactWindow, ...]:
     return tuple(ContactWindow(b, part, start, end) for b in ("pelvis", "left_hip", "right_hip"))
 
@@ -47,12 +59,11 @@ def sit_and_squat() -> MotionSpec:
         "sit_and_squat", "sits down until the pelvis touches the seat, rises into a squat without sitting, stands",
         8.0, (_chair(),),
         (*planted_feet(),
-         pelvis((0.5, 0, 0, STAND_Z), (2.5, SEATED_X, 0, seat_z), (3.5, SEATED_X, 0, seat_z),
-                (3.8, SEATED_X + 0.02, 0, seat_z + 0.05), (5.0, SEATED_X + 0.08, 0, CHAIR.height + 0.17, 20),
-                (6.0, SEATED_X + 0.08, 0, CHAIR.height + 0.17, 20),
-                (7.5, 0, 0, STAND_Z)),
-         torso((0.5, 0, 0, 0, 0), (1.5, 0, 0, 0, 30), (2.5, 0, 0, 0, 15), (3.5, 0, 0, 0, 15), (5.0, 0, 0, 0, 40),
-               (6.0, 0, 0, 0, 40), (7.5, 0, 0, 0, 0))),
+         pelvis((0.5, 0, 0, STAND_Z), (1.9, SQUAT_X, 0, CHAIR.height + 0.20, 20), (2.3, SEATED_X, 0, seat_z, 20),
+                (3.5, SEATED_X, 0, seat_z, 20), (4.0, SQUAT_X, 0, CHAIR.height + 0.17, 20),
+                (6.0, SQUAT_X, 0, CHAIR.height + 0.17, 20), (7.5, 0, 0, STAND_Z)),
+         torso((0.5, 0, 0, 0, 0), (1.5, 0, 0, 0, 40), (2.4, 0, 0, 0, 30), (3.0, 0, 0, 0, 30), (3.5, 0, 0, 0, 45),
+               (4.2, 0, 0, 0, 40), (6.0, 0, 0, 0, 40), (7.5, 0, 0, 0, 0))),
         contacts=_seat_windows(2.2, 4.0),
         balance=False)  # the balance IK holds it (8 cm for 0.1 s) but drives the pelvis 5 cm into the seat
 
@@ -68,8 +79,8 @@ def sit_in_front_of_table() -> MotionSpec:
         "sit_in_front_of_table", "sits down on a chair in front of a table and rests both wrists on the table top",
         9.0, (_chair(), PlacedProp(table, (Key(0.0, (0.44, 0.0, 0.0)),))),
         (*planted_feet(),
-         pelvis((0.5, 0, 0, STAND_Z), (2.5, SEATED_X, 0, seat_z)),
-         torso((0.5, 0, 0, 0, 0), (1.5, 0, 0, 0, 30), (2.5, 0, 0, 0, 15), (4.6, 0, 0, 0, 20), (6.4, 0, 0, 0, 20),
+         pelvis(*_sit_down(seat_z)),
+         torso((0.5, 0, 0, 0, 0), (1.5, 0, 0, 0, 40), (2.5, 0, 0, 0, 15), (4.6, 0, 0, 0, 20), (6.4, 0, 0, 0, 20),
                (7.6, 0, 0, 0, 10)),
          *hands),
         contacts=(*_seat_windows(2.2, 9.0, "chair/seat"),
@@ -86,8 +97,8 @@ def lean_on_backrest_1() -> MotionSpec:
         "lean_on_backrest_1", "sits down, leans back until the torso rests on the backrest, sits up again",
         8.0, (_chair(),),
         (*planted_feet(),
-         pelvis((0.5, 0, 0, STAND_Z), (2.5, SEATED_X, 0, seat_z)),
-         torso((0.5, 0, 0, 0, 0), (1.5, 0, 0, 0, 30), (2.5, 0, 0, 0, 10), (4.0, 0, 0, 0, -8), (6.0, 0, 0, 0, -8),
+         pelvis(*_sit_down(seat_z)),
+         torso((0.5, 0, 0, 0, 0), (1.5, 0, 0, 0, 40), (2.5, 0, 0, 0, 10), (4.0, 0, 0, 0, -8), (6.0, 0, 0, 0, -8),
                (7.0, 0, 0, 0, 5)),
          point("back", (4.0, back_x, 0.0, seat_z + 0.25), (6.0, back_x, 0.0, seat_z + 0.25),
                (6.2, back_x + 0.06, 0.0, seat_z + 0.25), (7.0, None, None, None), start=2.8)),
@@ -112,9 +123,9 @@ def lean_on_backrest_2() -> MotionSpec:
         "sits down, slides forward and reclines with the back, shoulders and arms on the backrest",
         8.0, (_chair(),),
         (*planted_feet(),
-         pelvis((0.5, 0, 0, STAND_Z), (2.5, SEATED_X, 0, seat_z), (4.2, x, 0, seat_z, -10), (6.0, x, 0, seat_z, -10),
+         pelvis(*_sit_down(seat_z), (4.2, x, 0, seat_z, -10), (6.0, x, 0, seat_z, -10),
                 (7.0, x, 0, seat_z)),
-         torso((0.5, 0, 0, 0, 0), (1.5, 0, 0, 0, 30), (2.5, 0, 0, 0, 10), (4.2, 0, 0, 0, -25), (6.0, 0, 0, 0, -25),
+         torso((0.5, 0, 0, 0, 0), (1.5, 0, 0, 0, 40), (2.5, 0, 0, 0, 10), (4.2, 0, 0, 0, -25), (6.0, 0, 0, 0, -25),
                (6.3, 0, 0, 0, -15), (7.0, 0, 0, 0, 5)),
          *arms, back),
         contacts=(*_seat_windows(2.2, 8.0),
@@ -130,9 +141,9 @@ def sit_on_table() -> MotionSpec:
         "sit_on_table", "backs up to a table, sits on its top edge, stands up again",
         8.0, (PlacedProp(table, (Key(0.0, (-0.47, 0.0, 0.0)),)),),
         (*planted_feet(),
-         pelvis((0.5, 0, 0, STAND_Z), (2.5, -0.30, 0, seat_z), (5.5, -0.30, 0, seat_z),
-                (5.8, -0.26, 0, seat_z + 0.08), (7.5, 0, 0, STAND_Z)),
-         torso((0.5, 0, 0, 0, 0), (1.5, 0, 0, 0, 20), (2.5, 0, 0, 0, 5), (5.5, 0, 0, 0, 5), (6.5, 0, 0, 0, 25),
-               (7.5, 0, 0, 0, 0))),
+         pelvis(*_sit_down(seat_z, table.height, -0.30, squat_x=-0.14), (5.3, -0.30, 0, seat_z),
+                (5.7, -0.14, 0, table.height + 0.20, 20), (7.5, 0, 0, STAND_Z)),
+         torso((0.5, 0, 0, 0, 0), (1.5, 0, 0, 0, 40), (2.5, 0, 0, 0, 5), (5.0, 0, 0, 0, 5), (5.3, 0, 0, 0, 40),
+               (6.5, 0, 0, 0, 25), (7.5, 0, 0, 0, 0))),
         contacts=_seat_windows(2.2, 6.0, "top"),
         balance=False)  # the balance IK does not hold it (12 cm) and drives the thighs 4 cm into the table
