@@ -39,7 +39,8 @@ def test_label_matching_by_hand():
 
 def test_label_matching_over_the_motion_pairs_prices_a_false_contact_like_a_missed_one():
     """One commanded pair among 24 (the G1's 12 bodies x a table's 2 parts): over all pairs a false
-    contact costs 1/24 of what a missed one does; over the motion's pairs both cost 0.5."""
+    contact costs 1/24 of what a missed one does; over the motion's, commanded and touched pairs
+    both cost 0.5."""
     off, on = torch.zeros(1, 12, 2, dtype=torch.bool), torch.zeros(1, 12, 2, dtype=torch.bool)
     on[0, 0, 0] = True  # pelvis-top commanded
     touching, motion_pairs = on.clone(), on[0].clone()
@@ -47,13 +48,15 @@ def test_label_matching_over_the_motion_pairs_prices_a_false_contact_like_a_miss
     assert 1.0 - label_matching(off, on).item() == pytest.approx(0.5)  # a missed contact
     assert 1.0 - label_matching(touching, off, pairs=motion_pairs).item() == pytest.approx(0.5)
     assert 1.0 - label_matching(off, on, pairs=motion_pairs).item() == pytest.approx(0.5)
-    # a contact on a pair outside the motion's is left to the undesired-contact term
-    elsewhere = off.clone()
-    elsewhere[0, 5, 1] = True
-    assert label_matching(elsewhere, off, pairs=motion_pairs).item() == pytest.approx(1.0)
-    # no pair selected: every pair is scored
-    assert label_matching(touching, off, pairs=torch.zeros(12, 2, dtype=torch.bool)).item() == \
-        pytest.approx(label_matching(touching, off).item())
+    # a false contact on a pair outside the motion's counts too: the torso on the table while the
+    # pelvis makes its commanded contact gives TPR 1, TNR 0 (its only negative is the torso's pair)
+    torso_too = touching.clone()
+    torso_too[0, 1, 0] = True
+    assert label_matching(torso_too, on, pairs=motion_pairs).item() == pytest.approx(0.5)
+    assert label_matching(torso_too, off, pairs=motion_pairs).item() == pytest.approx(0.5)  # TPR n/a: 1; TNR 0/2
+    assert label_matching(torso_too, on).item() == pytest.approx(0.5 * (1 + 22 / 23))  # diluted by 22 pairs
+    # no pair selected: the commanded and touched pairs only
+    assert label_matching(touching, off, pairs=torch.zeros(12, 2, dtype=torch.bool)).item() == pytest.approx(0.5)
     with pytest.raises(ConfigError, match="pairs must have shape"):
         label_matching(touching, off, pairs=torch.ones(2, 2, dtype=torch.bool))
 

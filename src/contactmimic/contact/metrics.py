@@ -62,14 +62,22 @@ class ContactScores:
         return {k: getattr(self, k).tolist() for k in keys}
 
 
-def score_contacts(predicted: torch.Tensor, reference: torch.Tensor) -> ContactScores:
-    """Score ``predicted`` against ``reference`` label maps of equal shape ``(..., B, P)``."""
+def score_contacts(predicted: torch.Tensor, reference: torch.Tensor, scored: torch.Tensor | None = None
+                   ) -> ContactScores:
+    """Score ``predicted`` against ``reference`` label maps of equal shape ``(..., B, P)``; with
+    ``scored`` (same shape, bool) only the samples it marks are counted."""
     check(predicted.shape == reference.shape,
           f"score_contacts: shapes differ, predicted {tuple(predicted.shape)} vs reference {tuple(reference.shape)}.")
     check(predicted.dim() >= 2, "score_contacts: label maps must have at least the (B, P) axes.")
     pred, ref = predicted.bool().flatten(0, -3), reference.bool().flatten(0, -3)  # (S, B, P)
-    return ContactScores(tp=(pred & ref).sum(0), fp=(pred & ~ref).sum(0),
-                         tn=(~pred & ~ref).sum(0), fn=(~pred & ref).sum(0))
+    if scored is None:
+        keep = torch.ones_like(pred)
+    else:
+        check(scored.shape == predicted.shape,
+              f"score_contacts: scored must have shape {tuple(predicted.shape)}, got {tuple(scored.shape)}.")
+        keep = scored.bool().flatten(0, -3)
+    return ContactScores(tp=(pred & ref & keep).sum(0), fp=(pred & ~ref & keep).sum(0),
+                         tn=(~pred & ~ref & keep).sum(0), fn=(~pred & ref & keep).sum(0))
 
 
 def num_bodies_in_contact(labels: torch.Tensor) -> torch.Tensor:

@@ -4,10 +4,10 @@ can be checked by hand and reused by any task.
 - **label matching** r_lm = (TPR + TNR) / 2 over the (body, part) pairs of each world, with the
   sparse variant TPR - lambda FPR for motions with few contacts. Where a world has no commanded
   contact (TPR undefined) its TPR counts as 1, and where every pair is commanded its TNR counts as
-  1 (FPR as 0): nothing could have been done differently there. ``pairs`` (B, P) bool restricts
-  the score to those pairs (the tracking task passes the pairs its clip ever puts in contact): over
-  all B x P pairs, a world with one commanded pair among 24 prices a false contact at 1/24 of a
-  missed one, and a policy then touches whatever its command says (measured in docs/humanoid.md).
+  1 (FPR as 0): nothing could have been done differently there. ``pairs`` (B, P) bool (the tracking
+  task passes the pairs its clip ever puts in contact) scores those, the commanded and the touched
+  pairs only: over all B x P pairs, a world with one commanded pair among 24 prices a false contact
+  at 1/24 of a missed one, and a policy then touches whatever its command says (docs/humanoid.md).
 - **contact distance** r_cd = mean over commanded pairs of exp(-d^2 / sigma^2), d the distance from
   the body to its reference contact point on the part, minus ``penalty`` x (margin - d') for every
   non-commanded pair whose body comes within ``margin`` of the part (d' its distance), summed.
@@ -23,17 +23,19 @@ from contactmimic.errors import check
 
 def label_matching(measured: torch.Tensor, commanded: torch.Tensor, *, sparse_lambda: float | None = None,
                    pairs: torch.Tensor | None = None) -> torch.Tensor:
-    """(N,) r_lm of bool maps (N, B, P); ``sparse_lambda`` switches to TPR - lambda FPR; ``pairs``
-    (B, P) bool scores only those pairs (None or none set: all). Scored by ``contact.metrics`` (the
-    evaluation's implementation), per world over its pairs."""
+    """(N,) r_lm of bool maps (N, B, P); ``sparse_lambda`` switches to TPR - lambda FPR. With
+    ``pairs`` (B, P) bool (the motion's pairs), each world scores those pairs, the pairs it is
+    commanded and every pair it touches: the pairs left out are the ones nothing asked for and
+    nothing touched, whose true negatives would only dilute a false contact. Scored by
+    ``contact.metrics`` (the evaluation's implementation), per world over its pairs."""
+    scored = None
     if pairs is not None:
         check(tuple(pairs.shape) == tuple(measured.shape[1:]),
               f"label_matching: pairs must have shape {tuple(measured.shape[1:])}, got {tuple(pairs.shape)}.")
-        if bool(pairs.any()):
-            keep = pairs.flatten().to(measured.device)
-            measured, commanded = measured.flatten(1)[:, keep, None], commanded.flatten(1)[:, keep, None]
+        scored = pairs.to(measured.device).bool()[None] | measured.bool() | commanded.bool()
+        scored = scored.flatten(1).T[..., None]
     # the pairs on the leading axis, the worlds as the scored axis: (B * P, N, 1) -> scores (N, 1)
-    scores = score_contacts(measured.flatten(1).T[..., None], commanded.flatten(1).T[..., None])
+    scores = score_contacts(measured.flatten(1).T[..., None], commanded.flatten(1).T[..., None], scored)
     tpr = torch.nan_to_num(scores.tpr[:, 0], nan=1.0).float()  # nothing commanded: nothing to miss
     fpr = torch.nan_to_num(1.0 - scores.tnr[:, 0], nan=0.0).float()  # everything commanded: nothing to avoid
     if sparse_lambda is not None:
