@@ -47,6 +47,16 @@ def test_episode_metrics_from_a_hand_built_log():
     assert m["contact_bodies"] == 1.0 and m["contact_steps"] == pytest.approx(3 / 6)
     assert m["contact_impulse"] == pytest.approx(3 * 10.0 * 0.02) and m["key_torque"] == 3.0
     assert m["terminated"] == 1.0 and m["length"] == 6.0 and np.isnan(m["object_displacement"])
+    # split by pair: body 0 is the motion's (3 of 6 steps); body 1 touches on steps 0 and 1, never asked to
+    other = measured.copy()
+    other[:2, 1] = True
+    m = episode_metrics(EpisodeLog(**{**log.__dict__, "measured": other}), dt=0.02,
+                        joint_names=["left_knee_joint", "waist_yaw_joint"])
+    assert m["contact_steps"] == pytest.approx(5 / 6)
+    assert m["contact_steps_motion"] == pytest.approx(3 / 6) and m["contact_steps_other"] == pytest.approx(2 / 6)
+    nothing = EpisodeLog(**{**log.__dict__, "original": np.zeros_like(commanded)})
+    assert np.isnan(episode_metrics(nothing, dt=0.02, joint_names=["left_knee_joint", "waist_yaw_joint"])
+                    ["contact_steps_motion"])
 
 
 @pytest.mark.slow

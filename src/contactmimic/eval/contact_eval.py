@@ -38,7 +38,8 @@ from contactmimic.sim import names as sensor_names
 from contactmimic.tasks.humanoid.commands import motion_command
 
 RESULTS_FORMAT = "contactmimic-contact-eval/1"
-METRICS = ("contact_f1", "contact_precision", "contact_recall", "contact_bodies", "contact_steps", "contact_impulse",
+METRICS = ("contact_f1", "contact_precision", "contact_recall", "contact_bodies", "contact_steps",
+           "contact_steps_motion", "contact_steps_other", "contact_impulse",
            "key_torque",
            "mpjpe_global_mm", "mpjpe_root_mm", "object_displacement", "terminated", "joint_jerk", "length")
 
@@ -147,11 +148,23 @@ def episode_metrics(log: EpisodeLog, *, dt: float, joint_names, root: int = 0) -
             "contact_recall": float(prf["recall"][0]),
             "contact_bodies": float(metrics.contact_bodies_made(log.original, log.measured)),
             "contact_steps": float(log.measured.reshape(t, -1).any(axis=1).mean()),
+            **_steps_by_pairs(log),
             "contact_impulse": float(metrics.contact_impulse(log.forces, dt).sum()),
             "key_torque": metrics.mean_key_joint_torque(log.torques, joint_names),
             "mpjpe_global_mm": glob, "mpjpe_root_mm": rel, "object_displacement": disp,
             "terminated": float(log.terminated),
             "joint_jerk": metrics.joint_jerk(log.joint_pos, dt) if t >= 4 else float("nan"), "length": float(t)}
+
+
+def _steps_by_pairs(log: EpisodeLog) -> dict[str, float]:
+    """The share of steps in contact split by pair: on the pairs the reference puts in contact
+    during the episode (what the command switches; NaN where it puts none in contact) and on every
+    other pair (a body the motion never puts on a part: a torso lying on the table)."""
+    t = len(log.measured)
+    motion = log.original.reshape(t, -1).any(axis=0)  # (B * P,)
+    measured = log.measured.reshape(t, -1)
+    on_motion = float(measured[:, motion].any(axis=1).mean()) if motion.any() else float("nan")
+    return {"contact_steps_motion": on_motion, "contact_steps_other": float(measured[:, ~motion].any(axis=1).mean())}
 
 
 def summarize(by_seed: list[list[dict]]) -> dict:
@@ -229,6 +242,8 @@ def load_results(path: str | Path) -> dict:
 
 REPORT_METRICS = (("contact_f1", "contact F1", "{:.2f}"), ("contact_bodies", "motion's contacts made", "{:.1f}"),
                   ("contact_steps", "steps in contact", "{:.2f}"),
+                  ("contact_steps_motion", "on the motion's pairs", "{:.2f}"),
+                  ("contact_steps_other", "on other pairs", "{:.2f}"),
                   ("contact_impulse", "impulse (N s)", "{:.1f}"), ("key_torque", "key-joint torque (N m)", "{:.1f}"),
                   ("mpjpe_global_mm", "MPJPE (mm)", "{:.0f}"), ("mpjpe_root_mm", "MPJPE root-rel. (mm)", "{:.0f}"),
                   ("terminated", "terminations", "{:.2f}"), ("object_displacement", "object moved (m)", "{:.2f}"))
