@@ -74,3 +74,24 @@ def test_the_built_in_motions_keep_their_balance():
         if not check.passed:
             failed[name] = check.as_dict()
     assert not failed, failed
+
+
+def test_motion_import_warns_about_a_clip_that_leans_behind_the_heels(tmp_path, capsys, caplog):
+    """An imported clip gets the check as a warning (one line naming the file), not a refusal."""
+    import json
+
+    from contactmimic.cli import main
+
+    src, out = tmp_path / "leaning.npz", tmp_path / "imported.npz"
+    _tilted_clip(behind=0.10).save(src)
+    with caplog.at_level("WARNING"):
+        assert main(["motion", "import", str(src), "--out", str(out)]) == 0
+    report = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert report["balance"]["balance_passed"] is False and out.is_file()
+    warnings = [r.getMessage() for r in caplog.records if r.levelname == "WARNING"]
+    assert len(warnings) == 1 and str(out) in warnings[0] and "10 cm outside" in warnings[0]
+    upright_src = tmp_path / "upright.npz"
+    _tilted_clip(behind=-0.05).save(upright_src)
+    caplog.clear()
+    assert main(["motion", "import", str(upright_src), "--out", str(tmp_path / "ok.npz")]) == 0
+    assert not [r for r in caplog.records if r.levelname == "WARNING"]

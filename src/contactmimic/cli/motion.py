@@ -5,12 +5,15 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import logging
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import tyro
 
 from contactmimic.errors import ConfigError
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -45,7 +48,7 @@ def run_motion_import(cmd: MotionImport, ctx) -> int:
         clip = import_humoto(cmd.path, {p.body_name: p for p, _ in parsed})
         clip.save(cmd.out)
         print(json.dumps({"out": cmd.out, "duration_s": clip.duration, "format": "humoto",
-                          "derived": [label_summary(clip)]}))
+                          "derived": [label_summary(clip)], "balance": _balance_warning(clip, cmd.out)}))
         return 0
     # a prop the file places is a mocap object: its pose is its centre unless told otherwise (a HUMOTO
     # sequence above places its own props by its own convention)
@@ -56,8 +59,23 @@ def run_motion_import(cmd: MotionImport, ctx) -> int:
         clip = label_clip(clip, [p for p, _ in parsed], {p.body_name: at for p, at in parsed if at is not None})
         report.derived.append(label_summary(clip))
     clip.save(cmd.out)
-    print(json.dumps({"out": cmd.out, "duration_s": clip.duration, **asdict(report)}))
+    print(json.dumps({"out": cmd.out, "duration_s": clip.duration, **asdict(report),
+                      "balance": _balance_warning(clip, cmd.out)}))
     return 0
+
+
+def _balance_warning(clip, out: str) -> dict:
+    """The balance check of an imported clip, as a warning only: a library motion that fails it is
+    re-authored, but an imported clip is the user's data (a dynamic motion may rightly leave the
+    quasi-static support for a while)."""
+    from contactmimic.motion.balance import MAX_OUTSIDE_S, check_balance
+
+    check = check_balance(clip)
+    if not check.passed:
+        log.warning("motion import: %s may not be one a body can perform: its CoM is up to %.0f cm outside the "
+                    "support for %.2f s at a stretch (library motions must stay within %.1f s; motion.balance)",
+                    out, 100 * check.max_outside_m, check.longest_outside_s, MAX_OUTSIDE_S)
+    return check.as_dict()
 
 
 @dataclass(frozen=True)
