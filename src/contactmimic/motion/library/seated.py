@@ -42,11 +42,11 @@ def _chair() -> PlacedProp:
 
 
 def _sit_down(seat_z: float, seat_height: float = CHAIR.height, x: float = SEATED_X,
-              squat_x: float = SQUAT_X) -> tuple[tuple, ...]:
+              squat_x: float = SQUAT_X, pitch: float = 0.0) -> tuple[tuple, ...]:
     """Pelvis keys from standing (0.5 s) down through the squat over the feet (1.9 s) and back onto
     the seat (2.3 s), so the CoM leaves the feet's support only in the last 0.2 s before the seat
-    carries it."""
-    return ((0.5, 0, 0, STAND_Z), (1.9, squat_x, 0, seat_height + 0.20, 20), (2.3, x, 0, seat_z))
+    carries it; ``pitch`` is the seated pelvis's (degrees forward)."""
+    return ((0.5, 0, 0, STAND_Z), (1.9, squat_x, 0, seat_height + 0.20, 20), (2.3, x, 0, seat_z, pitch))
 
 
 def _seat_windows(start: float, end: float, part: str = "seat") -> tuple[ContactWindow, ...]:
@@ -59,9 +59,9 @@ def sit_and_squat() -> MotionSpec:
         "sit_and_squat", "sits down until the pelvis touches the seat, rises into a squat without sitting, stands",
         8.0, (_chair(),),
         (*planted_feet(),
-         pelvis((0.5, 0, 0, STAND_Z), (1.9, SQUAT_X, 0, CHAIR.height + 0.20, 20), (2.3, SEATED_X, 0, seat_z, 20),
-                (3.5, SEATED_X, 0, seat_z, 20), (4.0, SQUAT_X, 0, CHAIR.height + 0.17, 20),
-                (6.0, SQUAT_X, 0, CHAIR.height + 0.17, 20), (7.5, 0, 0, STAND_Z)),
+         pelvis(*_sit_down(seat_z, pitch=20), (3.5, SEATED_X, 0, seat_z, 20),
+                (4.0, SQUAT_X, 0, CHAIR.height + 0.17, 20), (6.0, SQUAT_X, 0, CHAIR.height + 0.17, 20),
+                (7.5, 0, 0, STAND_Z)),
          torso((0.5, 0, 0, 0, 0), (1.5, 0, 0, 0, 40), (2.4, 0, 0, 0, 30), (3.0, 0, 0, 0, 30), (3.5, 0, 0, 0, 45),
                (4.2, 0, 0, 0, 40), (6.0, 0, 0, 0, 40), (7.5, 0, 0, 0, 0))),
         contacts=_seat_windows(2.2, 4.0),
