@@ -147,7 +147,8 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
                      episode_length_s: float | None = None,
                      sparse_lambda: float | None = None, paired=None,
                      augment: AugmentCfg | bool = True, state_estimation: bool = True,
-                     command_noise: float = 0.1, observation_noise: bool = True) -> EnvCfg:
+                     command_noise: float = 0.1, observation_noise: bool = True,
+                     undesired_contacts_weight: float = -0.1) -> EnvCfg:
     """The tracking task of one clip (a MotionClip, a zero-argument factory of one, or a clip file).
 
     ``contact=False`` (or a clip without props) is the keypoint-only baseline: no contact command,
@@ -161,7 +162,8 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
     estimator from the actor (the reference anchor's position relative to the robot's; only the
     orientation error stays), so the policy deploys on IMU and encoders alone (``deploy.sim2sim``).
     ``command_noise``: the uniform noise on the observed contact command. ``observation_noise``: the
-    actor's uniform noise of mjlab's ranges (``ACTOR_NOISE``); off for evaluation and deployment."""
+    actor's uniform noise of mjlab's ranges (``ACTOR_NOISE``); off for evaluation and deployment.
+    ``undesired_contacts_weight``: the weight of the undesired-contact count (mjlab's -0.1)."""
     augment = AugmentCfg() if augment is True else (NO_AUGMENTATION if augment is False else augment)
     paired = paired if paired is not None else paired_clip_path(clip)
     sim = SimCfg(decimation=DECIMATION, timestep=TIMESTEP)
@@ -200,7 +202,7 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
         "body_ang_vel": track("body_ang_vel", 3.14, 1.0),
         "action_rate": RewardTermCfg(mdp.action_rate_l2, weight=-0.1),
         "joint_limits": RewardTermCfg(mdp.JointPosLimits, {"joints": joints}, weight=-10.0),
-        "undesired_contacts": RewardTermCfg(hmdp.UndesiredContacts, weight=-0.1),
+        "undesired_contacts": RewardTermCfg(hmdp.UndesiredContacts, weight=undesired_contacts_weight),
     }
     if contact:
         rewards |= {"contact_match": RewardTermCfg(hmdp.contact_label_matching, {"sparse_lambda": sparse_lambda},
