@@ -106,6 +106,12 @@ def test_undesired_contacts_count_links_off_the_command(env):
     assert term(env).tolist() == [0.0, 0.0, 0.0]
 
 
+def test_undesired_contacts_weight_reaches_the_reward():
+    assert make_env_cfg("sit-chair", num_envs=2).rewards["undesired_contacts"].weight == -0.1  # mjlab's
+    cfg = make_env_cfg("sit-chair", num_envs=2, undesired_contacts_weight=-1.0)
+    assert cfg.rewards["undesired_contacts"].weight == -1.0
+
+
 def test_undesired_contacts_needs_its_sensors(env):
     with pytest.raises(ConfigError, match="link contact sensors"):
         hmdp.UndesiredContacts(env, links=["left_ankle_roll_link"])
