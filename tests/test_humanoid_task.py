@@ -112,6 +112,27 @@ def test_undesired_contacts_weight_reaches_the_reward():
     assert cfg.rewards["undesired_contacts"].weight == -1.0
 
 
+def test_start_sampler_state_survives_a_checkpoint(env, tmp_path):
+    """A resumed training continues the adaptive sampler's failure estimate instead of restarting
+    it from uniform (it takes ~1/alpha = 1000 steps to rebuild)."""
+    from contactmimic.rl.configs import TrainCfg, runner_cfg
+    from contactmimic.rl.runner import ContactRunner, obs_groups_of
+
+    sampler = motion_command(env).sampler
+    saved = sampler.failures.clone()
+    try:
+        runner = ContactRunner(env, runner_cfg(TrainCfg(method="state_only"), obs_groups=obs_groups_of(env)))
+        sampler.failures[:] = torch.arange(len(sampler.failures), dtype=torch.float64)
+        runner.save(str(tmp_path / "model_0.pt"))
+        sampler.failures.zero_()
+        runner.load(str(tmp_path / "model_0.pt"))
+        assert torch.equal(sampler.failures, torch.arange(len(sampler.failures), dtype=torch.float64))
+        with pytest.raises(ConfigError, match="bins"):  # a checkpoint of another clip
+            sampler.load_state_dict({"failures": torch.zeros(len(sampler.failures) + 1)})
+    finally:
+        sampler.failures.copy_(saved)
+
+
 def test_undesired_contacts_needs_its_sensors(env):
     with pytest.raises(ConfigError, match="link contact sensors"):
         hmdp.UndesiredContacts(env, links=["left_ankle_roll_link"])

@@ -250,5 +250,13 @@ class ContactEnv(VecEnv):
         self.sensor_version += 1
         self._contact = None
 
+    def state_dict(self) -> dict:
+        """State that outlives episodes and that a resumed training needs (the command terms', such
+        as the tracking task's start sampler); saved in every checkpoint by ``rl.runner``."""
+        return {"commands": self.command_manager.state_dict()}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.command_manager.load_state_dict(state.get("commands", {}))
+
     def close(self) -> None:
         self.sim.close()

@@ -48,6 +48,15 @@ class CommandManager:
         for term in self._terms.values():
             term.reset(env_ids)
 
+    def state_dict(self) -> dict:
+        """Per term with a ``state_dict`` (state that outlives episodes), that state."""
+        return {name: term.state_dict() for name, term in self._terms.items() if hasattr(term, "state_dict")}
+
+    def load_state_dict(self, state: dict) -> None:
+        for name, term_state in state.items():
+            if name in self._terms and hasattr(self._terms[name], "load_state_dict"):
+                self._terms[name].load_state_dict(term_state)
+
     def step(self, dt: float) -> None:
         for term in self._terms.values():
             term.step(dt)

@@ -94,6 +94,17 @@ class MixedEnv(VecEnv):
             [r[3]["log"] for r in results], self.sizes)}
         return obs, rewards, dones, extras
 
+    def state_dict(self) -> dict:
+        """Each part's ``ContactEnv.state_dict``, in the parts' order."""
+        return {"parts": [env.state_dict() for env in self.envs]}
+
+    def load_state_dict(self, state: dict) -> None:
+        parts = state.get("parts", [])
+        if len(parts) != len(self.envs):
+            raise ConfigError(f"MixedEnv: the saved state has {len(parts)} parts; this env has {len(self.envs)}.")
+        for env, part in zip(self.envs, parts, strict=True):
+            env.load_state_dict(part)
+
     def close(self) -> None:
         for env in self.envs:
             env.close()

@@ -122,6 +122,8 @@ class ContactRunner(OnPolicyRunner):
         data = self.alg.save()
         data |= {"iter": self.current_learning_iteration, "infos": infos, "format": CHECKPOINT_FORMAT,
                  "run": self.run_info, "pica_iteration": getattr(self.alg, "iteration", None)}
+        if hasattr(self.env, "state_dict"):  # e.g. the tracking task's start sampler, so a resume continues it
+            data["env_state"] = self.env.state_dict()
         with replacing(path) as tmp:
             torch.save(data, tmp)
 
@@ -133,6 +135,8 @@ class ContactRunner(OnPolicyRunner):
         except RuntimeError as err:  # state dicts of another model
             raise ConfigError(f"checkpoint {path} does not fit this model: {err}") from err
         self.current_learning_iteration = int(data["iter"]) + 1
+        if "env_state" in data and hasattr(self.env, "load_state_dict"):  # absent in older checkpoints
+            self.env.load_state_dict(data["env_state"])
         if hasattr(self.alg, "iteration"):
             self.alg.iteration = int(data.get("pica_iteration") or self.current_learning_iteration)
         return data.get("infos") or {}

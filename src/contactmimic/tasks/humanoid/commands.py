@@ -125,6 +125,15 @@ class MotionCommand:
         local = (m.local_time + (~m.stand_still).long()).clamp(max=m.num_frames - 1)
         self.set_time(m.offset + local)
 
+    def state_dict(self) -> dict:
+        """What a resumed training must not lose: the start sampler's failure estimate."""
+        return {} if self.sampler is None else {"sampler": self.sampler.state_dict()}
+
+    def load_state_dict(self, state: dict) -> None:
+        """Restore ``state_dict``; an env without a sampler (evaluation from the first frame) ignores it."""
+        if self.sampler is not None and "sampler" in state:
+            self.sampler.load_state_dict(state["sampler"])
+
     def reset(self, env_ids: torch.Tensor) -> None:
         """New episodes in ``env_ids``: start frames, augmentations, and the reference start state."""
         env, m = self._env, self.state

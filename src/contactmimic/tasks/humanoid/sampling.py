@@ -78,6 +78,17 @@ class AdaptiveSampler:
         offset = torch.randint(0, self.frames_per_bin, (count,), generator=generator, device=generator.device)
         return (bins * self.frames_per_bin + offset).clamp(max=self.num_startable - 1)
 
+    def state_dict(self) -> dict:
+        """The failure estimate, which a resumed training needs (it takes ~1/alpha steps to rebuild)."""
+        return {"failures": self.failures.clone()}
+
+    def load_state_dict(self, state: dict) -> None:
+        failures = torch.as_tensor(state["failures"], dtype=torch.float64)
+        check(failures.shape == self.failures.shape,
+              f"AdaptiveSampler: the saved failure estimate has {tuple(failures.shape)} bins; this clip has "
+              f"{tuple(self.failures.shape)} (a checkpoint of another clip).")
+        self.failures.copy_(failures)
+
     def entropy(self) -> float:
         """Normalised entropy of the start distribution (1 = uniform), for logging."""
         p = self.probabilities()
