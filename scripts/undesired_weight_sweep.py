@@ -22,9 +22,10 @@ from pathlib import Path
 
 import torch
 
+from contactmimic.atomic import replacing
 from contactmimic.eval.contact_eval import evaluate_contact, save_results
 from contactmimic.rl.configs import TrainCfg
-from contactmimic.rl.runner import latest_checkpoint
+from contactmimic.rl.runner import latest_checkpoint, load_checkpoint
 from contactmimic.runs.train import train
 
 METRICS = ("contact_steps", "contact_steps_motion", "contact_steps_other", "mpjpe_global_mm", "terminated")
@@ -33,16 +34,15 @@ METRICS = ("contact_steps", "contact_steps_motion", "contact_steps_other", "mpjp
 def fine_tune(checkpoint: Path, weight: float, iterations: int, run_dir: Path) -> Path:
     """The checkpoint continued for ``iterations`` at ``weight`` in ``run_dir`` (a copy whose run
     record carries the weight as a task override, so a resume keeps it)."""
+    saved = load_checkpoint(checkpoint)
     if not list(run_dir.glob("model_*.pt")):
         run_dir.mkdir(parents=True, exist_ok=True)
-        saved = torch.load(checkpoint, map_location="cpu", weights_only=False)
-        saved["run"]["task_overrides"] = {**(saved["run"].get("task_overrides") or {}),
-                                          "undesired_contacts_weight": weight}
-        torch.save(saved, run_dir / checkpoint.name)
         shutil.copy(checkpoint.parent / "config.json", run_dir / "config.json")
-    start = int(checkpoint.stem.split("_")[1])
-    saved = torch.load(checkpoint, map_location="cpu", weights_only=False)
-    cfg = replace(TrainCfg(**saved["run"]["train_cfg"]), iterations=start + 1 + iterations)
+        copy = {**saved, "run": {**saved["run"], "task_overrides": {
+            **(saved["run"].get("task_overrides") or {}), "undesired_contacts_weight": weight}}}
+        with replacing(run_dir / checkpoint.name) as tmp:  # a kill mid-write leaves no half checkpoint
+            torch.save(copy, tmp)
+    cfg = replace(TrainCfg(**saved["run"]["train_cfg"]), iterations=int(saved["iter"]) + 1 + iterations)
     train(saved["run"]["task"], cfg, num_threads=1, run_dir=run_dir)
     return latest_checkpoint(run_dir)
 
