@@ -11,6 +11,7 @@ import pytest
 
 from contactmimic.assets.props import PropCfg
 from contactmimic.errors import ConfigError
+from contactmimic.motion.authoring import MAX_JOINT_SPEED
 from contactmimic.motion.clip import MotionClip
 from contactmimic.motion.keyframes import ContactWindow, Key, MotionSpec, PlacedProp, Track
 from contactmimic.motion.library import MOTIONS, author_library, motion_spec
@@ -34,6 +35,7 @@ def test_all_ten_motions_agree_with_the_simulator_and_keep_feet_planted(library)
         assert entry["label_agreement"] >= 0.95, (name, entry)
         assert entry["max_foot_slide_m"] < 0.02, (name, entry)
         assert entry["max_uncommanded_penetration_m"] <= 0.01, (name, entry)
+        assert entry["max_joint_speed_rad_s"] <= MAX_JOINT_SPEED + 1e-6, (name, entry)  # no IK jumps
 
 
 @pytest.mark.slow
@@ -47,6 +49,25 @@ def test_inflated_variants_stay_close_without_contact(library):
         assert dist < 0.05, (name, dist)
         assert entry["inflated"]["frames_without_contact"] >= 0.95, (name, entry)
         assert not variant.contact_labels[original.contact_labels].any(), name  # the commanded contacts are off
+        assert entry["inflated"]["max_joint_speed_rad_s"] <= MAX_JOINT_SPEED + 1e-6, (name, entry)
+
+
+def test_the_ik_keeps_joints_under_the_speed_bound_when_a_target_jumps():
+    """A hand target that jumps 40 cm in one frame: unbounded, the IK follows it within the frame
+    (tens of rad/s); bounded, no hinge moves faster than MAX_JOINT_SPEED between frames."""
+    from contactmimic.motion.authoring import solve_ik
+
+    hand = Track("right_hand_tip", (Key(0.0, (0.25, -0.25, 0.9)), Key(0.5, (0.25, -0.25, 0.9), ease=False),
+                                    Key(0.52, (0.25, -0.25, 1.3), ease=False)), position_cost=2.0)
+    spec = MotionSpec("jump", "", 1.0, (), (Track("pelvis", (Key(0.0, (0.0, 0.0, 0.76)),)), hand))
+    free, bounded = (solve_ik(spec, iterations=6, max_joint_speed=v) for v in (None, MAX_JOINT_SPEED))
+
+    def peak(result) -> float:  # the fastest hinge (everything after the free joint's 7 qpos), rad/s
+        return float(np.abs(np.diff(result.qpos[:, 7:], axis=0)).max() * 50.0)
+
+    assert peak(free) > 2 * MAX_JOINT_SPEED
+    assert peak(bounded) <= MAX_JOINT_SPEED + 1e-6
+    assert bounded.site_error["right_hand_tip"][-1] < 0.02  # it still gets there, later
 
 
 def test_the_library_motions_touch_what_their_names_say():

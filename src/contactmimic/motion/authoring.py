@@ -9,7 +9,8 @@ which contact bodies touch which prop parts when (``ContactWindow``). ``author``
    a minimum-jerk slerp (orientations), so motions start and stop at rest;
 2. mink solves the differential IK on the G1 (frame tasks on the tracked sites, a posture task
    toward the home pose, joint limits, and collision avoidance between every robot body and every
-   prop part they must *not* touch at that frame), warm-started from the previous frame;
+   prop part they must *not* touch at that frame, every hinge within ``MAX_JOINT_SPEED`` of the
+   previous frame), warm-started from the previous frame;
 3. the joint trajectories are smoothed (a 5-frame binomial filter, which removes solver jitter but
    not motion: the targets themselves are smooth);
 4. contact labels and points come from the shared label code (``scene.label_clip``), never from
@@ -53,6 +54,11 @@ DETECTION_RANGE = 0.25
 """Pairs closer than clearance + this are constrained. One IK step can move a hand many centimetres
 (a position task closes its whole error at once), so a short range lets a pair that was out of
 range at the start of a step end it deep in penetration."""
+MAX_JOINT_SPEED = 4.0
+"""The fastest (rad/s) the IK may move any hinge joint from one frame to the next. Without it the
+QP can jump between solutions: free arms pushed by collision avoidance flipped at 12-30 rad/s
+(``lean_against_table``'s inflated variant, ``step_foot_on_chair``), a reference no policy can
+follow. The library's keyframed motions need at most about 3.5 rad/s."""
 IK_DT = 1.0
 """mink's step: its QP variable is a displacement (velocity x dt) while its collision-avoidance bound
 is gain x (d - d_min) / dt, so only dt = 1 makes that bound a displacement bound (with dt = 0.02 it
@@ -121,10 +127,12 @@ def push_out_of_props(points_w: np.ndarray, props: Sequence[PropCfg], prop_poses
 
 
 def solve_ik(spec: MotionSpec, *, inflate: float = 0.0, clearance: float = CLEARANCE,
-             iterations: int = IK_ITERATIONS, com_path: np.ndarray | None = None) -> IkResult:
+             iterations: int = IK_ITERATIONS, com_path: np.ndarray | None = None,
+             max_joint_speed: float | None = MAX_JOINT_SPEED) -> IkResult:
     """Solve ``spec`` frame by frame (see the module docstring); ``inflate`` grows the props' geometry
     (and moves every tracked site's targets out of it, by the site's radius plus ``clearance``),
-    ``clearance`` is the distance kept from parts a body must not touch."""
+    ``clearance`` is the distance kept from parts a body must not touch, ``max_joint_speed`` (rad/s,
+    None: unbounded) the fastest a hinge may move between frames."""
     import mink  # imported here: only authoring needs the QP stack
 
     props = [p.cfg for p in spec.props]
@@ -170,7 +178,13 @@ def solve_ik(spec: MotionSpec, *, inflate: float = 0.0, clearance: float = CLEAR
     out = np.zeros((len(t), model.nq))
     error = {tr.site: np.zeros(len(t)) for tr in spec.tracks if tr.position_cost > 0}
     mocap = [int(model.body_mocapid[model.body(p.body_name).id]) for p in props]
+    # every hinge stays within MAX_JOINT_SPEED / FPS of its previous frame's value (the first frame,
+    # converging from the home pose, is free); where the QP cannot keep that, within twice as much
+    speed = [] if max_joint_speed is None else [FrameSpeedLimit(model, k * max_joint_speed / FPS) for k in (1.0, 2.0)]
+    unbounded = 0
     for i, ti in enumerate(t):
+        for bound in speed:
+            bound.anchor(configuration.q)
         for p, (pos, quat) in enumerate(prop_poses):
             configuration.data.mocap_pos[mocap[p]] = pos[i]
             configuration.data.mocap_quat[mocap[p]] = quat[i]
@@ -195,15 +209,18 @@ def solve_ik(spec: MotionSpec, *, inflate: float = 0.0, clearance: float = CLEAR
             limits_cache[commanded] = [mink.ConfigurationLimit(model),
                                        *_avoidance(mink, model, body_geoms, part_ids, commanded, clearance)]
         com.set_cost(0.0)
-        if com_path is not None:  # follow a given CoM path (the original's, for its inflated variant)
+        if com_path is not None and np.isfinite(com_path[i]).all():  # follow a given CoM path (NaN: free)
             com.set_target(com_path[i])
             com.set_cost(np.array([BALANCE_COST, BALANCE_COST, 0.0]))
         rounds = BALANCE_ROUNDS if spec.balance and com_path is None else 0
         for attempt in range(1 + rounds):
             for _ in range(iterations if i or attempt else 8 * iterations):
                 configuration.update()
-                vel = mink.solve_ik(configuration, [*tasks.values(), posture, com], IK_DT, "daqp", damping=1e-3,
-                                    limits=limits_cache[commanded])
+                vel = _solve(mink, configuration, [*tasks.values(), posture, com], limits_cache[commanded],
+                             speed if i and speed else None)
+                if vel is None:  # the speed bound conflicts with collision avoidance: solve without it
+                    unbounded += 1
+                    vel = _solve(mink, configuration, [*tasks.values(), posture, com], limits_cache[commanded], None)
                 configuration.integrate_inplace(vel, IK_DT)
             configuration.update()
             target = None if not rounds else balanced_com(model, configuration.data, commanded, body_geoms,
@@ -216,6 +233,9 @@ def solve_ik(spec: MotionSpec, *, inflate: float = 0.0, clearance: float = CLEAR
         for site in error:
             if site in targets:
                 error[site][i] = float(np.linalg.norm(configuration.data.site(site).xpos - targets[site][0][i]))
+    if unbounded:
+        log.info("motion %r: %d IK solves could not keep the joint-speed bound and ran without it", spec.name,
+                 unbounded)
     return IkResult(qpos=out, site_error=error)
 
 
@@ -257,6 +277,43 @@ def balanced_com(model: mujoco.MjModel, data: mujoco.MjData, commanded, body_geo
     target = com.copy()
     target[:2] = com[:2] + hi * (centre - com[:2])
     return target
+
+
+class FrameSpeedLimit:
+    """A mink limit (duck-typed: ``compute_qp_inequalities``) keeping every hinge joint within
+    ``bound`` rad of where it was at the previous frame (``anchor``), whatever the number of solves
+    the frame takes (its balance rounds add more). Written here: mink's ``VelocityLimit`` bounds one
+    solve's step, not a frame's total."""
+
+    def __init__(self, model: mujoco.MjModel, bound: float) -> None:
+        hinges = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
+        self._qpos_adr = model.jnt_qposadr[hinges]
+        self._projection = np.zeros((len(hinges), model.nv))
+        self._projection[np.arange(len(hinges)), model.jnt_dofadr[hinges]] = 1.0
+        self.bound = bound
+        self._anchor = None
+
+    def anchor(self, q: np.ndarray) -> None:
+        self._anchor = q[self._qpos_adr].copy()
+
+    def compute_qp_inequalities(self, configuration, dt: float):
+        from mink.limits import Constraint
+
+        offset = configuration.q[self._qpos_adr] - self._anchor  # where the hinges are in their box
+        h = np.concatenate([self.bound - offset, self.bound + offset]).clip(min=0.0)
+        return Constraint(G=np.vstack([self._projection, -self._projection]), h=h)
+
+
+def _solve(mink, configuration, tasks: list, limits: list, speed: list | None) -> np.ndarray | None:
+    """One IK step under ``limits`` and the first speed bound in ``speed`` the QP can keep (None:
+    no bound); None when it can keep none of them."""
+    for bound in speed if speed is not None else [None]:
+        try:
+            return mink.solve_ik(configuration, tasks, IK_DT, "daqp", damping=1e-3,
+                                 limits=limits + ([bound] if bound is not None else []))
+        except mink.NoSolutionFound:
+            continue
+    return None
 
 
 def _home_site(model: mujoco.MjModel, site: str) -> np.ndarray:
@@ -319,14 +376,28 @@ def author_inflated(spec: MotionSpec, *, margin: float = INFLATE_MARGIN, clearan
     ``margin`` and no contact commanded, so the keypoints stay close to the original's while every
     body stays clear of the real props; labels from the real geometry (all off). With ``spec``
     balanced, the variant follows the original's CoM path (``original``: its clip, authored here
-    when not given): its own support has no seat, so balancing it anew would keep it off the seat."""
+    when not given) in the frames where the original leans on a prop: its own support has no seat,
+    so balancing it anew would keep it off the seat. Elsewhere its CoM is free."""
     check(margin > 0 and clearance > 0, "author_inflated: margin and clearance must be > 0.")
     plain = dataclasses.replace(spec, contacts=())
     com_path = None
     if spec.balance:
-        com_path = clip_com(original if original is not None else author(spec, iterations=iterations))
+        original = original if original is not None else author(spec, iterations=iterations)
+        com_path = clip_com(original)
+        com_path[~_needs_prop_support(original)] = np.nan
     result = solve_ik(plain, inflate=margin, clearance=clearance, iterations=iterations, com_path=com_path)
     return _clip_from_ik(spec, result, f" (inflated geometry +{margin:g} m, contacts off)")
+
+
+def _needs_prop_support(clip: MotionClip) -> np.ndarray:
+    """(T,) bool: frames whose CoM is not BALANCE_MARGIN inside the feet's own support, so the clip
+    leans on a prop there. Only those frames make an inflated variant follow the original's CoM: where
+    the feet alone carry the body, matching the CoM of an original pressed a few centimetres closer
+    to the prop swung the free arms 30 cm back over the table (``lean_against_table``) at 12 rad/s."""
+    from contactmimic.motion.balance import com_margin
+
+    feet_only = dataclasses.replace(clip, contact_labels=np.zeros_like(clip.contact_labels))
+    return com_margin(feet_only) > -BALANCE_MARGIN
 
 
 def clip_com(clip: MotionClip) -> np.ndarray:

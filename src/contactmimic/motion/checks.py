@@ -1,6 +1,7 @@
 """Checks of an authored (or imported) clip against physics: do its labels match what MuJoCo's
 contact detection sees, do planted feet stay put, does the robot pass through objects where it
-should not touch them, does it keep its balance (``motion.balance``).
+should not touch them, does it keep its balance (``motion.balance``), how fast do its joints move
+(an IK that jumps between solutions makes a reference no policy can follow).
 
 The agreement check replays the clip kinematically (each frame posed, ``mj_forward``) and compares
 the labels with the contact sensors' "found" field, MuJoCo's own contact detection: in a posed
@@ -37,10 +38,13 @@ class ClipCheck:
     """Deepest penetration (m, >= 0) of a robot body into a part it is not commanded to touch."""
     balance: BalanceCheck
     """Whether the CoM stays over the support (``motion.balance``)."""
+    max_joint_speed: float
+    """Fastest joint (rad/s) between two frames: an IK that jumps between solutions shows here."""
 
     def as_dict(self) -> dict:
         return {"label_agreement": self.label_agreement, "max_foot_slide_m": self.max_foot_slide,
-                "max_uncommanded_penetration_m": self.max_uncommanded_penetration, **self.balance.as_dict()}
+                "max_uncommanded_penetration_m": self.max_uncommanded_penetration, **self.balance.as_dict(),
+                "max_joint_speed_rad_s": self.max_joint_speed}
 
 
 def clip_scene(clip: MotionClip):
@@ -120,6 +124,14 @@ def uncommanded_penetration(clip: MotionClip, spec) -> float:
     return float(max(0.0, depth.max()))
 
 
+def max_joint_speed(clip: MotionClip) -> float:
+    """The fastest any joint moves (rad/s) between two consecutive frames."""
+    if clip.num_frames < 2:
+        return 0.0
+    return float(np.abs(np.diff(clip.joint_pos, axis=0)).max() * clip.fps)
+
+
 def check_clip(clip: MotionClip, spec) -> ClipCheck:
     return ClipCheck(label_agreement=label_agreement(clip), max_foot_slide=foot_slide(clip, spec),
-                     max_uncommanded_penetration=uncommanded_penetration(clip, spec), balance=check_balance(clip))
+                     max_uncommanded_penetration=uncommanded_penetration(clip, spec), balance=check_balance(clip),
+                     max_joint_speed=max_joint_speed(clip))

@@ -53,7 +53,7 @@ def library_clip(name: str, inflated: bool = False):
 def author_library(names: list[str], out: str | Path, *, inflated: bool = True) -> dict:
     """Author ``names`` into ``out`` (``NAME.npz``, ``NAME_inflated.npz``); per motion, its checks
     and wall time. Each file is written atomically (``MotionClip.save``)."""
-    from contactmimic.motion.checks import check_clip, sensor_labels
+    from contactmimic.motion.checks import check_clip, max_joint_speed, sensor_labels
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -69,7 +69,8 @@ def author_library(names: list[str], out: str | Path, *, inflated: bool = True) 
             dist = np.linalg.norm(variant.body_pos_w - clip.body_pos_w, axis=-1)
             entry["inflated"] = {"mean_keypoint_distance_m": float(dist.mean()),
                                  "frames_without_contact": float(1.0 - sensor_labels(variant).any(axis=(1, 2)).mean()),
-                                 "labels_on_frames": float(variant.contact_labels.any(axis=(1, 2)).mean())}
+                                 "labels_on_frames": float(variant.contact_labels.any(axis=(1, 2)).mean()),
+                                 "max_joint_speed_rad_s": max_joint_speed(variant)}
             variant.save(out / f"{name}_inflated.npz")
         entry["seconds"] = round(time.perf_counter() - start, 2)
         log.info("authored %s: %s", name, entry)
