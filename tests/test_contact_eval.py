@@ -98,3 +98,26 @@ def test_protocol_end_to_end_on_a_tiny_run(tmp_path, capsys):
         from contactmimic.video import read_mp4
 
         assert read_mp4(out / "on_off.mp4").shape[2] == 2 * 480  # command on | off
+
+
+def test_evaluation_observes_the_command_clean():
+    """Training observes the contact command with +-0.1 noise; the protocol's envs see exact 0/1."""
+    import torch
+
+    from contactmimic.envs.env import ContactEnv
+    from contactmimic.eval.contact_eval import CLEAN_OBSERVATIONS
+    from contactmimic.motion.augment import AugmentCfg
+    from contactmimic.registry import make_env_cfg
+
+    observed = {}
+    for name, extra in (("train", {}), ("eval", CLEAN_OBSERVATIONS)):
+        env = ContactEnv(make_env_cfg("motion-kick_chair", num_envs=2, num_threads=1, randomize=False,
+                                      augment=AugmentCfg(condition="original-on"), **extra))
+        obs = env.step(torch.zeros(env.num_envs, env.num_actions))[0]["actor"]
+        width = dict(env.observation_manager.layout["actor"])["contact_command"]
+        observed[name] = (obs[:, -width:], env.commands["contact"].flatten(1).float())
+        env.close()
+    noisy, command = observed["train"]
+    assert (noisy - command).abs().max() > 0.0
+    clean, command = observed["eval"]
+    torch.testing.assert_close(clean, command, rtol=0, atol=0)

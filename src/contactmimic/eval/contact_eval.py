@@ -4,7 +4,8 @@ change the behaviour while the keypoints stay fixed?
 For each method (one trained checkpoint per seed) and each of the 4 conditions of
 ``motion.augment.CONDITIONS`` (keypoints of the original clip or of its inflated-geometry variant,
 x contact command on = the original's contacts, or off), one episode per world from the clip's
-first frame, without domain randomization or pushes. Per episode, the metrics of
+first frame, without domain randomization or pushes, observations and command clean
+(``CLEAN_OBSERVATIONS``). Per episode, the metrics of
 ``eval.humanoid``: contact precision, recall and F1 against the condition's command (undefined
 when the command is off: nothing is commanded), how many of the motion's own contact pairs were
 made (the original clip's labels, whatever the command: under "off" a controllable policy makes
@@ -38,6 +39,11 @@ from contactmimic.sim import names as sensor_names
 from contactmimic.tasks.humanoid.commands import motion_command
 
 RESULTS_FORMAT = "contactmimic-contact-eval/1"
+CLEAN_OBSERVATIONS = {"observation_noise": False, "command_noise": 0.0}
+"""Evaluation observes clean values, as mjlab's play mode does: training's observation noise and the
++-0.1 noise on the observed contact command are corruptions for robustness, not part of the task.
+(The command's noise left on at evaluation doubled CONTACTMimic's joint jerk on lean_against_table,
+seed 0: 1398 against 603, and its terminations, 0.125 against 0.062.)"""
 METRICS = ("contact_f1", "contact_precision", "contact_recall", "contact_bodies", "contact_steps",
            "contact_steps_motion", "contact_steps_other", "contact_impulse",
            "key_torque",
@@ -205,7 +211,7 @@ def evaluate_contact(methods: dict[str, list[str]], *, episodes: int = 16, condi
                 task = load_checkpoint(checkpoint)["run"]["task"]
                 tasks[name] = task
                 env = ContactEnv(make_env_cfg(task, num_envs=episodes, num_threads=num_threads, randomize=False,
-                                              observation_noise=False, augment=AugmentCfg(condition=condition)))
+                                              **CLEAN_OBSERVATIONS, augment=AugmentCfg(condition=condition)))
                 actor = actor_from_checkpoint(checkpoint, env)
                 body_names = list(env.contact_sensor.spec.bodies)
                 logs = record_episodes(env, lambda obs, actor=actor: actor(obs), seed=1000 + len(by_seed),
@@ -338,7 +344,7 @@ def render_on_off(checkpoint: str | Path, out: str | Path, *, keypoints: str = "
     if out.suffix != ".mp4":
         raise ConfigError(f"the video must be an .mp4 file, got {out}.")
     task = load_checkpoint(checkpoint)["run"]["task"]
-    envs = [ContactEnv(make_env_cfg(task, num_envs=1, num_threads=num_threads, randomize=False, observation_noise=False,
+    envs = [ContactEnv(make_env_cfg(task, num_envs=1, num_threads=num_threads, randomize=False, **CLEAN_OBSERVATIONS,
                                     augment=AugmentCfg(condition=f"{keypoints}-{cmd}"))) for cmd in ("on", "off")]
     actors = [actor_from_checkpoint(checkpoint, env) for env in envs]
     datas = [mujoco.MjData(env.model) for env in envs]
