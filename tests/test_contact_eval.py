@@ -87,6 +87,12 @@ def test_protocol_end_to_end_on_a_tiny_run(tmp_path, capsys):
             assert r["metrics"]["contact_recall"] is None
     text = (out / "report.md").read_text()
     assert "## Keypoints of the original clip" in text and "## Keypoints of the inflated clip" in text
+    per_seed = text[text.index("## Per seed, keypoints of the original clip"):].splitlines()
+    rows = [line for line in per_seed[4:6]]  # one seed per method here
+    assert [r.split(" | ")[0] for r in rows] == ["| contactmimic", "| keypoint"], rows
+    first = cells[("contactmimic", "original-on")]["episodes_by_seed"][0]
+    mpjpe_on = np.mean([e["mpjpe_global_mm"] for e in first])
+    assert f"| {mpjpe_on:.0f} / " in rows[0]  # the episode mean with the command on, then off
     assert (out / "contact_f1.png").stat().st_size > 1000
     assert "## Linear probes of contactmimic's actor" in text
     probed = results["probes"]["contactmimic"]

@@ -262,6 +262,40 @@ def _cell(entry: dict | None, fmt: str) -> str:
     return f"{fmt.format(entry['mean'])} [{fmt.format(low)}, {fmt.format(high)}]"
 
 
+PER_SEED_METRICS = (("contact_steps_motion", "on the motion's pairs", "{:.2f}"),
+                    ("contact_steps_other", "on other pairs", "{:.2f}"), ("mpjpe_global_mm", "MPJPE (mm)", "{:.0f}"),
+                    ("terminated", "terminations", "{:.2f}"))
+
+
+def _per_seed_lines(results: dict) -> list[str]:
+    """Per method and seed (checkpoint), the episode means with the command on / off: a pooled CI
+    over seeds hides whether every seed obeys or one seed carries the difference."""
+    cells = {(r["method"], r["condition"]): r["episodes_by_seed"] for r in results["results"]}
+    lines = []
+    for keypoints in ("original", "inflated"):
+        on, off = f"{keypoints}-on", f"{keypoints}-off"
+        if on not in results["conditions"] or off not in results["conditions"]:
+            continue
+        lines += [f"## Per seed, keypoints of the {keypoints} clip (command on / off)", "",
+                  "| method | checkpoint | " + " | ".join(label for _, label, _ in PER_SEED_METRICS) + " |",
+                  "|---|---|" + "---:|" * len(PER_SEED_METRICS)]
+        for method, checkpoints in results["methods"].items():
+            for seed, checkpoint in enumerate(checkpoints):
+                values = []
+                for key, _, fmt in PER_SEED_METRICS:
+                    pair = []
+                    for cond in (on, off):
+                        episodes = cells.get((method, cond), [])
+                        got = [e[key] for e in (episodes[seed] if seed < len(episodes) else []) if e[key] is not None]
+                        got = [v for v in got if np.isfinite(v)]
+                        pair.append(fmt.format(float(np.mean(got))) if got else "-")
+                    values.append(" / ".join(pair))
+                name = "/".join(Path(checkpoint).parts[-2:])
+                lines.append(f"| {method} | {name} | " + " | ".join(values) + " |")
+        lines.append("")
+    return lines
+
+
 def write_report(results: dict, out_dir: str | Path) -> Path:
     """``report.md`` (the study's layout) and ``contact_f1.png`` in ``out_dir``."""
     import matplotlib
@@ -291,6 +325,7 @@ def write_report(results: dict, out_dir: str | Path) -> Path:
                 lines.append(f"| {method} | {cond.split('-')[1]} | "
                              + " | ".join(_cell(m.get(key), fmt) for key, _, fmt in REPORT_METRICS) + " |")
         lines.append("")
+    lines += _per_seed_lines(results)
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
     width = 0.8 / max(len(results["conditions"]), 1)
     for i, cond in enumerate(results["conditions"]):
