@@ -56,9 +56,9 @@ DETECTION_RANGE = 0.25
 range at the start of a step end it deep in penetration."""
 MAX_JOINT_SPEED = 4.0
 """The fastest (rad/s) the IK may move any hinge joint from one frame to the next. Without it the
-QP can jump between solutions: free arms pushed by collision avoidance flipped at 12-30 rad/s
-(``lean_against_table``'s inflated variant, ``step_foot_on_chair``), a reference no policy can
-follow. The library's keyframed motions need at most about 3.5 rad/s."""
+QP can jump between solutions: free arms swung by the CoM task or pushed by collision avoidance
+flipped at 12-30 rad/s (``lean_against_table``'s inflated variant, ``step_foot_on_chair``), a
+reference no policy can follow. The library's keyframed motions need at most about 3.5 rad/s."""
 IK_DT = 1.0
 """mink's step: its QP variable is a displacement (velocity x dt) while its collision-avoidance bound
 is gain x (d - d_min) / dt, so only dt = 1 makes that bound a displacement bound (with dt = 0.02 it
@@ -216,11 +216,12 @@ def solve_ik(spec: MotionSpec, *, inflate: float = 0.0, clearance: float = CLEAR
         for attempt in range(1 + rounds):
             for _ in range(iterations if i or attempt else 8 * iterations):
                 configuration.update()
-                vel = _solve(mink, configuration, [*tasks.values(), posture, com], limits_cache[commanded],
-                             speed if i and speed else None)
+                step_tasks = [*tasks.values(), posture, com]
+                vel = _solve_bounded(mink, configuration, step_tasks, limits_cache[commanded], speed if i else [])
                 if vel is None:  # the speed bound conflicts with collision avoidance: solve without it
                     unbounded += 1
-                    vel = _solve(mink, configuration, [*tasks.values(), posture, com], limits_cache[commanded], None)
+                    vel = mink.solve_ik(configuration, step_tasks, IK_DT, "daqp", damping=1e-3,
+                                        limits=limits_cache[commanded])
                 configuration.integrate_inplace(vel, IK_DT)
             configuration.update()
             target = None if not rounds else balanced_com(model, configuration.data, commanded, body_geoms,
@@ -304,13 +305,15 @@ class FrameSpeedLimit:
         return Constraint(G=np.vstack([self._projection, -self._projection]), h=h)
 
 
-def _solve(mink, configuration, tasks: list, limits: list, speed: list | None) -> np.ndarray | None:
-    """One IK step under ``limits`` and the first speed bound in ``speed`` the QP can keep (None:
-    no bound); None when it can keep none of them."""
-    for bound in speed if speed is not None else [None]:
+def _solve_bounded(mink, configuration, tasks: list, limits: list, speed: list) -> np.ndarray | None:
+    """One IK step under ``limits`` and the first speed bound in ``speed`` the QP can keep (with no
+    bounds given, under ``limits`` alone, whose failure raises as mink's does); None when it can keep
+    none of them."""
+    if not speed:
+        return mink.solve_ik(configuration, tasks, IK_DT, "daqp", damping=1e-3, limits=limits)
+    for bound in speed:
         try:
-            return mink.solve_ik(configuration, tasks, IK_DT, "daqp", damping=1e-3,
-                                 limits=limits + ([bound] if bound is not None else []))
+            return mink.solve_ik(configuration, tasks, IK_DT, "daqp", damping=1e-3, limits=[*limits, bound])
         except mink.NoSolutionFound:
             continue
     return None
