@@ -88,7 +88,7 @@ def test_protocol_end_to_end_on_a_tiny_run(tmp_path, capsys):
     text = (out / "report.md").read_text()
     assert "## Keypoints of the original clip" in text and "## Keypoints of the inflated clip" in text
     per_seed = text[text.index("## Per seed, keypoints of the original clip"):].splitlines()
-    rows = [line for line in per_seed[4:6]]  # one seed per method here
+    rows = per_seed[4:6]  # one seed per method here
     assert [r.split(" | ")[0] for r in rows] == ["| contactmimic", "| keypoint"], rows
     first = cells[("contactmimic", "original-on")]["episodes_by_seed"][0]
     mpjpe_on = np.mean([e["mpjpe_global_mm"] for e in first])

@@ -286,8 +286,8 @@ def _per_seed_lines(results: dict) -> list[str]:
                     pair = []
                     for cond in (on, off):
                         episodes = cells.get((method, cond), [])
-                        got = [e[key] for e in (episodes[seed] if seed < len(episodes) else []) if e[key] is not None]
-                        got = [v for v in got if np.isfinite(v)]
+                        got = [e[key] for e in (episodes[seed] if seed < len(episodes) else [])
+                               if e[key] is not None and np.isfinite(e[key])]
                         pair.append(fmt.format(float(np.mean(got))) if got else "-")
                     values.append(" / ".join(pair))
                 name = "/".join(Path(checkpoint).parts[-2:])
