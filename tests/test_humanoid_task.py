@@ -206,6 +206,23 @@ def test_imu_observations_and_actor_noise(env):
     actor_gravity = obs["actor"][:, start:start + 3]
     noise = (actor_gravity - gravity).abs()
     assert 0 < noise.max() <= 0.05 + 1e-6  # mjlab's +-0.05 on the projected gravity
+    # every actor term against the critic's clean copy: noised within its own width, the rest exact
+    from contactmimic.tasks.humanoid.config import ACTOR_NOISE
+
+    def columns(group):
+        out, start = {}, 0
+        for name, width in env.observation_manager.layout[group]:
+            out[name] = obs[group][:, start:start + width]
+            start += width
+        return out
+
+    actor, critic = columns("actor"), columns("critic")
+    for name, value in actor.items():
+        difference = (value - critic[name]).abs()
+        if name in ACTOR_NOISE:
+            assert 0 < difference.max() <= ACTOR_NOISE[name] * (1 + 1e-5) + 1e-6, name
+        else:
+            assert difference.max() == 0, name
 
 
 def test_labels_reach_the_command_by_name_not_by_position():

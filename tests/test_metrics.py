@@ -41,6 +41,16 @@ def test_leading_axes_are_pooled():
     assert torch.equal(pooled.tp, score_contacts(pred, ref).tp)
 
 
+def test_scored_mask_counts_only_what_it_marks():
+    """The four counts against their definitions, sample by sample, on random maps and masks."""
+    gen = torch.Generator().manual_seed(0)
+    pred, ref, keep = (torch.rand(50, 3, 4, generator=gen) < p for p in (0.4, 0.3, 0.7))
+    scores = score_contacts(pred, ref, keep)
+    for name, hit in {"tp": pred & ref, "fp": pred & ~ref, "tn": ~pred & ~ref, "fn": ~pred & ref}.items():
+        assert torch.equal(getattr(scores, name), (hit & keep).sum(0)), name
+    assert int(scores.tp.sum() + scores.fp.sum() + scores.tn.sum() + scores.fn.sum()) == int(keep.sum())
+
+
 def test_bodies_in_contact_and_impulse():
     labels = torch.zeros(2, 3, 2, dtype=torch.bool)
     labels[0, 0, 1] = labels[0, 2, 0] = labels[0, 2, 1] = True  # world 0: bodies 0 and 2 touch

@@ -76,8 +76,10 @@ def score_contacts(predicted: torch.Tensor, reference: torch.Tensor, scored: tor
         check(scored.shape == predicted.shape,
               f"score_contacts: scored must have shape {tuple(predicted.shape)}, got {tuple(scored.shape)}.")
         keep = scored.bool().flatten(0, -3)
-    return ContactScores(tp=(pred & ref & keep).sum(0), fp=(pred & ~ref & keep).sum(0),
-                         tn=(~pred & ~ref & keep).sum(0), fn=(~pred & ref & keep).sum(0))
+    pred = pred & keep  # the other counts from tp and the margins: the reward runs this every step
+    tp, predicted_on, reference_on = (pred & ref).sum(0), pred.sum(0), (ref & keep).sum(0)
+    fp, fn = predicted_on - tp, reference_on - tp
+    return ContactScores(tp=tp, fp=fp, tn=keep.sum(0) - tp - fp - fn, fn=fn)
 
 
 def num_bodies_in_contact(labels: torch.Tensor) -> torch.Tensor:

@@ -81,6 +81,7 @@ class ObservationManager:
                 self._groups[group].append((name, built[id(term_cfg)], term_cfg))
         self._history_length = {g: cfg.history_length for g, cfg in groups.items()}
         self._noise = {g: dict(cfg.noise) for g, cfg in groups.items()}
+        self._noise_columns: dict[str, torch.Tensor] = {}
         self._history: dict[str, torch.Tensor] = {}
         self._layout: dict[str, list[tuple[str, int]]] = {}
 
@@ -100,15 +101,28 @@ class ObservationManager:
                 if cfg.clip is not None:
                     value = value.clamp(-cfg.clip, cfg.clip)
                 cache[id(cfg)] = value
-            width = self._noise[group].get(name)
-            if width:
-                noise = torch.rand(value.shape, generator=self._env.generator, device=value.device) * 2 - 1
-                value = value + width * noise
             parts.append(value)
         self._layout[group] = [(name, int(p.shape[-1])) for (name, _, _), p in zip(self._groups[group], parts,
                                                                                    strict=True)]
         frame = torch.cat(parts, dim=-1) if len(parts) > 1 else parts[0]  # (N, D)
-        return frame if frame.dtype == torch.float32 else frame.float()
+        frame = frame if frame.dtype == torch.float32 else frame.float()
+        widths = self._noise_widths(group, frame)
+        if widths is not None:  # one draw for the group: a draw per term cost ~10 us each
+            noise = torch.rand(frame.shape, generator=self._env.generator, device=frame.device) * 2 - 1
+            frame = frame + widths * noise
+        return frame
+
+    def _noise_widths(self, group: str, frame: torch.Tensor) -> torch.Tensor | None:
+        """(D,) each column's noise half-width in ``group`` (0 where a term has none), or None
+        when the group has no noise; built once from the group's layout."""
+        if not self._noise[group]:
+            return None
+        widths = self._noise_columns.get(group)
+        if widths is None:
+            widths = torch.cat([torch.full((width,), float(self._noise[group].get(name, 0.0)))
+                                for name, width in self._layout[group]]).to(frame.device)
+            self._noise_columns[group] = widths
+        return widths
 
     def reset(self, env_ids: torch.Tensor) -> None:
         """Tell stateful terms (those with ``reset(env_ids)``) that these worlds start new episodes."""

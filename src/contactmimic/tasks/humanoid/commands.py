@@ -64,6 +64,8 @@ class MotionCommand:
         """Counts changes of the worlds' frames (cache key of the per-step tracking geometry)."""
         self.tracking_cache: tuple | None = None
         """((env.sensor_version, clock), TrackingState) of the last ``tracking.tracking_state``."""
+        self.robot_frames_cache: tuple | None = None
+        """(env.sensor_version, RobotFrameState) of the last ``robot_frames.robot_frames``."""
         m = self.state
         if augment.enabled:  # how often each augmentation was drawn, for the logs
             env.log_providers.append(lambda: {f"Augment/{k}": v for k, v in m.augment_stats.fractions().items()})

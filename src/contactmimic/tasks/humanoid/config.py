@@ -60,6 +60,7 @@ from contactmimic.sim.backend import SimCfg
 from contactmimic.sim.spec import add_actuator_force_sensors, add_frame_sensors, add_joint_sensors
 from contactmimic.tasks.humanoid import mdp as hmdp
 from contactmimic.tasks.humanoid.commands import MOTION, MotionCommand
+from contactmimic.tasks.humanoid.tracking import TRACKED_BODIES
 
 
 def _clip_of(source) -> MotionClip:
@@ -86,7 +87,7 @@ def build_tracking_scene(clip_source) -> Scene:
     add_link_contact_sensors(spec, [link for link in collision_links() if link not in hmdp.ALLOWED_CONTACT_LINKS])
     add_joint_sensors(spec, joint_order())
     add_actuator_force_sensors(spec, joint_order())  # joint torques, for the evaluation's torque metric
-    add_frame_sensors(spec, hmdp.TRACKED_BODIES, kinds=("pos", "quat", "linvel", "angvel"))
+    add_frame_sensors(spec, TRACKED_BODIES, kinds=("pos", "quat", "linvel", "angvel"))
     model = spec.compile()
     qpos = home_qpos(model)  # the knees-bent pose: the default the actions are offsets from (mjlab's)
     for joint, value in KNEES_BENT.items():

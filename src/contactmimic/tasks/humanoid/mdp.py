@@ -14,12 +14,12 @@ from typing import Any
 
 import torch
 
-from contactmimic import quat
 from contactmimic.contact.rewards import contact_distance, label_matching
 from contactmimic.contact.spec import link_contact_sensor_name
 from contactmimic.errors import ConfigError
 from contactmimic.tasks.humanoid.commands import motion_command
-from contactmimic.tasks.humanoid.tracking import ERROR_KINDS, TRACKED_BODIES, tracking_state
+from contactmimic.tasks.humanoid.robot_frames import robot_frames
+from contactmimic.tasks.humanoid.tracking import ERROR_KINDS, tracking_state
 
 
 class TrackingReward:
@@ -82,9 +82,7 @@ def contact_label_matching(env: Any, sparse_lambda: float | None = None, pairs: 
 
 def root_lin_vel_b(env: Any) -> torch.Tensor:
     """(N, 3) the pelvis's linear velocity in its own frame (privileged: a real robot estimates it)."""
-    _, q, lin, _ = motion_command(env).frames.get(env)
-    pelvis = TRACKED_BODIES.index("pelvis")
-    return quat.rotate_inverse(q[:, pelvis], lin[:, pelvis])
+    return robot_frames(env).lin_vel_b
 
 
 class ContactDistanceReward:
@@ -153,40 +151,20 @@ def anchor_position_error(env: Any) -> torch.Tensor:
     return tracking_state(env).anchor_observation[:, :3]
 
 
-def _pelvis_frame(env: Any) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """(N, 4), (N, 3), (N, 3): the pelvis's orientation, linear and angular velocity (world)."""
-    _, q, lin, ang = motion_command(env).frames.get(env)
-    pelvis = TRACKED_BODIES.index("pelvis")
-    return q[:, pelvis], lin[:, pelvis], ang[:, pelvis]
-
-
 def base_ang_vel_b(env: Any) -> torch.Tensor:
     """(N, 3) the pelvis's angular velocity in its own frame (what the pelvis IMU's gyro reads)."""
-    q, _, ang = _pelvis_frame(env)
-    return quat.rotate_inverse(q, ang)
-
-
-_DOWN: dict = {}
+    return robot_frames(env).ang_vel_b
 
 
 def projected_gravity_b(env: Any) -> torch.Tensor:
     """(N, 3) the gravity direction in the pelvis frame (what the IMU's orientation estimate gives)."""
-    q, _, _ = _pelvis_frame(env)
-    key = (q.dtype, q.device)
-    if key not in _DOWN:
-        _DOWN[key] = torch.tensor([0.0, 0.0, -1.0], dtype=q.dtype, device=q.device)
-    return quat.rotate_inverse(q, _DOWN[key].expand_as(q[:, 1:]))
+    return robot_frames(env).gravity_b
 
 
 def body_pose_b(env: Any) -> torch.Tensor:
     """(N, B * 9) privileged: every tracked body's position (3) and orientation (first two rotation
     columns, 6) in the robot anchor's frame (mjlab's critic ``body_pos`` and ``body_ori``)."""
-    pos, q, _, _ = motion_command(env).frames.get(env)
-    a = TRACKED_BODIES.index("torso_link")
-    anchor_q = q[:, a:a + 1].expand_as(q)
-    rel = quat.rotate_inverse(anchor_q, pos - pos[:, a:a + 1])  # (N, B, 3)
-    rot = quat.to_matrix(quat.mul(quat.conj(anchor_q), q))  # (N, B, 3, 3)
-    return torch.cat([rel, rot[..., :2].transpose(-1, -2).flatten(-2)], dim=-1).flatten(1)
+    return robot_frames(env).body_pose_b
 
 
 def anchor_orientation_error(env: Any) -> torch.Tensor:
