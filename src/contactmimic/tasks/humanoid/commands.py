@@ -16,7 +16,6 @@ from typing import Any
 import mujoco
 import torch
 
-from contactmimic import quat
 from contactmimic.assets.g1.robot import ROOT_JOINT
 from contactmimic.assets.props import free_joint_name, prop_of_free_joint
 from contactmimic.errors import ConfigError
@@ -24,6 +23,7 @@ from contactmimic.motion.augment import NO_AUGMENTATION, REMOVED_OFFSET, Augment
 from contactmimic.motion.augment import command as augment_command
 from contactmimic.motion.augment import draw as draw_augmentation
 from contactmimic.sim.backend import WorldParam
+from contactmimic.tasks.humanoid import start_state
 from contactmimic.tasks.humanoid.motion_state import MotionState
 from contactmimic.tasks.humanoid.sampling import DEFAULT_ADAPTIVE, AdaptiveCfg, AdaptiveSampler
 from contactmimic.tasks.humanoid.tracking import BodyFrames
@@ -89,14 +89,19 @@ class MotionCommand:
         model = env.model
         free = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
         root = model.joint(ROOT_JOINT).id
-        self._root_q, self._root_v = int(model.jnt_qposadr[root]), int(model.jnt_dofadr[root])
         # free props (``<object>/free``) start at the clip's object pose of the start frame
         names = self.state.object_names
-        self._props = [(names.index(prop_of_free_joint(model.joint(j).name)), int(model.jnt_qposadr[j]))
-                       for j in free if j != root and prop_of_free_joint(model.joint(j).name) in names]
+        props = [(names.index(prop_of_free_joint(model.joint(j).name)), int(model.jnt_qposadr[j]))
+                 for j in free if j != root and prop_of_free_joint(model.joint(j).name) in names]
         joints = [int(model.actuator_trnid[i, 0]) for i in env.actuator_ids.tolist()]
-        self._joint_q = torch.tensor([int(model.jnt_qposadr[j]) for j in joints])
-        self._joint_v = torch.tensor([int(model.jnt_dofadr[j]) for j in joints])
+        long = lambda xs: torch.tensor(xs, dtype=torch.long)  # noqa: E731
+        self._start_index = start_state.StartIndex(
+            root_q=int(model.jnt_qposadr[root]), root_v=int(model.jnt_dofadr[root]),
+            joint_q=long([int(model.jnt_qposadr[j]) for j in joints]),
+            joint_v=long([int(model.jnt_dofadr[j]) for j in joints]),
+            prop_objects=long([o for o, _ in props]), prop_q=long([adr for _, adr in props]),
+            actuators=env.actuator_ids.to(torch.long).cpu())
+        self._removed_offset = torch.tensor([REMOVED_OFFSET, 0.0, 0.0], dtype=torch.float64, device=env.device)
         self._joint_noise, self._margin = joint_noise, margin_frames
         # fixed props (no free joint): object removal moves their bodies, per world
         fixed = [model.body(name).id for name in names
@@ -105,6 +110,8 @@ class MotionCommand:
         self._fixed_props = torch.tensor(fixed, dtype=torch.long)
         self._fixed_pos = torch.as_tensor(model.body_pos[fixed], dtype=torch.float64, device=env.device).reshape(
             len(fixed), 3)
+        self._props_away = torch.zeros(env.num_envs, dtype=torch.bool, device=env.device)
+        """(N,) whether each world's fixed props are at the removed offset now (written only on change)."""
 
     # -- the command contract ---------------------------------------------------------------------
 
@@ -174,41 +181,24 @@ class MotionCommand:
         m.label_offset[env_ids] = d.label_segment * m.num_frames
 
     def _write_start_state(self, env_ids: torch.Tensor, start: torch.Tensor) -> None:
-        """The reference state at ``start`` plus noise, into the env's reset state of ``env_ids``."""
+        """The reference state at ``start`` plus noise, into the env's reset state of ``env_ids``
+        (``start_state``: one compiled pass on CPU)."""
         env, m, n = self._env, self.state, env_ids.numel()
 
         def noise(scale: float, *shape: int) -> torch.Tensor:
             return (torch.rand(shape, generator=env.generator, dtype=torch.float64, device=env.device) * 2 - 1) * scale
 
-        q, v = env.reset_qpos, env.reset_qvel
         pose = noise(1.0, n, 6) * self._pose_noise
         twist = noise(1.0, n, 6) * self._velocity_noise
-        q[:, self._root_q:self._root_q + 3] = m.root_pos[start].double() + pose[:, :3]
-        root_quat = quat.mul(_rpy_quat(pose[:, 3:]), m.root_quat[start].double())  # turned in the world frame
-        q[:, self._root_q + 3:self._root_q + 7] = root_quat
-        q[:, self._joint_q] = m.joint_pos[start].double() + noise(self._joint_noise, n, len(self._joint_q))
-        v[:, self._root_v:self._root_v + 3] = m.root_lin_vel[start].double() + twist[:, :3]
-        # a free joint's angular velocity is in the body frame
-        v[:, self._root_v + 3:self._root_v + 6] = quat.rotate_inverse(root_quat,
-                                                                       m.root_ang_vel[start].double() + twist[:, 3:])
-        v[:, self._joint_v] = m.joint_vel[start].double()
-        away = m.removed[env_ids].double()[:, None] * torch.tensor([REMOVED_OFFSET, 0.0, 0.0], dtype=torch.float64,
-                                                                   device=env.device)
-        for obj, adr in self._props:
-            q[:, adr:adr + 3] = m.object_pos[start, obj].double() + away
-            q[:, adr + 3:adr + 7] = m.object_quat[start, obj].double()
-        if self._fixed_props.numel():
-            pos = self._fixed_pos[None].expand(n, -1, -1) + away[:, None, :]
-            env.sim.set_param(WorldParam.BODY_POS, pos, env_ids=env_ids, index=self._fixed_props)
-        env.reset_ctrl[:, env.actuator_ids] = q[:, self._joint_q]
-
-
-def _rpy_quat(rpy: torch.Tensor) -> torch.Tensor:
-    """(n, 4) wxyz of extrinsic x-y-z rotations by the angles ``rpy`` (n, 3) in radians."""
-    half = 0.5 * rpy
-    c, s = torch.cos(half), torch.sin(half)
-    zero = torch.zeros_like(c[:, 0])
-    qx = torch.stack([c[:, 0], s[:, 0], zero, zero], dim=-1)
-    qy = torch.stack([c[:, 1], zero, s[:, 1], zero], dim=-1)
-    qz = torch.stack([c[:, 2], zero, zero, s[:, 2]], dim=-1)
-    return quat.mul(qz, quat.mul(qy, qx))
+        joints = noise(self._joint_noise, n, len(self._start_index.joint_q))
+        removed = m.removed[env_ids]
+        away = removed.double()[:, None] * self._removed_offset
+        write = start_state.write_kernel if env.device.type == "cpu" else start_state.write_torch
+        write(m, self._start_index, start, pose, twist, joints, away, env.reset_qpos, env.reset_qvel, env.reset_ctrl)
+        if self._fixed_props.numel():  # only worlds whose props move (removed now, or back from it)
+            moved = removed != self._props_away[env_ids]
+            if bool(moved.any()):
+                ids, away = env_ids[moved], away[moved]
+                pos = self._fixed_pos[None].expand(ids.numel(), -1, -1) + away[:, None, :]
+                env.sim.set_param(WorldParam.BODY_POS, pos, env_ids=ids, index=self._fixed_props)
+                self._props_away[ids] = removed[moved]
