@@ -61,7 +61,8 @@ def write_torch(m, index: StartIndex, start: torch.Tensor, pose: torch.Tensor, t
 def write_kernel(m, index: StartIndex, start: torch.Tensor, pose: torch.Tensor, twist: torch.Tensor,
                  joint_noise: torch.Tensor, away: torch.Tensor, q: torch.Tensor, v: torch.Tensor,
                  ctrl: torch.Tensor) -> None:
-    """``write_torch`` as one compiled pass over CPU views of the same memory (about 10 us)."""
+    """``write_torch`` as one compiled pass over CPU views of the same memory: 15 us for 3 worlds
+    against 306 us for the torch formulas (timed beside two trainings)."""
     _start_kernel(start.numpy(), m.root_pos.numpy(), m.root_quat.numpy(), m.joint_pos.numpy(),
                   m.root_lin_vel.numpy(), m.root_ang_vel.numpy(), m.joint_vel.numpy(), m.object_pos.numpy(),
                   m.object_quat.numpy(), pose.numpy(), twist.numpy(), joint_noise.numpy(), away.numpy(),
