@@ -101,9 +101,14 @@ def test_undesired_contacts_count_links_off_the_command(env):
     env.sync_sensors()
     counts = term(env)
     assert counts.tolist() == [0.0, 2.0, 0.0]
+    assert term.torch_count(env).tolist() == counts.tolist()  # the compiled pass against the torch formulas
     # commanding every body to touch makes those same contacts wanted
     env.commands["contact"][:] = True
-    assert term(env).tolist() == [0.0, 0.0, 0.0]
+    assert term(env).tolist() == term.torch_count(env).tolist() == [0.0, 0.0, 0.0]
+    # one body commanded: only the links that body owns are excused, in the compiled pass as in torch
+    env.commands["contact"][:] = False
+    env.commands["contact"][1, 0, 0] = True
+    assert term(env).tolist() == term.torch_count(env).tolist()
 
 
 def test_undesired_contacts_weight_reaches_the_reward():

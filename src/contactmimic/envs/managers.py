@@ -178,9 +178,10 @@ class RewardManager:
         self._episode_sums += weighted
         return weighted.sum(dim=0)
 
-    def reset(self, env_ids: torch.Tensor, episode_length_s: float) -> dict[str, torch.Tensor]:
-        """Mean per-second episode sums of the worlds ending now, then zeroed."""
-        means = self._episode_sums[:, env_ids].mean(dim=1) / episode_length_s
+    def reset(self, env_ids: torch.Tensor, episode_length_s: float) -> dict[str, float]:
+        """Mean per-second episode sums of the worlds ending now, then zeroed (floats: one
+        conversion for all terms rather than a tensor per term, on a path that runs every step)."""
+        means = (self._episode_sums[:, env_ids].mean(dim=1) / episode_length_s).tolist()
         self._episode_sums[:, env_ids] = 0.0
         _reset_terms(self._terms, env_ids)
         return {f"Episode_Reward/{name}": means[i] for i, (name, _) in enumerate(self._terms)}
@@ -224,8 +225,10 @@ class TerminationManager:
             raise ConfigError(f"No termination term {name!r}; terms: {sorted(self._counts)}.")
         return self._counts[name]
 
-    def reset(self, env_ids: torch.Tensor) -> dict[str, torch.Tensor]:
-        out = {f"Episode_Termination/{n}": c[env_ids].float().mean() for n, c in self._counts.items()}
+    def reset(self, env_ids: torch.Tensor) -> dict[str, float]:
+        """The fraction of the worlds ending now that each term ended (floats, as the rewards')."""
+        fractions = torch.stack(list(self._counts.values()), dim=1)[env_ids].float().mean(dim=0).tolist()
+        out = {f"Episode_Termination/{n}": f for n, f in zip(self._counts, fractions, strict=True)}
         _reset_terms([(n, t) for n, t, _ in self._terms], env_ids)
         return out
 

@@ -94,13 +94,12 @@ def draw(cfg: AugmentCfg, n: int, active_pairs: torch.Tensor, *, has_paired: boo
     if cfg.condition is not None:
         return _condition_draw(cfg.condition, n, b, p, has_paired, device)
 
-    def coin(kind: str) -> torch.Tensor:
-        prob = cfg.probability(kind)
-        if kind in ("paired", "swap") and not has_paired:
-            prob = 0.0
-        return torch.rand(n, generator=generator, device=device) < prob
-
-    kinds = {kind: coin(kind) for kind in KINDS}
+    # one draw for the six coins, kind after kind: the same numbers as a draw per kind (the CPU
+    # generator fills a tensor in order), in 2 operations instead of 12 (resets run every step)
+    probabilities = torch.tensor([0.0 if kind in ("paired", "swap") and not has_paired else cfg.probability(kind)
+                                  for kind in KINDS], device=device)
+    coins = torch.rand((len(KINDS), n), generator=generator, device=device) < probabilities[:, None]
+    kinds = dict(zip(KINDS, coins.unbind(0), strict=True))
     flip = torch.zeros(n, b, p, dtype=torch.bool, device=device)
     active = active_pairs.flatten().to(device)
     candidates = torch.nonzero(active if active.any() else torch.ones(b * p, dtype=torch.bool, device=device))
@@ -149,8 +148,9 @@ class AugmentStats:
 
     def add(self, d: AugmentDraw) -> None:
         self.resets += int(d.removed.numel())
-        for kind, mask in d.kinds.items():
-            self.counts[kind] += int(mask.sum())
+        if d.kinds:
+            for kind, count in zip(d.kinds, torch.stack(list(d.kinds.values())).sum(dim=1).tolist(), strict=True):
+                self.counts[kind] += count
 
     def fractions(self) -> dict[str, float]:
         return {k: v / max(self.resets, 1) for k, v in self.counts.items()}

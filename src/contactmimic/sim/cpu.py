@@ -112,11 +112,11 @@ class CpuBackend(PhysicsBackend):
               f"reset: qpos must have shape ({n}, {self.model.nq}), got {tuple(qpos.shape)}.")
         check(tuple(qvel.shape) == (n, self.model.nv),
               f"reset: qvel must have shape ({n}, {self.model.nv}), got {tuple(qvel.shape)}.")
-        check(bool(torch.isfinite(qpos).all() and torch.isfinite(qvel).all()),
-              "reset: qpos and qvel must be finite.")
+        qpos_np, qvel_np = qpos.detach().cpu().double().numpy(), qvel.detach().cpu().double().numpy()
+        check(bool(np.isfinite(qpos_np).all() and np.isfinite(qvel_np).all()), "reset: qpos and qvel must be finite.")
         self._batch.reset(ids, stage=int(mujoco.mjtStage.mjSTAGE_NONE))
-        self._qpos_np[ids] = qpos.detach().cpu().double().numpy()
-        self._qvel_np[ids] = qvel.detach().cpu().double().numpy()
+        self._qpos_np[ids] = qpos_np
+        self._qvel_np[ids] = qvel_np
         self._ctrl_np[ids] = 0.0 if ctrl is None else ctrl.detach().cpu().double().numpy()
         self._batch.forward(ids)
         self._warnings_seen[ids] = self._instability_counts()[ids]

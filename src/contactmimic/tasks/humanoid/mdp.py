@@ -12,8 +12,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
 import torch
 
+from contactmimic.contact import kernels
 from contactmimic.contact.rewards import contact_distance, label_matching
 from contactmimic.contact.spec import link_contact_sensor_name
 from contactmimic.errors import ConfigError
@@ -128,8 +130,18 @@ class UndesiredContacts:
         bodies = list(env.contact_sensor.spec.bodies.items()) if env.contact_sensor is not None else []
         owner = {link: i for i, (_, members) in enumerate(bodies) for link in members}
         self._body_of_link = torch.tensor([owner.get(link, len(bodies)) for link in links])
+        self._force_cols_np = self._force_cols.view(len(links), 3).numpy().astype(np.int64)
+        self._body_of_link_np = self._body_of_link.numpy().astype(np.int64)
 
     def __call__(self, env: Any) -> torch.Tensor:
+        command = env.commands.get("contact")
+        if kernels.usable(env.sensordata):  # one compiled pass on CPU, tested equal to the torch formulas
+            return kernels.undesired_link_contacts(env.sensordata, self._force_cols_np, self._body_of_link_np,
+                                                   command, self.threshold)
+        return self.torch_count(env)
+
+    def torch_count(self, env: Any) -> torch.Tensor:
+        """The count in torch operations: the compiled pass's reference, and the path off the CPU."""
         force = env.sensordata.index_select(1, self._force_cols).view(env.num_envs, self._count, 3).norm(dim=-1)
         touching = force > self.threshold  # (N, L)
         command = env.commands.get("contact")

@@ -61,6 +61,9 @@ class AdaptiveSampler:
 
     def record(self, failed_frames: torch.Tensor) -> None:
         """One update with the frames at which worlds failed this step (possibly none)."""
+        if failed_frames.numel() == 0:  # the same values as adding zero counts, in one operation
+            self.failures.mul_(1 - self.cfg.alpha)
+            return
         counts = torch.bincount(self.bin_of(failed_frames.long()).cpu(), minlength=self.num_bins).double()
         self.failures.mul_(1 - self.cfg.alpha).add_(self.cfg.alpha * counts)
 
