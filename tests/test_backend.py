@@ -127,6 +127,30 @@ def test_reset_subset_leaves_other_worlds_untouched(model):
     np.testing.assert_allclose(backend.sensordata[3].numpy(), d.sensordata, atol=1e-9)
 
 
+def test_a_reset_world_continues_as_a_fresh_mjdata(model):
+    """The reset writes the defaults' state row (time 0, no warm start) instead of calling
+    Batch.reset: the reset world then steps exactly as a new MjData from the same state."""
+    backend = CpuBackend(model, SimCfg(num_envs=N, decimation=DECIMATION, num_threads=2))
+    backend.ctrl[:] = 0.5
+    for _ in range(5):
+        backend.step()
+    qpos, qvel = torch.tensor([[0.1, -0.2]], dtype=torch.float64), torch.tensor([[0.5, 0.0]], dtype=torch.float64)
+    ctrl = torch.full((1, model.nu), 0.3, dtype=torch.float64)
+    backend.reset(torch.tensor([2]), qpos=qpos, qvel=qvel, ctrl=ctrl)
+    row = backend._batch.state[2].copy()
+    fresh = mujoco.MjData(model)
+    fresh.qpos[:], fresh.qvel[:], fresh.ctrl[:] = qpos[0].numpy(), qvel[0].numpy(), ctrl[0].numpy()
+    size = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_INTEGRATION)
+    expected = np.empty(size)
+    mujoco.mj_getState(model, fresh, expected, mujoco.mjtState.mjSTATE_INTEGRATION)
+    np.testing.assert_array_equal(row, expected)
+    for _ in range(10):
+        backend.step()
+        for _ in range(DECIMATION):
+            mujoco.mj_step(model, fresh)
+    np.testing.assert_allclose(backend.qpos[2].numpy(), fresh.qpos, atol=1e-12, rtol=0)
+
+
 def test_nan_world_is_reset_and_does_not_poison_the_batch(model):
     controls = _controls(model, seed=2)
     backend = CpuBackend(model, SimCfg(num_envs=N, decimation=DECIMATION, num_threads=2))
