@@ -11,9 +11,11 @@ Two raw baselines, both in the same process, same world count, thread count and 
   that is never reset flies off the handle and stops touching it), so on contact-rich tasks it
   simulates a lighter workload; it is reported, with ``ratio_replay``, for comparison.
 
-Rounds are interleaved (the machines are shared and noisy); figures are medians over rounds. The
-stepping mechanisms the backend could be built on are measured too (``mechanisms``), in control
-steps x worlds per second.
+The env steps under ``torch.inference_mode()``, as rsl_rl's rollout steps it in training (autograd's
+bookkeeping skipped on each of the env's ~360 small operations a step: ratio +0.01-0.02 on
+``sit-chair``, docs/benchmarks.md). Rounds are interleaved (the machines are shared and noisy);
+figures are medians over rounds. The stepping mechanisms the backend could be built on are measured
+too (``mechanisms``), in control steps x worlds per second.
 
 With ``backend='warp'`` the env runs on the Warp backend and the replay baseline is raw
 ``mujoco_warp.step`` of the same model, same world count and buffer sizes (its substeps captured as
@@ -55,8 +57,9 @@ def _env_runner(env: ContactEnv, seed: int, physics_rates: list[float] | None = 
 
     def run(steps: int) -> None:
         physics_before = env.sim.physics_seconds
-        for i in range(steps):
-            env.step(actions[i % 64])
+        with torch.inference_mode():  # as rsl_rl's OnPolicyRunner collects its rollouts
+            for i in range(steps):
+                env.step(actions[i % 64])
         if physics_rates is not None:
             physics_rates.append(steps * env.num_envs / (env.sim.physics_seconds - physics_before))
 
@@ -211,6 +214,7 @@ def bench_sim(*, task: str, num_envs: int = 64, num_threads: int = 2, steps: int
         "physics_dt": env.sim.physics_dt,
         "steps_per_round": steps,
         "rounds": rounds,
+        "env_in_inference_mode": True,
         "env_steps_per_s": med["env"],
         "raw_steps_per_s": med["raw"],
         "ratio": statistics.median(ratios),
