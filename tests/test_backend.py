@@ -212,8 +212,11 @@ def test_add_velocity_pushes_only_the_named_worlds(model):
         qpos, qvel = backend.qpos.clone(), backend.qvel.clone()
         delta = torch.zeros(1, model.nv, dtype=torch.float64)
         delta[0, 0] = 0.7
+        sensors = backend.sensordata.clone()
         backend.add_velocity(torch.tensor([1]), delta)
         assert torch.equal(backend.qpos, qpos)
+        backend.reset(torch.tensor([2]), qpos=qpos[2:], qvel=qvel[2:])  # a reset copies the sensors again:
+        assert torch.equal(backend.sensordata[1], sensors[1])  # the pushed world's are still the last step's
         torch.testing.assert_close(backend.qvel - qvel, torch.cat([torch.zeros(1, model.nv), delta,
                                                                    torch.zeros(1, model.nv)]).double())
         backend.step()

@@ -135,10 +135,11 @@ class CpuBackend(PhysicsBackend):
         check(delta.shape == (len(ids), self.model.nv),
               f"add_velocity: delta_qvel must have shape ({len(ids)}, {self.model.nv}), got {delta.shape}.")
         check(bool(np.isfinite(delta).all()), "add_velocity: delta_qvel must be finite.")
+        # a batch that is not persistent starts every step from the state rows alone (mj_step's own
+        # forward pass), so the new velocities act from the next step with no forward call here; one
+        # (stage VEL) would also refresh the batch's outputs half-way, position and velocity sensors
+        # new and contact forces old, which the next reset's sensor copy would then pass on
         self._qvel_np[ids] += delta
-        # the batch continues its next step from the stages computed at the end of the last one:
-        # recompute the position and velocity stages of these worlds for their new velocity
-        self._batch.forward(ids, stage=int(mujoco.mjtStage.mjSTAGE_VEL))
 
     # -- per-world parameters ---------------------------------------------------------------------
 
