@@ -260,3 +260,36 @@ def test_labels_reach_the_command_by_name_not_by_position():
     assert torch.equal(commands[0], commands[1]) and commands[0].any()
     with pytest.raises(ConfigError, match=r"contact parts .* are not the scene's"):
         clip.contacts_as(tuple(clip.contact_body_names), ("seat", "backrest", "arm"))
+
+
+def test_compiled_clock_and_contact_command_match_the_torch_formulas():
+    """``tasks.humanoid.clock`` against the motion command's torch path, on worlds with random
+    frames, clips (a paired clip's segment), flips, masks and worlds standing still."""
+    env = ContactEnv(make_env_cfg("motion-wipe_whiteboard", num_envs=16, num_threads=1))
+    try:
+        command, m = motion_command(env), motion_command(env).state
+        assert m.num_segments == 2  # the original and the inflated clip, stacked
+        g = torch.Generator().manual_seed(0)
+        m.offset[:] = torch.randint(0, m.num_segments, (16,), generator=g) * m.num_frames
+        m.label_offset[:] = torch.randint(0, m.num_segments, (16,), generator=g) * m.num_frames
+        m.time[:] = m.offset + torch.randint(0, m.num_frames, (16,), generator=g)
+        m.time[:3] = m.offset[:3] + m.num_frames - 1  # at the clip's last frame: they stay there
+        m.stand_still[:] = torch.rand(16, generator=g) < 0.3
+        m.flip[:] = torch.rand(m.flip.shape, generator=g) < 0.2
+        m.off[:] = torch.rand(m.off.shape, generator=g) < 0.2
+        start = m.time.clone()
+        results = {}
+        for compiled in (True, False):
+            m.time[:] = start
+            command._compiled = compiled
+            for _ in range(3):
+                command.step(env.step_dt)
+            results[compiled] = (m.time.clone(), env.commands["contact"].clone())
+        assert torch.equal(results[True][0], results[False][0])
+        assert torch.equal(results[True][1], results[False][1])
+        moved = ~m.stand_still
+        assert torch.equal(results[True][0][moved & (start < m.offset + m.num_frames - 3)], (start + 3)[
+            moved & (start < m.offset + m.num_frames - 3)])
+        assert torch.equal(results[True][0][m.stand_still], start[m.stand_still])
+    finally:
+        env.close()

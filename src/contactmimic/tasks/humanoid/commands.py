@@ -23,7 +23,7 @@ from contactmimic.motion.augment import NO_AUGMENTATION, REMOVED_OFFSET, Augment
 from contactmimic.motion.augment import command as augment_command
 from contactmimic.motion.augment import draw as draw_augmentation
 from contactmimic.sim.backend import WorldParam
-from contactmimic.tasks.humanoid import start_state
+from contactmimic.tasks.humanoid import clock, start_state
 from contactmimic.tasks.humanoid.motion_state import MotionState
 from contactmimic.tasks.humanoid.sampling import DEFAULT_ADAPTIVE, AdaptiveCfg, AdaptiveSampler
 from contactmimic.tasks.humanoid.tracking import BodyFrames
@@ -78,6 +78,8 @@ class MotionCommand:
             self._contact = torch.zeros(shape, dtype=torch.bool, device=env.device)
             env.commands["contact"] = self._contact
         self._env = env
+        self._compiled = env.device.type == "cpu"
+        """Whether the clock and the contact command run as ``clock``'s compiled passes (CPU)."""
         self._pose_noise = torch.tensor(pose_noise, dtype=torch.float64, device=env.device)
         self._velocity_noise = torch.tensor(velocity_noise, dtype=torch.float64, device=env.device)
         self._failed_frames = torch.zeros(0, dtype=torch.long)
@@ -131,6 +133,11 @@ class MotionCommand:
             self.sampler.record(self._failed_frames)
             self._failed_frames = self._failed_frames[:0]
         m = self.state
+        if self._compiled:  # the same in one compiled pass (``clock``)
+            clock.advance(m.time, m.offset, m.stand_still, m.num_frames)
+            self.clock += 1
+            self._publish()
+            return
         local = (m.local_time + (~m.stand_still).long()).clamp(max=m.num_frames - 1)
         self.set_time(m.offset + local)
 
@@ -167,7 +174,10 @@ class MotionCommand:
     def _publish(self) -> None:
         if self._contact is not None:
             m = self.state
-            self._contact[:] = augment_command(m.labels, m.label_offset + m.local_time, m.flip, m.off)
+            if self._compiled:
+                clock.publish(self._contact, m.labels, m.time, m.offset, m.label_offset, m.flip, m.off)
+            else:
+                self._contact[:] = augment_command(m.labels, m.label_offset + m.local_time, m.flip, m.off)
 
     def _augment(self, env_ids: torch.Tensor) -> None:
         """Draw the worlds' augmentations (``motion.augment``) and set their clip offsets."""
