@@ -151,6 +151,22 @@ def test_a_reset_world_continues_as_a_fresh_mjdata(model):
     np.testing.assert_allclose(backend.qpos[2].numpy(), fresh.qpos, atol=1e-12, rtol=0)
 
 
+def test_reset_of_a_model_with_mocap_bodies_keeps_each_worlds_default_pose():
+    """With mocap bodies the defaults' state row is per world (a mocap body's default pose is its
+    body_pos, which may be expanded): the reset goes through Batch.reset."""
+    spec = mujoco.MjSpec.from_string("""<mujoco><worldbody>
+      <body name="target" mocap="true" pos="0 0 1"><geom size="0.1" contype="0" conaffinity="0"/></body>
+      <body name="ball"><freejoint/><geom size="0.1"/></body></worldbody></mujoco>""")
+    mocap_model = spec.compile()
+    backend = CpuBackend(mocap_model, SimCfg(num_envs=2, num_threads=1))
+    backend.set_param(WorldParam.BODY_POS, torch.tensor([[[0.0, 0.0, 2.0]]], dtype=torch.float64),
+                      env_ids=torch.tensor([1]), index=torch.tensor([1]))
+    backend.reset(torch.tensor([0, 1]), qpos=backend.qpos[:2].clone(), qvel=torch.zeros(2, mocap_model.nv,
+                                                                                         dtype=torch.float64))
+    mocap_z = backend._batch.bind("mocap_pos")[:, 0, 2]
+    assert mocap_z.tolist() == [1.0, 2.0]
+
+
 def test_nan_world_is_reset_and_does_not_poison_the_batch(model):
     controls = _controls(model, seed=2)
     backend = CpuBackend(model, SimCfg(num_envs=N, decimation=DECIMATION, num_threads=2))

@@ -55,10 +55,11 @@ class CpuBackend(PhysicsBackend):
         self.physics_seconds = 0.0
         """Wall time spent inside MuJoCo's batched step so far (benchmarks split env time with it)."""
         self._batch.reset(stage=int(mujoco.mjtStage.mjSTAGE_NONE))
-        self._default_row = self._batch.state[0].copy()
+        self._default_row = self._batch.state[0].copy() if model.nmocap == 0 else None
         """(nstate,) the state row a reset to the model's defaults writes (time 0, no warm start, no
         applied forces): ``reset`` copies it instead of calling ``Batch.reset``, whose hand-off to the
-        thread pool cost ~150 us a step for the 2-3 worlds a falling policy resets."""
+        thread pool cost ~150 us a step for the 2-3 worlds a falling policy resets. None with mocap
+        bodies, whose default poses follow ``body_pos``, which may differ per world."""
         self._batch.reset(keyframe=self._default_key)
         self._ctrl_np[:] = 0.0
         self._batch.forward()
@@ -119,7 +120,10 @@ class CpuBackend(PhysicsBackend):
               f"reset: qvel must have shape ({n}, {self.model.nv}), got {tuple(qvel.shape)}.")
         qpos_np, qvel_np = qpos.detach().cpu().double().numpy(), qvel.detach().cpu().double().numpy()
         check(bool(np.isfinite(qpos_np).all() and np.isfinite(qvel_np).all()), "reset: qpos and qvel must be finite.")
-        self._batch.state[ids] = self._default_row  # = Batch.reset(ids, stage=mjSTAGE_NONE)
+        if self._default_row is not None:
+            self._batch.state[ids] = self._default_row  # = Batch.reset(ids, stage=mjSTAGE_NONE)
+        else:
+            self._batch.reset(ids, stage=int(mujoco.mjtStage.mjSTAGE_NONE))
         self._qpos_np[ids] = qpos_np
         self._qvel_np[ids] = qvel_np
         self._ctrl_np[ids] = 0.0 if ctrl is None else ctrl.detach().cpu().double().numpy()
