@@ -95,6 +95,9 @@ class Sim2Sim:
         self.default = np.array(metadata["default_joint_pos"])
         self.ctrl_low, self.ctrl_high = np.array(metadata["ctrl_range"]).T
         self.action_scale, self.action_clip = np.asarray(metadata["action_scale"]), metadata["action_clip"]
+        self.action_mode = metadata.get("action_mode", "offset")
+        check(self.action_mode in ("offset", "reference"),
+              f"the runner deploys 'offset' or 'reference' actions; this policy's are {self.action_mode!r}.")
         cols = clip.joint_index(joints)
         self._ref_q, self._ref_qd = clip.joint_pos[:, cols], clip.joint_vel[:, cols]
         anchor = clip.body_names.index(ANCHOR)
@@ -187,11 +190,16 @@ class Sim2Sim:
         self.time, self.last_action = frame, np.zeros_like(self.last_action)
         self.targets = self.data.qpos[self._qadr].copy()
 
+    def action_base(self) -> np.ndarray:
+        """(A,) what an action is added to: the default pose (``offset``) or, for a policy trained
+        with ``action_mode='reference'``, the reference's joint positions at the runner's clock."""
+        return self._ref_q[min(self.time, len(self._ref_q) - 1)] if self.action_mode == "reference" else self.default
+
     def act(self, action: np.ndarray) -> None:
         """One control period: new PD targets from ``action``, then ``decimation`` 1 kHz PD steps."""
         action = np.asarray(action, dtype=float)
         clipped = np.clip(action, -self.action_clip, self.action_clip) if self.action_clip else action
-        self.targets = np.clip(self.default + self.action_scale * clipped, self.ctrl_low, self.ctrl_high)
+        self.targets = np.clip(self.action_base() + self.action_scale * clipped, self.ctrl_low, self.ctrl_high)
         for _ in range(self.decimation):
             q, qd = self.data.qpos[self._qadr], self.data.qvel[self._dadr]
             tau = np.clip(self.kp * (self.targets - q) - self.kd * qd, -self.effort, self.effort)

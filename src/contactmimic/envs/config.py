@@ -115,7 +115,7 @@ class EventTermCfg(TermCfg):
             check(self.interval_s is None or self.interval_s > 0, f"interval_s must be > 0, got {self.interval_s}.")
 
 
-ACTION_MODES = ("offset", "delta", "relative")
+ACTION_MODES = ("offset", "delta", "relative", "reference")
 
 
 @dataclass(frozen=True)
@@ -127,6 +127,9 @@ class ActionCfg:
     the joint's *current* position + scale * action (the DragMesh-2 reference's control: the target
     never runs ahead of the joint, so against a stop the force is kp x scale x |a| up to the effort
     limit, and a=0 exerts none; nothing winds up). ``relative`` needs joint-transmission actuators.
+    ``reference``: ctrl = the reference's joint positions now + scale * action (corrections to a
+    reference motion; a=0 replays it through the PD servos): the command term named ``reference_command``
+    gives them (``action_reference() -> (N, A)`` float64, in action order).
     """
 
     scale: float | tuple[float, ...] = 0.5
@@ -134,7 +137,9 @@ class ActionCfg:
     or one per driven actuator in action order (e.g. mjlab's 0.25 x effort / stiffness per joint)."""
     clip: float | None = None
     """Clip raw actions to [-clip, clip] before scaling, when set."""
-    mode: Literal["offset", "delta", "relative"] = "offset"
+    mode: Literal["offset", "delta", "relative", "reference"] = "offset"
+    reference_command: str = "motion"
+    """The command term whose ``action_reference()`` the ``reference`` mode adds the actions to."""
 
     def __post_init__(self) -> None:
         scales = self.scale if isinstance(self.scale, tuple) else (self.scale,)

@@ -131,10 +131,13 @@ class ContactEnv(VecEnv):
 
     def target_base(self) -> torch.Tensor:
         """(N, A) float64 what an action is added to: the default ctrl (``offset``), the last targets
-        (``delta``) or the driven joints' current positions (``relative``)."""
+        (``delta``), the driven joints' current positions (``relative``) or the reference's joint
+        positions at each world's clock (``reference``, from the command term that owns the reference)."""
         mode = self.cfg.actions.mode
         if mode == "delta":
             return self.targets
+        if mode == "reference":
+            return self.command_manager.term(self.cfg.actions.reference_command).action_reference()
         if mode == "relative":
             return self.sim.qpos[:, self._joint_qpos_adr].to(torch.float64)
         return self.default_ctrl[self.actuator_ids].expand(self.num_envs, -1)

@@ -182,6 +182,22 @@ def summarize(by_seed: list[list[dict]]) -> dict:
     return out
 
 
+EVALUATION_SETS = ("randomize", "augment", "observation_noise", "command_noise", "adaptive")
+"""Task overrides the protocol sets itself (or that only shape training): a run's own values of
+these are not carried into its evaluation env."""
+
+
+def trained_task(checkpoint: str | Path) -> tuple[str, dict]:
+    """(task id, the run's task overrides that shape its policy's env: observations, actions) of a
+    checkpoint, so the evaluation builds the env the policy was trained in (``state_estimation=False``,
+    ``action_mode='reference'``, ...), not the task's defaults."""
+    from contactmimic.rl.runner import load_checkpoint
+
+    run = load_checkpoint(checkpoint)["run"]
+    overrides = run.get("task_overrides") or {}
+    return run["task"], {k: v for k, v in overrides.items() if k not in EVALUATION_SETS}
+
+
 def evaluate_contact(methods: dict[str, list[str]], *, episodes: int = 16, conditions=CONDITIONS,
                      num_threads: int | None = None, progress: Callable[[str], None] | None = None,
                      probes: bool = False) -> dict:
@@ -191,7 +207,7 @@ def evaluate_contact(methods: dict[str, list[str]], *, episodes: int = 16, condi
     from contactmimic.assets.g1.robot import joint_order
     from contactmimic.envs.env import ContactEnv
     from contactmimic.registry import make_env_cfg
-    from contactmimic.rl.runner import actor_from_checkpoint, load_checkpoint
+    from contactmimic.rl.runner import actor_from_checkpoint
     from contactmimic.tasks.humanoid.tracking import TRACKED_BODIES
 
     check(bool(methods) and all(methods.values()), "evaluate_contact: give each method at least one checkpoint.")
@@ -208,10 +224,11 @@ def evaluate_contact(methods: dict[str, list[str]], *, episodes: int = 16, condi
         for condition in conditions:
             by_seed = []
             for checkpoint in checkpoints:
-                task = load_checkpoint(checkpoint)["run"]["task"]
+                task, trained = trained_task(checkpoint)
                 tasks[name] = task
-                env = ContactEnv(make_env_cfg(task, num_envs=episodes, num_threads=num_threads, randomize=False,
-                                              **CLEAN_OBSERVATIONS, augment=AugmentCfg(condition=condition)))
+                env = ContactEnv(make_env_cfg(task, num_envs=episodes, num_threads=num_threads, **trained,
+                                              randomize=False, **CLEAN_OBSERVATIONS,
+                                              augment=AugmentCfg(condition=condition)))
                 actor = actor_from_checkpoint(checkpoint, env)
                 body_names = list(env.contact_sensor.spec.bodies)
                 logs = record_episodes(env, lambda obs, actor=actor: actor(obs), seed=1000 + len(by_seed),
@@ -372,15 +389,16 @@ def render_on_off(checkpoint: str | Path, out: str | Path, *, keypoints: str = "
     the same keypoints (``original`` or ``inflated``) and start; returns the number of frames."""
     from contactmimic.envs.env import ContactEnv
     from contactmimic.registry import make_env_cfg
-    from contactmimic.rl.runner import actor_from_checkpoint, load_checkpoint
+    from contactmimic.rl.runner import actor_from_checkpoint
     from contactmimic.video import make_renderer, write_mp4
 
     out = Path(out)
     if out.suffix != ".mp4":
         raise ConfigError(f"the video must be an .mp4 file, got {out}.")
-    task = load_checkpoint(checkpoint)["run"]["task"]
-    envs = [ContactEnv(make_env_cfg(task, num_envs=1, num_threads=num_threads, randomize=False, **CLEAN_OBSERVATIONS,
-                                    augment=AugmentCfg(condition=f"{keypoints}-{cmd}"))) for cmd in ("on", "off")]
+    task, trained = trained_task(checkpoint)
+    envs = [ContactEnv(make_env_cfg(task, num_envs=1, num_threads=num_threads, **trained, randomize=False,
+                                    **CLEAN_OBSERVATIONS, augment=AugmentCfg(condition=f"{keypoints}-{cmd}")))
+            for cmd in ("on", "off")]
     actors = [actor_from_checkpoint(checkpoint, env) for env in envs]
     datas = [mujoco.MjData(env.model) for env in envs]
     renderers = [make_renderer(env.model, width, height) for env in envs]

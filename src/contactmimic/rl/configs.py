@@ -69,6 +69,9 @@ class TrainCfg:
     entropy_coef: float = 0.0
     init_std: float = 1.0
     """Initial standard deviation of a learned Gaussian (``fixed_std=None``)."""
+    max_std: float | None = None
+    """Upper bound of a learned Gaussian's standard deviation (rsl_rl's ``std_range`` clamp); None: unbounded.
+    A collapsing policy's std can run away (a keypoint-only seed's went 0.43 -> 1.56)."""
     schedule: str = "adaptive"
     """'adaptive' (rsl_rl: the rate /1.5 when a minibatch's KL > 2 desired_kl, x1.5 when < desired_kl / 2,
     within [1e-5, 1e-2]) or 'fixed'."""
@@ -91,6 +94,8 @@ class TrainCfg:
         check(self.save_interval >= 1, f"save_interval must be >= 1, got {self.save_interval}.")
         check(self.fixed_std is None or self.fixed_std > 0, f"fixed_std must be > 0, got {self.fixed_std}.")
         check(self.init_std > 0, f"init_std must be > 0, got {self.init_std}.")
+        check(self.max_std is None or self.max_std >= self.init_std,
+              f"max_std must be >= init_std ({self.init_std}), got {self.max_std}.")
         check(self.schedule in SCHEDULES, f"schedule must be one of {SCHEDULES}, got {self.schedule!r}.")
         check(self.desired_kl > 0, f"desired_kl must be > 0, got {self.desired_kl}.")
         check(self.num_mini_batches >= 1 and self.num_learning_epochs >= 1,
@@ -106,6 +111,8 @@ def runner_cfg(cfg: TrainCfg, *, obs_groups: dict[str, list[str]] | None = None)
     encoder, use_pica = METHODS[cfg.method]
     if cfg.fixed_std is None:
         distribution = {"class_name": "GaussianDistribution", "init_std": cfg.init_std, "std_type": "scalar"}
+        if cfg.max_std is not None:
+            distribution["std_range"] = (1e-6, cfg.max_std)
     else:
         distribution = {"class_name": "GaussianDistribution", "init_std": cfg.fixed_std, "learn_std": False}
     dims = {"hidden_dims": list(cfg.hidden_dims), "state_dims": list(cfg.state_dims),

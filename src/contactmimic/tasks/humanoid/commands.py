@@ -141,6 +141,12 @@ class MotionCommand:
         local = (m.local_time + (~m.stand_still).long()).clamp(max=m.num_frames - 1)
         self.set_time(m.offset + local)
 
+    def action_reference(self) -> torch.Tensor:
+        """(N, A) float64 the reference's joint positions at each world's frame, in action order: what
+        the ``reference`` action mode adds the actions to (``envs.config.ActionCfg``)."""
+        m = self.state
+        return m.joint_pos[m.time].double()
+
     def state_dict(self) -> dict:
         """What a resumed training must not lose: the start sampler's failure estimate."""
         return {} if self.sampler is None else {"sampler": self.sampler.state_dict()}

@@ -60,6 +60,7 @@ from contactmimic.sim.backend import SimCfg
 from contactmimic.sim.spec import add_actuator_force_sensors, add_frame_sensors, add_joint_sensors
 from contactmimic.tasks.humanoid import mdp as hmdp
 from contactmimic.tasks.humanoid.commands import MOTION, MotionCommand
+from contactmimic.tasks.humanoid.sampling import AdaptiveCfg
 from contactmimic.tasks.humanoid.tracking import TRACKED_BODIES
 
 
@@ -149,7 +150,8 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
                      sparse_lambda: float | None = None, paired=None,
                      augment: AugmentCfg | bool = True, state_estimation: bool = True,
                      command_noise: float = 0.1, observation_noise: bool = True,
-                     undesired_contacts_weight: float = -0.1) -> EnvCfg:
+                     undesired_contacts_weight: float = -0.1, action_mode: str = "offset",
+                     adaptive: AdaptiveCfg | dict | None = None) -> EnvCfg:
     """The tracking task of one clip (a MotionClip, a zero-argument factory of one, or a clip file).
 
     ``contact=False`` (or a clip without props) is the keypoint-only baseline: no contact command,
@@ -164,7 +166,14 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
     orientation error stays), so the policy deploys on IMU and encoders alone (``deploy.sim2sim``).
     ``command_noise``: the uniform noise on the observed contact command. ``observation_noise``: the
     actor's uniform noise of mjlab's ranges (``ACTOR_NOISE``); off for evaluation and deployment.
-    ``undesired_contacts_weight``: the weight of the undesired-contact count (mjlab's -0.1)."""
+    ``undesired_contacts_weight``: the weight of the undesired-contact count (mjlab's -0.1).
+    ``action_mode``: ``offset`` (mjlab's: PD targets around the knees-bent pose) or ``reference``
+    (targets around the reference's joint positions at the clock; ``envs.config.ActionCfg``).
+    ``adaptive``: the start sampler's settings (``AdaptiveCfg`` or a dict of its fields; None: the
+    default, BeyondMimic's)."""
+    check(action_mode in ("offset", "reference"), f"action_mode must be 'offset' or 'reference', got {action_mode!r}.")
+    if isinstance(adaptive, dict):
+        adaptive = AdaptiveCfg(**adaptive)
     augment = AugmentCfg() if augment is True else (NO_AUGMENTATION if augment is False else augment)
     paired = paired if paired is not None else paired_clip_path(clip)
     sim = SimCfg(decimation=DECIMATION, timestep=TIMESTEP)
@@ -213,7 +222,7 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
         scene=functools.partial(build_tracking_scene, clip),
         sim=sim,
         episode_length_s=episode_length_s or loaded.duration + 10 * step_dt,
-        actions=ActionCfg(scale=action_scale(list(joints))),
+        actions=ActionCfg(scale=action_scale(list(joints)), mode=action_mode),
         observations={"actor": ObsGroupCfg(actor, noise=noise), "critic": ObsGroupCfg(critic)},
         rewards=rewards,
         terminations={
@@ -223,7 +232,8 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
         },
         commands={MOTION: CommandTermCfg(MotionCommand, {
             "clip": functools.partial(_clip_of, clip), "augment": augment,
-            "paired": None if paired is None else functools.partial(_clip_of, paired)})},
+            "paired": None if paired is None else functools.partial(_clip_of, paired),
+            **({} if adaptive is None else {"adaptive": adaptive})})},
         events=randomization_events(clip_props(loaded)) if randomize else {},
         seed=seed,
     )

@@ -1,0 +1,96 @@
+"""Short curves of the tracking recipe's levers (docs/results/tracking_recipe/).
+
+Each lever is one training of ``motion-<motion>`` (CONTACTMimic unless the lever says otherwise)
+from the registered recipe with the lever's changes, ``--iterations`` long, checkpoints every 50
+iterations; every ``--eval-every`` iterations its checkpoint runs the contact protocol on the
+original clip, command on and off (``eval.contact_eval``, 16 episodes from the first frame, clean
+observations). One JSON line per lever and checkpoint: env steps, wall seconds of training up to
+that checkpoint (its file time minus that of the run's first checkpoint), terminations, root-relative and global
+MPJPE, the motion's pair on and off, other pairs. Resumable: a training continues from its last
+checkpoint, an evaluation on disk is not redone. ``--existing NAME=RUN_DIR`` takes a lever's
+training from a run made elsewhere (e.g. a long run of the same config, read up to ``--iterations``).
+
+    OMP_NUM_THREADS=1 nice .venv/bin/python scripts/tracking_curves.py --levers ref fail --out runs/curves
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+from dataclasses import replace
+from pathlib import Path
+
+from contactmimic.eval.contact_eval import evaluate_contact, save_results
+from contactmimic.registry import get_task
+from contactmimic.runs.train import train
+
+LEVERS: dict[str, tuple[str, dict, dict, int]] = {
+    # name: (task suffix, TrainCfg changes, task overrides, num_envs)
+    "std1.0": ("", {"init_std": 1.0}, {}, 64),
+    "std0.3": ("", {"init_std": 0.3}, {}, 64),
+    "ref": ("", {"init_std": 0.3}, {"action_mode": "reference"}, 64),
+    "fail": ("", {"init_std": 0.3}, {"adaptive": {"failure_share": 0.3}}, 64),
+    "envs128": ("", {"init_std": 0.3}, {}, 128),
+    "keypoint-std0.3": ("-keypoint", {"init_std": 0.3}, {}, 64),
+}
+"""Each lever is the std-0.3 recipe (the issue's first probe) with one change; ``std1.0`` is mjlab's."""
+ROWS = ("terminated", "mpjpe_root_mm", "mpjpe_global_mm", "contact_steps_motion", "contact_steps_other")
+
+
+def curve_rows(name: str, run_dir: Path, *, iterations: int, eval_every: int, episodes: int, num_envs: int,
+               steps_per_env: int) -> list[dict]:
+    start = (run_dir / "model_0.pt").stat().st_mtime  # written before the first iteration
+    rows = []
+    for ckpt in sorted(run_dir.glob("model_*.pt"), key=lambda p: int(p.stem.split("_")[1])):
+        it = int(ckpt.stem.split("_")[1])  # model_N: after N iterations
+        if it == 0 or it > iterations or (it % eval_every and it < iterations - 1):
+            continue
+        path = run_dir / "eval" / f"curve_{ckpt.stem}.json"
+        if not path.is_file():
+            save_results(evaluate_contact({name: [str(ckpt)]}, episodes=episodes, num_threads=1,
+                                          conditions=("original-on", "original-off")), path)
+        results = json.loads(path.read_text())["results"]
+        row = {"lever": name, "iteration": it, "env_steps": it * num_envs * steps_per_env,
+               "wall_s": round(ckpt.stat().st_mtime - start, 1)}
+        for r in results:
+            cond = r["condition"].split("-")[1]
+            for m in ROWS:
+                v = r["metrics"].get(m)
+                row[f"{cond}.{m}"] = None if v is None else round(v["mean"], 4)
+        rows.append(row)
+    return rows
+
+
+def main() -> None:
+    logging.basicConfig(level=logging.INFO)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--levers", nargs="+", default=list(LEVERS), choices=list(LEVERS))
+    parser.add_argument("--motion", default="wipe_whiteboard")
+    parser.add_argument("--iterations", type=int, default=400)
+    parser.add_argument("--eval-every", type=int, default=100)
+    parser.add_argument("--episodes", type=int, default=16)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--existing", nargs="*", default=[], help="NAME=RUN_DIR")
+    parser.add_argument("--out", type=Path, default=Path("runs/tracking_curves"))
+    args = parser.parse_args()
+    existing = dict(item.split("=", 1) for item in args.existing)
+    for name in args.levers:
+        suffix, changes, overrides, num_envs = LEVERS[name]
+        task = f"motion-{args.motion}{suffix}"
+        iterations = args.iterations * 64 // num_envs  # the same env steps for every lever
+        run_dir = Path(existing[name]) if name in existing else args.out / name
+        if name not in existing:
+            cfg = replace(get_task(task).recipe(), iterations=iterations, seed=args.seed, **changes)
+            train(task, cfg, num_envs=num_envs, num_threads=1, run_dir=run_dir, task_overrides=overrides or None)
+        rows = curve_rows(name, run_dir, iterations=iterations, eval_every=args.eval_every * 64 // num_envs,
+                          episodes=args.episodes, num_envs=num_envs, steps_per_env=24)
+        out = args.out / f"{name}.jsonl"
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text("".join(json.dumps(r) + "\n" for r in rows))
+        for r in rows:
+            print(json.dumps(r), flush=True)
+
+
+if __name__ == "__main__":
+    main()

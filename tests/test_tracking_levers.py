@@ -1,0 +1,138 @@
+"""The tracking recipe's levers: actions as corrections to the reference (zero action gives the
+reference's joint targets, in the env and in the deploy runner), the learned std's bound, and the
+failure-focused start sampler's distribution, each worked out by hand."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from contactmimic.envs.env import ContactEnv
+from contactmimic.envs.mixed import with_sim
+from contactmimic.errors import ConfigError
+from contactmimic.motion.library.sitting import sitting_clip
+from contactmimic.tasks.humanoid.commands import motion_command
+from contactmimic.tasks.humanoid.config import tracking_env_cfg
+from contactmimic.tasks.humanoid.sampling import AdaptiveCfg, AdaptiveSampler
+
+
+def _env(**overrides) -> ContactEnv:
+    cfg = tracking_env_cfg(sitting_clip, randomize=False, augment=False, observation_noise=False, command_noise=0.0,
+                           **overrides)
+    return ContactEnv(with_sim(cfg, num_envs=2, num_threads=1))
+
+
+def test_zero_action_in_reference_mode_targets_the_reference_joints():
+    env = _env(action_mode="reference")
+    clip = sitting_clip()
+    cols = clip.joint_index([env.model.joint(int(env.model.actuator_trnid[i, 0])).name
+                             for i in env.actuator_ids.tolist()])
+    low, high = env._ctrl_low, env._ctrl_high  # the targets are clipped to the actuators' ranges
+    for scale in (0.0, 0.1):
+        frames = motion_command(env).state.time.clone()  # each world's clock, where its episode started
+        expected = torch.as_tensor(clip.joint_pos[frames.numpy()][:, cols], dtype=torch.float64)
+        torch.testing.assert_close(env.target_base(), expected, atol=1e-6, rtol=0)
+        _, _, dones, _ = env.step(torch.full((2, env.num_actions), scale))
+        kept = ~dones  # a world that reset starts its new episode's targets at the reset state
+        assert bool(kept.any())
+        target = torch.maximum(torch.minimum(expected + scale * env.action_scale, high), low)
+        torch.testing.assert_close(env.targets[kept], target[kept], atol=1e-6, rtol=0)
+    env.close()
+
+
+def test_offset_mode_stays_around_the_knees_bent_pose():
+    env = _env()
+    default = env.default_ctrl[env.actuator_ids].expand(2, -1)
+    torch.testing.assert_close(env.target_base(), default)
+    _, _, dones, _ = env.step(torch.zeros(2, env.num_actions))
+    torch.testing.assert_close(env.targets[~dones], default[~dones])
+    env.close()
+
+
+def test_bad_action_mode_is_refused():
+    with pytest.raises(ConfigError, match="action_mode must be 'offset' or 'reference'"):
+        tracking_env_cfg(sitting_clip, action_mode="residual")
+
+
+def test_deploy_runner_adds_the_action_to_the_reference_at_its_clock():
+    from contactmimic.deploy.sim2sim import Sim2Sim
+    from contactmimic.runs.export import env_metadata
+
+    env = _env(action_mode="reference", state_estimation=False)
+    meta = env_metadata(env, ["actor"]) | {"history_group": None}
+    env.close()
+    assert meta["action_mode"] == "reference"
+    clip = sitting_clip()
+    runner = Sim2Sim(meta, clip)
+    runner.reset(frame=60)
+    runner.act(np.zeros(len(meta["joint_names"])))
+    cols = clip.joint_index(meta["joint_names"])
+    np.testing.assert_allclose(runner.targets, np.clip(clip.joint_pos[60, cols], runner.ctrl_low, runner.ctrl_high))
+    offset = Sim2Sim(meta | {"action_mode": "offset"}, clip)
+    offset.reset(frame=60)
+    offset.act(np.zeros(len(meta["joint_names"])))
+    np.testing.assert_allclose(offset.targets, np.clip(offset.default, offset.ctrl_low, offset.ctrl_high))
+
+
+def test_learned_std_is_bounded():
+    from rsl_rl.modules.distribution import GaussianDistribution
+
+    from contactmimic.rl.configs import TrainCfg, runner_cfg
+
+    cfg = TrainCfg(method="state_only", fixed_std=None, init_std=0.3, max_std=0.5)
+    dist_cfg = runner_cfg(cfg)["actor"]["distribution_cfg"]
+    assert dist_cfg["std_range"] == (1e-6, 0.5)
+    dist = GaussianDistribution(3, **{k: v for k, v in dist_cfg.items() if k != "class_name"})
+    with torch.no_grad():
+        dist.std_param[:] = torch.tensor([0.2, 0.9, 3.0])  # as a collapsing run's std drifts up
+    dist.update(torch.zeros(4, 3))
+    torch.testing.assert_close(dist.std[0], torch.tensor([0.2, 0.5, 0.5]))
+    assert "std_range" not in runner_cfg(TrainCfg(method="state_only", fixed_std=None))["actor"]["distribution_cfg"]
+    with pytest.raises(ConfigError, match="max_std must be >= init_std"):
+        TrainCfg(fixed_std=None, init_std=1.0, max_std=0.5)
+
+
+def test_failure_focused_starts_go_one_bin_before_recent_failures():
+    # 10 bins of 10 frames; one recent failure in bin 6: a share s of the starts lands in bin 5, the
+    # rest follows the adaptive distribution (with alpha tiny, almost uniform)
+    share = 0.3
+    sampler = AdaptiveSampler(100, 10.0, 100, AdaptiveCfg(alpha=1e-6, failure_share=share, kernel_size=0))
+    generator = torch.Generator().manual_seed(0)
+    before = sampler.sample(20000, generator)
+    assert before.min() >= 0 and before.max() < 100
+    sampler.record(torch.tensor([64]))
+    frames = sampler.sample(20000, generator)
+    bins = torch.bincount(frames // 10, minlength=10).double() / frames.numel()
+    p = sampler.probabilities()
+    expected = (1 - share) * p
+    expected[5] += share
+    torch.testing.assert_close(bins, expected, atol=0.01, rtol=0)
+    # a failure in the first bin starts in that bin (there is none before it)
+    first = AdaptiveSampler(100, 10.0, 100, AdaptiveCfg(failure_share=1.0))
+    first.record(torch.tensor([3]))
+    assert bool((first.sample(100, generator) // 10 == 0).all())
+    # only the last failure_memory failures count, and they survive a checkpoint
+    memory = AdaptiveSampler(100, 10.0, 100, AdaptiveCfg(failure_share=1.0, failure_memory=2))
+    memory.record(torch.tensor([95, 15, 25]))
+    assert memory.recent.tolist() == [1, 2]
+    restored = AdaptiveSampler(100, 10.0, 100, AdaptiveCfg(failure_share=1.0, failure_memory=2))
+    restored.load_state_dict(memory.state_dict())
+    assert restored.recent.tolist() == [1, 2]
+    assert set((restored.sample(200, generator) // 10).tolist()) == {0, 1}
+
+
+def test_without_a_failure_share_the_sampler_is_beyondmimics():
+    a = AdaptiveSampler(100, 10.0, 100, AdaptiveCfg())
+    a.record(torch.tensor([64]))
+    assert a.recent.numel() == 0
+    b = AdaptiveSampler(100, 10.0, 100, AdaptiveCfg(failure_share=0.3))
+    with pytest.raises(ConfigError, match="failure_share"):
+        AdaptiveCfg(failure_share=1.5)
+    assert b.recent.numel() == 0
+
+
+def test_task_takes_the_sampler_settings():
+    env = _env(adaptive={"failure_share": 0.3})
+    assert motion_command(env).sampler.cfg.failure_share == 0.3
+    env.close()
