@@ -13,6 +13,9 @@ $(STAMP): pyproject.toml Makefile
 	# offscreen rendering needs EGL (software Mesa); install it when running as root and it is missing
 	if [ "$$(id -u)" = 0 ] && ! ldconfig -p | grep -q libEGL_mesa; then \
 		apt-get update && apt-get install -y --no-install-recommends libegl1 libegl-mesa0 libgl1; fi
+	# the web viewer's browser test drives Debian's Chromium (Playwright's own download cannot run here)
+	if [ "$$(id -u)" = 0 ] && ! command -v chromium >/dev/null; then \
+		apt-get update && apt-get install -y --no-install-recommends chromium; fi
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PIP) install --upgrade pip
 	# torch first, from the CPU wheel: a later dependency asking for torch then installs nothing more.

@@ -45,7 +45,8 @@ def test_unknown_command_lists_commands(capsys):
         main(["trian"])
     assert exc.value.code == 2
     err = capsys.readouterr().err
-    assert "unknown command 'trian'" in err and "list, train, eval, export, play, eval-contact, bench sim" in err
+    assert "unknown command 'trian'" in err
+    assert "list, train, eval, export, play, policies, eval-contact, bench sim" in err
 
 
 def test_bad_config_value_is_rejected(capsys):

@@ -48,7 +48,7 @@ def _commands(path, out):
         ("deploy", ["deploy", str(path), "--clip", str(path)]),
         ("eval", ["eval", "--checkpoint", str(path)]),
         ("export", ["export", str(path), "--out", str(out / "policy.onnx")]),
-        ("play", ["play", "--checkpoint", str(path), "--object", "drawer_wide", "--out", str(out / "play.mp4")]),
+        ("play", ["play", str(path), "--object", "drawer_wide", "--out", str(out / "play.mp4")]),
         ("train --resume", ["train", "press", "--resume", str(path), "--runs", str(out / "runs")]),
     ]
 

@@ -116,7 +116,7 @@ def test_bad_names_list_the_valid_choices():
         add_contact_sensors(probe_spec(), ContactSpec(bodies={"p": ("probe",)}, parts={"ground": ("floor",)}))
     with pytest.raises(ConfigError, match="self contact never counts"):
         add_contact_sensors(probe_spec(), ContactSpec(bodies={"p": ("probe",)}, parts={"me": ("probe",)}))
-    with pytest.raises(ConfigError, match="Valid contact bodys: probe"):
+    with pytest.raises(ConfigError, match="Valid contact bodies: probe"):
         PROBE_CONTACT.body_index("hand")
     with pytest.raises(ConfigError, match="force_threshold must be >= 0"):
         ContactSpec(bodies={"p": ("probe",)}, parts={"pad": ("pad",)}, force_threshold=-1.0)

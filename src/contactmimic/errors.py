@@ -21,7 +21,8 @@ def unknown_name(kind: str, name: str, valid: Iterable[str]) -> ConfigError:
     close = difflib.get_close_matches(name, valid, n=3)
     hint = f" Did you mean {', '.join(repr(c) for c in close)}?" if close else ""
     shown = ", ".join(valid) if valid else "(none)"
-    return ConfigError(f"Unknown {kind} {name!r}.{hint} Valid {kind}s: {shown}.")
+    plural = kind[:-1] + "ies" if kind.endswith("dy") else kind + "s"
+    return ConfigError(f"Unknown {kind} {name!r}.{hint} Valid {plural}: {shown}.")
 
 
 def check(condition: bool, message: str) -> None:

@@ -4,7 +4,8 @@
     contactmimic train TASK [--method pica] [--iterations 150] [--num-envs 64] [--resume RUN_DIR]
     contactmimic eval --checkpoint PATH [--episodes 20] [--stochastic]
     contactmimic export CHECKPOINT --onnx [--out FILE.onnx]
-    contactmimic play --checkpoint PATH --object NAME [--damping 4] [--out FILE.mp4]
+    contactmimic play POLICY [--viewer auto|web|native] [--port 8080] [--object NAME] [--out FILE.mp4]
+    contactmimic policies                     the shipped policies (POLICY may be one's name)
     contactmimic eval-contact --method NAME=CKPT[,CKPT] ... [--episodes 16] [--out DIR]
     contactmimic bench sim|train|dragmesh|contactmimic|dataset|act ...
     contactmimic render OBJECT --out FILE.mp4 [--still FILE.png]

@@ -1,4 +1,4 @@
-"""CLI commands that train and judge policies: train, eval, export, play, eval-contact, bench train.
+"""CLI commands that train and judge policies: train, eval, export, eval-contact, bench train.
 
 ``train`` takes the real training config (``rl.configs.TrainCfg``) with its fields as flags, plus
 the sim settings that the one route (``registry.make_env_cfg``) applies.
@@ -123,25 +123,6 @@ def run_export(cmd: Export, ctx) -> int:
     if not cmd.onnx:
         raise ConfigError("export: only --onnx is supported.")
     print(json.dumps({"onnx": str(export_onnx(cmd.checkpoint, cmd.out))}))
-    return 0
-
-
-@dataclass(frozen=True)
-class Play:
-    """Render one episode of a trained policy to mp4, with the opening and contact force drawn on it."""
-
-    checkpoint: str
-    object: str
-    damping: float = 1.0
-    out: str = "play.mp4"
-    stochastic: bool = False
-
-
-def run_play(cmd: Play, ctx) -> int:
-    from contactmimic.eval.render import render_policy
-
-    result = render_policy(cmd.checkpoint, cmd.object, cmd.out, damping=cmd.damping, stochastic=cmd.stochastic)
-    print(json.dumps({"video": str(result.video), "frames": result.frames, "final_opening": result.final_opening}))
     return 0
 
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from contactmimic.bench.contactmimic import ContactMimicCfg
-from contactmimic.cli import bench, datasets, learning, motion, objects
+from contactmimic.cli import bench, datasets, learning, motion, objects, play
 
 
 @dataclass(frozen=True)
@@ -36,7 +36,8 @@ COMMANDS: dict[tuple[str, ...], Command] = {
     ("train",): Command(learning.Train, learning.run_train, learning.train_defaults),
     ("eval",): Command(learning.Eval, learning.run_eval),
     ("export",): Command(learning.Export, learning.run_export),
-    ("play",): Command(learning.Play, learning.run_play),
+    ("play",): Command(play.Play, play.run_play),
+    ("policies",): Command(play.Policies, play.run_policies),
     ("eval-contact",): Command(learning.EvalContact, learning.run_eval_contact),
     ("bench", "sim"): Command(bench.BenchSim, bench.run_bench_sim),
     ("bench", "train"): Command(learning.BenchTrain, learning.run_bench_train),

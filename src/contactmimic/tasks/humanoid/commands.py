@@ -77,6 +77,11 @@ class MotionCommand:
                                   f"parts {shape[1:]}.")
             self._contact = torch.zeros(shape, dtype=torch.bool, device=env.device)
             env.commands["contact"] = self._contact
+        self.contact_override: torch.Tensor | None = None
+        """(N, B) int8 or None: a person's contact command per world and body (``set_contact_override``:
+        1 on, 0 off, -1 follow the clip), applied over the clip's labels; None in training."""
+        self.start_frame: int | None = None
+        """Where every new episode starts in its clip (the viewer's "start here"); None: the sampler."""
         self._env = env
         self._compiled = env.device.type == "cpu"
         """Whether the clock and the contact command run as ``clock``'s compiled passes (CPU)."""
@@ -141,6 +146,21 @@ class MotionCommand:
         local = (m.local_time + (~m.stand_still).long()).clamp(max=m.num_frames - 1)
         self.set_time(m.offset + local)
 
+    def set_contact_override(self, body: int, mode: int, env_ids: torch.Tensor | None = None) -> None:
+        """Command contact body ``body`` on (1: on every part the clip ever puts it on, as
+        ``deploy.sim2sim``), off (0) or back to the clip's labels (-1) in ``env_ids`` (all when None),
+        from this step on; the published command changes at once."""
+        if mode not in (-1, 0, 1):
+            raise ConfigError(f"contact override must be 1 (on), 0 (off) or -1 (follow the clip), got {mode!r}.")
+        if self._contact is None:
+            raise ConfigError("this task has no contact command to override (the keypoint-only baseline).")
+        if not 0 <= body < self._contact.shape[1]:
+            raise ConfigError(f"contact body index {body} is out of range [0, {self._contact.shape[1]}).")
+        if self.contact_override is None:
+            self.contact_override = torch.full(self._contact.shape[:2], -1, dtype=torch.int8, device=self._env.device)
+        self.contact_override[slice(None) if env_ids is None else env_ids, body] = mode
+        self._publish()
+
     def action_reference(self) -> torch.Tensor:
         """(N, A) float64 the reference's joint positions at each world's frame, in action order: what
         the ``reference`` action mode adds the actions to (``envs.config.ActionCfg``)."""
@@ -171,6 +191,8 @@ class MotionCommand:
         local = torch.where(m.stand_still[env_ids], 0, local)
         if m.augment.condition is not None:  # an evaluation condition: every episode from the first frame
             local = torch.zeros_like(local)
+        if self.start_frame is not None:
+            local = torch.full_like(local, min(max(int(self.start_frame), 0), m.num_frames - 1))
         start = m.offset[env_ids] + local
         self.set_time(start, env_ids)
         self._write_start_state(env_ids, start)
@@ -184,6 +206,10 @@ class MotionCommand:
                 clock.publish(self._contact, m.labels, m.time, m.offset, m.label_offset, m.flip, m.off)
             else:
                 self._contact[:] = augment_command(m.labels, m.label_offset + m.local_time, m.flip, m.off)
+            if self.contact_override is not None:
+                on = (self.contact_override == 1)[:, :, None] & m.active_pairs[None]
+                keep = (self.contact_override == -1)[:, :, None]
+                self._contact.copy_((self._contact & keep) | on)
 
     def _augment(self, env_ids: torch.Tensor) -> None:
         """Draw the worlds' augmentations (``motion.augment``) and set their clip offsets."""

@@ -1,0 +1,49 @@
+"""Ship a trained policy in the package: export CHECKPOINT to ``src/contactmimic/policies/NAME.onnx``
+(with its metadata) and write ``NAME.json`` beside it: the command that trained it, its training and
+task config, its iteration and env steps, and the figures it scored (``--results``, a JSON file).
+
+    .venv/bin/python scripts/ship_policy.py runs/demo/train/drawer_wide/pica_s0/model_60.pt pica-drawer_wide \
+        --command "contactmimic bench dragmesh --preset demo"
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+from pathlib import Path
+
+from contactmimic.atomic import write_json
+from contactmimic.policies import SHIPPED_DIR
+from contactmimic.rl.runner import load_checkpoint
+from contactmimic.runs.export import export_onnx
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("checkpoint", type=Path)
+    parser.add_argument("name")
+    parser.add_argument("--command", required=True, help="the command that trained it")
+    parser.add_argument("--results", type=Path, help="a JSON file of the figures it scored")
+    parser.add_argument("--num-envs", type=int, help="worlds per iteration (default: the run's)")
+    args = parser.parse_args()
+    data = load_checkpoint(args.checkpoint)
+    run = data["run"]
+    onnx = export_onnx(args.checkpoint, SHIPPED_DIR / f"{args.name}.onnx")
+    iteration = int(data["iter"])
+    num_envs = args.num_envs or run.get("num_envs")
+    steps = run["train_cfg"]["num_steps_per_env"]
+    record = {
+        "name": args.name, "task": run["task"], "task_overrides": run.get("task_overrides") or {},
+        "iteration": iteration, "env_steps": iteration * num_envs * steps if num_envs else None,
+        "num_envs": num_envs, "train_cfg": run["train_cfg"], "command": args.command,
+        "source_checkpoint": str(args.checkpoint), "shipped": datetime.date.today().isoformat(),
+        "onnx_bytes": onnx.stat().st_size,
+        "results": json.loads(args.results.read_text()) if args.results else None,
+    }
+    write_json(record, SHIPPED_DIR / f"{args.name}.json", indent=1)
+    print(json.dumps({"onnx": str(onnx), "bytes": record["onnx_bytes"]}))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,111 @@
+"""The web viewer in a real browser: Debian's Chromium driven by Playwright opens the page, waits
+for the scene, flips the wrist's contact switch (the sim's command changes), moves the hand's damping
+slider (the simulated part's damping changes), and saves screenshots. The Makefile installs
+Chromium (apt, as root); set ``CONTACTMIMIC_SCREENSHOTS=DIR`` to keep the screenshots there."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from contactmimic.viewer.policy import load_policy
+from contactmimic.viewer.session import make_session
+from contactmimic.viewer.web import WebViewer
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+pytestmark = [pytest.mark.slow,
+              pytest.mark.skipif(CHROMIUM is None, reason="no Chromium (the Makefile installs Debian's as root)")]
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+"""Flags for this machine's closed network: without the background-networking ones Chromium keeps
+trying to reach Google's hosts."""
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        yield browser
+        browser.close()
+
+
+def _serve(policy: str, **kwargs):
+    session = make_session(load_policy(policy), **kwargs)
+    viewer = WebViewer(session, port=0)
+    thread = threading.Thread(target=viewer.run, kwargs={"seconds": 120}, daemon=True)
+    thread.start()
+    return session, viewer, thread
+
+
+def _open(browser, viewer):
+    page = browser.new_page(viewport={"width": 1280, "height": 800})
+    page.goto(viewer.url)
+    page.wait_for_selector("canvas", timeout=60_000)
+    page.get_by_role("button", name="Reset").wait_for(timeout=60_000)
+    return page
+
+
+def _until(predicate, timeout: float = 10.0) -> bool:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return True
+        time.sleep(0.1)
+    return predicate()
+
+
+def _screenshot(page, tmp_path: Path, name: str) -> Path:
+    out = Path(os.environ.get("CONTACTMIMIC_SCREENSHOTS") or tmp_path) / name
+    out.parent.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(out))
+    assert out.stat().st_size > 10_000  # a rendered page, not a blank one
+    return out
+
+
+def test_contact_switch_in_the_browser_changes_the_command(browser, tmp_path):
+    session, viewer, thread = _serve("wipe_whiteboard")
+    try:
+        page = _open(browser, viewer)
+        wrist = session.bodies.index("right_wrist")
+        page.get_by_role("button", name="Reset").click()
+        page.get_by_text("Pause").click()
+        assert _until(lambda: session.paused)
+        page.get_by_role("button", name="on", exact=True).click()
+        assert _until(lambda: session.modes["right_wrist"] == "on" and bool(session.commanded()[wrist]))
+        page.get_by_role("button", name="off", exact=True).click()
+        assert _until(lambda: session.modes["right_wrist"] == "off" and not session.commanded()[wrist])
+        page.get_by_role("button", name="Step").click()
+        steps = session.steps
+        assert _until(lambda: session.steps >= steps) and not session.commanded()[wrist]
+        time.sleep(1.0)  # let the scene draw the paused state
+        _screenshot(page, tmp_path, "play_humanoid.png")
+    finally:
+        viewer.stop()
+        thread.join(10)
+        session.close()
+
+
+def test_damping_slider_in_the_browser_changes_the_model(browser, tmp_path):
+    session, viewer, thread = _serve("pica-door_left")
+    try:
+        page = _open(browser, viewer)
+        nominal = session.part_damping()
+        slider = page.get_by_role("slider").nth(1)  # Speed, then Damping x
+        slider.focus()
+        for _ in range(6):  # six steps of 0.5: x1 -> x4
+            page.keyboard.press("ArrowRight")
+        assert _until(lambda: session.damping == 4.0)
+        assert session.part_damping() == pytest.approx(4.0 * nominal)
+        time.sleep(2.0)
+        _screenshot(page, tmp_path, "play_hand.png")
+    finally:
+        viewer.stop()
+        thread.join(10)
+        session.close()
