@@ -132,7 +132,8 @@ class EvalContact:
     or inflated keypoints x command on or off); writes results.json, report.md and a plot."""
 
     method: tuple[str, ...]
-    """NAME=CHECKPOINT[,CHECKPOINT...] (one checkpoint per training seed), e.g. contactmimic=runs/a/model_99.pt."""
+    """NAME=POLICY[,POLICY...] (one per training seed): checkpoints, exported .onnx files or shipped policy
+    names, e.g. contactmimic=runs/a/model_99.pt or contactmimic=wipe_whiteboard."""
     episodes: int = 16
     out: str = "runs/contact_eval"
     conditions: tuple[str, ...] = ("original-on", "original-off", "inflated-on", "inflated-off")
@@ -141,20 +142,26 @@ class EvalContact:
     """Also fit linear probes of every actor layer for each body's true contact."""
     video: bool = False
     """Also render the first method's policy with the command on (left) and off (right): on_off.mp4."""
+    table: bool = False
+    """Print a short markdown table of the results (else a JSON summary)."""
 
 
 def run_eval_contact(cmd: EvalContact, ctx) -> int:
-    from contactmimic.eval.contact_eval import evaluate_contact, render_on_off, save_results, write_report
+    from contactmimic.eval.contact_eval import (
+        evaluate_contact,
+        render_on_off,
+        save_results,
+        summary_table,
+        write_report,
+    )
+    from contactmimic.policies import resolve_policy
 
     methods = {}
     for item in cmd.method:
         name, eq, paths = item.partition("=")
         if not eq or not name or not paths:
             raise ConfigError(f"eval-contact: --method takes NAME=CHECKPOINT[,CHECKPOINT...], got {item!r}.")
-        missing = [p for p in paths.split(",") if not Path(p).is_file()]
-        if missing:
-            raise ConfigError(f"eval-contact: no checkpoint file {missing} for method {name!r}.")
-        methods[name] = paths.split(",")
+        methods[name] = [str(resolve_policy(p)) for p in paths.split(",")]  # files or shipped names
     results = evaluate_contact(methods, episodes=cmd.episodes, conditions=cmd.conditions,
                                num_threads=cmd.num_threads, probes=cmd.probes,
                                progress=lambda m: print(f"done {m}", file=sys.stderr))
@@ -163,6 +170,10 @@ def run_eval_contact(cmd: EvalContact, ctx) -> int:
     report = write_report(results, out)
     if cmd.video:
         render_on_off(next(iter(methods.values()))[0], out / "on_off.mp4", num_threads=cmd.num_threads)
+    if cmd.table:
+        print(summary_table(results))
+        print(f"\nreport: {report}" + (f"; video (command on | off): {out / 'on_off.mp4'}" if cmd.video else ""))
+        return 0
     summary = {f"{r['method']} {r['condition']}": r["metrics"]["contact_bodies"]["mean"] for r in results["results"]}
     print(json.dumps({"results": str(out / "results.json"), "report": str(report), "contacts_made": summary},
                      indent=1))

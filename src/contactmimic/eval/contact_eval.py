@@ -35,6 +35,7 @@ from contactmimic.errors import ConfigError, check
 from contactmimic.eval import humanoid as metrics
 from contactmimic.eval.stats import bootstrap_mean
 from contactmimic.motion.augment import CONDITIONS, AugmentCfg
+from contactmimic.runs.policy_file import policy_actor
 from contactmimic.sim import names as sensor_names
 from contactmimic.tasks.humanoid.commands import motion_command
 
@@ -189,13 +190,12 @@ these are not carried into its evaluation env."""
 
 def trained_task(checkpoint: str | Path) -> tuple[str, dict]:
     """(task id, the run's task overrides that shape its policy's env: observations, actions) of a
-    checkpoint, so the evaluation builds the env the policy was trained in (``state_estimation=False``,
-    ``action_mode='reference'``, ...), not the task's defaults."""
-    from contactmimic.rl.runner import load_checkpoint
+    checkpoint or an exported ONNX policy, so the evaluation builds the env the policy was trained in
+    (``state_estimation=False``, ``action_mode='reference'``, ...), not the task's defaults."""
+    from contactmimic.runs.policy_file import policy_task
 
-    run = load_checkpoint(checkpoint)["run"]
-    overrides = run.get("task_overrides") or {}
-    return run["task"], {k: v for k, v in overrides.items() if k not in EVALUATION_SETS}
+    task, overrides, _ = policy_task(checkpoint)
+    return task, {k: v for k, v in overrides.items() if k not in EVALUATION_SETS}
 
 
 def evaluate_contact(methods: dict[str, list[str]], *, episodes: int = 16, conditions=CONDITIONS,
@@ -229,7 +229,8 @@ def evaluate_contact(methods: dict[str, list[str]], *, episodes: int = 16, condi
                 env = ContactEnv(make_env_cfg(task, num_envs=episodes, num_threads=num_threads, **trained,
                                               randomize=False, **CLEAN_OBSERVATIONS,
                                               augment=AugmentCfg(condition=condition)))
-                actor = actor_from_checkpoint(checkpoint, env)
+                actor = policy_actor(checkpoint, env) if str(checkpoint).endswith(".onnx") else \
+                    actor_from_checkpoint(checkpoint, env)
                 body_names = list(env.contact_sensor.spec.bodies)
                 logs = record_episodes(env, lambda obs, actor=actor: actor(obs), seed=1000 + len(by_seed),
                                        probe_module=actor if probes else None, probes=samples, episode_offset=offset)
@@ -313,6 +314,23 @@ def _per_seed_lines(results: dict) -> list[str]:
     return lines
 
 
+SUMMARY_COLUMNS = (("contact_steps_motion", "the motion's pair", "{:.2f}"), ("contact_steps_other", "other pairs",
+                   "{:.2f}"), ("mpjpe_root_mm", "MPJPE root-rel. (mm)", "{:.0f}"),
+                   ("mpjpe_global_mm", "MPJPE global (mm)", "{:.0f}"), ("terminated", "terminated", "{:.2f}"))
+
+
+def summary_table(results: dict) -> str:
+    """A short markdown table: per method and condition, the share of steps in contact on the
+    motion's pair and on other pairs, MPJPE and terminations (means over seeds and episodes)."""
+    lines = ["| method | condition | " + " | ".join(c[1] for c in SUMMARY_COLUMNS) + " |",
+             "|---|---|" + "---:|" * len(SUMMARY_COLUMNS)]
+    for r in results["results"]:
+        cells = [fmt.format(r["metrics"][key]["mean"]) if r["metrics"].get(key) else "-"
+                 for key, _, fmt in SUMMARY_COLUMNS]
+        lines.append(f"| {r['method']} | {r['condition']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def write_report(results: dict, out_dir: str | Path) -> Path:
     """``report.md`` (the study's layout) and ``contact_f1.png`` in ``out_dir``."""
     import matplotlib
@@ -389,7 +407,6 @@ def render_on_off(checkpoint: str | Path, out: str | Path, *, keypoints: str = "
     the same keypoints (``original`` or ``inflated``) and start; returns the number of frames."""
     from contactmimic.envs.env import ContactEnv
     from contactmimic.registry import make_env_cfg
-    from contactmimic.rl.runner import actor_from_checkpoint
     from contactmimic.video import make_renderer, write_mp4
 
     out = Path(out)
@@ -399,7 +416,7 @@ def render_on_off(checkpoint: str | Path, out: str | Path, *, keypoints: str = "
     envs = [ContactEnv(make_env_cfg(task, num_envs=1, num_threads=num_threads, **trained, randomize=False,
                                     **CLEAN_OBSERVATIONS, augment=AugmentCfg(condition=f"{keypoints}-{cmd}")))
             for cmd in ("on", "off")]
-    actors = [actor_from_checkpoint(checkpoint, env) for env in envs]
+    actors = [policy_actor(checkpoint, env) for env in envs]
     datas = [mujoco.MjData(env.model) for env in envs]
     renderers = [make_renderer(env.model, width, height) for env in envs]
     camera = mujoco.MjvCamera()

@@ -79,7 +79,8 @@ def export_onnx(checkpoint: str | Path, out: str | Path | None = None) -> Path:
     try:
         with replacing(out) as tmp:
             torch.onnx.export(module, module.get_dummy_inputs(), tmp, export_params=True, opset_version=18,
-                              input_names=module.input_names, output_names=module.output_names, dynamo=False)
+                              input_names=module.input_names, output_names=module.output_names, dynamo=False,
+                              dynamic_axes={n: {0: "batch"} for n in (*module.input_names, *module.output_names)})
             model = onnx.load(tmp)
             for key, value in _metadata(env, runner, data).items():
                 entry = model.metadata_props.add()
