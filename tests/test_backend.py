@@ -241,3 +241,29 @@ def test_add_velocity_pushes_only_the_named_worlds(model):
             backend.add_velocity(torch.tensor([0, 1]), delta)
     finally:
         backend.close()
+
+
+def test_sensors_only_at_the_last_substep_change_nothing():
+    """The default skips sensors on all but the last substep (only its sensordata is read): on the
+    wipe's scene (contact sensors, geom distances, frames) the state and the sensordata equal those
+    of computing sensors at every substep, bit for bit."""
+    from dataclasses import replace
+
+    from contactmimic.registry import make_env_cfg
+
+    model = make_env_cfg("motion-wipe_whiteboard", num_envs=N).scene().model
+    backends = [CpuBackend(model, replace(SimCfg(num_envs=N, num_threads=1, decimation=4, timestep=0.005),
+                                          sensors_every_substep=every)) for every in (True, False)]
+    rng = np.random.default_rng(0)
+    low, high = model.actuator_ctrlrange.T
+    for b in backends:
+        b.reset(torch.arange(N), qpos=torch.from_numpy(np.tile(model.key_qpos[0], (N, 1))),
+                qvel=torch.zeros(N, model.nv, dtype=torch.float64))
+    for _ in range(30):
+        ctrl = torch.from_numpy(rng.uniform(low, high, size=(N, model.nu)))
+        for b in backends:
+            b.ctrl[:] = ctrl
+            b.step()
+        assert torch.equal(backends[0].qpos, backends[1].qpos)
+        assert torch.equal(backends[0].sensordata, backends[1].sensordata)
+    assert backends[0].sensordata.abs().sum() > 0

@@ -69,6 +69,10 @@ class SimCfg:
     """Physics timestep in seconds; None keeps the model's own."""
     refresh_sensors: bool = False
     """Run mj_forward after the substeps so sensordata describe the new state (costs ~1 substep)."""
+    sensors_every_substep: bool = False
+    """Compute sensors at every physics substep (MuJoCo's default) instead of only at the last, the
+    only one whose sensordata is read; the dynamics and the sensordata are identical either way (the
+    CPU backend; a wipe_whiteboard control step of 64 worlds took x0.6-0.85 the time without them)."""
     torch_threads: int | None = 1
     """Torch intra-op threads set when the env is built (None: leave torch's setting). Per-step
     tensors are tiny and gain nothing from threads, whose spinning takes cores from the physics

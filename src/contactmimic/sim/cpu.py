@@ -41,6 +41,12 @@ class CpuBackend(PhysicsBackend):
         self.device = torch.device("cpu")
         self._batch = mj_batch.Batch(model, cfg.num_envs, cfg.num_threads)
         self._stage = int(mujoco.mjtStage.mjSTAGE_ACC if cfg.refresh_sensors else mujoco.mjtStage.mjSTAGE_NONE)
+        self._flags = None
+        """(num_envs,) live per-world ``opt.disableflags`` when sensors are skipped on the early substeps."""
+        if not cfg.sensors_every_substep and self.decimation > 1 and model.nsensor:
+            self._flags = self._batch.expand("opt.disableflags")
+            self._flags_on = self._flags.copy()
+            self._flags_off = self._flags_on | int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
         self._qpos_np = self._batch.bind("qpos")
         self._qvel_np = self._batch.bind("qvel")
         self._ctrl_np = self._batch.bind("ctrl")
@@ -71,11 +77,15 @@ class CpuBackend(PhysicsBackend):
     def step(self) -> torch.Tensor:
         failed = np.zeros(self.num_envs, dtype=bool)
         start = time.perf_counter()
-        try:
-            self._batch.step(nstep=self.decimation, stage=self._stage)
-        except mj_batch.SimulationError as err:  # MuJoCo raised in some worlds; the rest stepped
-            failed[err.ids] = True
-            log.warning("MuJoCo raised in %d world(s): %s", len(err.ids), err)
+        if self._flags is None:
+            self._substeps(self.decimation, self._stage, failed)
+        else:  # sensors do not act on the dynamics: only the last substep's are ever read
+            self._flags[:] = self._flags_off
+            try:
+                self._substeps(self.decimation - 1, int(mujoco.mjtStage.mjSTAGE_NONE), failed)
+            finally:
+                self._flags[:] = self._flags_on
+            self._substeps(1, self._stage, failed)
         self.physics_seconds += time.perf_counter() - start
         diverged = failed | self._find_diverged()
         if diverged.any():
@@ -88,6 +98,13 @@ class CpuBackend(PhysicsBackend):
             self._warnings_seen = self._instability_counts()
         self._refresh_sensordata()
         return torch.from_numpy(diverged)
+
+    def _substeps(self, nstep: int, stage: int, failed: np.ndarray) -> None:
+        try:
+            self._batch.step(nstep=nstep, stage=stage)
+        except mj_batch.SimulationError as err:  # MuJoCo raised in some worlds; the rest stepped
+            failed[err.ids] = True
+            log.warning("MuJoCo raised in %d world(s): %s", len(err.ids), err)
 
     def _find_diverged(self) -> np.ndarray:
         """Worlds MuJoCo flagged (bad qpos/qvel/qacc: it auto-resets those silently), or whose
