@@ -35,7 +35,7 @@ def main() -> None:
     steps = run["train_cfg"]["num_steps_per_env"]
     record = {
         "name": args.name, "task": run["task"], "task_overrides": run.get("task_overrides") or {},
-        "iteration": iteration, "env_steps": iteration * num_envs * steps if num_envs else None,
+        "iteration": iteration, "env_steps": (iteration + 1) * num_envs * steps if num_envs else None,
         "num_envs": num_envs, "train_cfg": run["train_cfg"], "command": args.command,
         "source_checkpoint": str(args.checkpoint), "shipped": datetime.date.today().isoformat(),
         "onnx_bytes": onnx.stat().st_size,

@@ -43,7 +43,7 @@ def curve_rows(name: str, run_dir: Path, *, iterations: int, eval_every: int, ep
     start = (run_dir / "model_0.pt").stat().st_mtime  # written before the first iteration
     rows = []
     for ckpt in sorted(run_dir.glob("model_*.pt"), key=lambda p: int(p.stem.split("_")[1])):
-        it = int(ckpt.stem.split("_")[1])  # model_N: after N iterations
+        it = int(ckpt.stem.split("_")[1])  # model_N: saved after the update of iteration N (0-based)
         if it == 0 or it > iterations or (it % eval_every and it < iterations - 1):
             continue
         path = run_dir / "eval" / f"curve_{ckpt.stem}.json"
@@ -51,7 +51,7 @@ def curve_rows(name: str, run_dir: Path, *, iterations: int, eval_every: int, ep
             save_results(evaluate_contact({name: [str(ckpt)]}, episodes=episodes, num_threads=1,
                                           conditions=("original-on", "original-off")), path)
         results = json.loads(path.read_text())["results"]
-        row = {"lever": name, "iteration": it, "env_steps": it * num_envs * steps_per_env,
+        row = {"lever": name, "iteration": it + 1, "env_steps": (it + 1) * num_envs * steps_per_env,
                "wall_s": round(ckpt.stat().st_mtime - start, 1)}
         for r in results:
             cond = r["condition"].split("-")[1]

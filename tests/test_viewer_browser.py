@@ -62,6 +62,7 @@ def _until(predicate, timeout: float = 10.0) -> bool:
 
 
 def _screenshot(page, tmp_path: Path, name: str) -> Path:
+    page.add_style_tag(content=".mantine-Notification-root { display: none; }")  # "software WebGL" notice
     out = Path(os.environ.get("CONTACTMIMIC_SCREENSHOTS") or tmp_path) / name
     out.parent.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(out))

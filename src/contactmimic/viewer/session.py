@@ -37,8 +37,13 @@ PLOT_LENGTH = 250
 class PlaySession:
     """One world of ``env`` driven by ``act``; ``plot`` holds the last ``PLOT_LENGTH`` steps' values."""
 
+    TYPICAL_FORCE = 500.0
+    """Newtons drawn as a 0.3 m contact-force arrow (MuJoCo scales arrows by ``vis.map.force / meanmass``;
+    its default makes the hand's kilonewton pulls metres long)."""
+
     def __init__(self, env: Any, act) -> None:
         self.env, self.act = env, act
+        env.model.vis.map.force = 0.3 * float(env.model.stat.meanmass) / self.TYPICAL_FORCE  # drawing only
         self.paused = False
         self.speed = 1.0
         self.steps = 0
@@ -178,15 +183,22 @@ class HumanoidSession(PlaySession):
 class HandSession(PlaySession):
     """The hand on ``object_name`` with the part's damping at ``damping`` x nominal."""
 
+    TYPICAL_FORCE = 1500.0
+
     def __init__(self, policy: PlayPolicy, object_name: str, *, damping: float = 1.0, num_threads: int = 1) -> None:
         self.policy, self.num_threads = policy, num_threads
         self.damping = damping
         self._build(object_name)
 
     def _build(self, object_name: str) -> None:
-        from contactmimic.eval.articulated import make_eval_env
+        """The opening task of ``object_name`` in one world, damping fixed (the session sets it), the
+        task's grasp noise at every reset, and episodes that run to their time-out rather than end
+        at success as training's do, so a person sees what the policy does once the part is open."""
+        from contactmimic.assets.articulated.library import resolve_object
+        from contactmimic.envs.env import ContactEnv
+        from contactmimic.envs.mixed import with_sim
         from contactmimic.sim import names as sensor_names
-        from contactmimic.tasks.articulated import DEFAULT_OBJECTS
+        from contactmimic.tasks.articulated import DEFAULT_OBJECTS, articulated_env_cfg, with_fixed_damping
         from contactmimic.tasks.articulated.scene import OBJECT_PREFIX
 
         if object_name not in DEFAULT_OBJECTS:
@@ -194,8 +206,10 @@ class HandSession(PlaySession):
         check(DAMPING_RANGE[0] <= self.damping <= DAMPING_RANGE[1],
               f"damping must be in [{DAMPING_RANGE[0]:g}, {DAMPING_RANGE[1]:g}] x nominal, got {self.damping}.")
         self.object_name = object_name
-        env = make_eval_env(object_name, 1.0, 1, num_threads=self.num_threads)
-        info = env.object_info
+        info = resolve_object(object_name)[2]
+        overrides = {k: v for k, v in self.policy.task_overrides.items() if k != "object"}
+        cfg = articulated_env_cfg(object=object_name, terminate_on_success=False, **overrides)
+        env = ContactEnv(with_fixed_damping(with_sim(cfg, num_envs=1, num_threads=self.num_threads), 1.0))
         joint = env.model.joint(OBJECT_PREFIX + info.joint)
         self._dof = torch.tensor([int(env.model.jnt_dofadr[joint.id])])
         self._nominal = float(env.model.dof_damping[self._dof[0]])

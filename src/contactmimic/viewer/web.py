@@ -78,13 +78,15 @@ class WebViewer:
         self._aim_camera()
 
     def _aim_camera(self) -> None:
-        """The first view: 3 m to the right of the robot (the hand: of the wrist), looking at it."""
+        """The first view, looking at the robot's pelvis (the hand's wrist)."""
         data = self.session.render_data()
         model = self.session.env.model
         body = "pelvis" if isinstance(self.session, HumanoidSession) else "right_wrist"
         target = data.xpos[model.body(body).id] + self._offset()
+        # the humanoid from its right, the hand from the front-left of the object (as eval.render)
+        offset = np.array([0.6, -3.0, 0.6]) if body == "pelvis" else np.array([-0.97, -0.68, 0.55])
         self.server.initial_camera.look_at = tuple(target)
-        self.server.initial_camera.position = tuple(target + np.array([0.6, -3.0, 0.6]))
+        self.server.initial_camera.position = tuple(target + offset)
 
     def _offset(self) -> np.ndarray:
         """(3,) where mjviser's drawing moved the world's origin (its camera tracking keeps the tracked
