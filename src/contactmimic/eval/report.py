@@ -108,6 +108,10 @@ def object_tables(results: dict) -> str:
     return "\n".join(out)
 
 
+MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*", "h", "<")
+LINESTYLES = ("-", "--", "-.", ":")
+
+
 def plot(results: dict, out_dir: Path) -> list[Path]:
     """Success versus damping per method (deterministic, with CIs); saturation and detachment bars."""
     import matplotlib
@@ -118,13 +122,18 @@ def plot(results: dict, out_dir: Path) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     levels = [float(d) for d in results["damping_levels"]]
     fig, ax = plt.subplots(figsize=(6, 4))
-    for method, modes in results["summary"].items():
+    methods = list(results["summary"])
+    for k, (method, modes) in enumerate(results["summary"].items()):
         by = modes.get("deterministic", {}).get("by_damping", {})
         xs = [d for d in levels if str(d) in by]
         means = [by[str(d)]["success_demo"]["mean"] for d in xs]
         lows = [means[i] - by[str(d)]["success_demo"]["ci95"][0] for i, d in enumerate(xs)]
         highs = [by[str(d)]["success_demo"]["ci95"][1] - means[i] for i, d in enumerate(xs)]
-        ax.errorbar(xs, means, yerr=[lows, highs], marker="o", capsize=3, label=method)
+        # methods that tie (the scripted ceilings at 1.00) would hide each other: each gets its own
+        # small shift along the (log) damping axis, marker and line style
+        shift = 2 ** (0.06 * (k - (len(methods) - 1) / 2))
+        ax.errorbar([x * shift for x in xs], means, yerr=[lows, highs], marker=MARKERS[k % len(MARKERS)],
+                    linestyle=LINESTYLES[k % len(LINESTYLES)], capsize=3, label=method, alpha=0.9)
     ax.set_xscale("log", base=2)
     ax.set_xticks(levels, [f"x{d:g}" for d in levels])
     ax.set_ylim(-0.05, 1.05)
@@ -137,7 +146,6 @@ def plot(results: dict, out_dir: Path) -> list[Path]:
     fig.savefig(success_png, dpi=120)
     plt.close(fig)
 
-    methods = list(results["summary"])
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.5))
     for ax, metric, title in ((axes[0], "saturation", "action saturation (clip0.99)"),
                               (axes[1], "detached", "detachment rate")):
@@ -159,9 +167,10 @@ def plot(results: dict, out_dir: Path) -> list[Path]:
     pngs = [success_png, bars_png]
     if "curve" in results:
         fig, ax = plt.subplots(figsize=(6, 4))
-        for method, m in results["curve"]["summary"].items():
+        for k, (method, m) in enumerate(results["curve"]["summary"].items()):
             its = sorted(int(it) for it in m["success_by_iteration"])
-            ax.plot(its, [m["success_by_iteration"][str(it)] for it in its], marker="o", label=method)
+            ax.plot(its, [m["success_by_iteration"][str(it)] for it in its], marker=MARKERS[k % len(MARKERS)],
+                    linestyle=LINESTYLES[k % len(LINESTYLES)], label=method, alpha=0.9)
         ax.set_ylim(-0.05, 1.05)
         ax.set_xlabel("training iteration of the checkpoint")
         ax.set_ylabel("success (half the demo's opening)")
