@@ -45,14 +45,14 @@ def _serve(policy: str, **kwargs):
 
 
 def _open(browser, viewer):
-    page = browser.new_page(viewport={"width": 1280, "height": 800})
+    page = browser.new_page(viewport={"width": 1100, "height": 700})  # software WebGL: pixels cost time
     page.goto(viewer.url)
     page.wait_for_selector("canvas", timeout=60_000)
     page.get_by_role("button", name="Reset").wait_for(timeout=60_000)
     return page
 
 
-def _until(predicate, timeout: float = 10.0) -> bool:
+def _until(predicate, timeout: float = 30.0) -> bool:
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         if predicate():
@@ -72,6 +72,7 @@ def _screenshot(page, tmp_path: Path, name: str) -> Path:
 
 def test_contact_switch_in_the_browser_changes_the_command(browser, tmp_path):
     session, viewer, thread = _serve("wipe_whiteboard")
+    page = None
     try:
         page = _open(browser, viewer)
         wrist = session.bodies.index("right_wrist")
@@ -88,6 +89,8 @@ def test_contact_switch_in_the_browser_changes_the_command(browser, tmp_path):
         time.sleep(1.0)  # let the scene draw the paused state
         _screenshot(page, tmp_path, "play_humanoid.png")
     finally:
+        if page is not None:
+            page.close()  # a page left open keeps rendering (and reconnecting) beside the next test's
         viewer.stop()
         thread.join(10)
         session.close()
@@ -95,8 +98,11 @@ def test_contact_switch_in_the_browser_changes_the_command(browser, tmp_path):
 
 def test_damping_slider_in_the_browser_changes_the_model(browser, tmp_path):
     session, viewer, thread = _serve("pica-door_left")
+    page = None
     try:
         page = _open(browser, viewer)
+        page.get_by_text("Pause").click()  # a paused page draws nothing new: the slider's round trips are quick
+        assert _until(lambda: session.paused)
         nominal = session.part_damping()
         slider = page.get_by_role("slider").nth(1)  # Speed, then Damping x
         slider.focus()
@@ -104,9 +110,12 @@ def test_damping_slider_in_the_browser_changes_the_model(browser, tmp_path):
             page.keyboard.press("ArrowRight")
         assert _until(lambda: session.damping == 4.0)
         assert session.part_damping() == pytest.approx(4.0 * nominal)
-        time.sleep(2.0)
+        page.get_by_role("button", name="Step").click()  # one step at x4 is drawn
+        time.sleep(1.0)
         _screenshot(page, tmp_path, "play_hand.png")
     finally:
+        if page is not None:
+            page.close()  # a page left open keeps rendering (and reconnecting) beside the next test's
         viewer.stop()
         thread.join(10)
         session.close()

@@ -56,6 +56,8 @@ class WebViewer:
         self._viser = viser
         self._scene_cls = ViserMujocoScene
         self._stop = threading.Event()
+        self._dirty = True
+        """Whether a control changed the session since the last redraw."""
         self._build_scene()
         self._build_controls()
 
@@ -180,6 +182,7 @@ class WebViewer:
 
     def _locked(self, fn, *args):
         with self.lock:
+            self._dirty = True
             return fn(*args)
 
     # -- the loop -----------------------------------------------------------------------------------
@@ -187,7 +190,9 @@ class WebViewer:
     def tick(self, wall_dt: float) -> None:
         """Advance the sim by ``wall_dt`` of wall time and redraw (one turn of ``run``)."""
         with self.lock:
-            self.session.advance(wall_dt)
+            if self.session.advance(wall_dt) == 0 and not self._dirty:
+                return  # paused (or between control steps) and nothing changed: nothing to redraw
+            self._dirty = False
             self.render()
             self.status.content = self._status()
             self._update_plot()
