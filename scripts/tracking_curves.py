@@ -5,7 +5,7 @@ from the registered recipe with the lever's changes, ``--iterations`` long, chec
 iterations; every ``--eval-every`` iterations its checkpoint runs the contact protocol on the
 original clip, command on and off (``eval.contact_eval``, 16 episodes from the first frame, clean
 observations). One JSON line per lever and checkpoint: env steps, wall seconds of training up to
-that checkpoint (its file time minus that of the run's first checkpoint), terminations, root-relative and global
+that checkpoint (the iterations' collection and update times, from TensorBoard), terminations, root-relative and global
 MPJPE, the motion's pair on and off, other pairs. Resumable: a training continues from its last
 checkpoint, an evaluation on disk is not redone. ``--existing NAME=RUN_DIR`` takes a lever's
 training from a run made elsewhere (e.g. a long run of the same config, read up to ``--iterations``).
@@ -38,9 +38,37 @@ LEVERS: dict[str, tuple[str, dict, dict, int]] = {
 ROWS = ("terminated", "mpjpe_root_mm", "mpjpe_global_mm", "contact_steps_motion", "contact_steps_other")
 
 
+def training_seconds(run_dir: Path) -> list[float]:
+    """Cumulative wall seconds of the run's iterations (collection + update, from rsl_rl's TensorBoard
+    scalars): a resumed run's idle time does not count, and an iteration longer than 10x the median
+    (the run was paused inside it) counts as 10x the median."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    per_it: dict[int, float] = {}
+    for events in sorted(run_dir.glob("events.out.tfevents.*")):
+        acc = EventAccumulator(str(events), size_guidance={"scalars": 0})
+        acc.Reload()
+        tags = acc.Tags()["scalars"]
+        if "Perf/collection_time" not in tags:
+            continue
+        for tag in ("Perf/collection_time", "Perf/learning_time"):
+            for e in acc.Scalars(tag):
+                per_it[e.step] = per_it.get(e.step, 0.0) + e.value
+    if not per_it:
+        return []
+    import statistics
+
+    cap = 10 * statistics.median(per_it.values())  # an iteration the run was paused (SIGSTOP) in counts as 10x
+    total, out = 0.0, []
+    for it in sorted(per_it):
+        total += min(per_it[it], cap)
+        out.append(total)
+    return out
+
+
 def curve_rows(name: str, run_dir: Path, *, iterations: int, eval_every: int, episodes: int, num_envs: int,
                steps_per_env: int) -> list[dict]:
-    start = (run_dir / "model_0.pt").stat().st_mtime  # written before the first iteration
+    seconds = training_seconds(run_dir)
     rows = []
     for ckpt in sorted(run_dir.glob("model_*.pt"), key=lambda p: int(p.stem.split("_")[1])):
         it = int(ckpt.stem.split("_")[1])  # model_N: saved after the update of iteration N (0-based)
@@ -52,7 +80,7 @@ def curve_rows(name: str, run_dir: Path, *, iterations: int, eval_every: int, ep
                                           conditions=("original-on", "original-off")), path)
         results = json.loads(path.read_text())["results"]
         row = {"lever": name, "iteration": it + 1, "env_steps": (it + 1) * num_envs * steps_per_env,
-               "wall_s": round(ckpt.stat().st_mtime - start, 1)}
+               "wall_s": round(seconds[min(it, len(seconds) - 1)], 1) if seconds else None}
         for r in results:
             cond = r["condition"].split("-")[1]
             for m in ROWS:
@@ -60,6 +88,37 @@ def curve_rows(name: str, run_dir: Path, *, iterations: int, eval_every: int, ep
                 row[f"{cond}.{m}"] = None if v is None else round(v["mean"], 4)
         rows.append(row)
     return rows
+
+
+def plot_curves(out: Path, names: list[str]) -> Path:
+    """``curves.png``: terminations, root-relative MPJPE and the command gap of every lever's rows,
+    against env steps (top) and wall seconds of training (bottom)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = {n: [json.loads(line) for line in (out / f"{n}.jsonl").read_text().splitlines()]
+            for n in names if (out / f"{n}.jsonl").is_file()}
+    panels = (("terminated (on/off mean)", lambda r: (r["on.terminated"] + r["off.terminated"]) / 2),
+              ("root-relative MPJPE (mm)", lambda r: (r["on.mpjpe_root_mm"] + r["off.mpjpe_root_mm"]) / 2),
+              ("command gap (motion pair on - off)",
+               lambda r: (r["on.contact_steps_motion"] or 0) - (r["off.contact_steps_motion"] or 0)))
+    fig, axes = plt.subplots(2, 3, figsize=(13, 6.5))
+    for row, (xkey, xlabel) in enumerate((("env_steps", "env steps"), ("wall_s", "wall seconds of training"))):
+        for col, (title, value) in enumerate(panels):
+            ax = axes[row, col]
+            for k, (name, rs) in enumerate(rows.items()):
+                ax.plot([r[xkey] for r in rs], [value(r) for r in rs], marker="os^Dv"[k % 5], label=name)
+            ax.set_xlabel(xlabel)
+            ax.set_title(title, fontsize=9)
+            if row == 0 and col == 0:
+                ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = out / "curves.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def main() -> None:
@@ -73,7 +132,11 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--existing", nargs="*", default=[], help="NAME=RUN_DIR")
     parser.add_argument("--out", type=Path, default=Path("runs/tracking_curves"))
+    parser.add_argument("--plot-only", action="store_true", help="only draw curves.png from the .jsonl rows")
     args = parser.parse_args()
+    if args.plot_only:
+        print(plot_curves(args.out, args.levers))
+        return
     existing = dict(item.split("=", 1) for item in args.existing)
     for name in args.levers:
         suffix, changes, overrides, num_envs = LEVERS[name]
@@ -90,6 +153,7 @@ def main() -> None:
         out.write_text("".join(json.dumps(r) + "\n" for r in rows))
         for r in rows:
             print(json.dumps(r), flush=True)
+    plot_curves(args.out, args.levers)
 
 
 if __name__ == "__main__":
