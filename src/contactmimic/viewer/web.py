@@ -145,9 +145,10 @@ class WebViewer:
             self.damping.on_update(lambda _: self._locked(s.set_damping, float(self.damping.value)))
 
     def _switch_object(self, name: str) -> None:
+        """Another object: a new env, and the scene drawn again from nothing (the old object's nodes go)."""
         self.session.set_object(name)
-        self.scene = self._scene_cls(self.server, self.session.env.model, num_envs=1)
-        self.scene.show_contact_points = self.scene.show_contact_forces = True
+        self.server.scene.reset()
+        self._build_scene()
 
     def _plot_keys(self) -> list[str]:
         s = self.session
