@@ -29,6 +29,7 @@ LEVERS: dict[str, tuple[str, dict, dict, int]] = {
     # name: (task suffix, TrainCfg changes, task overrides, num_envs)
     "std1.0": ("", {"init_std": 1.0}, {}, 64),
     "std0.3": ("", {"init_std": 0.3}, {}, 64),
+    "std0.3-long": ("", {"init_std": 0.3}, {}, 64),  # the same config, its long run read to 3000 iterations
     "ref": ("", {"init_std": 0.3}, {"action_mode": "reference"}, 64),
     "fail": ("", {"init_std": 0.3}, {"adaptive": {"failure_share": 0.3}}, 64),
     "envs128": ("", {"init_std": 0.3}, {}, 128),
