@@ -35,6 +35,8 @@ class ContactMimicCfg:
     iterations: int = 400
     num_envs: int = 64
     num_steps_per_env: int = 24
+    init_std: float | None = None
+    """The learned std's start (None: the recipe's; the studies before 2026-12-19 trained with 1.0)."""
     episodes: int = 16
     probes: bool = False
     out: str = "runs/contactmimic"
@@ -80,6 +82,8 @@ def _train_job(cfg_dict: dict, variant: str, seed: int) -> str:
     tcfg = replace(get_task(task).recipe(), method=cfg.method, iterations=cfg.iterations,
                    num_steps_per_env=cfg.num_steps_per_env, seed=seed,
                    save_interval=max(1, min(50, cfg.iterations // 4)))  # a killed job loses <= 50 iterations
+    if cfg.init_std is not None:
+        tcfg = replace(tcfg, init_std=cfg.init_std)
     with contextlib.redirect_stdout(io.StringIO()):  # rsl_rl prints a block per iteration
         train(task, tcfg, num_envs=cfg.num_envs, num_threads=1,
               run_dir=_run_dir(cfg, variant, seed))

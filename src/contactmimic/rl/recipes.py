@@ -9,7 +9,10 @@ CLI's flags and ``runs.train.train``'s caller override its fields.
   512-256-128 for actor and critic (here: the state encoder's 512 -> 256 and a head of 128), 24 steps
   per env and iteration. One deviation, chosen from curves (docs/humanoid.md): a fixed learning rate
   of 3e-4 instead of mjlab's adaptive schedule from 1e-3, which at our 64 worlds sits at rsl_rl's
-  1e-5 floor from the first iteration (Adam's steps alone give a KL above twice the desired 0.01).
+  1e-5 floor from the first iteration (Adam's steps alone give a KL above twice the desired 0.01);
+  and since 2026-12-19 a learned std from 0.3 instead of 1.0 (docs/results/tracking_recipe/: at
+  0.61 M env steps on the wipe, 0.56 of episodes fall against 0.75, and the command's gap is 0.21
+  against 0.04). Studies made before it record ``init_std=1.0`` in their runs.
 """
 
 from __future__ import annotations
@@ -26,8 +29,8 @@ def hand_recipe() -> TrainCfg:
 
 
 def tracking_recipe() -> TrainCfg:
-    """mjlab's G1 tracking PPO (state-only MLP policy)."""
+    """mjlab's G1 tracking PPO (state-only MLP policy), with the two deviations above."""
     return TrainCfg(method="state_only", iterations=2000, num_steps_per_env=24, learning_rate=3e-4, fixed_std=None,
-                    init_std=1.0, entropy_coef=0.005, state_dims=(512,), state_feature_dim=256, hidden_dims=(128,),
+                    init_std=0.3, entropy_coef=0.005, state_dims=(512,), state_feature_dim=256, hidden_dims=(128,),
                     num_learning_epochs=5, num_mini_batches=4, schedule="fixed", desired_kl=0.01,
                     save_interval=50)
