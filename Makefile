@@ -33,9 +33,9 @@ demo: install
 	# DragMesh-2 demo: train PICA and state-only PPO on a drawer and a door, evaluate them with the
 	# baselines at damping x1/x2/x4, write runs/demo/report.md (table, plots, a video); about 10 min on 2 cores
 	MUJOCO_GL=egl $(VENV)/bin/contactmimic bench dragmesh --preset demo
-	# CONTACTMimic demo: the shipped wipe_whiteboard policy with the contact command on and off (8 episodes
+	# CONTACTMimic demo: the shipped wipe_whiteboard policy with the contact command on and off (16 episodes
 	# each from the first frame), their contact table, and one video of both side by side; about 2 min
-	MUJOCO_GL=egl $(VENV)/bin/contactmimic eval-contact --method contactmimic=wipe_whiteboard --episodes 8 \
+	MUJOCO_GL=egl $(VENV)/bin/contactmimic eval-contact --method contactmimic=wipe_whiteboard --episodes 16 \
 		--conditions original-on original-off --video --table --out runs/demo/humanoid
 	@echo "Watch and steer a policy live: $(VENV)/bin/contactmimic play wipe_whiteboard (or pica-door_left), then open http://127.0.0.1:8080"
 

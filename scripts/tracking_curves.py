@@ -33,6 +33,7 @@ LEVERS: dict[str, tuple[str, dict, dict, int]] = {
     "ref": ("", {"init_std": 0.3}, {"action_mode": "reference"}, 64),
     "fail": ("", {"init_std": 0.3}, {"adaptive": {"failure_share": 0.3}}, 64),
     "envs128": ("", {"init_std": 0.3}, {}, 128),
+    "fixed0.3": ("", {"fixed_std": 0.3}, {}, 64),  # the std held at 0.3 (the learned one drifts to 0.66 by 1500 its)
     "keypoint-std0.3": ("-keypoint", {"init_std": 0.3}, {}, 64),
 }
 """Each lever is the std-0.3 recipe (the issue's first probe) with one change; ``std1.0`` is mjlab's."""

@@ -421,7 +421,8 @@ def render_on_off(checkpoint: str | Path, out: str | Path, *, keypoints: str = "
     renderers = [make_renderer(env.model, width, height) for env in envs]
     camera = mujoco.MjvCamera()
     camera.type = mujoco.mjtCamera.mjCAMERA_FREE
-    camera.distance, camera.azimuth, camera.elevation = 2.6, 135.0, -15.0
+    # from the robot's right (MuJoCo's azimuth 90 looks along +y): the body, its wrist and the board in profile
+    camera.distance, camera.azimuth, camera.elevation = 2.6, 90.0, -10.0
     every = max(1, round(1.0 / (fps * envs[0].step_dt)))
     frames = []
     with torch.inference_mode():
