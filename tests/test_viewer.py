@@ -162,3 +162,18 @@ def test_play_renders_an_episode_to_mp4(tmp_path):
     assert main(["play", HAND, "--damping", "2", "--out", str(out)]) == 0
     with av.open(str(out)) as video:
         assert video.streams.video[0].frames > 5
+
+
+def test_native_viewer_keys_call_the_session(humanoid):
+    from contactmimic.viewer.native import KEY_SPACE, key_action
+
+    s = humanoid
+    s.paused = False
+    assert key_action(s, KEY_SPACE) == "pause" and s.paused
+    assert key_action(s, ord("3")) == "right_wrist off" and s.modes["right_wrist"] == "off"
+    assert key_action(s, ord("1")) == "right_wrist clip"
+    assert key_action(s, ord("=")) == "speed 2" and s.speed == 2.0
+    steps = s.steps
+    assert key_action(s, ord("N")) == "step" and s.steps == steps + 1
+    assert key_action(s, ord("Q")) is None
+    s.speed, s.paused = 1.0, False
