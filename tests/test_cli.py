@@ -27,8 +27,10 @@ def test_bench_sim_prints_one_json_object():
     for key in ("env_steps_per_s", "raw_steps_per_s", "ratio", "mujoco_version", "mechanisms"):
         assert key in result
     assert result["num_envs"] == 4 and result["num_threads"] == 2
-    assert result["ratio"] == pytest.approx(statistics.median(result["ratio_per_round"])) and result["ratio"] > 0
-    assert result["ratio"] == pytest.approx(result["env_steps_per_s"] / result["raw_steps_per_s"], rel=0.5)
+    assert result["ratio"] == pytest.approx(statistics.median(result["ratio_per_round"]))
+    assert len(result["ratio_per_round"]) == 2 and all(r > 0 for r in result["ratio_per_round"])
+    # (ratio of medians against median of ratios is a timing relation: on a loaded machine two rounds of
+    # 5 steps can put them apart by more than half, so it is not asserted)
     assert set(result["mechanisms"]) == {"batch", "rollout", "threads"}
 
 
