@@ -13,16 +13,16 @@ import contextlib
 import io
 import json
 import statistics
-import time
 from dataclasses import replace
 
 import torch
 
 import contactmimic.runs.train as train_module
+from contactmimic.bench.train import time_iterations
 from contactmimic.registry import get_task, make_env_cfg
 
 
-def time_iterations(task: str, every: bool, *, num_envs: int, iterations: int) -> dict:
+def time_training(task: str, every: bool, *, num_envs: int, iterations: int) -> dict:
     def env_cfg(*args, **kwargs):
         cfg = make_env_cfg(*args, **kwargs)
         return replace(cfg, sim=replace(cfg.sim, sensors_every_substep=every))
@@ -34,28 +34,10 @@ def time_iterations(task: str, every: bool, *, num_envs: int, iterations: int) -
             env, runner = train_module.build(task, cfg, num_envs=num_envs, num_threads=1)
     finally:
         train_module.make_env_cfg = make_env_cfg
-    updates: list[float] = []
-    update = runner.alg.update
-
-    def timed_update():
-        start = time.perf_counter()
-        out = update()
-        updates.append(time.perf_counter() - start)
-        return out
-
-    runner.alg.update = timed_update
-    totals = []
-    with contextlib.redirect_stdout(io.StringIO()):
-        runner.learn(1)  # warm-up
-        updates.clear()
-        for _ in range(iterations):
-            start = time.perf_counter()
-            runner.learn(1)
-            totals.append(time.perf_counter() - start)
+    timing = time_iterations(runner, iterations)
     env.close()
     steps = num_envs * cfg.num_steps_per_env
-    it_s, up_s = statistics.median(totals), statistics.median(updates)
-    return {"iteration_s": it_s, "update_s": up_s, "collection_s": it_s - up_s, "env_steps_per_s": steps / it_s}
+    return timing | {"env_steps_per_s": steps / timing["iteration_s"]}
 
 
 def main() -> None:
@@ -69,7 +51,7 @@ def main() -> None:
     rows = {"every_substep": [], "last_substep": []}
     for _ in range(args.rounds):
         for every, key in ((True, "every_substep"), (False, "last_substep")):
-            rows[key].append(time_iterations(args.task, every, num_envs=args.num_envs, iterations=args.iterations))
+            rows[key].append(time_training(args.task, every, num_envs=args.num_envs, iterations=args.iterations))
     med = {k: {m: statistics.median(r[m] for r in v) for m in v[0]} for k, v in rows.items()}
     print(json.dumps({"task": args.task, "num_envs": args.num_envs, "rounds": args.rounds, "medians": med,
                       "speedup_env_steps_per_s": med["last_substep"]["env_steps_per_s"]

@@ -5,6 +5,7 @@ Chromium (apt, as root); set ``CONTACTMIMIC_SCREENSHOTS=DIR`` to keep the screen
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import threading
@@ -36,20 +37,27 @@ def browser():
         browser.close()
 
 
-def _serve(policy: str, **kwargs):
-    session = make_session(load_policy(policy), **kwargs)
+@contextlib.contextmanager
+def _served(browser, policy: str):
+    """(session, page): ``policy`` served by the web viewer on a free port, its page open and loaded;
+    afterwards the page is closed (one left open keeps rendering beside the next test's), then the server."""
+    session = make_session(load_policy(policy))
     viewer = WebViewer(session, port=0)
     thread = threading.Thread(target=viewer.run, kwargs={"seconds": 120}, daemon=True)
     thread.start()
-    return session, viewer, thread
-
-
-def _open(browser, viewer):
-    page = browser.new_page(viewport={"width": 1100, "height": 700})  # software WebGL: pixels cost time
-    page.goto(viewer.url)
-    page.wait_for_selector("canvas", timeout=60_000)
-    page.get_by_role("button", name="Reset").wait_for(timeout=60_000)
-    return page
+    page = None
+    try:
+        page = browser.new_page(viewport={"width": 1100, "height": 700})  # software WebGL: pixels cost time
+        page.goto(viewer.url)
+        page.wait_for_selector("canvas", timeout=60_000)
+        page.get_by_role("button", name="Reset").wait_for(timeout=60_000)
+        yield session, page
+    finally:
+        if page is not None:
+            page.close()
+        viewer.stop()
+        thread.join(10)
+        session.close()
 
 
 def _until(predicate, timeout: float = 30.0) -> bool:
@@ -71,10 +79,7 @@ def _screenshot(page, tmp_path: Path, name: str) -> Path:
 
 
 def test_contact_switch_in_the_browser_changes_the_command(browser, tmp_path):
-    session, viewer, thread = _serve("wipe_whiteboard")
-    page = None
-    try:
-        page = _open(browser, viewer)
+    with _served(browser, "wipe_whiteboard") as (session, page):
         wrist = session.bodies.index("right_wrist")
         page.get_by_role("button", name="Reset").click()
         page.get_by_text("Pause").click()
@@ -88,19 +93,10 @@ def test_contact_switch_in_the_browser_changes_the_command(browser, tmp_path):
         assert _until(lambda: session.steps >= steps) and not session.commanded()[wrist]
         time.sleep(1.0)  # let the scene draw the paused state
         _screenshot(page, tmp_path, "play_humanoid.png")
-    finally:
-        if page is not None:
-            page.close()  # a page left open keeps rendering (and reconnecting) beside the next test's
-        viewer.stop()
-        thread.join(10)
-        session.close()
 
 
 def test_damping_slider_in_the_browser_changes_the_model(browser, tmp_path):
-    session, viewer, thread = _serve("pica-door_left")
-    page = None
-    try:
-        page = _open(browser, viewer)
+    with _served(browser, "pica-door_left") as (session, page):
         page.get_by_text("Pause").click()  # a paused page draws nothing new: the slider's round trips are quick
         assert _until(lambda: session.paused)
         nominal = session.part_damping()
@@ -113,9 +109,3 @@ def test_damping_slider_in_the_browser_changes_the_model(browser, tmp_path):
         page.get_by_role("button", name="Step").click()  # one step at x4 is drawn
         time.sleep(1.0)
         _screenshot(page, tmp_path, "play_hand.png")
-    finally:
-        if page is not None:
-            page.close()  # a page left open keeps rendering (and reconnecting) beside the next test's
-        viewer.stop()
-        thread.join(10)
-        session.close()

@@ -27,6 +27,15 @@ def _time_method(task: str, method: str, *, num_envs: int, iterations: int, num_
     with contextlib.redirect_stdout(io.StringIO()):  # rsl_rl prints models and iteration summaries
         env, runner = build(task, TrainCfg(method=method, num_steps_per_env=num_steps_per_env), num_envs=num_envs,
                             num_threads=num_threads)
+    timing = time_iterations(runner, iterations)
+    env.close()
+    params = sum(p.numel() for model in (runner.alg.actor, runner.alg.critic) for p in model.parameters())
+    return timing | {"parameters": params}
+
+
+def time_iterations(runner, iterations: int) -> dict:
+    """Median wall seconds of ``iterations`` PPO iterations of ``runner`` after one warm-up, split
+    into the update (rsl_rl's ``alg.update()``) and collection (the rest)."""
     update_times: list[float] = []
     update = runner.alg.update
 
@@ -45,12 +54,9 @@ def _time_method(task: str, method: str, *, num_envs: int, iterations: int, num_
             start = time.perf_counter()
             runner.learn(1)
             totals.append(time.perf_counter() - start)
-    env.close()
-    params = sum(p.numel() for model in (runner.alg.actor, runner.alg.critic) for p in model.parameters())
-    iteration_s = statistics.median(totals)
-    update_s = statistics.median(update_times)
-    return {"iteration_s": iteration_s, "update_s": update_s, "collection_s": iteration_s - update_s,
-            "parameters": params}
+    runner.alg.update = update
+    iteration_s, update_s = statistics.median(totals), statistics.median(update_times)
+    return {"iteration_s": iteration_s, "update_s": update_s, "collection_s": iteration_s - update_s}
 
 
 def bench_train(*, task: str, num_envs: int = 64, iterations: int = 2, num_steps_per_env: int = 32,
