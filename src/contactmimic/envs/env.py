@@ -246,6 +246,12 @@ class ContactEnv(VecEnv):
         self.actions[env_ids] = 0.0
         self.prev_actions[env_ids] = 0.0
 
+    def refresh_observations(self) -> TensorDict:
+        """Compute the observations again from the current state and commands (after a tool changed
+        a command between steps, so the policy's next action sees it); returns them."""
+        self._obs = self.observation_manager.compute()
+        return self._obs
+
     def sync_sensors(self) -> None:
         """Read the backend's sensordata again (after writing the backend's state by hand, as tests
         and tools do); caches keyed on ``sensor_version`` then recompute."""

@@ -183,19 +183,14 @@ def summarize(by_seed: list[list[dict]]) -> dict:
     return out
 
 
-EVALUATION_SETS = ("randomize", "augment", "observation_noise", "command_noise", "adaptive")
-"""Task overrides the protocol sets itself (or that only shape training): a run's own values of
-these are not carried into its evaluation env."""
-
-
 def trained_task(checkpoint: str | Path) -> tuple[str, dict]:
     """(task id, the run's task overrides that shape its policy's env: observations, actions) of a
     checkpoint or an exported ONNX policy, so the evaluation builds the env the policy was trained in
     (``state_estimation=False``, ``action_mode='reference'``, ...), not the task's defaults."""
-    from contactmimic.runs.policy_file import policy_task
+    from contactmimic.runs.policy_file import policy_task, replay_overrides
 
     task, overrides, _ = policy_task(checkpoint)
-    return task, {k: v for k, v in overrides.items() if k not in EVALUATION_SETS}
+    return task, replay_overrides(overrides)
 
 
 def evaluate_contact(methods: dict[str, list[str]], *, episodes: int = 16, conditions=CONDITIONS,

@@ -15,6 +15,9 @@ import torch
 from contactmimic.errors import ConfigError, reading
 
 SUFFIXES = (".pt", ".onnx")
+REPLAY_SETS = ("randomize", "augment", "observation_noise", "command_noise", "adaptive")
+"""Task overrides that an evaluation or a viewer sets itself (or that only shape training): a run's
+own values of these are not carried into the env its policy is replayed in."""
 
 
 def read_onnx_metadata(path: str | Path) -> dict:
@@ -41,6 +44,11 @@ def policy_task(path: str | Path) -> tuple[str, dict, dict]:
     if "task" not in meta:
         raise ConfigError(f"{path} lacks the 'task' metadata; export the policy with `contactmimic export`.")
     return meta["task"], dict(meta.get("task_overrides") or {}), meta
+
+
+def replay_overrides(overrides: dict) -> dict:
+    """The run's task overrides that shape its policy's env (observations, actions), without ``REPLAY_SETS``."""
+    return {k: v for k, v in overrides.items() if k not in REPLAY_SETS}
 
 
 def policy_actor(path: str | Path, env) -> Callable:

@@ -10,10 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from contactmimic.policies import resolve_policy
-from contactmimic.runs.policy_file import policy_actor, policy_task
-
-PLAY_SETS = ("randomize", "augment", "observation_noise", "command_noise", "adaptive")
-"""Task overrides the viewer sets itself (or that only shape training): not carried into its env."""
+from contactmimic.runs.policy_file import policy_actor, policy_task, replay_overrides
 
 
 @dataclass(frozen=True)
@@ -37,5 +34,5 @@ def load_policy(source: str) -> PlayPolicy:
     """The policy of ``source`` (``policies.resolve_policy``: a .pt, an .onnx or a shipped name)."""
     path = resolve_policy(source)
     task, overrides, meta = policy_task(path)
-    overrides = {k: v for k, v in overrides.items() if k not in PLAY_SETS}
+    overrides = replay_overrides(overrides)
     return PlayPolicy(path=path, task=task, task_overrides=overrides, metadata=meta)

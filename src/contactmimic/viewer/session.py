@@ -176,8 +176,7 @@ class HumanoidSession(PlaySession):
     def _refresh_observation(self) -> None:
         """The observation again after a command change, so the policy's next action sees it."""
         with torch.inference_mode():
-            self._obs = self.env.observation_manager.compute()
-        self.env._obs = self._obs
+            self._obs = self.env.refresh_observations()
 
 
 class HandSession(PlaySession):
