@@ -35,8 +35,13 @@ LEVERS: dict[str, tuple[str, dict, dict, int]] = {
     "envs128": ("", {"init_std": 0.3}, {}, 128),
     "fixed0.3": ("", {"fixed_std": 0.3}, {}, 64),  # the std held at 0.3 (the learned one drifts to 0.66 by 1500 its)
     "keypoint-std0.3": ("-keypoint", {"init_std": 0.3}, {}, 64),
+    "half": ("", {"init_std": 0.3}, {"pose_std_scale": 0.5}, 64),  # mjlab's pose stds halved (0.15 m / 0.2 rad)
+    "tight0.1": ("", {"init_std": 0.3}, {"tight_std": 0.1}, 64),  # loose terms kept, tight 0.1 m ones added
 }
 """Each lever is the std-0.3 recipe (the issue's first probe) with one change; ``std1.0`` is mjlab's."""
+STARTS = ("kicked", "still")
+"""Every checkpoint runs the protocol from both starts (``tasks.humanoid.config.START_NOISE``); the
+kicked rows keep their old keys (``on.terminated``), the still ones are prefixed (``still.on.terminated``)."""
 ROWS = ("terminated", "mpjpe_root_mm", "mpjpe_global_mm", "contact_steps_motion", "contact_steps_other")
 
 
@@ -76,18 +81,20 @@ def curve_rows(name: str, run_dir: Path, *, iterations: int, eval_every: int, ep
         it = int(ckpt.stem.split("_")[1])  # model_N: saved after the update of iteration N (0-based)
         if it == 0 or it > iterations or (it % eval_every and it < iterations - 1):
             continue
-        path = run_dir / "eval" / f"curve_{ckpt.stem}.json"
-        if not path.is_file():
-            save_results(evaluate_contact({name: [str(ckpt)]}, episodes=episodes, num_threads=1,
-                                          conditions=("original-on", "original-off")), path)
-        results = json.loads(path.read_text())["results"]
         row = {"lever": name, "iteration": it + 1, "env_steps": (it + 1) * num_envs * steps_per_env,
                "wall_s": round(seconds[min(it, len(seconds) - 1)], 1) if seconds else None}
-        for r in results:
-            cond = r["condition"].split("-")[1]
-            for m in ROWS:
-                v = r["metrics"].get(m)
-                row[f"{cond}.{m}"] = None if v is None else round(v["mean"], 4)
+        for start in STARTS:
+            path = run_dir / "eval" / (f"curve_{ckpt.stem}.json" if start == "kicked" else
+                                       f"curve_{ckpt.stem}_{start}.json")
+            if not path.is_file():
+                save_results(evaluate_contact({name: [str(ckpt)]}, episodes=episodes, num_threads=1, start=start,
+                                              conditions=("original-on", "original-off")), path)
+            prefix = "" if start == "kicked" else f"{start}."
+            for r in json.loads(path.read_text())["results"]:
+                cond = r["condition"].split("-")[1]
+                for m in ROWS:
+                    v = r["metrics"].get(m)
+                    row[f"{prefix}{cond}.{m}"] = None if v is None else round(v["mean"], 4)
         rows.append(row)
     return rows
 

@@ -144,6 +144,9 @@ class EvalContact:
     """Also render the first method's policy with the command on (left) and off (right): on_off.mp4."""
     table: bool = False
     """Print a short markdown table of the results (else a JSON summary)."""
+    start: str = "kicked"
+    """The episodes' start: kicked (training's root pose and velocity noise) or still (mjlab's play mode:
+    the joint noise only)."""
 
 
 def run_eval_contact(cmd: EvalContact, ctx) -> int:
@@ -163,7 +166,7 @@ def run_eval_contact(cmd: EvalContact, ctx) -> int:
             raise ConfigError(f"eval-contact: --method takes NAME=CHECKPOINT[,CHECKPOINT...], got {item!r}.")
         methods[name] = [str(resolve_policy(p)) for p in paths.split(",")]  # files or shipped names
     results = evaluate_contact(methods, episodes=cmd.episodes, conditions=cmd.conditions,
-                               num_threads=cmd.num_threads, probes=cmd.probes,
+                               num_threads=cmd.num_threads, probes=cmd.probes, start=cmd.start,
                                progress=lambda m: print(f"done {m}", file=sys.stderr))
     out = Path(cmd.out)
     save_results(results, out / "results.json")

@@ -195,10 +195,12 @@ def trained_task(checkpoint: str | Path) -> tuple[str, dict]:
 
 def evaluate_contact(methods: dict[str, list[str]], *, episodes: int = 16, conditions=CONDITIONS,
                      num_threads: int | None = None, progress: Callable[[str], None] | None = None,
-                     probes: bool = False) -> dict:
+                     probes: bool = False, start: str = "kicked") -> dict:
     """Run the protocol: ``methods[name]`` lists that method's checkpoints, one per training seed.
     ``probes``: also fit linear probes of every layer of each method's actor for each body's true
-    contact, over all its evaluation rollouts (``eval.probes``)."""
+    contact, over all its evaluation rollouts (``eval.probes``). ``start``: the episodes' start noise
+    (``tasks.humanoid.config.START_NOISE``): ``kicked``, training's (the protocol's default), or
+    ``still``, mjlab's play mode."""
     from contactmimic.assets.g1.robot import joint_order
     from contactmimic.envs.env import ContactEnv
     from contactmimic.registry import make_env_cfg
@@ -206,6 +208,10 @@ def evaluate_contact(methods: dict[str, list[str]], *, episodes: int = 16, condi
     from contactmimic.tasks.humanoid.tracking import TRACKED_BODIES
 
     check(bool(methods) and all(methods.values()), "evaluate_contact: give each method at least one checkpoint.")
+    from contactmimic.tasks.humanoid.config import START_NOISE
+
+    if start not in START_NOISE:
+        raise ConfigError(f"unknown start {start!r}; valid: {sorted(START_NOISE)}.")
     bad = [c for c in conditions if c not in CONDITIONS]
     if bad:
         raise ConfigError(f"unknown conditions {bad}; valid: {list(CONDITIONS)}.")
@@ -221,8 +227,8 @@ def evaluate_contact(methods: dict[str, list[str]], *, episodes: int = 16, condi
             for checkpoint in checkpoints:
                 task, trained = trained_task(checkpoint)
                 tasks[name] = task
-                env = ContactEnv(make_env_cfg(task, num_envs=episodes, num_threads=num_threads, **trained,
-                                              randomize=False, **CLEAN_OBSERVATIONS,
+                overrides = trained | {"start_noise": start, "randomize": False} | CLEAN_OBSERVATIONS
+                env = ContactEnv(make_env_cfg(task, num_envs=episodes, num_threads=num_threads, **overrides,
                                               augment=AugmentCfg(condition=condition)))
                 actor = policy_actor(checkpoint, env) if str(checkpoint).endswith(".onnx") else \
                     actor_from_checkpoint(checkpoint, env)
@@ -243,6 +249,7 @@ def evaluate_contact(methods: dict[str, list[str]], *, episodes: int = 16, condi
                                                reference=np.concatenate(samples.reference), body_names=body_names)
     return {"format": RESULTS_FORMAT, "date": datetime.datetime.now().isoformat(timespec="seconds"),
             "mujoco_version": mujoco.__version__, "torch_version": torch.__version__, "episodes": episodes,
+            "start": start,
             "conditions": list(conditions), "tasks": tasks,
             "methods": {k: [str(c) for c in v] for k, v in methods.items()}, "results": results,
             "probes": probe_results}

@@ -145,13 +145,19 @@ ACTOR_NOISE = {"anchor_pos_error": 0.25, "anchor_ori_error": 0.05, "base_lin_vel
 joint velocities' noise is 0.5 rad/s, times their observation scale 0.05."""
 
 
+START_NOISE = {"kicked": {}, "still": {"pose_noise": (0.0,) * 6, "velocity_noise": (0.0,) * 6}}
+"""The reference-state start's noise by name: the motion command's keyword changes (``kicked``: its
+defaults, mjlab's training ranges; ``still``: mjlab's play mode, joint noise only)."""
+
+
 def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bool = True,
                      episode_length_s: float | None = None,
                      sparse_lambda: float | None = None, paired=None,
                      augment: AugmentCfg | bool = True, state_estimation: bool = True,
                      command_noise: float = 0.1, observation_noise: bool = True,
                      undesired_contacts_weight: float = -0.1, action_mode: str = "offset",
-                     adaptive: AdaptiveCfg | dict | None = None) -> EnvCfg:
+                     adaptive: AdaptiveCfg | dict | None = None, start_noise: str = "kicked",
+                     pose_std_scale: float = 1.0, tight_std: float | None = None) -> EnvCfg:
     """The tracking task of one clip (a MotionClip, a zero-argument factory of one, or a clip file).
 
     ``contact=False`` (or a clip without props) is the keypoint-only baseline: no contact command,
@@ -170,8 +176,18 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
     ``action_mode``: ``offset`` (mjlab's: PD targets around the knees-bent pose) or ``reference``
     (targets around the reference's joint positions at the clock; ``envs.config.ActionCfg``).
     ``adaptive``: the start sampler's settings (``AdaptiveCfg`` or a dict of its fields; None: the
-    default, BeyondMimic's)."""
+    default, BeyondMimic's). ``start_noise``: ``kicked`` (training's reference-state start: mjlab's
+    root pose and velocity noise, up to 0.5 m/s and 0.52 rad/s, plus +-0.1 rad on the joints) or
+    ``still`` (mjlab's play mode: the root starts at the reference's pose and velocity, the joint
+    noise stays). ``pose_std_scale`` multiplies the four pose terms' stds (anchor and body position
+    and orientation; mjlab's 0.3 m / 0.4 rad at 1.0). ``tight_std`` (m) adds a second anchor-position
+    and body-position term of that std beside mjlab's loose ones (weights 0.5 and 1.0): the loose
+    terms still pull from far, the tight ones keep pulling once the error is under the loose std,
+    where exp(-e^2 / 0.3^2) is flat (a 0.2 m error on three of 14 bodies costs 0.09 of it)."""
     check(action_mode in ("offset", "reference"), f"action_mode must be 'offset' or 'reference', got {action_mode!r}.")
+    check(start_noise in START_NOISE, f"start_noise must be one of {sorted(START_NOISE)}, got {start_noise!r}.")
+    check(pose_std_scale > 0, f"pose_std_scale must be positive, got {pose_std_scale}.")
+    check(tight_std is None or tight_std > 0, f"tight_std must be positive or None, got {tight_std}.")
     if isinstance(adaptive, dict):
         adaptive = AdaptiveCfg(**adaptive)
     augment = AugmentCfg() if augment is True else (NO_AUGMENTATION if augment is False else augment)
@@ -203,17 +219,21 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
         critic["contact_labels"] = ObsTermCfg(mdp.contact_labels)
     noise = {name: width for name, width in ACTOR_NOISE.items() if name in actor and observation_noise}
     track = lambda kind, std, w: RewardTermCfg(hmdp.TrackingReward, {"kind": kind, "std": std}, weight=w)  # noqa: E731
+    k = pose_std_scale
     rewards = {
-        "anchor_pos": track("anchor_pos", 0.3, 0.5),
-        "anchor_ori": track("anchor_ori", 0.4, 0.5),
-        "body_pos": track("body_pos", 0.3, 1.0),
-        "body_ori": track("body_ori", 0.4, 1.0),
+        "anchor_pos": track("anchor_pos", 0.3 * k, 0.5),
+        "anchor_ori": track("anchor_ori", 0.4 * k, 0.5),
+        "body_pos": track("body_pos", 0.3 * k, 1.0),
+        "body_ori": track("body_ori", 0.4 * k, 1.0),
         "body_lin_vel": track("body_lin_vel", 1.0, 1.0),
         "body_ang_vel": track("body_ang_vel", 3.14, 1.0),
         "action_rate": RewardTermCfg(mdp.action_rate_l2, weight=-0.1),
         "joint_limits": RewardTermCfg(mdp.JointPosLimits, {"joints": joints}, weight=-10.0),
         "undesired_contacts": RewardTermCfg(hmdp.UndesiredContacts, weight=undesired_contacts_weight),
     }
+    if tight_std is not None:
+        rewards |= {"anchor_pos_tight": track("anchor_pos", tight_std, 0.5),
+                    "body_pos_tight": track("body_pos", tight_std, 1.0)}
     if contact:
         rewards |= {"contact_match": RewardTermCfg(hmdp.contact_label_matching, {"sparse_lambda": sparse_lambda},
                                                    weight=4.0),
@@ -232,7 +252,7 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
         },
         commands={MOTION: CommandTermCfg(MotionCommand, {
             "clip": functools.partial(_clip_of, clip), "augment": augment,
-            "paired": None if paired is None else functools.partial(_clip_of, paired),
+            "paired": None if paired is None else functools.partial(_clip_of, paired), **START_NOISE[start_noise],
             **({} if adaptive is None else {"adaptive": adaptive})})},
         events=randomization_events(clip_props(loaded)) if randomize else {},
         seed=seed,
