@@ -37,6 +37,8 @@ LEVERS: dict[str, tuple[str, dict, dict, int]] = {
     "keypoint-std0.3": ("-keypoint", {"init_std": 0.3}, {}, 64),
     "half": ("", {"init_std": 0.3}, {"pose_std_scale": 0.5}, 64),  # mjlab's pose stds halved (0.15 m / 0.2 rad)
     "tight0.1": ("", {"init_std": 0.3}, {"tight_std": 0.1}, 64),  # loose terms kept, tight 0.1 m ones added
+    "tight0.1-long": ("", {"init_std": 0.3}, {"tight_std": 0.1}, 64),  # the same, continued to 3000 iterations
+    "still-long": ("", {"init_std": 0.3}, {"start_noise": "still"}, 64),  # trained from mjlab's play-mode start
 }
 """Each lever is the std-0.3 recipe (the issue's first probe) with one change; ``std1.0`` is mjlab's."""
 STARTS = ("kicked", "still")

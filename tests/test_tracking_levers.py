@@ -136,3 +136,50 @@ def test_task_takes_the_sampler_settings():
     env = _env(adaptive={"failure_share": 0.3})
     assert motion_command(env).sampler.cfg.failure_share == 0.3
     env.close()
+
+
+def test_still_start_puts_the_root_on_the_reference_and_keeps_the_joint_noise():
+    for start, root_moved in (("still", False), ("kicked", True)):
+        env = _env(start_noise=start)
+        env.reset()
+        m = motion_command(env).state
+        frames = m.time.clone()
+        root = env.sim.qpos[:, :7].double()
+        reference = torch.cat([m.root_pos[frames], m.root_quat[frames]], dim=1).double()
+        joints = env.sim.qpos[:, 7:7 + 29].double() - m.joint_pos[frames].double()
+        assert bool((root - reference).abs().max() > 1e-4) == root_moved
+        assert 1e-3 < float(joints.abs().max()) <= 0.1 + 1e-6  # the joints' +-0.1 rad in both starts
+        env.close()
+    with pytest.raises(ConfigError, match="start_noise must be one of"):
+        tracking_env_cfg(sitting_clip, start_noise="shaken")
+
+
+def test_pose_std_scale_and_tight_terms_read_the_same_error():
+    from contactmimic.tasks.humanoid.tracking import tracking_state
+
+    env = _env(pose_std_scale=0.5, tight_std=0.1)
+    env.reset()
+    env.step(torch.full((2, env.num_actions), 0.3))  # off the reference, so the errors are not zero
+    terms = dict(env.reward_manager._terms)
+    errors = tracking_state(env).errors
+    for name, kind, std in (("body_pos", "body_pos", 0.15), ("anchor_ori", "anchor_ori", 0.2),
+                            ("body_pos_tight", "body_pos", 0.1), ("anchor_pos_tight", "anchor_pos", 0.1)):
+        assert float(errors[kind].min()) > 0
+        torch.testing.assert_close(terms[name](env), torch.exp(-errors[kind] / std**2))
+    assert "body_pos_tight" not in dict(_env().reward_manager._terms)
+    with pytest.raises(ConfigError, match="tight_std must be positive"):
+        tracking_env_cfg(sitting_clip, tight_std=0.0)
+
+
+def test_evaluation_refuses_an_unknown_start():
+    from contactmimic.eval.contact_eval import evaluate_contact
+
+    with pytest.raises(ConfigError, match=r"unknown start 'shaken'; valid: \['kicked', 'still'\]"):
+        evaluate_contact({"a": ["model_0.pt"]}, start="shaken")
+
+
+def test_study_sweep_refuses_an_unknown_start():
+    from contactmimic.bench.contactmimic import ContactMimicCfg
+
+    with pytest.raises(ConfigError, match="Unknown start 'stil'. Did you mean 'still'"):
+        ContactMimicCfg(motion="wipe_whiteboard", start="stil")

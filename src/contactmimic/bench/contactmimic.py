@@ -38,6 +38,9 @@ class ContactMimicCfg:
     init_std: float | None = None
     """The learned std's start (None: the recipe's; the studies before 2026-12-19 trained with 1.0)."""
     episodes: int = 16
+    start: str = "kicked"
+    """The evaluation's start (``tasks.humanoid.config.START_NOISE``): kicked (training's root noise; its
+    results in OUT) or still (mjlab's play mode; its results in OUT/still, the same trainings)."""
     probes: bool = False
     out: str = "runs/contactmimic"
     workers: int = 0
@@ -55,6 +58,10 @@ class ContactMimicCfg:
             if v not in VARIANTS:
                 raise unknown_name("variant", v, VARIANTS)
         check_executor(self.executor)
+        from contactmimic.tasks.humanoid.config import START_NOISE
+
+        if self.start not in START_NOISE:
+            raise unknown_name("start", self.start, START_NOISE)
         check(self.iterations >= 1 and self.episodes >= 1 and self.num_envs >= 1 and len(self.seeds) >= 1,
               "iterations, episodes, num_envs and seeds must be positive.")
 
@@ -66,7 +73,8 @@ def _run_dir(cfg: ContactMimicCfg, variant: str, seed: int) -> Path:
 def _eval_path(cfg: ContactMimicCfg, variant: str) -> Path:
     """The evaluation of ``variant``'s checkpoints after ``cfg.iterations``: a rerun with more
     iterations continues the trainings and evaluates them again."""
-    return Path(cfg.out) / "eval" / f"{variant}_it{cfg.iterations}.json"
+    suffix = "" if cfg.start == "kicked" else f"_{cfg.start}"
+    return Path(cfg.out) / "eval" / f"{variant}_it{cfg.iterations}{suffix}.json"
 
 
 def _train_job(cfg_dict: dict, variant: str, seed: int) -> str:
@@ -96,7 +104,8 @@ def _eval_job(cfg_dict: dict, variant: str) -> str:
 
     cfg = ContactMimicCfg(**cfg_dict)
     checkpoints = [str(latest_checkpoint(_run_dir(cfg, variant, s))) for s in cfg.seeds]
-    results = evaluate_contact({variant: checkpoints}, episodes=cfg.episodes, num_threads=1, probes=cfg.probes)
+    results = evaluate_contact({variant: checkpoints}, episodes=cfg.episodes, num_threads=1, probes=cfg.probes,
+                               start=cfg.start)
     save_results(results, _eval_path(cfg, variant))
     return f"eval {variant}"
 
@@ -124,6 +133,7 @@ def run_contactmimic(cfg: ContactMimicCfg) -> dict:
     run_jobs([(_eval_job, cfg_dict, v) for v in cfg.variants if not _eval_path(cfg, v).is_file()],
              jobs, "eval")
     parts = [json.loads(_eval_path(cfg, v).read_text()) for v in cfg.variants]
-    results = save_results(merge(parts) | {"sweep": cfg_dict}, out / "results.json")
-    report = write_report(json.loads(results.read_text()), out)
+    report_dir = out if cfg.start == "kicked" else out / cfg.start
+    results = save_results(merge(parts) | {"sweep": cfg_dict}, report_dir / "results.json")
+    report = write_report(json.loads(results.read_text()), report_dir)
     return {"results": str(results), "report": str(report)}

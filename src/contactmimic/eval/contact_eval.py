@@ -346,7 +346,9 @@ def write_report(results: dict, out_dir: str | Path) -> Path:
     methods = list(results["methods"])
     lines = ["# CONTACTMimic contact-controllability report", "",
              f"Tasks: {results['tasks']}. Episodes per cell and seed: {results['episodes']}. "
-             f"Date {results['date']}, MuJoCo {results['mujoco_version']}.", "",
+             f"Date {results['date']}, MuJoCo {results['mujoco_version']}. Start: "
+             f"{results.get('start', 'kicked')} (kicked: training's root pose and velocity noise; still: "
+             "mjlab's play mode, the joints' noise only).", "",
              "Means with 95 % hierarchical bootstrap CIs over seeds and episodes. Keypoints: of the original clip "
              "or of its inflated-geometry variant; command on = the original's contacts, off = none.", ""]
     for keypoints in ("original", "inflated"):
