@@ -99,3 +99,74 @@ def test_to_matrix_matches_mujoco():
     for i in range(20):
         mujoco.mju_quat2Mat(expected[i], q[i].numpy())
     torch.testing.assert_close(quat.to_matrix(q).reshape(20, 9), torch.from_numpy(expected))
+
+
+def test_contact_targets_on_a_free_box_follow_the_box():
+    """pick_up_box: move world 0's box by d and turn world 1's by 90 degrees about z; the targets on
+    the box move with it (R_new R_ref^T (p - x_ref) + x_new, by hand), those on the table do not."""
+    from contactmimic.registry import make_env_cfg
+
+    env = ContactEnv(make_env_cfg("motion-pick_up_box", num_envs=2, num_threads=1, randomize=False))
+    env.reset()
+    env.step(torch.zeros(2, env.num_actions))
+    m = motion_command(env).state
+    parts = list(env.contact_sensor.spec.parts)
+    box, top = parts.index("box/box"), parts.index("table/top")
+    assert m.free_parts == (box,)
+    adr = m.free_part_qpos[0]
+    t = m.time
+    o = m.object_names.index("box")
+    x_ref, q_ref = m.object_pos[t, o].double(), m.object_quat[t, o].double()
+    qpos = env.sim.qpos.clone()
+    d = torch.tensor([0.1, -0.2, 0.05], dtype=qpos.dtype)
+    turn = torch.tensor([math.cos(math.pi / 4), 0.0, 0.0, math.sin(math.pi / 4)], dtype=qpos.dtype)
+    qpos[:, adr:adr + 3], qpos[:, adr + 3:adr + 7] = x_ref, q_ref  # the box where the reference has it,
+    qpos[0, adr:adr + 3] += d  # then world 0's shifted by d
+    qpos[1, adr + 3:adr + 7] = quat.mul(turn, q_ref[1])  # and world 1's turned
+    env.sim.reset(torch.arange(2), qpos=qpos, qvel=env.sim.qvel.clone(), ctrl=env.sim.ctrl.clone())
+    env.sync_sensors()
+    x_new, q_new = env.sim.qpos[:, adr:adr + 3].double(), env.sim.qpos[:, adr + 3:adr + 7].double()
+    pos, q, _, _ = BodyFrames(env).get(env)
+    links = m.contact_links
+    body_points = {p: quat.rotate(q[:, links].double(), m.contact_points_b[t][:, :, p].double())
+                   + pos[:, links].double() for p in (box, top)}  # (2, C, 3) the bodies' points nearest each part
+    p_w = m.contact_points_w[t][:, :, box].double()
+    c = p_w.shape[1]
+    local = quat.rotate_inverse(q_ref[:, None].expand(-1, c, 4), p_w - x_ref[:, None])
+    target = quat.rotate(q_new[:, None].expand(-1, c, 4), local) + x_new[:, None]
+    torch.testing.assert_close(target[0], p_w[0] + d, atol=1e-5, rtol=0)  # a pure shift moves them by d
+    assert float((target[1] - p_w[1]).norm(dim=-1).max()) > 0.05  # the turn moved the points
+    expected = (body_points[box] - target).norm(dim=-1).float()
+    on_table = (body_points[top] - m.contact_points_w[t][:, :, top].double()).norm(dim=-1).float()
+    for state in (_kernel_state(env, BodyFrames(env)), _torch_state(env, BodyFrames(env))):
+        torch.testing.assert_close(state.contact_point_distance[:, :, box], expected, atol=1e-5, rtol=1e-5)
+        torch.testing.assert_close(state.contact_point_distance[:, :, top], on_table, atol=1e-5, rtol=1e-5)
+    env.close()
+
+
+def test_the_critic_senses_the_free_box_in_the_anchor_frame():
+    from contactmimic.registry import make_env_cfg
+    from contactmimic.tasks.humanoid.mdp import FreePropPose
+
+    for task in ("motion-pick_up_box", "motion-pick_up_box-keypoint"):
+        env = ContactEnv(make_env_cfg(task, num_envs=2, num_threads=1, randomize=False))
+        env.reset()
+        term = FreePropPose(env)
+        adr = term.addresses[0]
+        pose = term(env)
+        pos, q, _, _ = BodyFrames(env).get(env)
+        torso = 7  # TRACKED_BODIES.index("torso_link")
+        box = env.sim.qpos[:, adr:adr + 3].float()
+        torch.testing.assert_close(pose[:, :3], quat.rotate_inverse(q[:, torso], box - pos[:, torso]))
+        # turning the box turns the observed columns by the same angle
+        qpos = env.sim.qpos.clone()
+        turn = torch.tensor([math.cos(math.pi / 4), 0.0, 0.0, math.sin(math.pi / 4)], dtype=qpos.dtype)
+        qpos[:, adr + 3:adr + 7] = quat.mul(turn, qpos[:, adr + 3:adr + 7])
+        env.sim.reset(torch.arange(2), qpos=qpos, qvel=env.sim.qvel.clone(), ctrl=env.sim.ctrl.clone())
+        env.sync_sensors()
+        before, after = pose[:, 3:6], term(env)[:, 3:6]
+        cos = (before * after).sum(-1)
+        torch.testing.assert_close(cos, torch.zeros(2), atol=1e-5, rtol=0)  # the x column turned 90 degrees
+        assert "free_prop_pose" in env.cfg.observations["critic"].terms
+        assert "free_prop_pose" not in env.cfg.observations["actor"].terms  # the policy deploys without a tracker
+        env.close()

@@ -181,5 +181,5 @@ def test_evaluation_refuses_an_unknown_start():
 def test_study_sweep_refuses_an_unknown_start():
     from contactmimic.bench.contactmimic import ContactMimicCfg
 
-    with pytest.raises(ConfigError, match="Unknown start 'stil'. Did you mean 'still'"):
+    with pytest.raises(ConfigError, match=r"Unknown start 'stil'\. Did you mean 'still'"):
         ContactMimicCfg(motion="wipe_whiteboard", start="stil")

@@ -217,6 +217,8 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
     critic = dict(actor) | estimated | {"body_pose": ObsTermCfg(hmdp.body_pose_b)}
     if loaded.object_names:
         critic["contact_labels"] = ObsTermCfg(mdp.contact_labels)
+    if any(prop.free for prop in clip_props(loaded)):
+        critic["free_prop_pose"] = ObsTermCfg(hmdp.FreePropPose)  # where the box is, for the critic
     noise = {name: width for name, width in ACTOR_NOISE.items() if name in actor and observation_noise}
     track = lambda kind, std, w: RewardTermCfg(hmdp.TrackingReward, {"kind": kind, "std": std}, weight=w)  # noqa: E731
     k = pose_std_scale

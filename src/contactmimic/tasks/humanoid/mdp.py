@@ -179,6 +179,33 @@ def body_pose_b(env: Any) -> torch.Tensor:
     return robot_frames(env).body_pose_b
 
 
+class FreePropPose:
+    """(N, K * 9) privileged: each free prop's position (3) and orientation (first two rotation
+    columns, 6) in the robot anchor's frame, read from the simulated state (a real robot would need a
+    tracker; the critic only). K = the clip's free props, in qpos order."""
+
+    def __init__(self, env: Any) -> None:
+        self.addresses = sorted(set(motion_command(env).state.free_part_qpos))
+        if not self.addresses:
+            raise ConfigError("FreePropPose needs a free prop whose parts the clip's contacts use; this scene has none.")
+        self.frames = motion_command(env).frames
+
+    def __call__(self, env: Any) -> torch.Tensor:
+        from contactmimic import quat
+        from contactmimic.tasks.humanoid.robot_frames import TORSO
+
+        pos, q, _, _ = self.frames.get(env)
+        anchor_pos, anchor_q = pos[:, TORSO], q[:, TORSO]
+        qpos = env.sim.qpos
+        out = []
+        for adr in self.addresses:
+            p, o = qpos[:, adr:adr + 3].to(pos.dtype), qpos[:, adr + 3:adr + 7].to(q.dtype)
+            rel = quat.rotate_inverse(anchor_q, p - anchor_pos)
+            rot = quat.to_matrix(quat.mul(quat.conj(anchor_q), o))
+            out.append(torch.cat([rel, rot[..., :2].transpose(-1, -2).flatten(-2)], dim=-1))
+        return torch.cat(out, dim=-1)
+
+
 def anchor_orientation_error(env: Any) -> torch.Tensor:
     """(N, 6) the reference anchor's orientation (first two rotation columns) in the robot anchor's
     frame: what an IMU and the reference give without a state estimator."""

@@ -70,6 +70,8 @@ class MotionState:
             self.contact_links = torch.zeros(0, dtype=torch.long, device=dev)
             self.contact_points_w = self.contact_points_b = torch.zeros(self.num_frames, 0, p, 3, device=dev)
         self.has_contact_points = bool(clip.contact_points_w.size) and c > 0
+        self.free_parts, self.free_part_qpos, self.contact_points_o = _free_part_points(env, clip,
+                                                                                        self.contact_points_w)
         self.time = torch.zeros(env.num_envs, dtype=torch.long, device=dev)
         """(N,) each world's current frame in the stack."""
         n, shape = env.num_envs, tuple(self.labels.shape[1:])
@@ -88,6 +90,37 @@ class MotionState:
     def local_time(self) -> torch.Tensor:
         """(N,) each world's frame within its own clip."""
         return self.time - self.offset
+
+
+def _free_part_points(env: Any, clip: MotionClip, points_w: torch.Tensor
+                      ) -> tuple[tuple[int, ...], tuple[int, ...], torch.Tensor]:
+    """The parts that belong to a free prop (a box, a kicked chair): their indices, the qpos address
+    of their prop's free joint, and (F, C, P, 3) the clip's contact points on every part in its
+    prop's frame at that frame (the reference's prop pose), zero for parts of fixed props. The
+    contact-distance reward carries these with the prop's simulated pose (``tracking.contact_targets``),
+    so the target on a moved box moves with it; a fixed prop's points stay in the world frame."""
+    empty = ((), (), torch.zeros(0, device=points_w.device))
+    if env.contact_sensor is None or not clip.object_names or points_w.shape[1] == 0:
+        return empty
+    model = env.model
+    parts, qadr, objects = [], [], []
+    for p, geoms in enumerate(env.contact_sensor.spec.parts.values()):
+        root = int(model.body_rootid[model.geom_bodyid[model.geom(geoms[0]).id]])
+        name = model.body(root).name
+        if (model.body_jntnum[root] and model.jnt_type[model.body_jntadr[root]] == mujoco.mjtJoint.mjJNT_FREE
+                and name in clip.object_names):
+            parts.append(p), qadr.append(int(model.jnt_qposadr[model.body_jntadr[root]]))
+            objects.append(clip.object_names.index(name))
+    if not parts:
+        return empty
+    dev = points_w.device
+    obj_pos = torch.as_tensor(clip.object_pos_w, dtype=torch.float32, device=dev)  # (F, O, 3)
+    obj_quat = torch.as_tensor(clip.object_quat_w, dtype=torch.float32, device=dev)
+    points_o = torch.zeros_like(points_w)
+    for p, o in zip(parts, objects, strict=True):
+        local = points_w[:, :, p] - obj_pos[:, None, o]  # (F, C, 3)
+        points_o[:, :, p] = quat.rotate_inverse(obj_quat[:, None, o].expand(*local.shape[:2], 4), local)
+    return tuple(parts), tuple(qadr), points_o
 
 
 def _check_pair(clip: MotionClip, paired: MotionClip) -> None:

@@ -81,6 +81,24 @@ class TrackingState:
     link) to the reference contact point on each part; (N, 0, 0) when the clip has no contact points."""
 
 
+def contact_targets(env: Any, m) -> tuple[torch.Tensor, torch.Tensor]:
+    """The reference contact points on the parts, in the world, and the row of them each world reads:
+    without free props the clip's (F, C, P, 3) at each world's frame; with them (N, C, P, 3), one row
+    per world, the free props' points carried from their frame (``MotionState.contact_points_o``)
+    by the prop's simulated pose, so a box the robot moved takes its targets along."""
+    if not m.free_parts:
+        return m.contact_points_w, m.time
+    t = m.time
+    targets = m.contact_points_w.index_select(0, t).clone()
+    local = m.contact_points_o.index_select(0, t)
+    qpos = env.sim.qpos
+    for p, adr in zip(m.free_parts, m.free_part_qpos, strict=True):
+        pos, rot = qpos[:, adr:adr + 3].to(targets.dtype), qpos[:, adr + 3:adr + 7].to(targets.dtype)
+        c = targets.shape[1]
+        targets[:, :, p] = quat.rotate(rot[:, None].expand(-1, c, 4), local[:, :, p]) + pos[:, None]
+    return targets, torch.arange(env.num_envs, device=targets.device)
+
+
 def _heading_difference(rot_robot: torch.Tensor, rot_ref: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """cos and sin (N,) of yaw(robot anchor) - yaw(reference anchor), from the anchors' x axes."""
     h1, h2 = rot_robot[:, :2, 0], rot_ref[:, :2, 0]
@@ -127,7 +145,8 @@ def _torch_state(env: Any, frames: BodyFrames) -> TrackingState:
     local = rot.transpose(1, 2) @ torch.stack([rpos[:, a] - pos[:, a], rot_ref[:, :, 0], rot_ref[:, :, 1]], dim=-1)
     ee = m.end_effectors
     links = m.contact_links
-    points_b, points_w = m.contact_points_b.index_select(0, t), m.contact_points_w.index_select(0, t)  # (N, C, P, 3)
+    targets, rows = contact_targets(env, m)
+    points_b, points_w = m.contact_points_b.index_select(0, t), targets.index_select(0, rows)  # (N, C, P, 3)
     link_q = q[:, links].unsqueeze(2).expand(*points_b.shape[:3], 4)
     contact_point_distance = (quat.rotate(link_q, points_b) + pos[:, links].unsqueeze(2) - points_w).norm(dim=-1)
     return TrackingState(errors=errors, anchor_height_error=(pos[:, a, 2] - rpos[:, a, 2]).abs(),
@@ -139,12 +158,12 @@ def _torch_state(env: Any, frames: BodyFrames) -> TrackingState:
 
 @numba.njit(cache=True, fastmath=False)
 def _tracking_kernel(pos, q, lin, ang, clip_pos, clip_quat, clip_lin, clip_ang, clip_anchor_rot, time, a, ee,
-                     links, clip_points_b, clip_points_w, errors, height, gravity, ee_height, obs,
+                     links, clip_points_b, points_w, point_rows, errors, height, gravity, ee_height, obs,
                      point_distance):  # pragma: no cover - compiled; tested via _kernel_state
     """One pass over worlds and bodies; the reference of world i is frame ``time[i]`` of the clip
-    arrays (F, B, .). Writes (N, 6) errors, (N,) anchor height and gravity errors, (N, E)
-    end-effector height errors, (N, 9) anchor observations and (N, C, P) contact point distances.
-    Float64 inside."""
+    arrays (F, B, .), its contact targets row ``point_rows[i]`` of ``points_w``. Writes (N, 6)
+    errors, (N,) anchor height and gravity errors, (N, E) end-effector height errors, (N, 9) anchor
+    observations and (N, C, P) contact point distances. Float64 inside."""
     n, b = pos.shape[0], pos.shape[1]
     rot = np.empty((3, 3))
     for i in range(n):
@@ -195,9 +214,10 @@ def _tracking_kernel(pos, q, lin, ang, clip_pos, clip_quat, clip_lin, clip_ang, 
                 px = pos[i, j, 0] + (1 - 2 * (y * y + z * z)) * u + 2 * (x * y - w * z) * v + 2 * (x * z + w * y) * s
                 py = pos[i, j, 1] + 2 * (x * y + w * z) * u + (1 - 2 * (x * x + z * z)) * v + 2 * (y * z - w * x) * s
                 pz = pos[i, j, 2] + 2 * (x * z - w * y) * u + 2 * (y * z + w * x) * v + (1 - 2 * (x * x + y * y)) * s
-                dx2 = px - clip_points_w[f, c, p, 0]
-                dy2 = py - clip_points_w[f, c, p, 1]
-                dz2 = pz - clip_points_w[f, c, p, 2]
+                row = point_rows[i]
+                dx2 = px - points_w[row, c, p, 0]
+                dy2 = py - points_w[row, c, p, 1]
+                dz2 = pz - points_w[row, c, p, 2]
                 point_distance[i, c, p] = np.sqrt(dx2 * dx2 + dy2 * dy2 + dz2 * dz2)
         for r in range(3):  # R^T [d, ref x axis, ref y axis]
             obs[i, r] = rot[0, r] * dx + rot[1, r] * dy + rot[2, r] * dz
@@ -224,11 +244,12 @@ def _kernel_state(env: Any, frames: BodyFrames) -> TrackingState:
     errors = np.empty((n, len(ERROR_KINDS)), np.float32)
     height, gravity = np.empty(n, np.float32), np.empty(n, np.float32)
     ee_height, obs = np.empty((n, len(ee)), np.float32), np.empty((n, 9), np.float32)
-    points_b, points_w = m.contact_points_b.numpy(), m.contact_points_w.numpy()
+    targets, rows = contact_targets(env, m)
+    points_b, points_w = m.contact_points_b.numpy(), targets.numpy()
     point_distance = np.empty((n, points_b.shape[1], points_b.shape[2]), np.float32)
     _tracking_kernel(pos, q, lin, ang, m.body_pos.numpy(), m.body_quat.numpy(), m.body_lin_vel.numpy(),
                      m.body_ang_vel.numpy(), m.anchor_rot.numpy(), t, m.anchor, ee, m.contact_links.numpy(),
-                     points_b, points_w, errors, height, gravity, ee_height, obs, point_distance)
+                     points_b, points_w, rows.numpy(), errors, height, gravity, ee_height, obs, point_distance)
     f = torch.from_numpy
     return TrackingState(errors={k: f(errors[:, i].copy()) for i, k in enumerate(ERROR_KINDS)},
                          anchor_height_error=f(height), gravity_error=f(gravity),
