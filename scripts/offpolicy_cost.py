@@ -21,6 +21,7 @@ updates per step trade sample efficiency for time).
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import time
 
@@ -33,7 +34,7 @@ ACTOR_OBS, CRITIC_OBS, ACTIONS = 160, 290, 29
 
 def mlp(sizes, act, norm=False) -> nn.Sequential:
     layers = []
-    for a, b in zip(sizes[:-2], sizes[1:-1], strict=True):
+    for a, b in itertools.pairwise(sizes[:-1]):
         layers += [nn.Linear(a, b)] + ([nn.LayerNorm(b)] if norm else []) + [act()]
     return nn.Sequential(*layers, nn.Linear(sizes[-2], sizes[-1]))
 

@@ -102,32 +102,36 @@ def curve_rows(name: str, run_dir: Path, *, iterations: int, eval_every: int, ep
     return rows
 
 
-def plot_curves(out: Path, names: list[str]) -> Path:
-    """``curves.png``: terminations, root-relative MPJPE and the command gap of every lever's rows,
-    against env steps (top) and wall seconds of training (bottom)."""
+def plot_curves(out: Path, names: list[str], start: str = "kicked") -> Path:
+    """``curves.png`` (kicked start) or ``curves_<start>.png``: terminations, root-relative MPJPE and
+    the command gap of every lever's rows, against env steps (top) and wall seconds of training
+    (bottom). Rows without that start's keys are left out."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows = {n: [json.loads(line) for line in (out / f"{n}.jsonl").read_text().splitlines()]
+    p = "" if start == "kicked" else f"{start}."
+    rows = {n: [r for r in (json.loads(line) for line in (out / f"{n}.jsonl").read_text().splitlines())
+                if r.get(f"{p}on.terminated") is not None]
             for n in names if (out / f"{n}.jsonl").is_file()}
-    panels = (("terminated (on/off mean)", lambda r: (r["on.terminated"] + r["off.terminated"]) / 2),
-              ("root-relative MPJPE (mm)", lambda r: (r["on.mpjpe_root_mm"] + r["off.mpjpe_root_mm"]) / 2),
+    panels = (("terminated (on/off mean)", lambda r: (r[f"{p}on.terminated"] + r[f"{p}off.terminated"]) / 2),
+              ("root-relative MPJPE (mm)", lambda r: (r[f"{p}on.mpjpe_root_mm"] + r[f"{p}off.mpjpe_root_mm"]) / 2),
               ("command gap (motion pair on - off)",
-               lambda r: (r["on.contact_steps_motion"] or 0) - (r["off.contact_steps_motion"] or 0)))
+               lambda r: (r[f"{p}on.contact_steps_motion"] or 0) - (r[f"{p}off.contact_steps_motion"] or 0)))
     fig, axes = plt.subplots(2, 3, figsize=(13, 6.5))
     for row, (xkey, xlabel) in enumerate((("env_steps", "env steps"), ("wall_s", "wall seconds of training"))):
         for col, (title, value) in enumerate(panels):
             ax = axes[row, col]
             for k, (name, rs) in enumerate(rows.items()):
-                ax.plot([r[xkey] for r in rs], [value(r) for r in rs], marker="os^Dv"[k % 5], label=name)
+                ax.plot([r[xkey] for r in rs], [value(r) for r in rs], marker="os^Dv<>"[k % 7],
+                        linestyle=("-", "--", ":", "-.")[k % 4], label=name)
             ax.set_xlabel(xlabel)
-            ax.set_title(title, fontsize=9)
+            ax.set_title(f"{title}, {start} start", fontsize=9)
             if row == 0 and col == 0:
                 ax.legend(fontsize=8)
     fig.tight_layout()
-    path = out / "curves.png"
+    path = out / ("curves.png" if start == "kicked" else f"curves_{start}.png")
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
@@ -147,7 +151,8 @@ def main() -> None:
     parser.add_argument("--plot-only", action="store_true", help="only draw curves.png from the .jsonl rows")
     args = parser.parse_args()
     if args.plot_only:
-        print(plot_curves(args.out, args.levers))
+        for start in STARTS:
+            print(plot_curves(args.out, args.levers, start))
         return
     existing = dict(item.split("=", 1) for item in args.existing)
     for name in args.levers:
@@ -165,7 +170,8 @@ def main() -> None:
         out.write_text("".join(json.dumps(r) + "\n" for r in rows))
         for r in rows:
             print(json.dumps(r), flush=True)
-    plot_curves(args.out, args.levers)
+    for start in STARTS:
+        plot_curves(args.out, args.levers, start)
 
 
 if __name__ == "__main__":
