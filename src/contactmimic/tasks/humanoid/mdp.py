@@ -187,7 +187,8 @@ class FreePropPose:
     def __init__(self, env: Any) -> None:
         self.addresses = sorted(set(motion_command(env).state.free_part_qpos))
         if not self.addresses:
-            raise ConfigError("FreePropPose needs a free prop whose parts the clip's contacts use; this scene has none.")
+            raise ConfigError("FreePropPose needs a free prop whose parts the clip's contacts use; "
+                              "this scene has none.")
         self.frames = motion_command(env).frames
 
     def __call__(self, env: Any) -> torch.Tensor:
