@@ -40,6 +40,7 @@ LEVERS: dict[str, tuple[str, dict, dict, int]] = {
     "tight0.1-long": ("", {"init_std": 0.3}, {"tight_std": 0.1}, 64),  # the same, continued to 3000 iterations
     "still-long": ("", {"init_std": 0.3}, {"start_noise": "still"}, 64),  # trained from mjlab's play-mode start
     "maxstd0.4-long": ("", {"init_std": 0.3, "max_std": 0.4}, {}, 64),  # the learned std bounded at 0.4
+    "feet0.1": ("", {"init_std": 0.3}, {"feet_std": 0.1}, 64),  # the feet's world positions, std 0.1 m
 }
 """Each lever is the std-0.3 recipe (the issue's first probe) with one change; ``std1.0`` is mjlab's."""
 STARTS = ("kicked", "still")

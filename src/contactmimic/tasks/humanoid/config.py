@@ -157,7 +157,8 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
                      command_noise: float = 0.1, observation_noise: bool = True,
                      undesired_contacts_weight: float = -0.1, action_mode: str = "offset",
                      adaptive: AdaptiveCfg | dict | None = None, start_noise: str = "kicked",
-                     pose_std_scale: float = 1.0, tight_std: float | None = None) -> EnvCfg:
+                     pose_std_scale: float = 1.0, tight_std: float | None = None,
+                     feet_std: float | None = None) -> EnvCfg:
     """The tracking task of one clip (a MotionClip, a zero-argument factory of one, or a clip file).
 
     ``contact=False`` (or a clip without props) is the keypoint-only baseline: no contact command,
@@ -183,11 +184,13 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
     and orientation; mjlab's 0.3 m / 0.4 rad at 1.0). ``tight_std`` (m) adds a second anchor-position
     and body-position term of that std beside mjlab's loose ones (weights 0.5 and 1.0): the loose
     terms still pull from far, the tight ones keep pulling once the error is under the loose std,
-    where exp(-e^2 / 0.3^2) is flat (a 0.2 m error on three of 14 bodies costs 0.09 of it)."""
+    where exp(-e^2 / 0.3^2) is flat (a 0.2 m error on three of 14 bodies costs 0.09 of it).
+    ``feet_std`` (m) adds a term on the feet's world positions (``FeetPositionReward``, weight 1.0)."""
     check(action_mode in ("offset", "reference"), f"action_mode must be 'offset' or 'reference', got {action_mode!r}.")
     check(start_noise in START_NOISE, f"start_noise must be one of {sorted(START_NOISE)}, got {start_noise!r}.")
     check(pose_std_scale > 0, f"pose_std_scale must be positive, got {pose_std_scale}.")
     check(tight_std is None or tight_std > 0, f"tight_std must be positive or None, got {tight_std}.")
+    check(feet_std is None or feet_std > 0, f"feet_std must be positive or None, got {feet_std}.")
     if isinstance(adaptive, dict):
         adaptive = AdaptiveCfg(**adaptive)
     augment = AugmentCfg() if augment is True else (NO_AUGMENTATION if augment is False else augment)
@@ -233,6 +236,8 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
         "joint_limits": RewardTermCfg(mdp.JointPosLimits, {"joints": joints}, weight=-10.0),
         "undesired_contacts": RewardTermCfg(hmdp.UndesiredContacts, weight=undesired_contacts_weight),
     }
+    if feet_std is not None:
+        rewards["feet_pos"] = RewardTermCfg(hmdp.FeetPositionReward, {"std": feet_std}, weight=1.0)
     if tight_std is not None:
         rewards |= {"anchor_pos_tight": track("anchor_pos", tight_std, 0.5),
                     "body_pos_tight": track("body_pos", tight_std, 1.0)}

@@ -44,6 +44,29 @@ class TrackingReward:
         return torch.exp(-self.error(env) / self.std**2)
 
 
+class FeetPositionReward:
+    """exp(-mean_f |p_f - p_ref,f|^2 / std^2) over the two feet (ankle roll links), positions in the
+    world frame: the feet where the reference puts them. mjlab's terms see a foot only as one of 14
+    bodies relative to the torso (std 0.3 m), so a policy that braces in a staggered stance (one foot
+    0.25 m forward, the other 0.19 m back, on the wipe) pays almost nothing for it."""
+
+    def __init__(self, env: Any, std: float = 0.1) -> None:
+        from contactmimic.tasks.humanoid.tracking import TRACKED_BODIES
+
+        self.std = std
+        self.feet = [TRACKED_BODIES.index(b) for b in ("left_ankle_roll_link", "right_ankle_roll_link")]
+
+    def error(self, env: Any) -> torch.Tensor:
+        """(N,) the feet's mean squared position error (m^2)."""
+        command = motion_command(env)
+        pos = command.frames.get(env)[0][:, self.feet]
+        reference = command.state.body_pos.index_select(0, command.state.time)[:, self.feet]
+        return (pos - reference).square().sum(-1).mean(-1)
+
+    def __call__(self, env: Any) -> torch.Tensor:
+        return torch.exp(-self.error(env) / self.std**2)
+
+
 class AnchorTermination:
     """The anchor's height error above ``height`` m, or its tilt error (the z component of gravity in
     the anchor frame, robot vs reference, as mjlab's) above ``gravity``."""
