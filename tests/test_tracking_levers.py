@@ -183,3 +183,21 @@ def test_study_sweep_refuses_an_unknown_start():
 
     with pytest.raises(ConfigError, match=r"Unknown start 'stil'\. Did you mean 'still'"):
         ContactMimicCfg(motion="wipe_whiteboard", start="stil")
+
+
+def test_feet_term_reads_the_ankles_world_positions():
+    from contactmimic.tasks.humanoid.tracking import TRACKED_BODIES, BodyFrames
+
+    env = _env(feet_std=0.1)
+    env.reset()
+    env.step(torch.full((2, env.num_actions), 0.3))
+    m = motion_command(env).state
+    pos = BodyFrames(env).get(env)[0]
+    feet = [TRACKED_BODIES.index("left_ankle_roll_link"), TRACKED_BODIES.index("right_ankle_roll_link")]
+    d = pos[:, feet] - m.body_pos[m.time][:, feet]
+    by_hand = torch.exp(-(d.square().sum(-1).mean(-1)) / 0.01)
+    term = dict(env.reward_manager._terms)["feet_pos"]
+    assert float(d.norm(dim=-1).max()) > 1e-3
+    torch.testing.assert_close(term(env), by_hand)
+    with pytest.raises(ConfigError, match="feet_std must be positive"):
+        tracking_env_cfg(sitting_clip, feet_std=-1.0)
