@@ -28,7 +28,8 @@ from contactmimic.rl.configs import TrainCfg
 from contactmimic.rl.runner import latest_checkpoint, load_checkpoint
 from contactmimic.runs.train import train
 
-METRICS = ("contact_steps", "contact_steps_motion", "contact_steps_other", "mpjpe_global_mm", "terminated")
+METRICS = ("contact_steps", "contact_steps_motion", "contact_steps_other", "mpjpe_root_mm", "mpjpe_global_mm",
+           "terminated")
 
 
 def fine_tune(checkpoint: Path, weight: float, iterations: int, run_dir: Path) -> Path:
@@ -55,14 +56,19 @@ def main() -> None:
     parser.add_argument("--iterations", type=int, default=300)
     parser.add_argument("--episodes", type=int, default=16)
     parser.add_argument("--out", type=Path, default=Path("runs/undesired_sweep"))
+    parser.add_argument("--start", default="kicked", help="the evaluation's start: kicked or still")
+    parser.add_argument("--original-only", action="store_true", help="evaluate the original keypoints only")
     args = parser.parse_args()
+    conditions = ("original-on", "original-off") if args.original_only else \
+        ("original-on", "original-off", "inflated-on", "inflated-off")
     for weight in args.weights:
         run_dir = args.out / f"w{weight:g}"
         final = fine_tune(args.checkpoint, weight, args.iterations, run_dir)
-        path = run_dir / f"eval_{final.stem}.json"
+        suffix = "" if args.start == "kicked" else f"_{args.start}"
+        path = run_dir / f"eval_{final.stem}{suffix}{'_original' if args.original_only else ''}.json"
         if not path.is_file():
-            save_results(evaluate_contact({"contactmimic": [str(final)]}, episodes=args.episodes, num_threads=1),
-                         path)
+            save_results(evaluate_contact({"contactmimic": [str(final)]}, episodes=args.episodes, num_threads=1,
+                                          start=args.start, conditions=conditions), path)
         results = json.loads(path.read_text())["results"]
         row = {"weight": weight, "checkpoint": str(final)}
         for r in results:
