@@ -14,7 +14,7 @@ from contactmimic.envs.env import ContactEnv
 from contactmimic.envs.mixed import with_sim
 from contactmimic.tasks.humanoid.commands import motion_command
 from contactmimic.tasks.humanoid.config import sit_env_cfg
-from contactmimic.tasks.humanoid.tracking import BodyFrames, _kernel_state, _torch_state
+from contactmimic.tasks.humanoid.tracking import TRACKED_BODIES, BodyFrames, _kernel_state, _torch_state
 
 
 def _slow_state(env):
@@ -155,7 +155,7 @@ def test_the_critic_senses_the_free_box_in_the_anchor_frame():
         adr = term.addresses[0]
         pose = term(env)
         pos, q, _, _ = BodyFrames(env).get(env)
-        torso = 7  # TRACKED_BODIES.index("torso_link")
+        torso = TRACKED_BODIES.index("torso_link")
         box = env.sim.qpos[:, adr:adr + 3].float()
         torch.testing.assert_close(pose[:, :3], quat.rotate_inverse(q[:, torso], box - pos[:, torso]))
         # turning the box turns the observed columns by the same angle

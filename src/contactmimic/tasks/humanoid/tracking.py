@@ -206,6 +206,7 @@ def _tracking_kernel(pos, q, lin, ang, clip_pos, clip_quat, clip_lin, clip_ang, 
         gravity[i] = abs(rot_ref[2, 2] - rot[2, 2])
         for e in range(ee.shape[0]):
             ee_height[i, e] = abs(pos[i, ee[e], 2] - rpos[ee[e], 2])
+        row = point_rows[i]
         for c in range(links.shape[0]):  # contact points: the body's, carried by its link, to the part's
             j = links[c]
             w, x, y, z = q[i, j, 0], q[i, j, 1], q[i, j, 2], q[i, j, 3]
@@ -214,7 +215,6 @@ def _tracking_kernel(pos, q, lin, ang, clip_pos, clip_quat, clip_lin, clip_ang, 
                 px = pos[i, j, 0] + (1 - 2 * (y * y + z * z)) * u + 2 * (x * y - w * z) * v + 2 * (x * z + w * y) * s
                 py = pos[i, j, 1] + 2 * (x * y + w * z) * u + (1 - 2 * (x * x + z * z)) * v + 2 * (y * z - w * x) * s
                 pz = pos[i, j, 2] + 2 * (x * z - w * y) * u + 2 * (y * z + w * x) * v + (1 - 2 * (x * x + y * y)) * s
-                row = point_rows[i]
                 dx2 = px - points_w[row, c, p, 0]
                 dy2 = py - points_w[row, c, p, 1]
                 dz2 = pz - points_w[row, c, p, 2]
