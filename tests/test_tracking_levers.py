@@ -201,3 +201,16 @@ def test_feet_term_reads_the_ankles_world_positions():
     torch.testing.assert_close(term(env), by_hand)
     with pytest.raises(ConfigError, match="feet_std must be positive"):
         tracking_env_cfg(sitting_clip, feet_std=-1.0)
+
+
+def test_push_scale_scales_the_pushes_ranges_and_zero_drops_them():
+    from contactmimic.tasks.humanoid.config import PUSH_ANGULAR, PUSH_LINEAR
+
+    for scale in (1.0, 0.5):
+        push = tracking_env_cfg(sitting_clip, push_scale=scale).events["push"]
+        assert push.params["linear"] == pytest.approx([scale * v for v in PUSH_LINEAR])
+        assert push.params["angular"] == pytest.approx([scale * v for v in PUSH_ANGULAR])
+    events = tracking_env_cfg(sitting_clip, push_scale=0.0).events
+    assert "push" not in events and {"link_masses", "floor_friction"} <= set(events)  # the rest stays
+    with pytest.raises(ConfigError, match="push_scale must be 0"):
+        tracking_env_cfg(sitting_clip, push_scale=-0.5)

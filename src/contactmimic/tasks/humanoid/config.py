@@ -103,19 +103,29 @@ def build_tracking_scene(clip_source) -> Scene:
     return Scene(model=spec.compile(), contact=contact, actuators=tuple(joint_order()))
 
 
-def randomization_events(props) -> dict[str, EventTermCfg]:
+PUSH_LINEAR = (0.5, 0.5, 0.2)
+"""m/s per world axis: BeyondMimic's push ranges (``PushRoot``'s defaults), scaled by ``push_scale``."""
+PUSH_ANGULAR = (0.52, 0.52, 0.78)
+"""rad/s per body axis, as ``PUSH_LINEAR``."""
+
+
+def randomization_events(props, push_scale: float = 1.0) -> dict[str, EventTermCfg]:
     """Domain randomization of the tracking task: per world at startup, link masses x U(0.9, 1.1),
     joint friction U(0, 0.3) N m, floor friction x U(0.3, 1.6) (nominal 1: the issue's 0.3-1.6),
     the props' friction x U(0.5, 1.5) and, for free props, their mass x U(0.7, 1.3) (a fixed prop's
-    mass has no effect); and pushes of the root every U(1, 3) s (BeyondMimic's velocity ranges)."""
+    mass has no effect); and pushes of the root every U(1, 3) s (BeyondMimic's velocity ranges times
+    ``push_scale``; none at 0)."""
     rand = lambda **p: EventTermCfg(mdp.RandomizeParam, p, mode="startup")  # noqa: E731
     events = {
         "link_masses": rand(param="body_mass", names=tuple(body_names()), low=0.9, high=1.1),
         "joint_friction": rand(param="joint_frictionloss", names=tuple(joint_order()), low=0.0, high=0.3,
                                operation="set"),
         "floor_friction": rand(param="geom_friction", names=("floor",), low=0.3, high=1.6),
-        "push": EventTermCfg(mdp.PushRoot, {"joint": ROOT_JOINT}, mode="interval", interval_s=(1.0, 3.0)),
     }
+    if push_scale > 0:
+        events["push"] = EventTermCfg(mdp.PushRoot, {
+            "joint": ROOT_JOINT, "linear": tuple(push_scale * v for v in PUSH_LINEAR),
+            "angular": tuple(push_scale * v for v in PUSH_ANGULAR)}, mode="interval", interval_s=(1.0, 3.0))
     geoms = tuple(g for prop in props for part in part_geoms(prop).values() for g in part)
     if geoms:
         events["prop_friction"] = rand(param="geom_friction", names=geoms, low=0.5, high=1.5)
@@ -158,7 +168,7 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
                      undesired_contacts_weight: float = -0.1, action_mode: str = "offset",
                      adaptive: AdaptiveCfg | dict | None = None, start_noise: str = "kicked",
                      pose_std_scale: float = 1.0, tight_std: float | None = None,
-                     feet_std: float | None = None) -> EnvCfg:
+                     feet_std: float | None = None, push_scale: float = 1.0) -> EnvCfg:
     """The tracking task of one clip (a MotionClip, a zero-argument factory of one, or a clip file).
 
     ``contact=False`` (or a clip without props) is the keypoint-only baseline: no contact command,
@@ -185,12 +195,15 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
     and body-position term of that std beside mjlab's loose ones (weights 0.5 and 1.0): the loose
     terms still pull from far, the tight ones keep pulling once the error is under the loose std,
     where exp(-e^2 / 0.3^2) is flat (a 0.2 m error on three of 14 bodies costs 0.09 of it).
-    ``feet_std`` (m) adds a term on the feet's world positions (``FeetPositionReward``, weight 1.0)."""
+    ``feet_std`` (m) adds a term on the feet's world positions (``FeetPositionReward``, weight 1.0).
+    ``push_scale`` multiplies the pushes' velocity ranges (0: no pushes, the rest of the randomization
+    kept)."""
     check(action_mode in ("offset", "reference"), f"action_mode must be 'offset' or 'reference', got {action_mode!r}.")
     check(start_noise in START_NOISE, f"start_noise must be one of {sorted(START_NOISE)}, got {start_noise!r}.")
     check(pose_std_scale > 0, f"pose_std_scale must be positive, got {pose_std_scale}.")
     check(tight_std is None or tight_std > 0, f"tight_std must be positive or None, got {tight_std}.")
     check(feet_std is None or feet_std > 0, f"feet_std must be positive or None, got {feet_std}.")
+    check(push_scale >= 0, f"push_scale must be 0 (no pushes) or positive, got {push_scale}.")
     if isinstance(adaptive, dict):
         adaptive = AdaptiveCfg(**adaptive)
     augment = AugmentCfg() if augment is True else (NO_AUGMENTATION if augment is False else augment)
@@ -261,7 +274,7 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
             "clip": functools.partial(_clip_of, clip), "augment": augment,
             "paired": None if paired is None else functools.partial(_clip_of, paired), **START_NOISE[start_noise],
             **({} if adaptive is None else {"adaptive": adaptive})})},
-        events=randomization_events(clip_props(loaded)) if randomize else {},
+        events=randomization_events(clip_props(loaded), push_scale) if randomize else {},
         seed=seed,
     )
 
