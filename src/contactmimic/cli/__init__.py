@@ -12,7 +12,8 @@
     contactmimic object import PATH --joint NAME --handle NAME --out DIR
     contactmimic demo export --out DIR [--objects NAME ...]
     contactmimic motion import|author|view ...
-    contactmimic deploy POLICY.onnx --clip CLIP.npz | --motion NAME [--switch 100:pelvis=off]
+    contactmimic deploy POLICY [--clip CLIP.npz | --motion NAME] [--switch 100:pelvis=off]
+    contactmimic sim2sim POLICY [--motion NAME] [--runs 10] [--latency-ms 1] [--out FILE.json]
     contactmimic dataset synth|validate|view ...
 
 Each command's flags are the fields of its dataclass (``contactmimic COMMAND --help``). Errors in

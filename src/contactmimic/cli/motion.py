@@ -1,5 +1,4 @@
-"""CLI commands about motion clips: motion import, author, view, and deploy (an exported tracking
-policy run in plain MuJoCo on a clip)."""
+"""CLI commands about motion clips: motion import, author, view."""
 
 from __future__ import annotations
 
@@ -7,7 +6,6 @@ import dataclasses
 import json
 import logging
 from dataclasses import asdict, dataclass
-from pathlib import Path
 
 import tyro
 
@@ -117,56 +115,4 @@ def run_motion_view(cmd: MotionView, ctx) -> int:
 
     frames = render_clip(MotionClip.load(cmd.clip), cmd.out, width=cmd.width, height=cmd.height)
     print(json.dumps({"video": cmd.out, "frames": frames}))
-    return 0
-
-
-@dataclass(frozen=True)
-class Deploy:
-    """Run an exported ONNX tracking policy in plain MuJoCo as the robot runs it (own 1 kHz PD, IMU and
-    encoder observations), optionally switching contact commands mid-episode; prints a JSON summary."""
-
-    policy: tyro.conf.Positional[str]
-    """The exported policy (.onnx, from `contactmimic export`), trained with state_estimation=False."""
-    clip: str | None = None
-    """A clip file; or --motion."""
-    motion: str | None = None
-    """A library motion (authored on the fly)."""
-    steps: int | None = None
-    """Control steps (default: the clip's length)."""
-    switch: tuple[str, ...] = ()
-    """STEP:BODY=on|off|clip, e.g. 100:pelvis=off."""
-    video: str | None = None
-    """Also write an mp4 of the command as in the clip (left) against every command off (right)."""
-
-
-def run_deploy(cmd: Deploy, ctx) -> int:
-    from contactmimic.deploy.sim2sim import Sim2Sim, render_on_off
-    from contactmimic.motion.clip import MotionClip
-
-    if (cmd.clip is None) == (cmd.motion is None):
-        raise ConfigError("deploy: give the motion as --clip FILE.npz or --motion NAME (one of them).")
-    if not Path(cmd.policy).is_file():
-        raise ConfigError(f"deploy: no policy file {cmd.policy}.")
-    if cmd.clip is not None:
-        clip = MotionClip.load(cmd.clip)
-    else:
-        from contactmimic.motion.library import library_clip, motion_spec
-
-        motion_spec(cmd.motion)  # a clear error for an unknown name
-        clip = library_clip(cmd.motion)
-    switches: dict[int, dict] = {}
-    for item in cmd.switch:
-        step, _, rest = item.partition(":")
-        body, _, state = rest.partition("=")
-        if not step.isdigit() or state not in ("on", "off", "clip"):
-            raise ConfigError(f"deploy: --switch takes STEP:BODY=on|off|clip, got {item!r}.")
-        switches.setdefault(int(step), {})[body] = {"on": True, "off": False, "clip": None}[state]
-    out = Sim2Sim.from_onnx(cmd.policy, clip).run(cmd.steps or clip.num_frames - 1, switches=switches)
-    summary = {"steps": len(out["pelvis_height"]), "final_pelvis_height": float(out["pelvis_height"][-1]),
-               "min_pelvis_height": float(out["pelvis_height"].min()),
-               "steps_in_contact": float(out["measured"].reshape(len(out["measured"]), -1).any(axis=1).mean())}
-    if cmd.video:
-        summary["video_frames"] = render_on_off(cmd.policy, clip, cmd.video, steps=cmd.steps)
-        summary["video"] = cmd.video
-    print(json.dumps(summary))
     return 0

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from contactmimic.bench.contactmimic import ContactMimicCfg
-from contactmimic.cli import bench, datasets, learning, motion, objects, play
+from contactmimic.cli import bench, datasets, deploy, learning, motion, objects, play
 
 
 @dataclass(frozen=True)
@@ -51,7 +51,8 @@ COMMANDS: dict[tuple[str, ...], Command] = {
     ("motion", "import"): Command(motion.MotionImport, motion.run_motion_import),
     ("motion", "author"): Command(motion.MotionAuthor, motion.run_motion_author),
     ("motion", "view"): Command(motion.MotionView, motion.run_motion_view),
-    ("deploy",): Command(motion.Deploy, motion.run_deploy),
+    ("deploy",): Command(deploy.Deploy, deploy.run_deploy),
+    ("sim2sim",): Command(deploy.Sim2SimTrials, deploy.run_sim2sim),
     ("dataset", "synth"): Command(datasets.DatasetSynth, datasets.run_dataset_synth),
     ("dataset", "validate"): Command(datasets.DatasetValidate, datasets.run_dataset_validate),
     ("dataset", "view"): Command(datasets.DatasetView, datasets.run_dataset_view),

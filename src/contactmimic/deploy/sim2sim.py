@@ -106,6 +106,8 @@ class Sim2Sim:
         self.last_action = np.zeros(len(joints))
         self.targets = self.default.copy()
         self.overrides: dict[str, bool | None] = {}
+        self.latency_steps = 0
+        """PD steps (1 ms each) before a new action's targets reach the joints: the robot's control latency."""
 
     @classmethod
     def from_onnx(cls, onnx_path: str | Path, clip: MotionClip) -> Sim2Sim:
@@ -196,13 +198,16 @@ class Sim2Sim:
         return self._ref_q[min(self.time, len(self._ref_q) - 1)] if self.action_mode == "reference" else self.default
 
     def act(self, action: np.ndarray) -> None:
-        """One control period: new PD targets from ``action``, then ``decimation`` 1 kHz PD steps."""
+        """One control period: new PD targets from ``action``, then ``decimation`` 1 kHz PD steps; the
+        first ``latency_steps`` of them still track the previous period's targets."""
         action = np.asarray(action, dtype=float)
         clipped = np.clip(action, -self.action_clip, self.action_clip) if self.action_clip else action
+        previous = self.targets
         self.targets = np.clip(self.action_base() + self.action_scale * clipped, self.ctrl_low, self.ctrl_high)
-        for _ in range(self.decimation):
+        for k in range(self.decimation):
+            target = previous if k < self.latency_steps else self.targets
             q, qd = self.data.qpos[self._qadr], self.data.qvel[self._dadr]
-            tau = np.clip(self.kp * (self.targets - q) - self.kd * qd, -self.effort, self.effort)
+            tau = np.clip(self.kp * (target - q) - self.kd * qd, -self.effort, self.effort)
             self.data.qfrc_applied[:] = 0.0
             self.data.qfrc_applied[self._dadr] = tau
             mujoco.mj_step(self.model, self.data)
