@@ -1,6 +1,8 @@
 """Ship a trained policy in the package: export CHECKPOINT to ``src/contactmimic/policies/NAME.onnx``
 (with its metadata) and write ``NAME.json`` beside it: the command that trained it, its training and
 task config, its iteration and env steps, and the figures it scored (``--results``, a JSON file).
+A G1 policy's record also holds ``reproduce``: a short seeded ``eval-contact`` of the shipped file
+(``REPRODUCE``) and its figures, which ``tests/test_shipped_policies.py`` recomputes to the digits.
 
     .venv/bin/python scripts/ship_policy.py runs/demo/train/drawer_wide/pica_s0/model_60.pt pica-drawer_wide \
         --command "contactmimic bench dragmesh --preset demo"
@@ -17,6 +19,21 @@ from contactmimic.atomic import write_json
 from contactmimic.policies import SHIPPED_DIR
 from contactmimic.rl.runner import load_checkpoint
 from contactmimic.runs.export import export_onnx
+
+REPRODUCE = {"episodes": 2, "start": "still", "conditions": ("original-on", "original-off")}
+REPRODUCED = ("terminated", "mpjpe_root_mm", "mpjpe_global_mm", "contact_steps_motion", "contact_steps_other")
+
+
+def reproduce_block(name: str) -> dict:
+    """The shipped policy ``name`` through ``REPRODUCE``: the command and its means, 3 decimals."""
+    from contactmimic.eval.contact_eval import evaluate_contact
+
+    results = evaluate_contact({"shipped": [str(SHIPPED_DIR / f"{name}.onnx")]}, num_threads=1, **REPRODUCE)
+    metrics = {r["condition"]: {k: round(r["metrics"][k]["mean"], 3) for k in REPRODUCED
+                                if r["metrics"].get(k) is not None} for r in results["results"]}
+    command = (f"contactmimic eval-contact --method shipped={name} --episodes {REPRODUCE['episodes']} "
+               f"--start {REPRODUCE['start']} --conditions {' '.join(REPRODUCE['conditions'])}")
+    return {"command": command, "metrics": metrics}
 
 
 def main() -> None:
@@ -41,6 +58,8 @@ def main() -> None:
         "onnx_bytes": onnx.stat().st_size,
         "results": json.loads(args.results.read_text()) if args.results else None,
     }
+    if run["task"].startswith("motion-"):
+        record["reproduce"] = reproduce_block(args.name)
     write_json(record, SHIPPED_DIR / f"{args.name}.json", indent=1)
     print(json.dumps({"onnx": str(onnx), "bytes": record["onnx_bytes"]}))
 
