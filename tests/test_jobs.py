@@ -60,8 +60,13 @@ def test_contactmimic_sweep_end_to_end_and_continues(tmp_path):
     from contactmimic.bench.contactmimic import ContactMimicCfg, run_contactmimic
 
     cfg = ContactMimicCfg(motion="sit_and_squat", variants=("contactmimic", "keypoint"), seeds=(0,), iterations=1,
-                          num_envs=4, num_steps_per_env=4, episodes=2, out=str(tmp_path / "cm"), workers=2)
+                          num_envs=4, num_steps_per_env=4, episodes=2, out=str(tmp_path / "cm"), workers=2,
+                          deployable=True)
     written = run_contactmimic(cfg)
+    from contactmimic.rl.runner import latest_checkpoint, load_checkpoint
+
+    trained = load_checkpoint(latest_checkpoint(tmp_path / "cm" / "train" / "contactmimic_s0"))["run"]
+    assert trained["task_overrides"] == {"state_estimation": False}  # the policies deploy
     results = json.loads(Path(written["results"]).read_text())
     assert set(results["methods"]) == {"contactmimic", "keypoint"}
     assert results["tasks"] == {"contactmimic": "motion-sit_and_squat", "keypoint": "motion-sit_and_squat-keypoint"}

@@ -42,6 +42,9 @@ class ContactMimicCfg:
     """The evaluation's start (``tasks.humanoid.config.START_NOISE``): kicked (training's root noise; its
     results in OUT) or still (mjlab's play mode; its results in OUT/still, the same trainings)."""
     probes: bool = False
+    deployable: bool = False
+    """Train every variant with ``state_estimation=False`` (the actor on IMU and encoders only), so its
+    policies run in ``deploy`` and ``sim2sim``; the ten-motion study's setting."""
     out: str = "runs/contactmimic"
     workers: int = 0
     """Parallel local jobs (0: the core count)."""
@@ -92,9 +95,10 @@ def _train_job(cfg_dict: dict, variant: str, seed: int) -> str:
                    save_interval=max(1, min(50, cfg.iterations // 4)))  # a killed job loses <= 50 iterations
     if cfg.init_std is not None:
         tcfg = replace(tcfg, init_std=cfg.init_std)
+    overrides = {"state_estimation": False} if cfg.deployable else None
     with contextlib.redirect_stdout(io.StringIO()):  # rsl_rl prints a block per iteration
         train(task, tcfg, num_envs=cfg.num_envs, num_threads=1,
-              run_dir=_run_dir(cfg, variant, seed))
+              run_dir=_run_dir(cfg, variant, seed), task_overrides=overrides)
     return f"train {variant} s{seed}"
 
 
