@@ -42,6 +42,8 @@ LEVERS: dict[str, tuple[str, dict, dict, int]] = {
     "maxstd0.4-long": ("", {"init_std": 0.3, "max_std": 0.4}, {}, 64),  # the learned std bounded at 0.4
     "feet0.1": ("", {"init_std": 0.3}, {"feet_std": 0.1}, 64),  # the feet's world positions, std 0.1 m
     "nopush-long": ("", {"init_std": 0.3}, {"push_scale": 0.0}, 64),  # no pushes (the rest of the randomization kept)
+    "torsoterm-long": ("", {"init_std": 0.3}, {"support_termination": ("torso_link",)}, 64),  # the torso's
+    # uncommanded contact ends the episode
     "deploy-long": ("", {"init_std": 0.3}, {"state_estimation": False}, 64),  # the actor on IMU and encoders only
 }
 """Each lever is the std-0.3 recipe (the issue's first probe) with one change; ``std1.0`` is mjlab's."""

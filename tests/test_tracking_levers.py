@@ -214,3 +214,19 @@ def test_push_scale_scales_the_pushes_ranges_and_zero_drops_them():
     assert "push" not in events and {"link_masses", "floor_friction"} <= set(events)  # the rest stays
     with pytest.raises(ConfigError, match="push_scale must be 0"):
         tracking_env_cfg(sitting_clip, push_scale=-0.5)
+
+
+def test_support_termination_ends_an_episode_on_the_torsos_uncommanded_contact():
+    env = _env(support_termination=("torso_link",))
+    env.reset()
+    term = next(t for name, t, *_ in env.termination_manager._terms if name == "support")
+    assert not bool(term(env).any())  # standing at the clip's first frame: nothing touches the torso
+    qpos = env.sim.qpos.clone()
+    qpos[1, 2] = 0.08  # world 1 lies on the floor, its torso on it
+    qpos[1, 3:7] = torch.tensor([0.7071, 0.0, 0.7071, 0.0], dtype=qpos.dtype)
+    env.sim.reset(torch.tensor([1]), qpos=qpos[1:2], qvel=torch.zeros(1, env.model.nv, dtype=qpos.dtype))
+    env.sim.step()
+    env.sensordata.copy_(env.sim.sensordata)
+    assert term(env).tolist() == [False, True]
+    with pytest.raises(ConfigError, match="support_termination: no link contact sensor for \\['tail'\\]"):
+        tracking_env_cfg(sitting_clip, support_termination=("tail",))

@@ -168,7 +168,8 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
                      undesired_contacts_weight: float = -0.1, action_mode: str = "offset",
                      adaptive: AdaptiveCfg | dict | None = None, start_noise: str = "kicked",
                      pose_std_scale: float = 1.0, tight_std: float | None = None,
-                     feet_std: float | None = None, push_scale: float = 1.0) -> EnvCfg:
+                     feet_std: float | None = None, push_scale: float = 1.0,
+                     support_termination: tuple[str, ...] = ()) -> EnvCfg:
     """The tracking task of one clip (a MotionClip, a zero-argument factory of one, or a clip file).
 
     ``contact=False`` (or a clip without props) is the keypoint-only baseline: no contact command,
@@ -197,13 +198,17 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
     where exp(-e^2 / 0.3^2) is flat (a 0.2 m error on three of 14 bodies costs 0.09 of it).
     ``feet_std`` (m) adds a term on the feet's world positions (``FeetPositionReward``, weight 1.0).
     ``push_scale`` multiplies the pushes' velocity ranges (0: no pushes, the rest of the randomization
-    kept)."""
+    kept). ``support_termination``: robot links (e.g. ``("torso_link",)``) whose contact, where the
+    command does not ask for it, ends the episode (``UndesiredContactTermination``)."""
     check(action_mode in ("offset", "reference"), f"action_mode must be 'offset' or 'reference', got {action_mode!r}.")
     check(start_noise in START_NOISE, f"start_noise must be one of {sorted(START_NOISE)}, got {start_noise!r}.")
     check(pose_std_scale > 0, f"pose_std_scale must be positive, got {pose_std_scale}.")
     check(tight_std is None or tight_std > 0, f"tight_std must be positive or None, got {tight_std}.")
     check(feet_std is None or feet_std > 0, f"feet_std must be positive or None, got {feet_std}.")
     check(push_scale >= 0, f"push_scale must be 0 (no pushes) or positive, got {push_scale}.")
+    links = [link for link in collision_links() if link not in hmdp.ALLOWED_CONTACT_LINKS]
+    bad = [link for link in support_termination if link not in links]
+    check(not bad, f"support_termination: no link contact sensor for {bad}; valid links: {links}.")
     if isinstance(adaptive, dict):
         adaptive = AdaptiveCfg(**adaptive)
     augment = AugmentCfg() if augment is True else (NO_AUGMENTATION if augment is False else augment)
@@ -269,6 +274,8 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
             "motion_end": TerminationTermCfg(hmdp.motion_ended, time_out=True),
             "anchor": TerminationTermCfg(hmdp.AnchorTermination, {"height": 0.25, "gravity": 0.8}),
             "end_effector": TerminationTermCfg(hmdp.EndEffectorTermination, {"height": 0.25}),
+            **({"support": TerminationTermCfg(hmdp.UndesiredContactTermination,
+                                              {"links": tuple(support_termination)})} if support_termination else {}),
         },
         commands={MOTION: CommandTermCfg(MotionCommand, {
             "clip": functools.partial(_clip_of, clip), "augment": augment,

@@ -175,6 +175,19 @@ class UndesiredContacts:
         return touching.sum(dim=1).float()
 
 
+class UndesiredContactTermination:
+    """Ends a world's episode when any of ``links`` touches anything with more than ``threshold`` N
+    while its logical contact body is not commanded to touch (``UndesiredContacts``' count above 0): a
+    support the motion does not have, such as the torso on the whiteboard, priced as a fall instead of
+    -0.1 per step (what a policy that leans gives up is every later step's reward)."""
+
+    def __init__(self, env: Any, links: Sequence[str] = ("torso_link",), threshold: float = 1.0) -> None:
+        self._count = UndesiredContacts(env, threshold=threshold, links=links)
+
+    def __call__(self, env: Any) -> torch.Tensor:
+        return self._count(env) > 0
+
+
 def reference_joints(env: Any) -> torch.Tensor:
     """(N, 2J) the reference joint positions and velocities at each world's frame."""
     m = motion_command(env).state
