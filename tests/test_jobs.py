@@ -78,3 +78,19 @@ def test_contactmimic_sweep_end_to_end_and_continues(tmp_path):
     stamps = [p.stat().st_mtime_ns for p in outputs]
     run_contactmimic(cfg)
     assert [p.stat().st_mtime_ns for p in outputs] == stamps
+
+
+def test_range_success_reaches_the_training_and_bad_definitions_are_named(tmp_path):
+    from dataclasses import asdict
+
+    from contactmimic.bench.dragmesh import _train_job, preset, train_dir
+    from contactmimic.rl.runner import latest_checkpoint, load_checkpoint
+
+    with pytest.raises(ConfigError, match="success definition"):
+        DragmeshCfg(success="half")
+    assert preset("per_object_range").success == "range" and len(preset("per_object_methods").methods) == 5
+    cfg = DragmeshCfg(objects=("drawer_wide",), methods=("state_only",), seeds=(0,), iterations=1, num_envs=4,
+                      num_steps_per_env=4, out=str(tmp_path / "range"), success="range")
+    _train_job(asdict(cfg), "drawer_wide", "state_only", 0)
+    run = load_checkpoint(latest_checkpoint(train_dir(cfg, "drawer_wide", "state_only", 0)))["run"]
+    assert run["task_overrides"] == {"success": "range"}

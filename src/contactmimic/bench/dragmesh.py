@@ -64,6 +64,10 @@ class DragmeshCfg:
     ema: float | None = None
     """Also evaluate the (first-listed) checkpoint with EMA-smoothed actions at play,
     a_t = ema x policy_t + (1 - ema) a_(t-1), reported as ``<method>_ema``."""
+    success: str = "demo"
+    """The success the policies are trained to reach (``tasks.articulated.config.SUCCESS_DEFINITIONS``):
+    ``demo`` (half the expert's opening, the reference code's) or ``range`` (half the joint's range,
+    the study's text). The evaluation reports both readings either way."""
 
     def __post_init__(self) -> None:
         for m in self.methods:
@@ -78,6 +82,10 @@ class DragmeshCfg:
                 raise unknown_name("checkpoint choice", c, CHECKPOINTS)
         check(len(self.checkpoints) >= 1, "checkpoints must name at least one of 'best', 'last'.")
         check(self.ema is None or 0 < self.ema <= 1, f"ema must be in (0, 1], got {self.ema}.")
+        from contactmimic.tasks.articulated.config import SUCCESS_DEFINITIONS
+
+        if self.success not in SUCCESS_DEFINITIONS:
+            raise unknown_name("success definition", self.success, SUCCESS_DEFINITIONS)
         check(self.iterations >= 1 and self.episodes >= 1 and self.num_envs >= 1 and len(self.seeds) >= 1,
               "iterations, episodes, num_envs and seeds must be positive.")
 
@@ -86,6 +94,13 @@ PRESETS = {
     "full": DragmeshCfg(),
     "per_object": DragmeshCfg(methods=("pica", "state_only"), out="runs/dragmesh_per_object",
                               checkpoints=("best", "last"), ema=0.5),
+    # the issue's third pass: the study's five other learned rows per object, and PICA and state-only
+    # trained for the joint-range success; each beside ``per_object``'s committed results
+    "per_object_methods": DragmeshCfg(methods=("flat_history", "gru", "transformer", "gla_no_pica", "pica_no_gla"),
+                                      baselines=(), out="runs/dragmesh_per_object_methods",
+                                      checkpoints=("best", "last"), ema=0.5),
+    "per_object_range": DragmeshCfg(methods=("pica", "state_only"), baselines=(), success="range",
+                                    out="runs/dragmesh_per_object_range", checkpoints=("best", "last"), ema=0.5),
     "demo": DragmeshCfg(objects=("drawer_wide", "door_left"), methods=("pica", "state_only"), seeds=(0,),
                         iterations=60, num_envs=32, num_steps_per_env=32, episodes=16, out="runs/demo"),
 }
@@ -115,9 +130,10 @@ def _train_job(cfg_dict: dict, obj: str, method: str, seed: int) -> str:
                    init_std=recipe.fixed_std if cfg.learned_std else recipe.init_std)
     task = "open-all" if obj == "all" else f"open-{obj}"
     run_dir = Path(cfg.out) / "train" / obj / f"{method}_s{seed}"
-    overrides = {"objects": tuple(cfg.objects)} if obj == "all" else None
+    overrides = ({"objects": tuple(cfg.objects)} if obj == "all" else {}) | (
+        {"success": cfg.success} if cfg.success != "demo" else {})
     with contextlib.redirect_stdout(io.StringIO()):  # rsl_rl prints a block per iteration
-        train(task, tcfg, num_envs=cfg.num_envs, num_threads=1, run_dir=run_dir, task_overrides=overrides)
+        train(task, tcfg, num_envs=cfg.num_envs, num_threads=1, run_dir=run_dir, task_overrides=overrides or None)
     return f"train {method} {obj} s{seed}"
 
 

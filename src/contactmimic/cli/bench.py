@@ -62,7 +62,9 @@ class BenchDragmesh:
 
     preset: str = "full"
     """'full' (7 objects x 7 methods x 3 seeds, 150 iterations), 'per_object' (the study's protocol
-    for pica and state-only: best and last checkpoints, EMA at play) or 'demo' (make demo)."""
+    for pica and state-only: best and last checkpoints, EMA at play), 'per_object_methods' (the same
+    for the five other learned methods), 'per_object_range' (pica and state-only trained for the
+    joint-range success) or 'demo' (make demo)."""
     objects: tuple[str, ...] | None = None
     methods: tuple[str, ...] | None = None
     seeds: tuple[int, ...] | None = None
@@ -84,6 +86,8 @@ class BenchDragmesh:
     """Which checkpoint is evaluated: best (training return), last, or both."""
     ema: float | None = None
     """Also evaluate with EMA-smoothed actions at play (a_t = ema x policy + (1 - ema) a_(t-1))."""
+    success: str | None = None
+    """The success the policies train for: demo (half the expert's opening) or range (half the joint's range)."""
 
 
 def run_bench_dragmesh(cmd: BenchDragmesh, ctx) -> int:
