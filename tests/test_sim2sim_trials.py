@@ -1,4 +1,4 @@
-"""Sim-to-sim trials (``deploy.trials``): the randomization stays in training's ranges and is seeded,
+"""Sim-to-sim trials (``eval.sim2sim``): the randomization stays in training's ranges and is seeded,
 the control latency holds the previous targets for its PD steps (worked by hand), a fall is read
 from the torso as training's termination reads it, and bad input gets one clear line."""
 
@@ -27,7 +27,7 @@ def _meta() -> dict:
 
 def test_randomization_in_training_ranges_and_seeded():
     from contactmimic.assets.g1.robot import body_names
-    from contactmimic.deploy.trials import randomize_model
+    from contactmimic.eval.sim2sim import randomize_model
 
     clip = sitting_clip()
     nominal = build_tracking_scene(clip).model
@@ -77,7 +77,7 @@ def test_latency_holds_the_previous_targets_for_its_pd_steps(latency):
 
 
 def test_bad_trial_settings_get_one_clear_error():
-    from contactmimic.deploy.trials import TrialCfg, run_trial
+    from contactmimic.eval.sim2sim import TrialCfg, run_trial
 
     for field, value, message in (("runs", 0, "runs must be at least 1"), ("latency_ms", -1, "latency_ms"),
                                   ("joint_noise", -0.1, "joint_noise")):
@@ -95,7 +95,7 @@ def test_trials_of_an_untrained_policy_on_the_sitting_clip(tmp_path):
     import json
 
     from contactmimic.cli import main
-    from contactmimic.deploy.trials import TrialCfg, run_trials
+    from contactmimic.eval.sim2sim import TrialCfg, run_trials
     from contactmimic.rl.configs import TrainCfg
     from contactmimic.rl.runner import latest_checkpoint
     from contactmimic.runs.export import export_onnx

@@ -1,6 +1,6 @@
 """CLI commands that run an exported tracking policy as the robot runs it: deploy (one episode in
 plain MuJoCo, optionally switching the contact command) and sim2sim (the randomized trials of
-``deploy.trials``). Both take an ONNX file or a shipped policy's name, and the motion as a clip
+``eval.sim2sim``). Both take an ONNX file or a shipped policy's name, and the motion as a clip
 file, a library motion, or (by default) the motion the policy was trained on."""
 
 from __future__ import annotations
@@ -85,7 +85,7 @@ def run_deploy(cmd: Deploy, ctx) -> int:
 
 @dataclass(frozen=True)
 class Sim2SimTrials:
-    """Randomized sim-to-sim trials of a deployable policy (``deploy.trials``): RUNS per command setting
+    """Randomized sim-to-sim trials of a deployable policy (``eval.sim2sim``): RUNS per command setting
     (on: the clip's labels; off: every command off), each with training's mass and friction ranges,
     joint start noise and a control latency; success = the clip completed without a fall and the
     commanded contact made (on) or avoided (off). Prints the summary as JSON; --out writes every trial."""
@@ -110,7 +110,7 @@ class Sim2SimTrials:
 
 
 def run_sim2sim(cmd: Sim2SimTrials, ctx) -> int:
-    from contactmimic.deploy.trials import TrialCfg, run_trials, save_trials
+    from contactmimic.eval.sim2sim import TrialCfg, run_trials, save_trials
 
     cfg = TrialCfg(runs=cmd.runs, latency_ms=cmd.latency_ms, joint_noise=cmd.joint_noise,
                    randomize=not cmd.nominal, seed=cmd.seed)
