@@ -228,5 +228,9 @@ def test_support_termination_ends_an_episode_on_the_torsos_uncommanded_contact()
     env.sim.step()
     env.sensordata.copy_(env.sim.sensordata)
     assert term(env).tolist() == [False, True]
+    from contactmimic.runs.policy_file import replay_overrides
+
+    assert replay_overrides({"support_termination": ["torso_link"], "push_scale": 0.0, "tight_std": 0.1}) == {
+        "tight_std": 0.1}  # the evaluation ends every policy's episodes by the same falls
     with pytest.raises(ConfigError, match="support_termination: no link contact sensor for \\['tail'\\]"):
         tracking_env_cfg(sitting_clip, support_termination=("tail",))

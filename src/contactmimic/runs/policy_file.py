@@ -15,9 +15,11 @@ import torch
 from contactmimic.errors import ConfigError, reading
 
 SUFFIXES = (".pt", ".onnx")
-REPLAY_SETS = ("randomize", "augment", "observation_noise", "command_noise", "adaptive")
+REPLAY_SETS = ("randomize", "augment", "observation_noise", "command_noise", "adaptive", "push_scale",
+               "support_termination")
 """Task overrides that an evaluation or a viewer sets itself (or that only shape training): a run's
-own values of these are not carried into the env its policy is replayed in."""
+own values of these are not carried into the env its policy is replayed in. ``support_termination``
+is a training device: the protocol ends every policy's episodes by the same falls."""
 
 
 def read_onnx_metadata(path: str | Path) -> dict:
