@@ -37,6 +37,9 @@ demo: install
 	# each from the first frame), their contact table, and one video of both side by side; about 2 min
 	MUJOCO_GL=egl $(VENV)/bin/contactmimic eval-contact --method contactmimic=wipe_whiteboard --episodes 16 \
 		--conditions original-on original-off --video --table --out runs/demo/humanoid
+	# the same policy deployed (1 kHz PD, encoders and IMU; masses, frictions, start noise, 1 ms latency
+	# randomized per trial): 10 sim-to-sim trials per command setting; about 1 min
+	$(VENV)/bin/contactmimic sim2sim wipe_whiteboard --runs 10 --out runs/demo/sim2sim.json
 	@echo "Watch and steer a policy live: $(VENV)/bin/contactmimic play wipe_whiteboard (or pica-door_left), then open http://127.0.0.1:8080"
 
 lint: install

@@ -1,0 +1,51 @@
+"""The shipped policies: the listing command names every one with the record of how it was trained,
+and every shipped G1 policy loads in the deployment runner and runs 50 control steps there (1 kHz PD,
+encoders and IMU) without falling, from its name alone."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from contactmimic.cli import main
+from contactmimic.policies import shipped_policies, shipped_record
+
+G1_POLICIES = sorted(n for n in shipped_policies() if shipped_record(n).get("task", "").startswith("motion-"))
+
+
+def test_the_listing_names_every_shipped_policy_with_its_record(capsys):
+    assert main(["policies"]) == 0
+    listed = json.loads(capsys.readouterr().out)
+    assert set(listed) == set(shipped_policies()) and G1_POLICIES
+    for name, row in listed.items():
+        assert row["bytes"] > 0 and row["task"] and row["command"].startswith("contactmimic "), name
+
+
+@pytest.mark.parametrize("name", G1_POLICIES)
+def test_every_shipped_g1_policy_runs_50_steps_in_the_deploy_runner(name, capsys):
+    assert main(["deploy", name, "--steps", "50"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["steps"] == 50 and summary["min_pelvis_height"] > 0.5  # standing, 1 s in
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", G1_POLICIES)
+def test_the_shipped_record_reproduces_to_its_digits(name):
+    """The record's short seeded evaluation, rerun on the shipped file, gives the same figures to the
+    digits it shows (``scripts/ship_policy.py`` wrote them)."""
+    import math
+
+    from contactmimic.eval.contact_eval import evaluate_contact
+    from contactmimic.policies import SHIPPED_DIR
+
+    block = shipped_record(name)["reproduce"]
+    words = block["command"].split()
+    episodes, start = int(words[words.index("--episodes") + 1]), words[words.index("--start") + 1]
+    conditions = tuple(block["metrics"])
+    results = evaluate_contact({"shipped": [str(SHIPPED_DIR / f"{name}.onnx")]}, episodes=episodes, start=start,
+                               conditions=conditions, num_threads=1)
+    for r in results["results"]:
+        for key, value in block["metrics"][r["condition"]].items():
+            got = r["metrics"][key]["mean"]
+            assert math.isclose(round(got, 3), value, abs_tol=1e-9), (name, r["condition"], key, got, value)
