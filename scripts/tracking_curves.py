@@ -44,6 +44,7 @@ LEVERS: dict[str, tuple[str, dict, dict, int]] = {
     "nopush-long": ("", {"init_std": 0.3}, {"push_scale": 0.0}, 64),  # no pushes (the rest of the randomization kept)
     "torsoterm-long": ("", {"init_std": 0.3}, {"support_termination": ("torso_link",)}, 64),  # the torso's
     # uncommanded contact ends the episode
+    "contact0.5": ("", {"init_std": 0.3}, {"contact_reward_scale": 0.5}, 64),  # the contact rewards halved
     "deploy-long": ("", {"init_std": 0.3}, {"state_estimation": False}, 64),  # the actor on IMU and encoders only
 }
 """Each lever is the std-0.3 recipe (the issue's first probe) with one change; ``std1.0`` is mjlab's."""

@@ -234,3 +234,15 @@ def test_support_termination_ends_an_episode_on_the_torsos_uncommanded_contact()
         "tight_std": 0.1}  # the evaluation ends every policy's episodes by the same falls
     with pytest.raises(ConfigError, match="support_termination: no link contact sensor for \\['tail'\\]"):
         tracking_env_cfg(sitting_clip, support_termination=("tail",))
+
+
+def test_contact_reward_scale_scales_both_contact_weights():
+    from contactmimic.motion.library import library_clip
+
+    wipe = lambda: library_clip("wipe_whiteboard")  # noqa: E731  (a clip with a contact command)
+    base, half = (tracking_env_cfg(wipe, contact_reward_scale=k).rewards for k in (1.0, 0.5))
+    for name, weight in (("contact_match", 4.0), ("contact_distance", 3.0)):
+        assert base[name].weight == weight and half[name].weight == 0.5 * weight
+    assert half["body_pos"].weight == base["body_pos"].weight
+    with pytest.raises(ConfigError, match="contact_reward_scale must be positive"):
+        tracking_env_cfg(wipe, contact_reward_scale=0.0)

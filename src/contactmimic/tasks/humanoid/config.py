@@ -169,7 +169,7 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
                      adaptive: AdaptiveCfg | dict | None = None, start_noise: str = "kicked",
                      pose_std_scale: float = 1.0, tight_std: float | None = None,
                      feet_std: float | None = None, push_scale: float = 1.0,
-                     support_termination: tuple[str, ...] = ()) -> EnvCfg:
+                     support_termination: tuple[str, ...] = (), contact_reward_scale: float = 1.0) -> EnvCfg:
     """The tracking task of one clip (a MotionClip, a zero-argument factory of one, or a clip file).
 
     ``contact=False`` (or a clip without props) is the keypoint-only baseline: no contact command,
@@ -199,13 +199,16 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
     ``feet_std`` (m) adds a term on the feet's world positions (``FeetPositionReward``, weight 1.0).
     ``push_scale`` multiplies the pushes' velocity ranges (0: no pushes, the rest of the randomization
     kept). ``support_termination``: robot links (e.g. ``("torso_link",)``) whose contact, where the
-    command does not ask for it, ends the episode (``UndesiredContactTermination``)."""
+    command does not ask for it, ends the episode (``UndesiredContactTermination``).
+    ``contact_reward_scale`` multiplies the two contact rewards' weights (label matching 4.0, distance
+    3.0: together above the four pose terms' 3.0)."""
     check(action_mode in ("offset", "reference"), f"action_mode must be 'offset' or 'reference', got {action_mode!r}.")
     check(start_noise in START_NOISE, f"start_noise must be one of {sorted(START_NOISE)}, got {start_noise!r}.")
     check(pose_std_scale > 0, f"pose_std_scale must be positive, got {pose_std_scale}.")
     check(tight_std is None or tight_std > 0, f"tight_std must be positive or None, got {tight_std}.")
     check(feet_std is None or feet_std > 0, f"feet_std must be positive or None, got {feet_std}.")
     check(push_scale >= 0, f"push_scale must be 0 (no pushes) or positive, got {push_scale}.")
+    check(contact_reward_scale > 0, f"contact_reward_scale must be positive, got {contact_reward_scale}.")
     links = [link for link in collision_links() if link not in hmdp.ALLOWED_CONTACT_LINKS]
     bad = [link for link in support_termination if link not in links]
     check(not bad, f"support_termination: no link contact sensor for {bad}; valid links: {links}.")
@@ -261,8 +264,8 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
                     "body_pos_tight": track("body_pos", tight_std, 1.0)}
     if contact:
         rewards |= {"contact_match": RewardTermCfg(hmdp.contact_label_matching, {"sparse_lambda": sparse_lambda},
-                                                   weight=4.0),
-                    "contact_distance": RewardTermCfg(hmdp.ContactDistanceReward, weight=3.0)}
+                                                   weight=4.0 * contact_reward_scale),
+                    "contact_distance": RewardTermCfg(hmdp.ContactDistanceReward, weight=3.0 * contact_reward_scale)}
     return EnvCfg(
         scene=functools.partial(build_tracking_scene, clip),
         sim=sim,
