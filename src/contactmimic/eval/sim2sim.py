@@ -91,22 +91,30 @@ def randomize_model(model: mujoco.MjModel, clip: MotionClip, rng: np.random.Gene
     return drawn
 
 
+def load_policy(onnx_path: str | Path) -> tuple[dict, object]:
+    """(metadata, ONNX Runtime session) of a deployable policy, read once for all its trials."""
+    import onnxruntime as ort
+
+    from contactmimic.deploy.sim2sim import read_metadata
+
+    meta = read_metadata(onnx_path)
+    return meta, ort.InferenceSession(str(onnx_path), providers=["CPUExecutionProvider"])
+
+
 def run_trial(onnx_path: str | Path, clip: MotionClip, setting: str, cfg: TrialCfg, index: int,
-              session=None) -> dict:
-    """One trial (``index`` picks its seed); returns its record."""
+              loaded: tuple[dict, object] | None = None) -> dict:
+    """One trial (``index`` picks its seed); returns its record. ``loaded``: ``load_policy``'s result,
+    so many trials read the file once."""
     from contactmimic.contact.sensor import ContactSensor
-    from contactmimic.deploy.sim2sim import ANCHOR, Sim2Sim, read_metadata
+    from contactmimic.deploy.sim2sim import ANCHOR, Sim2Sim
     from contactmimic.tasks.humanoid.config import build_tracking_scene
 
     check(setting in SETTINGS, f"setting must be one of {list(SETTINGS)}, got {setting!r}.")
     rng = np.random.default_rng([cfg.seed, SETTINGS.index(setting), index])
     scene = build_tracking_scene(clip)
     drawn = randomize_model(scene.model, clip, rng) if cfg.randomize else {}
-    if session is None:
-        import onnxruntime as ort
-
-        session = ort.InferenceSession(str(onnx_path), providers=["CPUExecutionProvider"])
-    runner = Sim2Sim(read_metadata(onnx_path), clip, policy=session, model=scene.model)
+    meta, session = loaded if loaded is not None else load_policy(onnx_path)
+    runner = Sim2Sim(meta, clip, policy=session, model=scene.model)
     runner.latency_steps = cfg.latency_ms
     if setting == "off":
         for body in clip.contact_body_names:
@@ -154,12 +162,10 @@ def run_trial(onnx_path: str | Path, clip: MotionClip, setting: str, cfg: TrialC
 
 def run_trials(onnx_path: str | Path, clip: MotionClip, cfg: TrialCfg = TrialCfg()) -> dict:
     """``cfg.runs`` trials per command setting; per setting the success rate, falls and contact."""
-    import onnxruntime as ort
-
     if not clip.contact_body_names:
         raise ConfigError("sim2sim trials need a clip with contact labels; this clip has none.")
-    session = ort.InferenceSession(str(onnx_path), providers=["CPUExecutionProvider"])
-    trials = [run_trial(onnx_path, clip, s, cfg, i, session) for s in SETTINGS for i in range(cfg.runs)]
+    loaded = load_policy(onnx_path)
+    trials = [run_trial(onnx_path, clip, s, cfg, i, loaded) for s in SETTINGS for i in range(cfg.runs)]
     summary = {}
     for s in SETTINGS:
         rows = [t for t in trials if t["setting"] == s]
