@@ -7,7 +7,7 @@
     contactmimic play POLICY [--viewer auto|web|native] [--port 8080] [--object NAME] [--out FILE.mp4]
     contactmimic policies                     the shipped policies (POLICY may be one's name)
     contactmimic eval-contact --method NAME=CKPT[,CKPT] ... [--episodes 16] [--out DIR]
-    contactmimic bench sim|train|dragmesh|contactmimic|dataset|act ...
+    contactmimic bench sim|train|dragmesh|contactmimic|ten|dataset|act ...
     contactmimic render OBJECT --out FILE.mp4 [--still FILE.png]
     contactmimic object import PATH --joint NAME --handle NAME --out DIR
     contactmimic demo export --out DIR [--objects NAME ...]

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 import tyro
 
@@ -107,6 +108,34 @@ def run_bench_contactmimic(cmd: ContactMimicCfg, ctx) -> int:
     from contactmimic.bench.contactmimic import run_contactmimic
 
     print(json.dumps(run_contactmimic(cmd)))
+    return 0
+
+
+@dataclass(frozen=True)
+class BenchTen:
+    """The ten-motion study's summary table from each motion's ``contact_<motion>/results.json``: CONTACTMimic
+    on vs off with CIs, terminations, MPJPE against keypoint-only, the no-augmentation ablation, the study's
+    finding; a motion not yet run is listed as such."""
+
+    results: str = "docs/results"
+    """The folder holding ``contact_<motion>/`` (the ``bench contactmimic`` sweeps' results, one per motion)."""
+    out: str | None = None
+    """Write the table here too (markdown, atomically)."""
+
+
+def run_bench_ten(cmd: BenchTen, ctx) -> int:
+    from contactmimic.atomic import replacing
+    from contactmimic.bench.ten import ten_summary
+    from contactmimic.motion.library import MOTIONS
+
+    root = Path(cmd.results)
+    if not root.is_dir():
+        raise ConfigError(f"--results {cmd.results}: not a folder (it should hold contact_<motion>/results.json).")
+    _, table = ten_summary(root, list(MOTIONS))
+    print(table, end="")
+    if cmd.out:
+        with replacing(cmd.out) as tmp:
+            Path(tmp).write_text(table)
     return 0
 
 

@@ -44,6 +44,7 @@ COMMANDS: dict[tuple[str, ...], Command] = {
     ("bench", "dragmesh"): Command(bench.BenchDragmesh, bench.run_bench_dragmesh),
     ("bench", "contactmimic"): Command(ContactMimicCfg, bench.run_bench_contactmimic),
     ("bench", "dataset"): Command(bench.BenchDataset, bench.run_bench_dataset),
+    ("bench", "ten"): Command(bench.BenchTen, bench.run_bench_ten),
     ("bench", "act"): Command(bench.BenchAct, bench.run_bench_act),
     ("render",): Command(objects.Render, objects.run_render),
     ("object", "import"): Command(objects.ObjectImport, objects.run_object_import),

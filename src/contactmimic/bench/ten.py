@@ -1,0 +1,118 @@
+"""The ten-motion study's summary: one row per library motion from its ``contact_<motion>/results.json``
+(the ``bench contactmimic`` sweep's file), beside the study's finding for that motion.
+
+A row says whether the motion meets the issue's bar: CONTACTMimic's commanded pair in contact more
+with the command on than off with the 95 % CIs apart, terminations <= 0.10 in both settings, and its
+MPJPE within 10 % of keypoint-only's (when that baseline was trained); the no-augmentation ablation's
+on / off beside it, and the free prop's displacement where the motion has one. A motion without a
+results file is listed as not run, so the table always has ten rows and says what is missing.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+_REAL = "the augmentation matters; on the real G1 0.8-1.0 success in each command setting"
+STUDY_FINDINGS = {
+    "wipe_whiteboard": _REAL,
+    "sit_in_front_of_table": _REAL,
+    "lean_on_backrest_1": _REAL,
+    "lean_on_backrest_2": _REAL,
+    "step_foot_on_chair": "the augmentation hardly matters",
+    "sit_on_table": "the augmentation matters",
+    "lean_against_table": "the augmentation matters",
+    "sit_and_squat": ("the ablation's clearest failure (the same contact with the command on or off); "
+                      "on the real G1 0.8-1.0 success in each command setting"),
+    "kick_chair": "the augmentation hardly matters",
+    "pick_up_box": "the augmentation matters; the box's displacement is measured",
+}
+"""What the study reports per motion, in one line, for the summary's last column: where the augmentation
+matters (all but step foot on chair and kick chair), and the five motions run on the real robot."""
+TERMINATED_BAR = 0.10
+MPJPE_MARGIN = 0.10
+
+
+def _metric(results: dict, method: str, condition: str, name: str) -> dict | None:
+    for r in results["results"]:
+        if r["method"] == method and r["condition"] == condition:
+            return r["metrics"].get(name)
+    return None
+
+
+def summary_row(motion: str, results: dict | None) -> dict:
+    """The summary's figures for one motion (``results``: its results.json, or None when not run)."""
+    row: dict = {"motion": motion, "study": STUDY_FINDINGS.get(motion, "")}
+    if results is None:
+        return row | {"run": False}
+    sweep = results.get("sweep", {})
+    row |= {"run": True, "seeds": len(sweep.get("seeds", [])), "env_steps": sweep.get("iterations", 0)
+            * sweep.get("num_envs", 0) * sweep.get("num_steps_per_env", 0),
+            "deployable": bool(sweep.get("deployable", False))}
+    for method in ("contactmimic", "keypoint", "noaug"):
+        on = _metric(results, method, "original-on", "contact_steps_motion")
+        if on is None:
+            continue
+        off = _metric(results, method, "original-off", "contact_steps_motion")
+        term = [_metric(results, method, c, "terminated") for c in ("original-on", "original-off")]
+        mpjpe = _metric(results, method, "original-on", "mpjpe_root_mm")
+        disp = [_metric(results, method, c, "object_displacement") for c in ("original-on", "original-off")]
+        row[method] = {"on": on, "off": off, "terminated": [t["mean"] for t in term if t],
+                       "mpjpe_root_mm": mpjpe["mean"] if mpjpe else None,
+                       "displacement": [d["mean"] if d else None for d in disp],
+                       "apart": bool(off and on["ci95"][0] > off["ci95"][1])}
+    cm, kp = row.get("contactmimic"), row.get("keypoint")
+    if cm:
+        row["meets"] = {
+            "apart": cm["apart"],
+            "terminated": bool(cm["terminated"]) and max(cm["terminated"]) <= TERMINATED_BAR,
+            "mpjpe": (None if not kp or kp["mpjpe_root_mm"] is None or cm["mpjpe_root_mm"] is None
+                      else cm["mpjpe_root_mm"] <= (1 + MPJPE_MARGIN) * kp["mpjpe_root_mm"]),
+        }
+    return row
+
+
+def _share(m: dict | None) -> str:
+    if not m:
+        return "-"
+    lo, hi = m["ci95"]
+    return f"{m['mean']:.2f} [{lo:.2f}, {hi:.2f}]"
+
+
+def _yes(flag: bool | None) -> str:
+    return "-" if flag is None else ("yes" if flag else "**no**")
+
+
+def summary_markdown(rows: list[dict]) -> str:
+    """The summary table: one line per motion, the bar's three checks, the ablation and the study."""
+    lines = ["| motion | seeds, env steps | CONTACTMimic on | off | CIs apart | terminated on / off | "
+             "MPJPE root-rel. vs keypoint (mm) | no-aug on / off | displacement on / off (m) | the study |",
+             "|---|---|---:|---:|---|---:|---:|---:|---:|---|"]
+    for row in rows:
+        name = row["motion"].replace("_", " ")
+        if not row["run"] or "contactmimic" not in row:
+            status = "not run" if not row["run"] else "an older schema (no CONTACTMimic row)"
+            lines.append(f"| {name} | {status} | - | - | - | - | - | - | - | {row['study']} |")
+            continue
+        cm, kp, na = row["contactmimic"], row.get("keypoint"), row.get("noaug")
+        term = " / ".join(f"{t:.2f}" for t in cm["terminated"])
+        kp_mm = f"{kp['mpjpe_root_mm']:.0f}" if kp and kp["mpjpe_root_mm"] is not None else "-"
+        mpjpe = f"{cm['mpjpe_root_mm']:.0f} vs {kp_mm}" if cm["mpjpe_root_mm"] is not None else "-"
+        ablation = f"{na['on']['mean']:.2f} / {na['off']['mean']:.2f}" if na and na["off"] else "-"
+        disp = cm["displacement"]
+        disp_s = " / ".join(f"{d:.2f}" for d in disp) if all(d is not None for d in disp) else "-"
+        deploy = ", deployable" if row["deployable"] else ""
+        meets = row["meets"]
+        lines.append(f"| {name} | {row['seeds']}, {row['env_steps'] / 1e6:.2f} M{deploy} | {_share(cm['on'])} | "
+                     f"{_share(cm['off'])} | {_yes(meets['apart'])} | {term} ({_yes(meets['terminated'])}) | "
+                     f"{mpjpe} ({_yes(meets['mpjpe'])}) | {ablation} | {disp_s} | {row['study']} |")
+    return "\n".join(lines) + "\n"
+
+
+def ten_summary(results_root: Path, motions: list[str]) -> tuple[list[dict], str]:
+    """Rows and the markdown table for ``motions`` from ``results_root/contact_<motion>/results.json``."""
+    rows = []
+    for motion in motions:
+        path = results_root / f"contact_{motion}" / "results.json"
+        rows.append(summary_row(motion, json.loads(path.read_text()) if path.is_file() else None))
+    return rows, summary_markdown(rows)

@@ -1,0 +1,49 @@
+"""The ten-motion summary (``bench.ten``): the bar's checks by hand on made-up results, a missing motion
+listed as not run, and the command's one-line error."""
+
+import json
+import subprocess
+import sys
+
+from contactmimic.bench.ten import summary_row, ten_summary
+
+
+def _m(mean, lo, hi):
+    return {"mean": mean, "ci95": [lo, hi], "n": 16}
+
+
+def _results(cm_on, cm_off, cm_term, cm_mm, kp_mm):
+    rows = []
+    for method, on, off, term, mm in (("contactmimic", cm_on, cm_off, cm_term, cm_mm),
+                                      ("keypoint", _m(0.9, 0.8, 1.0), _m(0.9, 0.8, 1.0), (0.0, 0.0), kp_mm)):
+        for cond, share, t in (("original-on", on, term[0]), ("original-off", off, term[1])):
+            rows.append({"method": method, "condition": cond, "metrics": {
+                "contact_steps_motion": share, "terminated": _m(t, 0, 1), "mpjpe_root_mm": _m(mm, mm - 5, mm + 5),
+                "object_displacement": None}})
+    return {"results": rows, "sweep": {"seeds": [0, 1, 2], "iterations": 3000, "num_envs": 64,
+                                       "num_steps_per_env": 24, "deployable": True}}
+
+
+def test_the_bar_by_hand():
+    good = summary_row("sit_and_squat", _results(_m(0.4, 0.3, 0.5), _m(0.01, 0.0, 0.02), (0.05, 0.10), 104.0, 95.0))
+    assert good["env_steps"] == 3000 * 64 * 24 and good["deployable"] and good["seeds"] == 3
+    assert good["meets"] == {"apart": True, "terminated": True, "mpjpe": True}  # 104 <= 1.1 x 95 = 104.5
+    bad = summary_row("sit_and_squat", _results(_m(0.4, 0.2, 0.5), _m(0.1, 0.0, 0.21), (0.05, 0.11), 105.0, 95.0))
+    assert bad["meets"] == {"apart": False, "terminated": False, "mpjpe": False}  # CIs touch; 0.11; 105 > 104.5
+
+
+def test_every_motion_has_a_row(tmp_path):
+    (tmp_path / "contact_wipe_whiteboard").mkdir()
+    (tmp_path / "contact_wipe_whiteboard" / "results.json").write_text(json.dumps(
+        _results(_m(0.4, 0.3, 0.5), _m(0.0, 0.0, 0.01), (0.0, 0.0), 90.0, 85.0)))
+    rows, table = ten_summary(tmp_path, ["wipe_whiteboard", "kick_chair"])
+    assert [r["run"] for r in rows] == [True, False]
+    lines = table.splitlines()
+    assert len(lines) == 4 and "| kick chair | not run |" in lines[3]
+    assert "0.40 [0.30, 0.50]" in lines[2] and "90 vs 85 (yes)" in lines[2]
+
+
+def test_bad_folder_gets_one_line(tmp_path):
+    cmd = [sys.executable, "-m", "contactmimic.cli", "bench", "ten", "--results", str(tmp_path / "none")]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "not a folder" in proc.stderr
