@@ -27,7 +27,7 @@ $(STAMP): pyproject.toml Makefile
 test: install
 	$(VENV)/bin/ruff check src tests
 	$(VENV)/bin/lint-imports
-	$(PY) -m pytest -q tests
+	$(PY) -m pytest -q --durations=15 tests
 
 demo: install
 	# DragMesh-2 demo: train PICA and state-only PPO on a drawer and a door, evaluate them with the

@@ -80,6 +80,18 @@ def test_contactmimic_sweep_end_to_end_and_continues(tmp_path):
     assert [p.stat().st_mtime_ns for p in outputs] == stamps
 
 
+def test_a_study_grown_by_a_seed_is_evaluated_again():
+    """The sweep's evaluation of seed 0 alone is not read back as the evaluation of seeds 0-2."""
+    from dataclasses import replace
+
+    from contactmimic.bench.contactmimic import ContactMimicCfg, _eval_path
+
+    one = ContactMimicCfg(motion="sit_and_squat", seeds=(0,), iterations=3000, out="runs/x")
+    assert _eval_path(one, "contactmimic") == Path("runs/x/eval/contactmimic_it3000_s0.json")
+    assert _eval_path(replace(one, seeds=(0, 1, 2)), "contactmimic").name == "contactmimic_it3000_s0-1-2.json"
+    assert _eval_path(replace(one, start="still"), "noaug").name == "noaug_it3000_s0_still.json"
+
+
 def test_range_success_reaches_the_training_and_bad_definitions_are_named(tmp_path):
     from dataclasses import asdict
 

@@ -74,10 +74,12 @@ def _run_dir(cfg: ContactMimicCfg, variant: str, seed: int) -> Path:
 
 
 def _eval_path(cfg: ContactMimicCfg, variant: str) -> Path:
-    """The evaluation of ``variant``'s checkpoints after ``cfg.iterations``: a rerun with more
-    iterations continues the trainings and evaluates them again."""
+    """The evaluation of ``variant``'s checkpoints of ``cfg.seeds`` after ``cfg.iterations``: a rerun with
+    more iterations or more seeds (a study grown one seed at a time) continues the trainings and
+    evaluates them again, rather than reading an evaluation of fewer seeds."""
     suffix = "" if cfg.start == "kicked" else f"_{cfg.start}"
-    return Path(cfg.out) / "eval" / f"{variant}_it{cfg.iterations}{suffix}.json"
+    seeds = "-".join(str(s) for s in cfg.seeds)
+    return Path(cfg.out) / "eval" / f"{variant}_it{cfg.iterations}_s{seeds}{suffix}.json"
 
 
 def _train_job(cfg_dict: dict, variant: str, seed: int) -> str:
