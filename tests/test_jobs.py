@@ -74,7 +74,10 @@ def test_contactmimic_sweep_end_to_end_and_continues(tmp_path):
         (m, c) for m in ("contactmimic", "keypoint")
         for c in ("original-on", "original-off", "inflated-on", "inflated-off"))
     assert Path(written["report"]).is_file()
-    outputs = sorted((tmp_path / "cm").rglob("*.pt")) + sorted((tmp_path / "cm" / "eval").glob("*.json"))
+    policies = sorted(p.name for p in (tmp_path / "cm" / "policies").glob("*.onnx"))
+    assert policies == ["contactmimic_s0_it1.onnx", "keypoint_s0_it1.onnx"]  # what the tables scored, kept
+    outputs = [*sorted((tmp_path / "cm").rglob("*.pt")), *sorted((tmp_path / "cm").rglob("*.onnx")),
+               *sorted((tmp_path / "cm" / "eval").glob("*.json"))]
     stamps = [p.stat().st_mtime_ns for p in outputs]
     run_contactmimic(cfg)
     assert [p.stat().st_mtime_ns for p in outputs] == stamps

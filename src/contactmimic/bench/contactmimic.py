@@ -5,7 +5,9 @@ ablation on one library motion over several seeds, then run the contact-controll
 Jobs (one training per variant and seed, then one evaluation per variant over all its seeds and the
 four conditions) run in local processes or on Ray (``bench.jobs``). Each writes its output
 atomically to a fixed place under ``out`` and is skipped when that output exists, so a rerun of the
-same command continues an interrupted sweep; a training resumes from its last checkpoint.
+same command continues an interrupted sweep; a training resumes from its last checkpoint. The
+evaluation runs on each training's last checkpoint exported to ONNX (``out/policies/``), the files
+a results folder keeps, so its tables are reproducible from what it holds.
 """
 
 from __future__ import annotations
@@ -104,13 +106,22 @@ def _train_job(cfg_dict: dict, variant: str, seed: int) -> str:
     return f"train {variant} s{seed}"
 
 
+def policy_path(cfg: ContactMimicCfg, variant: str, seed: int) -> Path:
+    """The exported policy (ONNX, about 1 MB) of a training's last checkpoint: the file the sweep
+    evaluates, so a results folder that keeps ``policies/`` holds exactly the policies its tables
+    scored, and ``eval-contact`` on them reproduces it (the evaluation is seeded)."""
+    return Path(cfg.out) / "policies" / f"{variant}_s{seed}_it{cfg.iterations}.onnx"
+
+
 def _eval_job(cfg_dict: dict, variant: str) -> str:
     from contactmimic.eval.contact_eval import evaluate_contact, save_results
     from contactmimic.rl.runner import latest_checkpoint
+    from contactmimic.runs.export import export_onnx
 
     cfg = ContactMimicCfg(**cfg_dict)
-    checkpoints = [str(latest_checkpoint(_run_dir(cfg, variant, s))) for s in cfg.seeds]
-    results = evaluate_contact({variant: checkpoints}, episodes=cfg.episodes, num_threads=1, probes=cfg.probes,
+    policies = [str(export_onnx(latest_checkpoint(_run_dir(cfg, variant, s)), policy_path(cfg, variant, s)))
+                for s in cfg.seeds]
+    results = evaluate_contact({variant: policies}, episodes=cfg.episodes, num_threads=1, probes=cfg.probes,
                                start=cfg.start)
     save_results(results, _eval_path(cfg, variant))
     return f"eval {variant}"
