@@ -12,8 +12,9 @@ machine, in one process so both see the same load:
 
 Only the network arithmetic is timed (no replay sampling, no env): a lower bound on the learner's
 cost. Prints JSON: seconds per update and the env steps per second the update alone would allow at
-64 worlds. ``--fraction`` scales FastSAC's updates per env step (holosoma runs 4096 worlds; fewer
-updates per step trade sample efficiency for time).
+64 worlds; PPO's update also under bfloat16 autocast, beside its float32 one. ``--updates-per-step``
+scales FastSAC's updates per env step (holosoma runs 4096 worlds; fewer updates per step trade sample
+efficiency for time).
 
     OMP_NUM_THREADS=1 .venv/bin/python scripts/offpolicy_cost.py --repeats 3
 """
@@ -39,8 +40,10 @@ def mlp(sizes, act, norm=False) -> nn.Sequential:
     return nn.Sequential(*layers, nn.Linear(sizes[-2], sizes[-1]))
 
 
-def ppo_update_seconds(repeats: int) -> float:
-    """One PPO update of the recipe's shape: 20 minibatches of 384 samples, actor and critic."""
+def ppo_update_seconds(repeats: int, bf16: bool = False) -> float:
+    """One PPO update of the recipe's shape: 20 minibatches of 384 samples, actor and critic; ``bf16``:
+    the forward passes under CPU autocast to bfloat16 (this machine's AVX-512 BF16), weights and the
+    optimizer in float32."""
     actor = mlp((ACTOR_OBS, 512, 256, 128, ACTIONS), nn.ELU)
     critic = mlp((CRITIC_OBS, 512, 256, 128, 1), nn.ELU)
     opt = torch.optim.Adam([*actor.parameters(), *critic.parameters()], lr=3e-4)
@@ -50,8 +53,9 @@ def ppo_update_seconds(repeats: int) -> float:
     for _ in range(repeats):
         start = time.perf_counter()
         for _ in range(5 * 4):
-            mean = actor(obs)
-            loss = (mean - act).square().mean() + critic(cobs).square().mean()
+            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+                mean = actor(obs)
+                loss = (mean.float() - act).square().mean() + critic(cobs).float().square().mean()
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -100,12 +104,14 @@ def main() -> None:
     args = parser.parse_args()
     torch.manual_seed(0)
     ppo = ppo_update_seconds(args.repeats)
+    ppo_bf16 = ppo_update_seconds(args.repeats, bf16=True)
     sac = fastsac_update_seconds(args.repeats, args.batch)
     ppo_steps = 64 * 24  # env steps one PPO update serves
     sac_per_step = sac * args.updates_per_step  # seconds of updates per env step of all worlds
     print(json.dumps({
         "threads": torch.get_num_threads(),
         "ppo_update_s": round(ppo, 4), "ppo_env_steps_per_update_s": round(ppo_steps / ppo, 1),
+        "ppo_update_bf16_s": round(ppo_bf16, 4), "ppo_fp32_over_bf16": round(ppo / ppo_bf16, 2),
         "fastsac_update_s": round(sac, 4), "fastsac_batch": args.batch,
         "fastsac_updates_per_env_step": args.updates_per_step, "worlds": args.worlds,
         "fastsac_env_steps_per_update_s": round(args.worlds / sac_per_step, 1),
