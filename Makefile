@@ -27,7 +27,8 @@ $(STAMP): pyproject.toml Makefile
 test: install
 	$(VENV)/bin/ruff check src tests
 	$(VENV)/bin/lint-imports
-	$(PY) -m pytest -q --durations=15 tests
+	# one pytest worker per core (pytest-xdist), each module on one worker so its fixtures are built once
+	OMP_NUM_THREADS=1 $(PY) -m pytest -q -n auto --dist loadscope --durations=15 tests
 
 demo: install
 	# DragMesh-2 demo: train PICA and state-only PPO on a drawer and a door, evaluate them with the
