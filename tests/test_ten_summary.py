@@ -47,3 +47,14 @@ def test_bad_folder_gets_one_line(tmp_path):
     cmd = [sys.executable, "-m", "contactmimic.cli", "bench", "ten", "--results", str(tmp_path / "none")]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "not a folder" in proc.stderr
+
+
+def test_a_broken_results_file_is_named(tmp_path):
+    import pytest
+
+    from contactmimic.errors import ConfigError
+
+    (tmp_path / "contact_kick_chair").mkdir()
+    (tmp_path / "contact_kick_chair" / "results.json").write_text('{"results": [')
+    with pytest.raises(ConfigError, match=r"contact_kick_chair/results\.json is not a readable"):
+        ten_summary(tmp_path, ["kick_chair"])

@@ -13,6 +13,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from contactmimic.errors import reading
+
 _REAL = "the augmentation matters; on the real G1 0.8-1.0 success in each command setting"
 STUDY_FINDINGS = {
     "wipe_whiteboard": _REAL,
@@ -114,5 +116,9 @@ def ten_summary(results_root: Path, motions: list[str]) -> tuple[list[dict], str
     rows = []
     for motion in motions:
         path = results_root / f"contact_{motion}" / "results.json"
-        rows.append(summary_row(motion, json.loads(path.read_text()) if path.is_file() else None))
+        results = None
+        if path.is_file():
+            with reading(path, "contact-protocol results file (bench contactmimic's results.json)"):
+                results = json.loads(path.read_text())
+        rows.append(summary_row(motion, results))
     return rows, summary_markdown(rows)
