@@ -46,6 +46,9 @@ LEVERS: dict[str, tuple[str, dict, dict, int]] = {
     # uncommanded contact ends the episode
     "contact0.5": ("", {"init_std": 0.3}, {"contact_reward_scale": 0.5}, 64),  # the contact rewards halved
     "deploy-long": ("", {"init_std": 0.3}, {"state_estimation": False}, 64),  # the actor on IMU and encoders only
+    "deploy": ("", {"init_std": 0.3}, {"state_estimation": False}, 64),  # the registered (deployable) recipe
+    "onfeet": ("", {"init_std": 0.3}, {"state_estimation": False, "paired_on_feet": True}, 64),  # the deployable
+    # recipe paired with the inflated variant balanced on the feet alone (a seated motion's "off" that can be held)
 }
 """Each lever is the std-0.3 recipe (the issue's first probe) with one change; ``std1.0`` is mjlab's."""
 STARTS = ("kicked", "still")

@@ -95,3 +95,19 @@ def test_motion_import_warns_about_a_clip_that_leans_behind_the_heels(tmp_path, 
     caplog.clear()
     assert main(["motion", "import", str(upright_src), "--out", str(tmp_path / "ok.npz")]) == 0
     assert not [r for r in caplog.records if r.levelname == "WARNING"]
+
+
+def test_a_seat_behind_the_heels_carries_the_clip_only_when_the_props_count():
+    """``props=False`` (the feet alone, what a command of "off" leaves): a CoM 10 cm behind the heels
+    is inside the support while a labelled seat point 10 cm further back counts, 10 cm outside
+    without it."""
+    from contactmimic.motion.authoring import clip_com
+
+    leaning = _tilted_clip(behind=0.10)
+    t = leaning.num_frames
+    seat = clip_com(leaning) - np.array([0.10, 0.0, 0.0])  # (T, 3) a point behind the CoM, under the pelvis
+    seated = leaning.with_(contact_body_names=("pelvis",), part_names=("seat",),
+                           contact_labels=np.ones((t, 1, 1), dtype=bool), contact_points_w=seat[:, None, None, :])
+    assert com_margin(seated).max() < 0
+    assert com_margin(seated, props=False).max() == pytest.approx(0.10, abs=0.01)
+    assert not check_balance(seated.with_(contact_labels=np.zeros((t, 1, 1), dtype=bool))).passed

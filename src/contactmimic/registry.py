@@ -45,7 +45,7 @@ def _records() -> dict[str, TaskRecord]:
                               "(CONTACTMimic)", functools.partial(tracking_env_cfg, sitting_clip), tracking_recipe))
     records.append(TaskRecord("open-all", "51-DoF hand opens all seven default objects, worlds split evenly among them",
                               articulated_mixed_cfg))
-    from contactmimic.motion.library import MOTIONS, library_clip
+    from contactmimic.motion.library import MOTIONS
 
     variants = {"": ({}, "under its contact command with the augmentations (CONTACTMimic)"),
                 "-keypoint": ({"contact": False}, "without a contact command (the keypoint-only baseline)"),
@@ -54,11 +54,19 @@ def _records() -> dict[str, TaskRecord]:
         for suffix, (overrides, text) in variants.items():
             records.append(TaskRecord(
                 f"motion-{name}{suffix}", f"G1 tracks the library motion {name!r} {text}, paired with its inflated "
-                "variant", functools.partial(tracking_env_cfg, functools.partial(library_clip, name),
-                                             paired=functools.partial(library_clip, name, inflated=True), **overrides),
-                tracking_recipe))
+                "variant", functools.partial(_library_motion_cfg, name, **overrides), tracking_recipe))
     records += _motion_records()
     return {r.task_id: r for r in records}
+
+
+def _library_motion_cfg(name: str, *, paired_on_feet: bool = False, **kwargs):
+    """The tracking task of library motion ``name`` paired with its inflated variant; ``paired_on_feet``
+    pairs it with the variant balanced on the feet alone (``motion.authoring.author_inflated``)."""
+    from contactmimic.motion.library import library_clip
+    from contactmimic.tasks.humanoid.config import tracking_env_cfg
+
+    paired = functools.partial(library_clip, name, inflated=True, on_feet=paired_on_feet)
+    return tracking_env_cfg(functools.partial(library_clip, name), paired=paired, **kwargs)
 
 
 MOTIONS_ENV = "CONTACTMIMIC_MOTIONS"

@@ -374,22 +374,31 @@ def author(spec: MotionSpec, *, iterations: int = IK_ITERATIONS) -> MotionClip:
 
 
 def author_inflated(spec: MotionSpec, *, margin: float = INFLATE_MARGIN, clearance: float = INFLATED_CLEARANCE,
-                    iterations: int = IK_ITERATIONS, original: MotionClip | None = None) -> MotionClip:
+                    iterations: int = IK_ITERATIONS, original: MotionClip | None = None,
+                    on_feet: bool = False) -> MotionClip:
     """The inflated-geometry variant of ``spec``: the same targets solved with every prop grown by
     ``margin`` and no contact commanded, so the keypoints stay close to the original's while every
     body stays clear of the real props; labels from the real geometry (all off). With ``spec``
     balanced, the variant follows the original's CoM path (``original``: its clip, authored here
     when not given) in the frames where the original leans on a prop: its own support has no seat,
-    so balancing it anew would keep it off the seat. Elsewhere its CoM is free."""
+    so balancing it anew would keep it off the seat. Elsewhere its CoM is free.
+
+    ``on_feet=True`` balances the variant on its feet alone instead (the balance IK with no prop in
+    the support, the CoM kept ``BALANCE_MARGIN`` inside the soles): a posture the robot can hold
+    without the prop, at the price of keypoints further from the original's (a forward lean where
+    the original sits back). Without it, a seated motion's variant keeps the original's CoM behind
+    the heels (``scripts/off_feasibility.py``), and the command "off" asks for a posture no
+    controller can hold."""
     check(margin > 0 and clearance > 0, "author_inflated: margin and clearance must be > 0.")
-    plain = dataclasses.replace(spec, contacts=())
+    plain = dataclasses.replace(spec, contacts=(), balance=spec.balance or on_feet)
     com_path = None
-    if spec.balance:
+    if spec.balance and not on_feet:
         original = original if original is not None else author(spec, iterations=iterations)
         com_path = clip_com(original)
         com_path[~_needs_prop_support(original)] = np.nan
     result = solve_ik(plain, inflate=margin, clearance=clearance, iterations=iterations, com_path=com_path)
-    return _clip_from_ik(spec, result, f" (inflated geometry +{margin:g} m, contacts off)")
+    note = f" (inflated geometry +{margin:g} m, contacts off{', balanced on the feet' if on_feet else ''})"
+    return _clip_from_ik(spec, result, note)
 
 
 def _needs_prop_support(clip: MotionClip) -> np.ndarray:
@@ -399,8 +408,7 @@ def _needs_prop_support(clip: MotionClip) -> np.ndarray:
     to the prop swung the free arms 30 cm back over the table (``lean_against_table``) at 12 rad/s."""
     from contactmimic.motion.balance import com_margin
 
-    feet_only = dataclasses.replace(clip, contact_labels=np.zeros_like(clip.contact_labels))
-    return com_margin(feet_only) > -BALANCE_MARGIN
+    return com_margin(clip, props=False) > -BALANCE_MARGIN
 
 
 def clip_com(clip: MotionClip) -> np.ndarray:

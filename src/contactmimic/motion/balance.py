@@ -93,8 +93,12 @@ def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
     return float(np.linalg.norm(p - (a + s * ab)))
 
 
-def com_margin(clip: MotionClip, model: mujoco.MjModel | None = None) -> np.ndarray:
-    """(T,) the signed distance of the CoM's floor projection outside the support, per frame."""
+def com_margin(clip: MotionClip, model: mujoco.MjModel | None = None, *, props: bool = True) -> np.ndarray:
+    """(T,) the signed distance of the CoM's floor projection outside the support, per frame.
+
+    ``props=False`` leaves the labelled prop contacts out of the support: whether the feet alone
+    could hold the clip's posture, which is what a contact command of "off" asks of a seated motion
+    (the robot keeps the keypoints and must not sit)."""
     model = model if model is not None else g1_spec().compile()
     root_body = int(model.jnt_bodyid[model.joint(ROOT_JOINT).id])
     soles = [model.geom(f"{side}_{g}").id for side in ("left", "right") for g in SOLE_GEOMS]
@@ -103,7 +107,7 @@ def com_margin(clip: MotionClip, model: mujoco.MjModel | None = None) -> np.ndar
     for t, data in posed_frames(model, clip):
         bottoms = np.concatenate([_geom_bottoms(model, data, g) for g in soles])
         support = [bottoms[bottoms[:, 2] < FOOT_CONTACT_HEIGHT, :2]]
-        if points.size:
+        if props and points.size:
             labelled = clip.contact_labels[t]  # (C, P)
             support.append(points[t][labelled][:, :2])
         out[t] = signed_distance(data.subtree_com[root_body, :2], np.concatenate(support))

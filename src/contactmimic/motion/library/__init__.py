@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from contactmimic.errors import unknown_name
+from contactmimic.errors import check, unknown_name
 from contactmimic.motion.keyframes import MotionSpec
 from contactmimic.motion.library import seated, standing
 
@@ -42,12 +42,16 @@ def motion_spec(name: str) -> MotionSpec:
 
 
 @functools.cache
-def library_clip(name: str, inflated: bool = False):
-    """The authored clip of a library motion (or its inflated-geometry variant), solved once per process."""
+def library_clip(name: str, inflated: bool = False, on_feet: bool = False):
+    """The authored clip of a library motion (or its inflated-geometry variant; ``on_feet``: balanced
+    on the feet alone, ``authoring.author_inflated``), solved once per process."""
     from contactmimic.motion.authoring import author, author_inflated
 
     spec = motion_spec(name)
-    return author_inflated(spec, original=library_clip(name)) if inflated else author(spec)
+    if not inflated:
+        check(not on_feet, "library_clip: on_feet applies to the inflated variant only (inflated=True).")
+        return author(spec)
+    return author_inflated(spec, original=library_clip(name), on_feet=on_feet)
 
 
 def author_library(names: list[str], out: str | Path, *, inflated: bool = True) -> dict:
