@@ -52,6 +52,34 @@ def test_inflated_variants_stay_close_without_contact(library):
         assert entry["inflated"]["max_joint_speed_rad_s"] <= MAX_JOINT_SPEED + 1e-6, (name, entry)
 
 
+def test_an_inflated_variant_on_its_feet_is_solved_balanced_without_the_original_com(monkeypatch):
+    """``on_feet=True`` solves the variant with the balance IK (no prop in its support: no contact is
+    commanded) and without the original's CoM path, which would pull it back over the seat; the
+    default keeps a seated spec unbalanced. The IK itself is replaced: what is checked is the wiring."""
+    from contactmimic.motion import authoring
+
+    calls = []
+
+    def fake_solve(spec, **kwargs):
+        calls.append((spec, kwargs))
+        raise RuntimeError("solved")
+
+    monkeypatch.setattr(authoring, "solve_ik", fake_solve)
+    seated = motion_spec("sit_and_squat")
+    assert not seated.balance
+    for on_feet in (False, True):
+        with pytest.raises(RuntimeError, match="solved"):
+            authoring.author_inflated(seated, on_feet=on_feet)
+    (default, default_kw), (feet, feet_kw) = calls
+    assert not default.balance and feet.balance and not feet.contacts and not default.contacts
+    assert default_kw["com_path"] is None and feet_kw["com_path"] is None
+    assert feet_kw["inflate"] == default_kw["inflate"] == authoring.INFLATE_MARGIN
+    with pytest.raises(ConfigError, match="inflated=True"):
+        from contactmimic.motion.library import library_clip
+
+        library_clip("sit_and_squat", on_feet=True)
+
+
 def test_the_ik_keeps_joints_under_the_speed_bound_when_a_target_jumps():
     """A hand target that jumps 40 cm in one frame: unbounded, the IK follows it within the frame
     (tens of rad/s); bounded, no hinge moves faster than MAX_JOINT_SPEED between frames."""
