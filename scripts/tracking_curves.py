@@ -49,6 +49,9 @@ LEVERS: dict[str, tuple[str, dict, dict, int]] = {
     "deploy": ("", {"init_std": 0.3}, {"state_estimation": False}, 64),  # the registered (deployable) recipe
     "onfeet": ("", {"init_std": 0.3}, {"state_estimation": False, "paired_on_feet": True}, 64),  # the deployable
     # recipe paired with the inflated variant balanced on the feet alone (a seated motion's "off" that can be held)
+    "onfeet-torsoterm": ("", {"init_std": 0.3}, {"state_estimation": False, "paired_on_feet": True,
+                                                 "support_termination": ("torso_link",)}, 64),  # and the torso's
+    # uncommanded contact (the backrest) ends the episode
 }
 """Each lever is the std-0.3 recipe (the issue's first probe) with one change; ``std1.0`` is mjlab's."""
 STARTS = ("kicked", "still")
