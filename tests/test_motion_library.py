@@ -50,6 +50,12 @@ def test_inflated_variants_stay_close_without_contact(library):
         assert entry["inflated"]["frames_without_contact"] >= 0.95, (name, entry)
         assert not variant.contact_labels[original.contact_labels].any(), name  # the commanded contacts are off
         assert entry["inflated"]["max_joint_speed_rad_s"] <= MAX_JOINT_SPEED + 1e-6, (name, entry)
+    # the feet alone: the standing motions' variants stand, the seated ones' lean on the seat they avoid
+    # (docs/results/seated_off/: the posture "off" asks for cannot be held there)
+    outside = {name: entry["inflated"]["com_outside_feet_frames"] for name, entry in report.items()}
+    standing = ("wipe_whiteboard", "lean_against_table", "kick_chair", "pick_up_box")
+    assert all(outside[m] == 0.0 for m in standing), outside
+    assert all(outside[m] > 0.2 for m in ("sit_and_squat", "lean_on_backrest_1", "sit_in_front_of_table")), outside
 
 
 def test_an_inflated_variant_on_its_feet_is_solved_balanced_without_the_original_com(monkeypatch):
