@@ -109,3 +109,22 @@ def test_range_success_reaches_the_training_and_bad_definitions_are_named(tmp_pa
     _train_job(asdict(cfg), "drawer_wide", "state_only", 0)
     run = load_checkpoint(latest_checkpoint(train_dir(cfg, "drawer_wide", "state_only", 0)))["run"]
     assert run["task_overrides"] == {"success": "range"}
+
+
+@pytest.mark.slow
+def test_contactmimic_sweep_probes_come_from_the_checkpoints_the_onnx_files_were_exported_from(tmp_path):
+    """The tables score the exported ONNX policies; the probes, which need the actor's hidden layers,
+    run on the torch checkpoints and land in the same results (and a rerun redoes neither)."""
+    from contactmimic.bench.contactmimic import ContactMimicCfg, run_contactmimic
+
+    cfg = ContactMimicCfg(motion="sit_and_squat", variants=("contactmimic",), seeds=(0,), iterations=1,
+                          num_envs=4, num_steps_per_env=4, episodes=2, out=str(tmp_path / "cm"), workers=1,
+                          deployable=True, probes=True)
+    results = json.loads(Path(run_contactmimic(cfg)["results"]).read_text())
+    assert results["methods"]["contactmimic"][0].endswith(".onnx")
+    assert "contactmimic" in results["probes"] and results["probes"]["contactmimic"]
+    probes = json.loads((tmp_path / "cm" / "eval" / "contactmimic_it1_s0_probes.json").read_text())
+    assert probes["checkpoints"][0].endswith(".pt")
+    stamps = {p: p.stat().st_mtime_ns for p in (tmp_path / "cm" / "eval").glob("*.json")}
+    run_contactmimic(cfg)
+    assert {p: p.stat().st_mtime_ns for p in (tmp_path / "cm" / "eval").glob("*.json")} == stamps

@@ -113,6 +113,12 @@ def policy_path(cfg: ContactMimicCfg, variant: str, seed: int) -> Path:
     return Path(cfg.out) / "policies" / f"{variant}_s{seed}_it{cfg.iterations}.onnx"
 
 
+def _probes_path(cfg: ContactMimicCfg, variant: str) -> Path:
+    """The linear probes of ``variant``'s actors, beside its evaluation (``_eval_path``)."""
+    path = _eval_path(cfg, variant)
+    return path.with_name(f"{path.stem}_probes.json")
+
+
 def _eval_job(cfg_dict: dict, variant: str) -> str:
     from contactmimic.eval.contact_eval import evaluate_contact, save_results
     from contactmimic.rl.runner import latest_checkpoint
@@ -121,10 +127,24 @@ def _eval_job(cfg_dict: dict, variant: str) -> str:
     cfg = ContactMimicCfg(**cfg_dict)
     policies = [str(export_onnx(latest_checkpoint(_run_dir(cfg, variant, s)), policy_path(cfg, variant, s)))
                 for s in cfg.seeds]
-    results = evaluate_contact({variant: policies}, episodes=cfg.episodes, num_threads=1, probes=cfg.probes,
-                               start=cfg.start)
+    results = evaluate_contact({variant: policies}, episodes=cfg.episodes, num_threads=1, start=cfg.start)
     save_results(results, _eval_path(cfg, variant))
     return f"eval {variant}"
+
+
+def _probes_job(cfg_dict: dict, variant: str) -> str:
+    """The probes need the actor's hidden layers, which an ONNX policy does not expose: they run the
+    protocol again on the torch checkpoints the ONNX files were exported from (the same weights) and
+    keep only the probes, so the tables stay those of the files in ``policies/``."""
+    from contactmimic.eval.contact_eval import evaluate_contact, save_results
+    from contactmimic.rl.runner import latest_checkpoint
+
+    cfg = ContactMimicCfg(**cfg_dict)
+    checkpoints = [str(latest_checkpoint(_run_dir(cfg, variant, s))) for s in cfg.seeds]
+    results = evaluate_contact({variant: checkpoints}, episodes=cfg.episodes, num_threads=1, probes=True,
+                               start=cfg.start)
+    save_results({"checkpoints": checkpoints, "probes": results["probes"]}, _probes_path(cfg, variant))
+    return f"probes {variant}"
 
 
 def merge(parts: list[dict]) -> dict:
@@ -149,7 +169,15 @@ def run_contactmimic(cfg: ContactMimicCfg) -> dict:
               if not finished(_run_dir(cfg, v, s), cfg.iterations)], jobs, "train")
     run_jobs([(_eval_job, cfg_dict, v) for v in cfg.variants if not _eval_path(cfg, v).is_file()],
              jobs, "eval")
-    parts = [json.loads(_eval_path(cfg, v).read_text()) for v in cfg.variants]
+    if cfg.probes:
+        run_jobs([(_probes_job, cfg_dict, v) for v in cfg.variants if not _probes_path(cfg, v).is_file()],
+                 jobs, "probes")
+    parts = []
+    for v in cfg.variants:
+        part = json.loads(_eval_path(cfg, v).read_text())
+        if _probes_path(cfg, v).is_file():  # probes made by this sweep or an earlier one with --probes
+            part["probes"] = json.loads(_probes_path(cfg, v).read_text())["probes"]
+        parts.append(part)
     report_dir = out if cfg.start == "kicked" else out / cfg.start
     results = save_results(merge(parts) | {"sweep": cfg_dict}, report_dir / "results.json")
     report = write_report(json.loads(results.read_text()), report_dir)
