@@ -19,27 +19,17 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from contactmimic.atomic import write_json
 from contactmimic.errors import ConfigError
-from contactmimic.motion.balance import TOLERANCE, com_margin
+from contactmimic.motion.balance import TOLERANCE, com_margin, longest_run
 from contactmimic.motion.library import MOTIONS, library_clip, motion_spec
-
-
-def _longest_run(flags: np.ndarray) -> int:
-    longest = run = 0
-    for flag in flags:
-        run = run + 1 if flag else 0
-        longest = max(longest, run)
-    return longest
 
 
 def feet_only_support(clip) -> dict:
     margin = com_margin(clip, props=False)
     outside = margin > TOLERANCE
     return {"frames_outside": round(float(outside.mean()), 3), "max_outside_m": round(float(margin.max()), 3),
-            "longest_outside_s": round(_longest_run(outside) / clip.fps, 2)}
+            "longest_outside_s": round(longest_run(outside) / clip.fps, 2)}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -114,15 +114,19 @@ def com_margin(clip: MotionClip, model: mujoco.MjModel | None = None, *, props: 
     return out
 
 
+def longest_run(flags: np.ndarray) -> int:
+    """The longest stretch of consecutive True values in a (T,) bool array."""
+    longest = run = 0
+    for flag in flags:
+        run = run + 1 if flag else 0
+        longest = max(longest, run)
+    return longest
+
+
 def check_balance(clip: MotionClip, *, tolerance: float = TOLERANCE, max_outside_s: float = MAX_OUTSIDE_S
                   ) -> BalanceCheck:
     """Whether the clip keeps its CoM over its support (see the module docstring)."""
     margin = com_margin(clip)
-    outside = margin > tolerance
-    longest = run = 0
-    for flag in outside:
-        run = run + 1 if flag else 0
-        longest = max(longest, run)
-    longest_s = longest / clip.fps
+    longest_s = longest_run(margin > tolerance) / clip.fps
     return BalanceCheck(max_outside_m=float(margin.max()), longest_outside_s=float(longest_s),
                         passed=bool(longest_s <= max_outside_s))
