@@ -62,3 +62,21 @@ def test_recorder_records_input_and_every_hidden_layer():
     recorder.close()
     with pytest.raises(ConfigError, match="activation"):
         ActivationRecorder(nn.Linear(2, 2))
+
+
+def test_recorder_follows_execution_not_registration():
+    """rsl_rl registers its head before the encoder that feeds it: the layers must still come in the
+    order they run, and the input is the encoder's."""
+
+    class HeadFirst(nn.Module):
+        def __init__(self) -> None:
+            super().__init__()
+            self.head = nn.Sequential(nn.Linear(8, 3), nn.ELU())
+            self.encoder = nn.Sequential(nn.Linear(5, 8), nn.ELU())
+
+        def forward(self, x):
+            return self.head(self.encoder(x))
+
+    layers = record_policy(HeadFirst(), torch.randn(4, 5))
+    assert [(k, v.shape) for k, v in layers.items()] == [("input", (4, 5)), ("hidden_0", (4, 8)),
+                                                         ("hidden_1", (4, 3))]

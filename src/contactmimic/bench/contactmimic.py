@@ -120,6 +120,8 @@ def _probes_path(cfg: ContactMimicCfg, variant: str) -> Path:
 
 
 def _eval_job(cfg_dict: dict, variant: str) -> str:
+    """Export each seed's last checkpoint and run the protocol on the ONNX files; with ``probes``, the
+    same rollouts also give the linear probes (``_probes_path``), read from those files' layers."""
     from contactmimic.eval.contact_eval import evaluate_contact, save_results
     from contactmimic.rl.runner import latest_checkpoint
     from contactmimic.runs.export import export_onnx
@@ -127,23 +129,25 @@ def _eval_job(cfg_dict: dict, variant: str) -> str:
     cfg = ContactMimicCfg(**cfg_dict)
     policies = [str(export_onnx(latest_checkpoint(_run_dir(cfg, variant, s)), policy_path(cfg, variant, s)))
                 for s in cfg.seeds]
-    results = evaluate_contact({variant: policies}, episodes=cfg.episodes, num_threads=1, start=cfg.start)
-    save_results(results, _eval_path(cfg, variant))
+    results = evaluate_contact({variant: policies}, episodes=cfg.episodes, num_threads=1, start=cfg.start,
+                               probes=cfg.probes)
+    if cfg.probes:
+        save_results({"policies": policies, "probes": results["probes"]}, _probes_path(cfg, variant))
+    save_results(results | {"probes": {}}, _eval_path(cfg, variant))
     return f"eval {variant}"
 
 
 def _probes_job(cfg_dict: dict, variant: str) -> str:
-    """The probes need the actor's hidden layers, which an ONNX policy does not expose: they run the
-    protocol again on the torch checkpoints the ONNX files were exported from (the same weights) and
-    keep only the probes, so the tables stay those of the files in ``policies/``."""
+    """The probes of an evaluation made without them: the protocol again on the same ONNX files (the
+    evaluation is seeded, so the rollouts are those its tables scored), keeping only the probes. It
+    needs no training run on disk, only ``policies/``, so a results folder's shipped files can be probed."""
     from contactmimic.eval.contact_eval import evaluate_contact, save_results
-    from contactmimic.rl.runner import latest_checkpoint
 
     cfg = ContactMimicCfg(**cfg_dict)
-    checkpoints = [str(latest_checkpoint(_run_dir(cfg, variant, s))) for s in cfg.seeds]
-    results = evaluate_contact({variant: checkpoints}, episodes=cfg.episodes, num_threads=1, probes=True,
+    policies = [str(policy_path(cfg, variant, s)) for s in cfg.seeds]
+    results = evaluate_contact({variant: policies}, episodes=cfg.episodes, num_threads=1, probes=True,
                                start=cfg.start)
-    save_results({"checkpoints": checkpoints, "probes": results["probes"]}, _probes_path(cfg, variant))
+    save_results({"policies": policies, "probes": results["probes"]}, _probes_path(cfg, variant))
     return f"probes {variant}"
 
 
@@ -156,17 +160,27 @@ def merge(parts: list[dict]) -> dict:
     return merged
 
 
+def _needs_training(cfg: ContactMimicCfg, variant: str, seed: int) -> bool:
+    """A training is done when its run reached ``cfg.iterations``, or when its variant's evaluation and
+    its exported policy are on disk: a study continued on another machine from a committed results
+    folder (``eval/`` and ``policies/`` copied back) then trains only what it lacks."""
+    from contactmimic.rl.runner import finished
+
+    if finished(_run_dir(cfg, variant, seed), cfg.iterations):
+        return False
+    return not (_eval_path(cfg, variant).is_file() and policy_path(cfg, variant, seed).is_file())
+
+
 def run_contactmimic(cfg: ContactMimicCfg) -> dict:
     """Run (or continue) the sweep; returns the paths it wrote."""
     from contactmimic.eval.contact_eval import save_results, write_report
-    from contactmimic.rl.runner import finished
 
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     jobs = JobsCfg(executor=cfg.executor, workers=cfg.workers or os.cpu_count() or 1, ray_address=cfg.ray_address)
     cfg_dict = asdict(cfg)
     run_jobs([(_train_job, cfg_dict, v, s) for v in cfg.variants for s in cfg.seeds
-              if not finished(_run_dir(cfg, v, s), cfg.iterations)], jobs, "train")
+              if _needs_training(cfg, v, s)], jobs, "train")
     run_jobs([(_eval_job, cfg_dict, v) for v in cfg.variants if not _eval_path(cfg, v).is_file()],
              jobs, "eval")
     if cfg.probes:

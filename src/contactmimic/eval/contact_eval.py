@@ -80,8 +80,9 @@ class ProbeSamples:
 def record_episodes(env, policy: Callable, *, seed: int = 0, probe_module=None,
                     probes: ProbeSamples | None = None, episode_offset: int = 0) -> list[EpisodeLog]:
     """One episode in every world of ``env`` (a tracking env), recorded step by step. With
-    ``probe_module`` (the actor) and ``probes``, also the module's activations per alive world and
-    step, with the true contact per body (any part) and the commanded label per body at that state."""
+    ``probe_module`` (the actor: a torch module, or an ``OnnxActor`` made with ``record_layers``) and
+    ``probes``, also its activations per alive world and step, with the true contact per body (any
+    part) and the commanded label per body at that state."""
     from contactmimic.assets.g1.robot import joint_order
     from contactmimic.tasks.humanoid.tracking import TRACKED_BODIES
 
@@ -102,8 +103,9 @@ def record_episodes(env, policy: Callable, *, seed: int = 0, probe_module=None,
         recorder = None
         if probe_module is not None:
             from contactmimic.eval.probes import ActivationRecorder
+            from contactmimic.runs.policy_file import OnnxActor
 
-            recorder = ActivationRecorder(probe_module)
+            recorder = probe_module if isinstance(probe_module, OnnxActor) else ActivationRecorder(probe_module)
         while alive.any():
             actions = policy(obs)
             if recorder is not None:
@@ -230,7 +232,7 @@ def evaluate_contact(methods: dict[str, list[str]], *, episodes: int = 16, condi
                 overrides = trained | {"start_noise": start, "randomize": False} | CLEAN_OBSERVATIONS
                 env = ContactEnv(make_env_cfg(task, num_envs=episodes, num_threads=num_threads, **overrides,
                                               augment=AugmentCfg(condition=condition)))
-                actor = policy_actor(checkpoint, env) if str(checkpoint).endswith(".onnx") else \
+                actor = policy_actor(checkpoint, env, record_layers=probes) if str(checkpoint).endswith(".onnx") else \
                     actor_from_checkpoint(checkpoint, env)
                 body_names = list(env.contact_sensor.spec.bodies)
                 logs = record_episodes(env, lambda obs, actor=actor: actor(obs), seed=1000 + len(by_seed),

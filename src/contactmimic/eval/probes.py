@@ -30,31 +30,40 @@ ACTIVATIONS = (nn.ELU, nn.ReLU, nn.Tanh, nn.LeakyReLU, nn.GELU, nn.SiLU, nn.Sigm
 
 
 class ActivationRecorder:
-    """Collects the input of the first linear layer of ``module`` (the policy's input, as its network
-    sees it: groups concatenated, normalized if the policy normalizes) and the output of every
-    activation layer, in order (``input``, ``hidden_0``, ``hidden_1``, ...), over all forward calls."""
+    """Collects the input of the first linear layer of ``module`` to run (the policy's input, as its
+    network sees it: groups concatenated, normalized if the policy normalizes) and the output of every
+    activation layer, in the order they run (``input``, ``hidden_0``, ``hidden_1``, ...), over all
+    forward calls.
+
+    The order is taken from the first forward call, not from ``module.modules()``: rsl_rl's models
+    register their head (``mlp``) before the encoder that feeds it (``state_encoder``), so the
+    registration order would call the encoder's output the input and number the layers out of order
+    (what this recorder did before 2026-12-21). An ONNX policy's layers (``runs.policy_file.OnnxActor``)
+    come in graph order, the same execution order, and a test holds the two equal."""
 
     def __init__(self, module: nn.Module) -> None:
         self.layers: dict[str, list[np.ndarray]] = {"input": []}
-        first = next((m for m in module.modules() if isinstance(m, nn.Linear)), None)
-        check(first is not None, "ActivationRecorder: the module has no linear layer.")
-        self._hooks = [first.register_forward_pre_hook(self._record_input)]
-        index = 0
-        for sub in module.modules():
-            if isinstance(sub, ACTIVATIONS):
-                name = f"hidden_{index}"
-                self.layers[name] = []
-                self._hooks.append(sub.register_forward_hook(self._record(name)))
-                index += 1
-        check(index > 0, "ActivationRecorder: the module has no activation layers to record.")
+        linears = [m for m in module.modules() if isinstance(m, nn.Linear)]
+        check(bool(linears), "ActivationRecorder: the module has no linear layer.")
+        activations = [m for m in module.modules() if isinstance(m, ACTIVATIONS)]
+        check(bool(activations), "ActivationRecorder: the module has no activation layers to record.")
+        self._first: nn.Module | None = None
+        self._names: dict[int, str] = {}
+        self._hooks = [m.register_forward_pre_hook(self._record_input) for m in linears]
+        self._hooks += [m.register_forward_hook(self._record) for m in activations]
 
-    def _record_input(self, _module, args) -> None:
-        self.layers["input"].append(args[0].detach().float().cpu().numpy().reshape(len(args[0]), -1))
+    def _record_input(self, module, args) -> None:
+        if self._first is None:
+            self._first = module
+        if module is self._first:
+            self.layers["input"].append(args[0].detach().float().cpu().numpy().reshape(len(args[0]), -1))
 
-    def _record(self, name: str):
-        def hook(_module, _args, output) -> None:
-            self.layers[name].append(output.detach().float().cpu().numpy().reshape(len(output), -1))
-        return hook
+    def _record(self, module, _args, output) -> None:
+        name = self._names.get(id(module))
+        if name is None:  # first call: names follow execution
+            name = self._names[id(module)] = f"hidden_{len(self._names)}"
+            self.layers[name] = []
+        self.layers[name].append(output.detach().float().cpu().numpy().reshape(len(output), -1))
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {name: np.concatenate(chunks) for name, chunks in self.layers.items() if chunks}

@@ -53,36 +53,81 @@ def replay_overrides(overrides: dict) -> dict:
     return {k: v for k, v in overrides.items() if k not in REPLAY_SETS}
 
 
-def policy_actor(path: str | Path, env) -> Callable:
-    """``act(obs TensorDict) -> (N, A)`` deterministic actions of the policy file for ``env``."""
+def policy_actor(path: str | Path, env, *, record_layers: bool = False) -> Callable:
+    """``act(obs TensorDict) -> (N, A)`` deterministic actions of the policy file for ``env``;
+    ``record_layers`` applies to an ONNX file (``OnnxActor``; a checkpoint's torch actor is probed
+    through hooks instead, ``eval.probes.ActivationRecorder``)."""
     path = Path(path)
     if path.suffix == ".pt":
         from contactmimic.rl.runner import actor_from_checkpoint
 
         actor = actor_from_checkpoint(path, env)
         return lambda obs: actor(obs)
-    return onnx_actor(path, read_onnx_metadata(path))
+    return onnx_actor(path, read_onnx_metadata(path), record_layers=record_layers)
 
 
-def onnx_actor(path: Path, meta: dict) -> Callable:
+ACTIVATION_OPS = ("Elu", "Relu", "Tanh", "LeakyRelu", "Gelu", "Sigmoid", "Selu", "Softplus")
+"""ONNX operators an exported activation layer becomes (torch's ``nn.ELU`` exports as ``Elu``, ...)."""
+
+
+class OnnxActor:
     """The exported module through ONNX Runtime: ``state`` is the policy's state groups concatenated
-    in their order, ``history`` its history group (when it has one)."""
-    import onnxruntime as ort
+    in their order, ``history`` its history group (when it has one).
 
-    with reading(path, "ONNX policy"):
-        session = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
-    history = meta.get("history_group")
-    state_groups = [g for g in meta["state_groups"] if g != history]
-    fixed_batch = session.get_inputs()[0].shape[0] == 1  # exported before the batch axis was dynamic
+    With ``record_layers``, each call also keeps what ``eval.probes.ActivationRecorder`` keeps of a
+    torch actor: the first linear layer's input (``input``) and every activation's output
+    (``hidden_0``, ...), in graph order. An exported policy does not expose them, so the graph's
+    outputs are extended with those tensors before the session is made; the weights and the action
+    output are unchanged. That lets the probes score the very files a results folder ships."""
 
-    def act(obs) -> torch.Tensor:
-        inputs = {"state": torch.cat([obs[g] for g in state_groups], dim=-1).float().numpy()}
-        if history:
-            inputs["history"] = obs[history].float().numpy()
-        if fixed_batch and len(inputs["state"]) > 1:  # one world at a time
-            rows = [session.run(None, {k: v[i:i + 1] for k, v in inputs.items()})[0]
+    def __init__(self, path: Path, meta: dict, *, record_layers: bool = False) -> None:
+        import onnx
+        import onnxruntime as ort
+
+        with reading(path, "ONNX policy"):
+            model = onnx.load(str(path))
+        self.layer_tensors: dict[str, str] = {}
+        if record_layers:
+            nodes = list(model.graph.node)
+            first = next((n for n in nodes if n.op_type in ("Gemm", "MatMul")), None)
+            activations = [n for n in nodes if n.op_type in ACTIVATION_OPS]
+            if first is None or not activations:
+                raise ConfigError(f"{path}: no linear layer or no activation in the graph; nothing to probe.")
+            self.layer_tensors = {"input": first.input[0]} | {
+                f"hidden_{i}": n.output[0] for i, n in enumerate(activations)}
+            outputs = {o.name for o in model.graph.output}
+            for tensor in self.layer_tensors.values():
+                if tensor not in outputs:
+                    model.graph.output.append(onnx.helper.make_tensor_value_info(tensor, onnx.TensorProto.FLOAT, None))
+        self.session = ort.InferenceSession(model.SerializeToString(), providers=["CPUExecutionProvider"])
+        self.output_names = [o.name for o in self.session.get_outputs()]
+        history = meta.get("history_group")
+        self.history = history
+        self.state_groups = [g for g in meta["state_groups"] if g != history]
+        self.fixed_batch = self.session.get_inputs()[0].shape[0] == 1  # exported before the batch axis was dynamic
+        self.layers: dict[str, list[np.ndarray]] = {name: [] for name in self.layer_tensors}
+
+    def _run(self, inputs: dict[str, np.ndarray]) -> list[np.ndarray]:
+        if self.fixed_batch and len(inputs["state"]) > 1:  # one world at a time
+            rows = [self.session.run(None, {k: v[i:i + 1] for k, v in inputs.items()})
                     for i in range(len(inputs["state"]))]
-            return torch.from_numpy(np.concatenate(rows))
-        return torch.from_numpy(np.asarray(session.run(None, inputs)[0]))
+            return [np.concatenate([r[j] for r in rows]) for j in range(len(self.output_names))]
+        return self.session.run(None, inputs)
 
-    return act
+    def __call__(self, obs) -> torch.Tensor:
+        inputs = {"state": torch.cat([obs[g] for g in self.state_groups], dim=-1).float().numpy()}
+        if self.history:
+            inputs["history"] = obs[self.history].float().numpy()
+        outputs = dict(zip(self.output_names, self._run(inputs), strict=True))
+        for name, tensor in self.layer_tensors.items():
+            value = np.asarray(outputs[tensor], dtype=np.float32)
+            self.layers[name].append(value.reshape(len(value), -1))
+        return torch.from_numpy(np.asarray(outputs[self.output_names[0]]))
+
+    def close(self) -> None:
+        """Nothing to unhook (the recorder's interface): the recorded layers stay readable."""
+
+
+def onnx_actor(path: Path, meta: dict, *, record_layers: bool = False) -> OnnxActor:
+    """``OnnxActor`` of an exported policy file (see there)."""
+    return OnnxActor(Path(path), meta, record_layers=record_layers)
