@@ -153,8 +153,13 @@ def test_contactmimic_sweep_probes_the_onnx_files_it_scores(tmp_path):
     stamps = {p: p.stat().st_mtime_ns for p in eval_dir.glob("*.json")}
     run_contactmimic(cfg)
     assert {p: p.stat().st_mtime_ns for p in eval_dir.glob("*.json")} == stamps
-    shutil.rmtree(tmp_path / "cm" / "train")  # another machine: the committed files only, no probes yet
-    (eval_dir / "contactmimic_it1_s0_probes.json").unlink()
-    again = json.loads(Path(run_contactmimic(cfg)["results"]).read_text())
-    assert not (tmp_path / "cm" / "train").exists()  # nothing retrained
+    committed = tmp_path / "committed"  # what a results folder keeps: results.json (here without probes), policies/
+    shutil.copytree(tmp_path / "cm" / "policies", committed / "policies")
+    (committed / "results.json").write_text(json.dumps(results | {"probes": {}}))
+    fresh = replace(cfg, out=str(tmp_path / "elsewhere"), restore_from=str(committed))  # another machine
+    again = json.loads(Path(run_contactmimic(fresh)["results"]).read_text())
+    assert not (tmp_path / "elsewhere" / "train").exists()  # nothing retrained
+    assert again["results"] == results["results"]
+    with pytest.raises(ConfigError, match="iterations=1"):
+        run_contactmimic(replace(fresh, iterations=2, out=str(tmp_path / "other")))
     assert again["probes"] == results["probes"]  # the seeded protocol on the same files

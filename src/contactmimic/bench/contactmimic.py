@@ -53,6 +53,10 @@ class ContactMimicCfg:
     executor: str = "local"
     """'local' processes or 'ray' tasks (the [ray] extra; --ray-address to join a cluster)."""
     ray_address: str | None = None
+    restore_from: str | None = None
+    """A committed results folder of this study (its ``results.json`` and ``policies/``): its
+    evaluations, probes and policies are put back under ``out`` first (``restore``), so a study
+    continued on another machine trains and evaluates only what the folder lacks."""
 
     def __post_init__(self) -> None:
         from contactmimic.motion.library import MOTIONS
@@ -171,12 +175,63 @@ def _needs_training(cfg: ContactMimicCfg, variant: str, seed: int) -> bool:
     return not (_eval_path(cfg, variant).is_file() and policy_path(cfg, variant, seed).is_file())
 
 
+def restore(cfg: ContactMimicCfg, folder: str | Path) -> list[str]:
+    """Put a results folder's per-variant evaluations, probes and ONNX policies back under
+    ``cfg.out`` where they are missing (what a sweep's own jobs would have written there); returns the
+    variants restored. The folder must be of the same motion, iterations and start."""
+    import re
+    import shutil
+    from dataclasses import replace
+
+    from contactmimic.atomic import replacing
+    from contactmimic.errors import ConfigError
+    from contactmimic.eval.contact_eval import load_results, save_results
+
+    folder = Path(folder)
+    check((folder / "results.json").is_file(), f"--restore-from {folder}: no results.json there (a results folder of "
+          "`bench contactmimic` holds results.json and policies/).")
+    results = load_results(folder / "results.json")
+    sweep = results.get("sweep") or {}
+    for key in ("motion", "iterations", "start"):
+        if sweep.get(key) != getattr(cfg, key):
+            raise ConfigError(f"{folder}/results.json is a study with {key}={sweep.get(key)!r}, this sweep has "
+                              f"{getattr(cfg, key)!r}: restore from a folder of the same study.")
+    restored = []
+    for variant, policies in results["methods"].items():
+        names = [Path(p).name for p in policies]
+        seeds = tuple(int(m[1]) for m in (re.search(r"_s(\d+)_it\d+\.onnx$", n) for n in names) if m)
+        check(len(seeds) == len(names), f"{folder}: policy names {names} are not <variant>_s<seed>_it<N>.onnx.")
+        vcfg = replace(cfg, seeds=seeds)
+        if _eval_path(vcfg, variant).is_file():
+            continue
+        targets = [policy_path(vcfg, variant, s) for s in seeds]
+        for name, target in zip(names, targets, strict=True):
+            source = folder / "policies" / name
+            check(source.is_file(), f"{folder}: {source} is missing; a results folder keeps the policies it scored.")
+            if not target.is_file():
+                target.parent.mkdir(parents=True, exist_ok=True)
+                with replacing(target) as tmp:
+                    shutil.copyfile(source, tmp)
+        paths = [str(t) for t in targets]
+        part = {k: v for k, v in results.items() if k != "sweep"} | {
+            "tasks": {variant: results["tasks"][variant]}, "methods": {variant: paths},
+            "results": [r for r in results["results"] if r["method"] == variant], "probes": {}}
+        if (results.get("probes") or {}).get(variant):
+            save_results({"policies": paths, "probes": {variant: results["probes"][variant]}},
+                         _probes_path(vcfg, variant))
+        save_results(part, _eval_path(vcfg, variant))
+        restored.append(variant)
+    return restored
+
+
 def run_contactmimic(cfg: ContactMimicCfg) -> dict:
     """Run (or continue) the sweep; returns the paths it wrote."""
     from contactmimic.eval.contact_eval import save_results, write_report
 
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
+    if cfg.restore_from:
+        restore(cfg, cfg.restore_from)
     jobs = JobsCfg(executor=cfg.executor, workers=cfg.workers or os.cpu_count() or 1, ray_address=cfg.ray_address)
     cfg_dict = asdict(cfg)
     run_jobs([(_train_job, cfg_dict, v, s) for v in cfg.variants for s in cfg.seeds
