@@ -56,6 +56,44 @@ def test_ray_sweep_matches_local(tmp_path):
 
 
 @pytest.mark.slow
+def test_dragmesh_units_give_the_grouped_results_and_continue_from_a_results_folder(tmp_path):
+    """A units sweep (train and evaluate each (object, method, seed) as one job) writes the rows and
+    the curve the grouped evaluation writes; restored from a results folder's units/ it trains
+    nothing; a missing unit shows in the coverage."""
+    from contactmimic.bench.dragmesh import merge_units, unit_path
+
+    cfg = DragmeshCfg(objects=("drawer_wide",), methods=("state_only",), baselines=("parallel_jaw",), seeds=(0, 1),
+                      iterations=1, num_envs=4, num_steps_per_env=8, episodes=2, damping_levels=(1.0, 2.0),
+                      out=str(tmp_path / "grouped"), video=False, workers=1, checkpoints=("best", "last"), ema=0.5)
+    run_dragmesh(cfg)
+    grouped = json.loads((tmp_path / "grouped" / "results.json").read_text())
+    units = replace(cfg, out=str(tmp_path / "units"), units=True)
+    shutil.copytree(tmp_path / "grouped" / "train", tmp_path / "units" / "train")  # the same trainings
+    run_dragmesh(units)
+    by_units = json.loads((tmp_path / "units" / "results.json").read_text())
+
+    def keyed(rows):
+        return {(r["method"], r["object"], r["damping"], r["mode"]): r for r in rows}
+
+    assert keyed(by_units["results"]) == keyed(grouped["results"]) and len(grouped["results"]) == 2 * (3 * 2 + 1)
+    assert sorted(by_units["curve"]["rows"], key=str) == sorted(grouped["curve"]["rows"], key=str)
+    assert by_units["seeds"] == grouped["seeds"] == {"state_only": [0, 1], "state_only_last": [0, 1],
+                                                     "state_only_ema": [0, 1], "parallel_jaw": [0]}
+    assert by_units["coverage"] == {"state_only": {"done": 2, "of": 2}, "parallel_jaw": {"done": 1, "of": 1}}
+
+    unit_path(units, "drawer_wide", "state_only", 1).unlink()  # the folder as committed part-way
+    elsewhere = replace(units, out=str(tmp_path / "elsewhere"), restore_from=str(tmp_path / "units"), seeds=(0,))
+    run_dragmesh(elsewhere)
+    assert not (tmp_path / "elsewhere" / "train").exists()  # nothing trained
+    rows, _ = merge_units(replace(units, out=str(tmp_path / "elsewhere"), seeds=(0, 1)))
+    assert {tuple(r["episodes_by_seed"]) for r in rows if r["method"] == "state_only"} == {("0",)}
+    with pytest.raises(ConfigError, match="units"):
+        DragmeshCfg(restore_from=str(tmp_path))
+    with pytest.raises(ConfigError, match="no units/"):
+        run_dragmesh(replace(units, out=str(tmp_path / "x"), restore_from=str(tmp_path / "grouped")))
+
+
+@pytest.mark.slow
 def test_contactmimic_sweep_end_to_end_and_continues(tmp_path):
     """A tiny CONTACTMimic sweep: two variants trained, each evaluated under the four conditions,
     one results file and report; a rerun retrains and re-evaluates nothing."""

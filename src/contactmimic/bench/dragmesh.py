@@ -64,6 +64,17 @@ class DragmeshCfg:
     ema: float | None = None
     """Also evaluate the (first-listed) checkpoint with EMA-smoothed actions at play,
     a_t = ema x policy_t + (1 - ema) a_(t-1), reported as ``<method>_ema``."""
+    units: bool = False
+    """Per object only: run each (object, method, seed) as one job that trains and then evaluates that
+    policy on its object at every damping (and its learning curve), writing one small
+    ``units/<object>/<method>_s<seed>.json.gz``; each baseline is a unit per object too. A finished
+    unit needs no training run on disk, so a results folder that keeps ``units/`` lets a sweep too
+    long for one machine continue on another (``restore_from``) and be committed seed by seed. The
+    numbers are the grouped evaluation's: the episodes are seeded per training seed (1000 + seed) and
+    the curve's worlds are independent."""
+    restore_from: str | None = None
+    """A results folder with ``units/`` (see ``units``): its finished units are copied under ``out``
+    first, where missing."""
     success: str = "demo"
     """The success the policies are trained to reach (``tasks.articulated.config.SUCCESS_DEFINITIONS``):
     ``demo`` (half the expert's opening, the reference code's) or ``range`` (half the joint's range,
@@ -88,6 +99,8 @@ class DragmeshCfg:
             raise unknown_name("success definition", self.success, SUCCESS_DEFINITIONS)
         check(self.iterations >= 1 and self.episodes >= 1 and self.num_envs >= 1 and len(self.seeds) >= 1,
               "iterations, episodes, num_envs and seeds must be positive.")
+        check(not (self.units and self.over_all), "units are per object: they cannot be used with over_all.")
+        check(self.restore_from is None or self.units, "restore_from restores units: set units too.")
 
 
 PRESETS = {
@@ -96,11 +109,13 @@ PRESETS = {
                               checkpoints=("best", "last"), ema=0.5),
     # the issue's third pass: the study's five other learned rows per object, and PICA and state-only
     # trained for the joint-range success; each beside ``per_object``'s committed results
+    # (units: 105 and 42 trainings, more than one machine's session; each finished one is committed)
     "per_object_methods": DragmeshCfg(methods=("flat_history", "gru", "transformer", "gla_no_pica", "pica_no_gla"),
                                       baselines=(), out="runs/dragmesh_per_object_methods",
-                                      checkpoints=("best", "last"), ema=0.5),
+                                      checkpoints=("best", "last"), ema=0.5, units=True),
     "per_object_range": DragmeshCfg(methods=("pica", "state_only"), baselines=(), success="range",
-                                    out="runs/dragmesh_per_object_range", checkpoints=("best", "last"), ema=0.5),
+                                    out="runs/dragmesh_per_object_range", checkpoints=("best", "last"), ema=0.5,
+                                    units=True),
     "demo": DragmeshCfg(objects=("drawer_wide", "door_left"), methods=("pica", "state_only"), seeds=(0,),
                         iterations=60, num_envs=32, num_steps_per_env=32, episodes=16, out="runs/demo"),
 }
@@ -200,6 +215,110 @@ def _eval_job(cfg_dict: dict, obj: str, damping: float) -> str:
     return f"eval {obj} x{damping:g}"
 
 
+def unit_path(cfg: DragmeshCfg, obj: str, name: str, seed: int | None = None) -> Path:
+    """A finished unit's results (``units``): a learned method's training seed, or a baseline (no seed)."""
+    stem = name if seed is None else f"{name}_s{seed}"
+    return Path(cfg.out) / "units" / obj / f"{stem}.json.gz"
+
+
+def _write_gz(data: dict, path: Path) -> Path:
+    import gzip
+
+    from contactmimic.atomic import replacing
+
+    with replacing(path) as tmp:
+        Path(tmp).write_bytes(gzip.compress(json.dumps(data).encode()))
+    return path
+
+
+def _unit_job(cfg_dict: dict, obj: str, name: str, seed: int | None) -> str:
+    """Train (resuming) and evaluate one unit; see ``DragmeshCfg.units``."""
+    import torch
+
+    from contactmimic.eval.articulated import MODES, evaluate
+
+    torch.set_num_threads(1)
+    cfg = DragmeshCfg(**cfg_dict)
+    if seed is None:  # a baseline: scripted, one run, deterministic
+        factories, seeds, modes = {name: _policy_factories(cfg)[name]}, {name: [0]}, ("deterministic",)
+    else:
+        if not _trained(cfg, obj, name, seed):
+            _train_job(cfg_dict, obj, name, seed)
+        factories = {k: f for k, f in _policy_factories(cfg).items() if k in _reported_names(cfg, name)}
+        seeds, modes = {k: [seed] for k in factories}, MODES
+    results = evaluate(factories, seeds, [obj], episodes=cfg.episodes, damping_levels=cfg.damping_levels,
+                       modes=modes, num_threads=1)["results"]
+    unit = {"object": obj, "name": name, "seed": seed, "results": results}
+    if seed is not None and cfg.curve:
+        from contactmimic.eval.curve import learning_curve
+
+        unit["curve"] = learning_curve(obj, {(name, seed): train_dir(cfg, obj, name, seed)}, damping=1.0)
+    _write_gz(unit, unit_path(cfg, obj, name, seed))
+    return f"unit {name} {obj}" + ("" if seed is None else f" s{seed}")
+
+
+def _reported_names(cfg: DragmeshCfg, method: str) -> tuple[str, ...]:
+    """The result names a learned method's training is reported under (``_policy_factories``)."""
+    names = [method]
+    if len(cfg.checkpoints) > 1:
+        names.append(f"{method}_last")
+    if cfg.ema is not None:
+        names.append(f"{method}_ema")
+    return tuple(names)
+
+
+def _units(cfg: DragmeshCfg) -> list[tuple[str, str, int | None]]:
+    """Every unit, seed-major (a sweep stopped part-way holds whole seeds), then the baselines."""
+    return [(o, m, s) for s in cfg.seeds for o in cfg.objects for m in cfg.methods] + [
+        (o, b, None) for o in cfg.objects for b in cfg.baselines]
+
+
+def restore_units(cfg: DragmeshCfg, folder: str | Path) -> int:
+    """Copy a results folder's finished units (``folder/units/<object>/*.json.gz``) under ``cfg.out``
+    where missing; returns how many were copied."""
+    import shutil
+
+    source = Path(folder) / "units"
+    check(source.is_dir(), f"restore_from {folder}: no units/ there (a results folder of a `units` sweep keeps them).")
+    copied = 0
+    for obj, name, seed in _units(cfg):
+        src = source / obj / unit_path(cfg, obj, name, seed).name
+        dst = unit_path(cfg, obj, name, seed)
+        if src.is_file() and not dst.is_file():
+            dst.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(src, dst)
+            copied += 1
+    return copied
+
+
+def merge_units(cfg: DragmeshCfg) -> tuple[list[dict], list[dict]]:
+    """(result rows, curve rows) of every finished unit: the rows of one (method, object, damping, mode)
+    from its seeds' units joined into one, its metrics recomputed over them, as the grouped
+    evaluation writes it."""
+    import gzip
+
+    from contactmimic.eval.articulated import Episode, summarize_episodes
+
+    rows: dict[tuple, dict] = {}
+    curve = []
+    for obj, name, seed in _units(cfg):
+        path = unit_path(cfg, obj, name, seed)
+        if not path.is_file():
+            continue
+        unit = json.loads(gzip.decompress(path.read_bytes()))
+        curve += unit.get("curve", [])
+        for r in unit["results"]:
+            key = (r["method"], r["object"], r["damping"], r["mode"])
+            rows.setdefault(key, {k: r[k] for k in ("method", "object", "damping", "mode")} | {"episodes_by_seed": {}})
+            rows[key]["episodes_by_seed"].update(r["episodes_by_seed"])
+    merged = []
+    for row in rows.values():
+        by_seed = dict(sorted(row["episodes_by_seed"].items(), key=lambda kv: int(kv[0])))
+        groups = [[Episode(**e) for e in v] for v in by_seed.values()]
+        merged.append(row | {"metrics": summarize_episodes(groups), "episodes_by_seed": by_seed})
+    return merged, curve
+
+
 def _curve_job(cfg_dict: dict, obj: str) -> str:
     import torch
 
@@ -215,15 +334,14 @@ def _curve_job(cfg_dict: dict, obj: str) -> str:
 
 def run_dragmesh(cfg: DragmeshCfg, *, command: str | None = None) -> dict:
     """Run (or continue) the benchmark; returns paths of what it wrote."""
-    from contactmimic.eval.articulated import MODES, results_header, save_results, summarize
-    from contactmimic.eval.report import study_table, write_report
-
     start = time.perf_counter()
     jobs = JobsCfg(executor=cfg.executor, workers=cfg.workers or os.cpu_count() or 1, ray_address=cfg.ray_address)
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     write_json(asdict(cfg), out / "config.json", indent=2)
     cfg_dict = asdict(cfg)
+    if cfg.units:
+        return _run_units(cfg, cfg_dict, jobs, out, start, command)
     # seed-major, so a run stopped part-way holds complete seeds (every object and method of seed 0 first)
     train_jobs = [(_train_job, cfg_dict, o, m, s) for s in cfg.seeds for o in _train_units(cfg) for m in cfg.methods
                   if not _trained(cfg, o, m, s)]
@@ -238,17 +356,47 @@ def run_dragmesh(cfg: DragmeshCfg, *, command: str | None = None) -> dict:
     for o in cfg.objects:
         for d in cfg.damping_levels:
             results += json.loads((out / "eval" / f"{o}_x{d:g}.json").read_text())["results"]
-    learned_names = [m for m in _policy_factories(cfg) if m not in BASELINES]
-    seeds = {m: list(cfg.seeds) for m in learned_names} | {b: [0] for b in cfg.baselines}
+    curve_rows = None
+    if cfg.curve and cfg.methods:
+        curve_rows = [r for o in cfg.objects for r in json.loads((out / "curve" / f"{o}.json").read_text())["rows"]]
+    return _finish(cfg, out, results, curve_rows, start, command)
+
+
+def _run_units(cfg: DragmeshCfg, cfg_dict: dict, jobs, out: Path, start: float, command: str | None) -> dict:
+    if cfg.restore_from:
+        log.info("restored %d units from %s", restore_units(cfg, cfg.restore_from), cfg.restore_from)
+    run_jobs([(_unit_job, cfg_dict, o, n, s) for o, n, s in _units(cfg) if not unit_path(cfg, o, n, s).is_file()],
+             jobs, "unit")
+    results, curve_rows = merge_units(cfg)
+    return _finish(cfg, out, results, curve_rows if cfg.curve and cfg.methods else None, start, command)
+
+
+def _finish(cfg: DragmeshCfg, out: Path, results: list[dict], curve_rows: list[dict] | None, start: float,
+            command: str | None) -> dict:
+    """The results JSON (header, rows, summary, training, curve), the report and the video."""
+    from contactmimic.eval.articulated import MODES, results_header, save_results, summarize
+    from contactmimic.eval.report import study_table, write_report
+
+    seeds: dict[str, set[int]] = {}  # the seeds the rows hold (a units sweep part-way holds fewer)
+    for r in results:
+        seeds.setdefault(r["method"], set()).update(int(k) for k in r["episodes_by_seed"])
+    seeds = {m: sorted(v) for m, v in seeds.items()}
     merged = results_header(episodes=cfg.episodes, damping_levels=cfg.damping_levels, modes=MODES, seeds=seeds,
                             objects=list(cfg.objects))
     merged |= {"results": results, "summary": summarize(results), "training": {
         "iterations": cfg.iterations, "num_envs": cfg.num_envs, "num_steps_per_env": cfg.num_steps_per_env}}
-    if cfg.curve and cfg.methods:
+    if cfg.units:  # which units the rows hold, per method: a partial sweep's means are over fewer objects
+        coverage: dict[str, dict[str, int]] = {}
+        for o, n, s in _units(cfg):
+            entry = coverage.setdefault(n, {"done": 0, "of": 0})
+            entry["of"] += 1
+            entry["done"] += unit_path(cfg, o, n, s).is_file()
+        merged["coverage"] = coverage
+    if curve_rows is not None:
         from contactmimic.eval.curve import summarize_curve
 
-        rows = [r for o in cfg.objects for r in json.loads((out / "curve" / f"{o}.json").read_text())["rows"]]
-        merged["curve"] = {"damping": 1.0, "mode": "deterministic", "rows": rows, "summary": summarize_curve(rows)}
+        merged["curve"] = {"damping": 1.0, "mode": "deterministic", "rows": curve_rows,
+                           "summary": summarize_curve(curve_rows)}
     results_path = save_results(merged, out / "results.json")
     video = None
     if cfg.video and cfg.methods:
@@ -266,6 +414,10 @@ def _video(cfg: DragmeshCfg, out: Path) -> str | None:
     method = cfg.methods[0]
     obj = cfg.objects[0]
     path = out / f"{method}_{obj}_x{max(cfg.damping_levels):g}.mp4"
+    run = train_dir(cfg, obj, method, cfg.seeds[0])
+    if not any(run.glob("model_*.pt")):  # a units sweep restored from a results folder trained nothing here
+        log.warning("no video: %s holds no checkpoint", run)
+        return None
     try:
         render_policy(latest_checkpoint(train_dir(cfg, obj, method, cfg.seeds[0])), obj, path,
                       damping=max(cfg.damping_levels))

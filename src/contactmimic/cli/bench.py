@@ -89,6 +89,11 @@ class BenchDragmesh:
     """Also evaluate with EMA-smoothed actions at play (a_t = ema x policy + (1 - ema) a_(t-1))."""
     success: str | None = None
     """The success the policies train for: demo (half the expert's opening) or range (half the joint's range)."""
+    units: bool | None = None
+    """Train and evaluate each (object, method, seed) as one job with one small result file (units/),
+    so the sweep can be committed unit by unit and continued elsewhere (the per_object_* presets' default)."""
+    restore_from: str | None = None
+    """A results folder with units/: its finished units are copied under --out first (needs units)."""
 
 
 def run_bench_dragmesh(cmd: BenchDragmesh, ctx) -> int:
