@@ -21,7 +21,7 @@ from contactmimic.eval.articulated import (
     summarize,
     summarize_episodes,
 )
-from contactmimic.eval.report import study_table, write_report
+from contactmimic.eval.report import robustness_table, study_table, write_report
 from contactmimic.eval.stats import bootstrap_mean
 
 
@@ -81,6 +81,12 @@ def test_summary_recovers_known_rates_and_report_renders(tmp_path):
     assert (tmp_path / "saturation_detachment.png").stat().st_size > 0
     assert "### drawer_wide" in text and "### door_left" in text
     assert study_table(json.loads(path.read_text())).count("\n") == 3  # header, rule, two methods
+    pica_row = next(line for line in robustness_table(data).splitlines() if line.startswith("| pica |")).split(" | ")
+    worst = summary["pica"]["deterministic"]["worst_case_success_demo"]
+    assert pica_row[1] == f"{worst:.2f}" and pica_row[2] == "0.010 [0.010, 0.010]"  # every episode's saturation
+    assert pica_row[3] == "0.00 [0.00, 0.00]" and pica_row[5] == "3"  # no detachment; 3 N in every episode
+    assert pica_row[6] == "0.56 / ~0.45 / 0.43 |"  # the study's figures beside
+    assert "## Robustness (deterministic)" in text and "clip0.99 is not the study's quantity" in text
     packed = tmp_path / "packed" / "results.json.gz"  # how the full run is kept in the repository
     packed.parent.mkdir()
     packed.write_bytes(gzip.compress(path.read_bytes()))

@@ -16,11 +16,15 @@ multiplier, at the reference learning budget (64 worlds x 32 steps x 150 iterati
 STUDY_STATE_ONLY = {1.0: 0.58, 2.0: 0.44, 4.0: 0.27}
 """State-only PPO's deterministic success in the study, by damping multiplier."""
 REFERENCE_BUDGET = {"iterations": 150, "num_envs": 64, "num_steps_per_env": 32}
+STUDY_ROBUSTNESS = {"pica": {"worst": 0.56, "clip": "~0.45", "detached": "0.43"},
+                    "state_only": {"worst": 0.27, "clip": "> 0.9", "detached": "~0.90"}}
+"""The study's robustness figures at x4 (read from its figures: worst-case success over the dampings,
+the share of saturated action components, the share of episodes that lose the handle)."""
 
 
-def _fmt(est: dict) -> str:
+def _fmt(est: dict, digits: int = 2) -> str:
     lo, hi = est["ci95"]
-    return f"{est['mean']:.2f} [{lo:.2f}, {hi:.2f}]"
+    return f"{est['mean']:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
 
 
 def study_table(results: dict) -> str:
@@ -73,6 +77,40 @@ def target_lines(results: dict) -> list[str]:
         lines.append(f"- PICA above state-only PPO at x{float(top):g}: {_fmt(mine)} against {_fmt(theirs)}: "
                      f"{verdict}" + (" (the CIs overlap)." if overlap else "."))
     return lines
+
+
+def robustness_table(results: dict) -> str:
+    """Per method at the largest damping, deterministic: the study's robustness figures (worst-case
+    success over the dampings, clip0.99, detachment), the range reading and the mean handle force
+    (over objects), beside the study's figures where it gives them."""
+    top = str(max(float(d) for d in results["damping_levels"]))
+    head = (f"| method | worst-case success | clip0.99 at x{float(top):g} | detached at x{float(top):g} | "
+            f"success (range) at x{float(top):g} | handle force (N) | the study: worst / clip0.99 / detached |")
+    rows = [head, "|---|---:|---:|---:|---:|---:|---|"]
+    for method, modes in results["summary"].items():
+        det = modes.get("deterministic")
+        if det is None or top not in det["by_damping"]:
+            continue
+        cell = det["by_damping"][top]
+        forces = [r["metrics"]["handle_force"]["mean"] for r in results["results"]
+                  if r["method"] == method and r["mode"] == "deterministic" and str(float(r["damping"])) == top]
+        study = STUDY_ROBUSTNESS.get(method)
+        rows.append(f"| {method} | {det['worst_case_success_demo']:.2f} | {_fmt(cell['saturation'], 3)} | "
+                    f"{_fmt(cell['detached'])} | {_fmt(cell['success_range'])} | "
+                    f"{sum(forces) / max(len(forces), 1):.0f} | "
+                    + (f"{study['worst']:.2f} / {study['clip']} / {study['detached']}" if study else "-") + " |")
+    return "\n".join(rows)
+
+
+ROBUSTNESS_NOTES = (
+    "- **clip0.99 is not the study's quantity here.** Every joint's gain is chosen so that |a| = 1 is "
+    "exactly its effort limit, so force grows linearly up to the bound and a saturated action is a "
+    "maximal force. Under the reference's gains a wrist slide reaches its 1000 N limit at |a| = 0.2 and "
+    "a finger its limit at |a| ~ 0.01, so an action at the bound adds no force and a policy can sit "
+    "there for free: its clip0.99 counts that, ours counts force at the limit.",
+    "- **Handle force**: the learned policies hold and pull the handle with the force in the table "
+    "(squeeze and pull together). An adult opens a drawer or a door with tens of newtons and pulls "
+    "with a few hundred at most; nothing in the reward asks for a human's force.")
 
 
 def curve_table(results: dict) -> str:
@@ -207,6 +245,12 @@ def write_report(results_path: str | Path, out: str | Path | None = None, *, vid
     targets = target_lines(results)
     if targets:
         lines += ["## Against the study's targets", "", *targets, ""]
+    lines += ["## Robustness (deterministic)", "", robustness_table(results), "", *ROBUSTNESS_NOTES, ""]
+    if "coverage" in results:
+        lines += ["## Coverage", "", "Finished units (one training evaluated, or one baseline) behind each "
+                  "method's figures; a method short of its units is averaged over fewer objects or seeds.", "",
+                  "| method | units done | of |", "|---|---:|---:|",
+                  *[f"| {m} | {c['done']} | {c['of']} |" for m, c in results["coverage"].items()], ""]
     if "curve" in results:
         lines += ["## Learning curves", "",
                   f"Every saved checkpoint, one deterministic episode per object at damping "
