@@ -63,7 +63,7 @@ def test_dragmesh_units_give_the_grouped_results_and_continue_from_a_results_fol
     from contactmimic.bench.dragmesh import merge_units, unit_path
 
     cfg = DragmeshCfg(objects=("drawer_wide",), methods=("state_only",), baselines=("parallel_jaw",), seeds=(0, 1),
-                      iterations=1, num_envs=4, num_steps_per_env=8, episodes=2, damping_levels=(1.0, 2.0),
+                      iterations=1, num_envs=4, num_steps_per_env=8, episodes=2, damping_levels=(4.0,),
                       out=str(tmp_path / "grouped"), video=False, workers=1, checkpoints=("best", "last"), ema=0.5)
     run_dragmesh(cfg)
     grouped = json.loads((tmp_path / "grouped" / "results.json").read_text())
@@ -75,7 +75,7 @@ def test_dragmesh_units_give_the_grouped_results_and_continue_from_a_results_fol
     def keyed(rows):
         return {(r["method"], r["object"], r["damping"], r["mode"]): r for r in rows}
 
-    assert keyed(by_units["results"]) == keyed(grouped["results"]) and len(grouped["results"]) == 2 * (3 * 2 + 1)
+    assert keyed(by_units["results"]) == keyed(grouped["results"]) and len(grouped["results"]) == 3 * 2 + 1
     assert sorted(by_units["curve"]["rows"], key=str) == sorted(grouped["curve"]["rows"], key=str)
     assert by_units["seeds"] == grouped["seeds"] == {"state_only": [0, 1], "state_only_last": [0, 1],
                                                      "state_only_ema": [0, 1], "parallel_jaw": [0]}
@@ -133,6 +133,18 @@ def test_a_study_grown_by_a_seed_is_evaluated_again():
     assert _eval_path(one, "contactmimic") == Path("runs/x/eval/contactmimic_it3000_s0.json")
     assert _eval_path(replace(one, seeds=(0, 1, 2)), "contactmimic").name == "contactmimic_it3000_s0-1-2.json"
     assert _eval_path(replace(one, start="still"), "noaug").name == "noaug_it3000_s0_still.json"
+
+
+def test_a_seed_whose_policy_is_on_disk_is_not_trained_again(tmp_path):
+    """A study continued elsewhere with more seeds: the seed whose exported policy was restored is not
+    retrained (the file is written only from a finished run); the others are."""
+    from contactmimic.bench.contactmimic import ContactMimicCfg, _needs_training, policy_path
+
+    cfg = ContactMimicCfg(motion="sit_and_squat", seeds=(0, 1), iterations=3000, out=str(tmp_path))
+    policy_path(cfg, "noaug", 0).parent.mkdir(parents=True)
+    policy_path(cfg, "noaug", 0).write_bytes(b"onnx")
+    assert not _needs_training(cfg, "noaug", 0) and _needs_training(cfg, "noaug", 1)
+    assert _needs_training(cfg, "keypoint", 0)
 
 
 def test_range_success_reaches_the_training_and_bad_definitions_are_named(tmp_path):

@@ -131,8 +131,12 @@ def _eval_job(cfg_dict: dict, variant: str) -> str:
     from contactmimic.runs.export import export_onnx
 
     cfg = ContactMimicCfg(**cfg_dict)
-    policies = [str(export_onnx(latest_checkpoint(_run_dir(cfg, variant, s)), policy_path(cfg, variant, s)))
-                for s in cfg.seeds]
+    policies = []
+    for s in cfg.seeds:  # a policy on disk is that training's last checkpoint already (restored, or exported)
+        path = policy_path(cfg, variant, s)
+        if not path.is_file():
+            export_onnx(latest_checkpoint(_run_dir(cfg, variant, s)), path)
+        policies.append(str(path))
     results = evaluate_contact({variant: policies}, episodes=cfg.episodes, num_threads=1, start=cfg.start,
                                probes=cfg.probes)
     if cfg.probes:
@@ -165,14 +169,12 @@ def merge(parts: list[dict]) -> dict:
 
 
 def _needs_training(cfg: ContactMimicCfg, variant: str, seed: int) -> bool:
-    """A training is done when its run reached ``cfg.iterations``, or when its variant's evaluation and
-    its exported policy are on disk: a study continued on another machine from a committed results
-    folder (``eval/`` and ``policies/`` copied back) then trains only what it lacks."""
+    """A training is done when its run reached ``cfg.iterations``, or when its exported policy is on
+    disk (``policy_path``: written only from a finished run's last checkpoint): a study continued on
+    another machine from a committed results folder (``restore``) trains only what it lacks."""
     from contactmimic.rl.runner import finished
 
-    if finished(_run_dir(cfg, variant, seed), cfg.iterations):
-        return False
-    return not (_eval_path(cfg, variant).is_file() and policy_path(cfg, variant, seed).is_file())
+    return not (finished(_run_dir(cfg, variant, seed), cfg.iterations) or policy_path(cfg, variant, seed).is_file())
 
 
 def restore(cfg: ContactMimicCfg, folder: str | Path) -> list[str]:
