@@ -52,6 +52,8 @@ LEVERS: dict[str, tuple[str, dict, dict, int]] = {
     "onfeet-torsoterm": ("", {"init_std": 0.3}, {"state_estimation": False, "paired_on_feet": True,
                                                  "support_termination": ("torso_link",)}, 64),  # and the torso's
     # uncommanded contact (the backrest) ends the episode
+    "torso0.1": ("", {"init_std": 0.3}, {"state_estimation": False, "torso_std": 0.1}, 64),  # the deployable
+    # recipe with the torso link's world position priced (std 0.1 m, weight 1.0): the chest's lean on the board
 }
 """Each lever is the std-0.3 recipe (the issue's first probe) with one change; ``std1.0`` is mjlab's."""
 STARTS = ("kicked", "still")

@@ -203,6 +203,25 @@ def test_feet_term_reads_the_ankles_world_positions():
         tracking_env_cfg(sitting_clip, feet_std=-1.0)
 
 
+def test_torso_term_reads_the_torso_links_world_position():
+    from contactmimic.tasks.humanoid.mdp import WorldPositionReward
+    from contactmimic.tasks.humanoid.tracking import TRACKED_BODIES, BodyFrames
+
+    env = _env(torso_std=0.1)
+    env.reset()
+    env.step(torch.full((2, env.num_actions), 0.3))
+    m = motion_command(env).state
+    torso = TRACKED_BODIES.index("torso_link")
+    d = BodyFrames(env).get(env)[0][:, torso] - m.body_pos[m.time][:, torso]
+    term = dict(env.reward_manager._terms)["torso_pos"]
+    assert float(d.norm(dim=-1).max()) > 1e-3
+    torch.testing.assert_close(term(env), torch.exp(-d.square().sum(-1) / 0.01))
+    with pytest.raises(ConfigError, match="torso_std must be positive"):
+        tracking_env_cfg(sitting_clip, torso_std=0.0)
+    with pytest.raises(ConfigError, match="'chest' not tracked|\\['chest'\\] not tracked"):
+        WorldPositionReward(env, bodies=("chest",))
+
+
 def test_push_scale_scales_the_pushes_ranges_and_zero_drops_them():
     from contactmimic.tasks.humanoid.config import PUSH_ANGULAR, PUSH_LINEAR
 

@@ -168,7 +168,7 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
                      undesired_contacts_weight: float = -0.1, action_mode: str = "offset",
                      adaptive: AdaptiveCfg | dict | None = None, start_noise: str = "kicked",
                      pose_std_scale: float = 1.0, tight_std: float | None = None,
-                     feet_std: float | None = None, push_scale: float = 1.0,
+                     feet_std: float | None = None, torso_std: float | None = None, push_scale: float = 1.0,
                      support_termination: tuple[str, ...] = (), contact_reward_scale: float = 1.0) -> EnvCfg:
     """The tracking task of one clip (a MotionClip, a zero-argument factory of one, or a clip file).
 
@@ -196,7 +196,9 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
     and body-position term of that std beside mjlab's loose ones (weights 0.5 and 1.0): the loose
     terms still pull from far, the tight ones keep pulling once the error is under the loose std,
     where exp(-e^2 / 0.3^2) is flat (a 0.2 m error on three of 14 bodies costs 0.09 of it).
-    ``feet_std`` (m) adds a term on the feet's world positions (``FeetPositionReward``, weight 1.0).
+    ``feet_std`` (m) adds a term on the feet's world positions (``FeetPositionReward``, weight 1.0);
+    ``torso_std`` (m) one on the torso link's (``WorldPositionReward``, weight 1.0): the chest's lean on
+    a prop priced continuously, where ending the episode on its contact removed the support at once.
     ``push_scale`` multiplies the pushes' velocity ranges (0: no pushes, the rest of the randomization
     kept). ``support_termination``: robot links (e.g. ``("torso_link",)``) whose contact, where the
     command does not ask for it, ends the episode (``UndesiredContactTermination``).
@@ -207,6 +209,7 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
     check(pose_std_scale > 0, f"pose_std_scale must be positive, got {pose_std_scale}.")
     check(tight_std is None or tight_std > 0, f"tight_std must be positive or None, got {tight_std}.")
     check(feet_std is None or feet_std > 0, f"feet_std must be positive or None, got {feet_std}.")
+    check(torso_std is None or torso_std > 0, f"torso_std must be positive or None, got {torso_std}.")
     check(push_scale >= 0, f"push_scale must be 0 (no pushes) or positive, got {push_scale}.")
     check(contact_reward_scale > 0, f"contact_reward_scale must be positive, got {contact_reward_scale}.")
     links = [link for link in collision_links() if link not in hmdp.ALLOWED_CONTACT_LINKS]
@@ -259,6 +262,9 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
     }
     if feet_std is not None:
         rewards["feet_pos"] = RewardTermCfg(hmdp.FeetPositionReward, {"std": feet_std}, weight=1.0)
+    if torso_std is not None:
+        rewards["torso_pos"] = RewardTermCfg(hmdp.WorldPositionReward, {"std": torso_std, "bodies": ("torso_link",)},
+                                             weight=1.0)
     if tight_std is not None:
         rewards |= {"anchor_pos_tight": track("anchor_pos", tight_std, 0.5),
                     "body_pos_tight": track("body_pos", tight_std, 1.0)}

@@ -18,7 +18,7 @@ import torch
 from contactmimic.contact import kernels
 from contactmimic.contact.rewards import contact_distance, label_matching
 from contactmimic.contact.spec import link_contact_sensor_name
-from contactmimic.errors import ConfigError
+from contactmimic.errors import ConfigError, check
 from contactmimic.tasks.humanoid.commands import motion_command
 from contactmimic.tasks.humanoid.robot_frames import robot_frames
 from contactmimic.tasks.humanoid.tracking import ERROR_KINDS, tracking_state
@@ -44,27 +44,36 @@ class TrackingReward:
         return torch.exp(-self.error(env) / self.std**2)
 
 
-class FeetPositionReward:
-    """exp(-mean_f |p_f - p_ref,f|^2 / std^2) over the two feet (ankle roll links), positions in the
-    world frame: the feet where the reference puts them. mjlab's terms see a foot only as one of 14
-    bodies relative to the torso (std 0.3 m), so a policy that braces in a staggered stance (one foot
-    0.25 m forward, the other 0.19 m back, on the wipe) pays almost nothing for it."""
+class WorldPositionReward:
+    """exp(-mean_b |p_b - p_ref,b|^2 / std^2) over ``bodies`` (tracked bodies; default the two feet,
+    the ankle roll links), positions in the world frame: those bodies where the reference puts them.
+    mjlab's terms see a body only as one of 14 relative to the torso (std 0.3 m), so a policy that
+    braces in a staggered stance (one foot 0.25 m forward, the other 0.19 m back, on the wipe) or
+    leans its chest on the board 0.29 m ahead of the reference pays almost nothing for it."""
 
-    def __init__(self, env: Any, std: float = 0.1) -> None:
+    def __init__(self, env: Any, std: float = 0.1,
+                 bodies: tuple[str, ...] = ("left_ankle_roll_link", "right_ankle_roll_link")) -> None:
         from contactmimic.tasks.humanoid.tracking import TRACKED_BODIES
 
+        bad = [b for b in bodies if b not in TRACKED_BODIES]
+        check(bool(bodies) and not bad, f"WorldPositionReward: {bad or 'no bodies'} not tracked; "
+              f"valid: {list(TRACKED_BODIES)}.")
         self.std = std
-        self.feet = [TRACKED_BODIES.index(b) for b in ("left_ankle_roll_link", "right_ankle_roll_link")]
+        self.bodies = [TRACKED_BODIES.index(b) for b in bodies]
 
     def error(self, env: Any) -> torch.Tensor:
-        """(N,) the feet's mean squared position error (m^2)."""
+        """(N,) the bodies' mean squared position error (m^2)."""
         command = motion_command(env)
-        pos = command.frames.get(env)[0][:, self.feet]
-        reference = command.state.body_pos.index_select(0, command.state.time)[:, self.feet]
+        pos = command.frames.get(env)[0][:, self.bodies]
+        reference = command.state.body_pos.index_select(0, command.state.time)[:, self.bodies]
         return (pos - reference).square().sum(-1).mean(-1)
 
     def __call__(self, env: Any) -> torch.Tensor:
         return torch.exp(-self.error(env) / self.std**2)
+
+
+FeetPositionReward = WorldPositionReward
+"""The feet's term (``feet_std``), the default bodies; the name the feet lever was recorded with."""
 
 
 class AnchorTermination:
