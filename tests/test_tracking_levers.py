@@ -218,7 +218,7 @@ def test_torso_term_reads_the_torso_links_world_position():
     torch.testing.assert_close(term(env), torch.exp(-d.square().sum(-1) / 0.01))
     with pytest.raises(ConfigError, match="torso_std must be positive"):
         tracking_env_cfg(sitting_clip, torso_std=0.0)
-    with pytest.raises(ConfigError, match="'chest' not tracked|\\['chest'\\] not tracked"):
+    with pytest.raises(ConfigError, match=r"\['chest'\] not tracked"):
         WorldPositionReward(env, bodies=("chest",))
 
 
