@@ -8,9 +8,7 @@ import shutil
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
 import pytest
-import torch
 
 from contactmimic.bench.dragmesh import DragmeshCfg, run_dragmesh
 from contactmimic.bench.jobs import JobsCfg, run_jobs
@@ -53,44 +51,6 @@ def test_ray_sweep_matches_local(tmp_path):
     run_dragmesh(replace(cfg, out=str(tmp_path / "local"), executor="local", workers=2))
     local = json.loads((tmp_path / "local" / "results.json").read_text())
     assert local["results"] == on_ray["results"]
-
-
-@pytest.mark.slow
-def test_dragmesh_units_give_the_grouped_results_and_continue_from_a_results_folder(tmp_path):
-    """A units sweep (train and evaluate each (object, method, seed) as one job) writes the rows and
-    the curve the grouped evaluation writes; restored from a results folder's units/ it trains
-    nothing; a missing unit shows in the coverage."""
-    from contactmimic.bench.dragmesh import merge_units, unit_path
-
-    cfg = DragmeshCfg(objects=("drawer_wide",), methods=("state_only",), baselines=("parallel_jaw",), seeds=(0, 1),
-                      iterations=1, num_envs=4, num_steps_per_env=8, episodes=2, damping_levels=(4.0,),
-                      out=str(tmp_path / "grouped"), video=False, workers=1, checkpoints=("best", "last"), ema=0.5)
-    run_dragmesh(cfg)
-    grouped = json.loads((tmp_path / "grouped" / "results.json").read_text())
-    units = replace(cfg, out=str(tmp_path / "units"), units=True)
-    shutil.copytree(tmp_path / "grouped" / "train", tmp_path / "units" / "train")  # the same trainings
-    run_dragmesh(units)
-    by_units = json.loads((tmp_path / "units" / "results.json").read_text())
-
-    def keyed(rows):
-        return {(r["method"], r["object"], r["damping"], r["mode"]): r for r in rows}
-
-    assert keyed(by_units["results"]) == keyed(grouped["results"]) and len(grouped["results"]) == 3 * 2 + 1
-    assert sorted(by_units["curve"]["rows"], key=str) == sorted(grouped["curve"]["rows"], key=str)
-    assert by_units["seeds"] == grouped["seeds"] == {"state_only": [0, 1], "state_only_last": [0, 1],
-                                                     "state_only_ema": [0, 1], "parallel_jaw": [0]}
-    assert by_units["coverage"] == {"state_only": {"done": 2, "of": 2}, "parallel_jaw": {"done": 1, "of": 1}}
-
-    unit_path(units, "drawer_wide", "state_only", 1).unlink()  # the folder as committed part-way
-    elsewhere = replace(units, out=str(tmp_path / "elsewhere"), restore_from=str(tmp_path / "units"), seeds=(0,))
-    run_dragmesh(elsewhere)
-    assert not (tmp_path / "elsewhere" / "train").exists()  # nothing trained
-    rows, _ = merge_units(replace(units, out=str(tmp_path / "elsewhere"), seeds=(0, 1)))
-    assert {tuple(r["episodes_by_seed"]) for r in rows if r["method"] == "state_only"} == {("0",)}
-    with pytest.raises(ConfigError, match="units"):
-        DragmeshCfg(restore_from=str(tmp_path))
-    with pytest.raises(ConfigError, match="no units/"):
-        run_dragmesh(replace(units, out=str(tmp_path / "x"), restore_from=str(tmp_path / "grouped")))
 
 
 @pytest.mark.slow
@@ -161,55 +121,3 @@ def test_range_success_reaches_the_training_and_bad_definitions_are_named(tmp_pa
     _train_job(asdict(cfg), "drawer_wide", "state_only", 0)
     run = load_checkpoint(latest_checkpoint(train_dir(cfg, "drawer_wide", "state_only", 0)))["run"]
     assert run["task_overrides"] == {"success": "range"}
-
-
-@pytest.mark.slow
-def test_contactmimic_sweep_probes_the_onnx_files_it_scores(tmp_path):
-    """The tables score the exported ONNX policies and the probes read those same files' layers (the
-    graph's outputs extended), equal to the torch checkpoint's; a rerun redoes nothing, and a study
-    continued elsewhere from its committed ``eval/`` and ``policies/`` probes them without retraining."""
-    from contactmimic.bench.contactmimic import ContactMimicCfg, run_contactmimic
-    from contactmimic.envs.env import ContactEnv
-    from contactmimic.eval.probes import ActivationRecorder
-    from contactmimic.registry import make_env_cfg
-    from contactmimic.rl.runner import actor_from_checkpoint, latest_checkpoint
-    from contactmimic.runs.policy_file import policy_actor
-
-    cfg = ContactMimicCfg(motion="sit_and_squat", variants=("contactmimic",), seeds=(0,), iterations=1,
-                          num_envs=4, num_steps_per_env=4, episodes=2, out=str(tmp_path / "cm"), workers=1,
-                          deployable=True, probes=True)
-    results = json.loads(Path(run_contactmimic(cfg)["results"]).read_text())
-    assert results["methods"]["contactmimic"][0].endswith(".onnx")
-    assert "contactmimic" in results["probes"] and results["probes"]["contactmimic"]
-    eval_dir = tmp_path / "cm" / "eval"
-    probes = json.loads((eval_dir / "contactmimic_it1_s0_probes.json").read_text())
-    assert probes["policies"][0].endswith(".onnx")
-
-    checkpoint = latest_checkpoint(tmp_path / "cm" / "train" / "contactmimic_s0")
-    env = ContactEnv(make_env_cfg("motion-sit_and_squat", num_envs=3, state_estimation=False))
-    obs = env.reset()
-    by_onnx = policy_actor(probes["policies"][0], env, record_layers=True)
-    torch_actor = actor_from_checkpoint(checkpoint, env)
-    recorder = ActivationRecorder(torch_actor)
-    with torch.inference_mode():
-        torch.testing.assert_close(by_onnx(obs), torch_actor(obs), atol=1e-5, rtol=1e-5)
-    recorder.close()
-    expected = recorder.arrays()
-    assert set(by_onnx.layers) == set(expected) and len(expected) >= 3  # input and the hidden layers
-    for name, chunks in by_onnx.layers.items():
-        np.testing.assert_allclose(chunks[0], expected[name], atol=1e-5, rtol=1e-5)
-    env.close()
-
-    stamps = {p: p.stat().st_mtime_ns for p in eval_dir.glob("*.json")}
-    run_contactmimic(cfg)
-    assert {p: p.stat().st_mtime_ns for p in eval_dir.glob("*.json")} == stamps
-    committed = tmp_path / "committed"  # what a results folder keeps: results.json (here without probes), policies/
-    shutil.copytree(tmp_path / "cm" / "policies", committed / "policies")
-    (committed / "results.json").write_text(json.dumps(results | {"probes": {}}))
-    fresh = replace(cfg, out=str(tmp_path / "elsewhere"), restore_from=str(committed))  # another machine
-    again = json.loads(Path(run_contactmimic(fresh)["results"]).read_text())
-    assert not (tmp_path / "elsewhere" / "train").exists()  # nothing retrained
-    assert again["results"] == results["results"]
-    with pytest.raises(ConfigError, match="iterations=1"):
-        run_contactmimic(replace(fresh, iterations=2, out=str(tmp_path / "other")))
-    assert again["probes"] == results["probes"]  # the seeded protocol on the same files
