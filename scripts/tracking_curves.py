@@ -54,6 +54,8 @@ LEVERS: dict[str, tuple[str, dict, dict, int]] = {
     # uncommanded contact (the backrest) ends the episode
     "torso0.1": ("", {"init_std": 0.3}, {"state_estimation": False, "torso_std": 0.1}, 64),  # the deployable
     # recipe with the torso link's world position priced (std 0.1 m, weight 1.0): the chest's lean on the board
+    "torso0.3": ("", {"init_std": 0.3}, {"state_estimation": False, "torso_std": 0.3}, 64),  # the same at
+    # std 0.3 m, which still has a slope at the lean's 0.29 m (0.1 m is flat there)
 }
 """Each lever is the std-0.3 recipe (the issue's first probe) with one change; ``std1.0`` is mjlab's."""
 STARTS = ("kicked", "still")
