@@ -240,11 +240,12 @@ def _unit_job(cfg_dict: dict, obj: str, name: str, seed: int | None) -> str:
     torch.set_num_threads(1)
     cfg = DragmeshCfg(**cfg_dict)
     if seed is None:  # a baseline: scripted, one run, deterministic
-        factories, seeds, modes = {name: _policy_factories(cfg)[name]}, {name: [0]}, ("deterministic",)
+        factories = _policy_factories(replace(cfg, methods=(), baselines=(name,)))
+        seeds, modes = {name: [0]}, ("deterministic",)
     else:
         if not _trained(cfg, obj, name, seed):
             _train_job(cfg_dict, obj, name, seed)
-        factories = {k: f for k, f in _policy_factories(cfg).items() if k in _reported_names(cfg, name)}
+        factories = _policy_factories(replace(cfg, methods=(name,), baselines=()))  # name, name_last, name_ema
         seeds, modes = {k: [seed] for k in factories}, MODES
     results = evaluate(factories, seeds, [obj], episodes=cfg.episodes, damping_levels=cfg.damping_levels,
                        modes=modes, num_threads=1)["results"]
@@ -255,16 +256,6 @@ def _unit_job(cfg_dict: dict, obj: str, name: str, seed: int | None) -> str:
         unit["curve"] = learning_curve(obj, {(name, seed): train_dir(cfg, obj, name, seed)}, damping=1.0)
     _write_gz(unit, unit_path(cfg, obj, name, seed))
     return f"unit {name} {obj}" + ("" if seed is None else f" s{seed}")
-
-
-def _reported_names(cfg: DragmeshCfg, method: str) -> tuple[str, ...]:
-    """The result names a learned method's training is reported under (``_policy_factories``)."""
-    names = [method]
-    if len(cfg.checkpoints) > 1:
-        names.append(f"{method}_last")
-    if cfg.ema is not None:
-        names.append(f"{method}_ema")
-    return tuple(names)
 
 
 def _units(cfg: DragmeshCfg) -> list[tuple[str, str, int | None]]:
@@ -278,6 +269,8 @@ def restore_units(cfg: DragmeshCfg, folder: str | Path) -> int:
     where missing; returns how many were copied."""
     import shutil
 
+    from contactmimic.atomic import replacing
+
     source = Path(folder) / "units"
     check(source.is_dir(), f"restore_from {folder}: no units/ there (a results folder of a `units` sweep keeps them).")
     copied = 0
@@ -285,8 +278,8 @@ def restore_units(cfg: DragmeshCfg, folder: str | Path) -> int:
         src = source / obj / unit_path(cfg, obj, name, seed).name
         dst = unit_path(cfg, obj, name, seed)
         if src.is_file() and not dst.is_file():
-            dst.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copyfile(src, dst)
+            with replacing(dst) as tmp:  # a half-copied file would read as a finished unit
+                shutil.copyfile(src, tmp)
             copied += 1
     return copied
 
