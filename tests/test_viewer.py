@@ -177,3 +177,33 @@ def test_native_viewer_keys_call_the_session(humanoid):
     assert key_action(s, ord("N")) == "step" and s.steps == steps + 1
     assert key_action(s, ord("Q")) is None
     s.speed, s.paused = 1.0, False
+
+
+def test_web_viewer_opens_paused_and_steps_only_when_asked(humanoid):
+    from contactmimic.viewer.web import WebViewer
+
+    viewer = WebViewer(humanoid, port=0, paused=True)
+    try:
+        assert humanoid.paused and viewer.pause.value
+        steps = humanoid.steps
+        viewer.tick(1.0)  # a second of wall time while paused: no step
+        assert humanoid.steps == steps
+        viewer._locked(humanoid.step_once)
+        viewer.tick(0.0)  # the step is drawn, the plot updated at once while paused
+        assert humanoid.steps == steps + 1
+        viewer.pause.value = False
+        assert _wait_for(lambda: not humanoid.paused)
+        viewer.tick(0.2)
+        assert humanoid.steps > steps + 1
+    finally:
+        viewer.close()
+        humanoid.paused = False
+
+
+def _wait_for(predicate, timeout: float = 5.0) -> bool:
+    import time
+
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and not predicate():
+        time.sleep(0.01)
+    return predicate()

@@ -39,10 +39,12 @@ def browser():
 
 @contextlib.contextmanager
 def _served(browser, policy: str):
-    """(session, page): ``policy`` served by the web viewer on a free port, its page open and loaded;
-    afterwards the page is closed (one left open keeps rendering beside the next test's), then the server."""
+    """(session, page): ``policy`` served by the web viewer on a free port, opened paused (a running
+    scene drawn by software WebGL beside the other test workers can keep the page's main thread busy
+    for longer than a click's timeout), its page open and loaded; afterwards the page is closed (one
+    left open keeps rendering beside the next test's), then the server."""
     session = make_session(load_policy(policy))
-    viewer = WebViewer(session, port=0)
+    viewer = WebViewer(session, port=0, paused=True)
     thread = threading.Thread(target=viewer.run, kwargs={"seconds": 120}, daemon=True)
     thread.start()
     page = None
@@ -81,31 +83,37 @@ def _screenshot(page, tmp_path: Path, name: str) -> Path:
 def test_contact_switch_in_the_browser_changes_the_command(browser, tmp_path):
     with _served(browser, "wipe_whiteboard") as (session, page):
         wrist = session.bodies.index("right_wrist")
-        page.get_by_role("button", name="Reset").click()
-        page.get_by_text("Pause").click()
-        assert _until(lambda: session.paused)
+        assert session.paused and page.get_by_role("checkbox", name="Pause").is_checked()
         page.get_by_role("button", name="on", exact=True).click()
         assert _until(lambda: session.modes["right_wrist"] == "on" and bool(session.commanded()[wrist]))
         page.get_by_role("button", name="off", exact=True).click()
         assert _until(lambda: session.modes["right_wrist"] == "off" and not session.commanded()[wrist])
-        page.get_by_role("button", name="Step").click()
         steps = session.steps
-        assert _until(lambda: session.steps >= steps) and not session.commanded()[wrist]
+        for _ in range(3):
+            page.get_by_role("button", name="Step").click()
+        assert _until(lambda: session.steps == steps + 3) and not session.commanded()[wrist]
+        assert session.frame > 0
+        page.get_by_role("button", name="Reset").click()
+        assert _until(lambda: session.frame == 0)
+        page.get_by_role("button", name="Step").click()
+        assert _until(lambda: session.steps == steps + 4)
         time.sleep(1.0)  # let the scene draw the paused state
         _screenshot(page, tmp_path, "play_humanoid.png")
+        page.get_by_text("Pause").click()  # unticked: the sim runs on its own
+        assert _until(lambda: not session.paused and session.steps > steps + 10)
 
 
 def test_damping_slider_in_the_browser_changes_the_model(browser, tmp_path):
     with _served(browser, "pica-door_left") as (session, page):
-        page.get_by_text("Pause").click()  # a paused page draws nothing new: the slider's round trips are quick
-        assert _until(lambda: session.paused)
-        nominal = session.part_damping()
+        nominal = session.part_damping()  # paused: the slider's round trips are quick
         slider = page.get_by_role("slider").nth(1)  # Speed, then Damping x
         slider.focus()
         for _ in range(6):  # six steps of 0.5: x1 -> x4
             page.keyboard.press("ArrowRight")
         assert _until(lambda: session.damping == 4.0)
         assert session.part_damping() == pytest.approx(4.0 * nominal)
+        steps = session.steps
         page.get_by_role("button", name="Step").click()  # one step at x4 is drawn
+        assert _until(lambda: session.steps == steps + 1)
         time.sleep(1.0)
         _screenshot(page, tmp_path, "play_hand.png")

@@ -33,6 +33,8 @@ class Play:
     """Hand policies: the part's damping, x nominal (1-8)."""
     out: str | None = None
     """Render one episode to this .mp4 instead of opening a viewer."""
+    paused: bool = False
+    """Web viewer: open paused (untick Pause to run, or press Step); the page is then cheap to load."""
     seconds: float | None = None
     """Stop the viewer after this many seconds (default: until Ctrl-C or the window closes)."""
     num_threads: int = 1
@@ -67,7 +69,7 @@ def run_play(cmd: Play, ctx) -> int:
         elif viewer == "web":
             from contactmimic.viewer.web import WebViewer
 
-            web = WebViewer(session, host=cmd.host, port=cmd.port)
+            web = WebViewer(session, host=cmd.host, port=cmd.port, paused=cmd.paused)
             print(f"contactmimic play: {policy.task} at {web.url} (Ctrl-C stops)", flush=True)
             web.run(seconds=cmd.seconds)
         else:

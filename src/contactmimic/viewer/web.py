@@ -24,6 +24,10 @@ from contactmimic.viewer.session import DAMPING_RANGE, HandSession, HumanoidSess
 
 log = logging.getLogger(__name__)
 RENDER_DT = 1.0 / 30.0
+PLOT_DT = 0.25
+"""Seconds between the live plot's updates: each one sends and redraws the whole window of
+``PLOT_LENGTH`` steps, which a page drawing WebGL in software (no GPU) cannot afford at 30 Hz
+beside the scene without falling behind its messages."""
 GHOST_RGB = (40, 200, 90)
 
 
@@ -42,12 +46,14 @@ def check_port_free(host: str, port: int) -> None:
 class WebViewer:
     """The viser server of one ``PlaySession``; ``run`` loops until ``stop`` (or Ctrl-C)."""
 
-    def __init__(self, session: PlaySession, *, host: str = "127.0.0.1", port: int = 8080) -> None:
+    def __init__(self, session: PlaySession, *, host: str = "127.0.0.1", port: int = 8080,
+                 paused: bool = False) -> None:
         import viser
         from mjviser import ViserMujocoScene
 
         check_port_free(host, port)
         self.session = session
+        self.session.paused = paused
         self.lock = threading.Lock()
         """Held by the sim loop and by every control callback: the session is not thread-safe."""
         self.server = viser.ViserServer(host=host, port=port, label="contactmimic play", verbose=False)
@@ -58,6 +64,8 @@ class WebViewer:
         self._stop = threading.Event()
         self._dirty = True
         """Whether a control changed the session since the last redraw."""
+        self._last_plot = -np.inf
+        """perf_counter of the live plot's last update."""
         self._build_scene()
         self._build_controls()
 
@@ -106,7 +114,7 @@ class WebViewer:
         gui, s = self.server.gui, self.session
         tabs = gui.add_tab_group()
         with tabs.add_tab("Play"):
-            self.pause = gui.add_checkbox("Pause", initial_value=False)
+            self.pause = gui.add_checkbox("Pause", initial_value=self.session.paused)
             self.step_button = gui.add_button("Step")
             self.reset_button = gui.add_button("Reset")
             self.speed = gui.add_slider("Speed", min=0.125, max=2.0, step=0.125, initial_value=1.0)
@@ -196,7 +204,10 @@ class WebViewer:
             self._dirty = False
             self.render()
             self.status.content = self._status()
-            self._update_plot()
+            now = time.perf_counter()
+            if now - self._last_plot >= PLOT_DT or self.session.paused:
+                self._last_plot = now
+                self._update_plot()
 
     def run(self, *, seconds: float | None = None) -> None:
         """Step and draw at real time (x ``speed``) until ``stop()``, Ctrl-C or ``seconds``."""
