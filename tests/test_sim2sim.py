@@ -120,3 +120,21 @@ def test_train_rejects_unknown_task_overrides(tmp_path, capsys):
     assert main(["train", "sit-chair", "--iterations", "1", "--num-envs", "2", "--runs", str(tmp_path),
                  "--set", "state_estimaton=false"]) == 2
     assert "state_estimation" in capsys.readouterr().err  # the valid names are listed
+
+
+def test_resume_refuses_other_task_overrides(tmp_path, capsys):
+    from contactmimic.cli import main
+
+    base = ["train", "sit-chair", "--iterations", "1", "--num-envs", "2", "--num-steps-per-env", "2"]
+    assert main([*base, "--runs", str(tmp_path), "--set", "state_estimation=false"]) == 0
+    run_dir = next(p.parent for p in tmp_path.rglob("model_*.pt"))
+    last = lambda: max(int(p.stem.split("_")[1]) for p in run_dir.glob("model_*.pt"))  # noqa: E731
+    first = last()
+    capsys.readouterr()
+    assert main(["train", "sit-chair", "--iterations", "2", "--resume", str(run_dir),
+                 "--set", "state_estimation=false", "action_saturation=true"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "would change it" in err[0]
+    assert main(["train", "sit-chair", "--iterations", "2", "--resume", str(run_dir),
+                 "--set", "state_estimation=false"]) == 0  # the same overrides: it continues
+    assert last() > first

@@ -96,6 +96,7 @@ class Sim2Sim:
         self.ctrl_low, self.ctrl_high = np.array(metadata["ctrl_range"]).T
         self.action_scale, self.action_clip = np.asarray(metadata["action_scale"]), metadata["action_clip"]
         self.action_mode = metadata.get("action_mode", "offset")
+        self.action_saturate = bool(metadata.get("action_saturate", False))
         check(self.action_mode in ("offset", "reference"),
               f"the runner deploys 'offset' or 'reference' actions; this policy's are {self.action_mode!r}.")
         cols = clip.joint_index(joints)
@@ -202,8 +203,8 @@ class Sim2Sim:
         first ``latency_steps`` of them still track the previous period's targets."""
         action = np.asarray(action, dtype=float)
         clipped = np.clip(action, -self.action_clip, self.action_clip) if self.action_clip else action
-        previous = self.targets
-        self.targets = np.clip(self.action_base() + self.action_scale * clipped, self.ctrl_low, self.ctrl_high)
+        previous, base = self.targets, self.action_base()
+        self.targets = np.clip(base + self.action_scale * clipped, self.ctrl_low, self.ctrl_high)
         for k in range(self.decimation):
             target = previous if k < self.latency_steps else self.targets
             q, qd = self.data.qpos[self._qadr], self.data.qvel[self._dadr]
@@ -211,7 +212,8 @@ class Sim2Sim:
             self.data.qfrc_applied[:] = 0.0
             self.data.qfrc_applied[self._dadr] = tau
             mujoco.mj_step(self.model, self.data)
-        self.last_action = action
+        # the action the env kept in training (``envs.env.ContactEnv.step``): clipped, and saturated
+        self.last_action = (self.targets - base) / self.action_scale if self.action_saturate else clipped
         self.time += 1
 
     def step(self) -> np.ndarray:

@@ -137,6 +137,13 @@ class ActionCfg:
     or one per driven actuator in action order (e.g. mjlab's 0.25 x effort / stiffness per joint)."""
     clip: float | None = None
     """Clip raw actions to [-clip, clip] before scaling, when set."""
+    saturate: bool = False
+    """Keep (for the action-rate term and the last-action observation) the action the actuators'
+    control ranges let through, ``(clip(base + scale * a, ctrl range) - base) / scale``, instead of
+    the raw one. The dynamics are the same either way (the targets are clipped to the range); what
+    changes is that an action far past a joint's range no longer costs its square: on the wipe, a
+    policy's rare actions of up to 89 (healthy p99.9: 3-7) made the action-rate penalty 1000x its
+    usual size, and the value loss blew up to 1e5-2e6 (docs/results/tracking_recipe/)."""
     mode: Literal["offset", "delta", "relative", "reference"] = "offset"
     reference_command: str = "motion"
     """The command term whose ``action_reference()`` the ``reference`` mode adds the actions to."""

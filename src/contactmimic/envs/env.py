@@ -176,10 +176,13 @@ class ContactEnv(VecEnv):
             raise ConfigError(f"step: actions are NaN or infinite in worlds {bad[:8]}; the policy diverged.")
         if self.cfg.actions.clip is not None:
             actions = actions.clamp(-self.cfg.actions.clip, self.cfg.actions.clip)
+        base = self.target_base()
+        targets = base + self.action_scale * actions.double()
+        self.targets = torch.maximum(torch.minimum(targets, self._ctrl_high), self._ctrl_low)
+        if self.cfg.actions.saturate:
+            actions = ((self.targets - base) / self.action_scale).float()
         self.prev_actions = self.actions
         self.actions = actions
-        targets = self.target_base() + self.action_scale * actions.double()
-        self.targets = torch.maximum(torch.minimum(targets, self._ctrl_high), self._ctrl_low)
         self.sim.ctrl[:, self.actuator_ids] = self.targets.to(self.sim.ctrl.dtype)
 
         diverged = self.sim.step().to(self.device)

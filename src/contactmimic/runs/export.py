@@ -3,7 +3,7 @@
 Inputs: ``state`` (1, S) = the actor's state groups concatenated in order, and, for history
 models, ``history`` (1, K, D); output ``actions`` (1, A), the Gaussian mean before the env's
 clipping and scaling. Metadata (``metadata_props``, JSON values): the observation layout (groups,
-terms and widths), the action mode, scale and clip, the actuated joint names in action order,
+terms and widths), the action mode, scale, clip and saturation, the actuated joint names in action order,
 the control period, the method and the checkpoint's iteration, and for a deployment's own loop the
 term scales, default joint positions, PD gains, effort limits and target ranges.
 """
@@ -22,7 +22,7 @@ from contactmimic.runs.train import policy_from_checkpoint
 
 def env_metadata(env, groups: list[str]) -> dict:
     """What a deployment needs to know of ``env`` for a policy reading the state ``groups``: their
-    layout and term scales, the action mode, scale and clip, the joints in action order, the control
+    layout and term scales, the action mode, scale, clip and saturation, the joints in action order, the control
     period, and for a deployment's own PD loop the default joint positions, gains, effort limits
     and target ranges."""
     first = getattr(env, "envs", [env])[0]
@@ -36,6 +36,7 @@ def env_metadata(env, groups: list[str]) -> dict:
         "action_mode": first.cfg.actions.mode,
         "action_scale": first.action_scale.tolist(),
         "action_clip": first.cfg.actions.clip,
+        "action_saturate": first.cfg.actions.saturate,
         "joint_names": [model.actuator(i).name for i in ids],
         "control_dt": first.step_dt,
         "default_joint_pos": [float(v) for v in first.default_ctrl[first.actuator_ids]],

@@ -9,6 +9,7 @@ torchrun keeps the warp backend, and a request to change either is refused.
 
 from __future__ import annotations
 
+import json
 import logging
 from dataclasses import asdict, replace
 from pathlib import Path
@@ -86,7 +87,11 @@ def train(task: str, cfg: TrainCfg | None = None, *, num_envs: int | None = None
             raise ConfigError(f"resume {run_dir}: the run trains {run['num_envs']} worlds; num_envs {num_envs} would "
                               "change it (leave --num-envs out, or start a new run).")
         task, num_envs = run["task"], run["num_envs"]
-        task_overrides = run.get("task_overrides")
+        saved_overrides = run.get("task_overrides") or {}
+        if task_overrides is not None and _as_json(task_overrides) != _as_json(saved_overrides):
+            raise ConfigError(f"resume {run_dir}: the run trains with the task overrides {saved_overrides}; "
+                              f"{task_overrides} would change it (leave --set out, or start a new run).")
+        task_overrides = saved_overrides
         cfg = TrainCfg(**{**run["train_cfg"], **({"iterations": cfg.iterations} if cfg is not None else {})})
     elif run_dir is not None:
         run_dir = Path(run_dir)
@@ -128,3 +133,8 @@ def policy_from_checkpoint(checkpoint: str | Path, *, num_envs: int, num_threads
                         task_overrides=overrides)
     runner.load(str(checkpoint))
     return env, runner, data
+
+
+def _as_json(value) -> str:
+    """A config's JSON text (tuples as lists, keys sorted): equal configs compare equal after a save."""
+    return json.dumps(value, sort_keys=True, default=str)

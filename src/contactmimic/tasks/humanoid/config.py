@@ -169,7 +169,8 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
                      adaptive: AdaptiveCfg | dict | None = None, start_noise: str = "kicked",
                      pose_std_scale: float = 1.0, tight_std: float | None = None,
                      feet_std: float | None = None, torso_std: float | None = None, push_scale: float = 1.0,
-                     support_termination: tuple[str, ...] = (), contact_reward_scale: float = 1.0) -> EnvCfg:
+                     support_termination: tuple[str, ...] = (), contact_reward_scale: float = 1.0,
+                     action_saturation: bool = False) -> EnvCfg:
     """The tracking task of one clip (a MotionClip, a zero-argument factory of one, or a clip file).
 
     ``contact=False`` (or a clip without props) is the keypoint-only baseline: no contact command,
@@ -203,7 +204,9 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
     kept). ``support_termination``: robot links (e.g. ``("torso_link",)``) whose contact, where the
     command does not ask for it, ends the episode (``UndesiredContactTermination``).
     ``contact_reward_scale`` multiplies the two contact rewards' weights (label matching 4.0, distance
-    3.0: together above the four pose terms' 3.0)."""
+    3.0: together above the four pose terms' 3.0). ``action_saturation``: the action-rate term and the
+    last-action observation see the actions the joints' control ranges let through
+    (``ActionCfg.saturate``), so an action far past a joint's range costs no more than one at it."""
     check(action_mode in ("offset", "reference"), f"action_mode must be 'offset' or 'reference', got {action_mode!r}.")
     check(start_noise in START_NOISE, f"start_noise must be one of {sorted(START_NOISE)}, got {start_noise!r}.")
     check(pose_std_scale > 0, f"pose_std_scale must be positive, got {pose_std_scale}.")
@@ -276,7 +279,7 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
         scene=functools.partial(build_tracking_scene, clip),
         sim=sim,
         episode_length_s=episode_length_s or loaded.duration + 10 * step_dt,
-        actions=ActionCfg(scale=action_scale(list(joints)), mode=action_mode),
+        actions=ActionCfg(scale=action_scale(list(joints)), mode=action_mode, saturate=action_saturation),
         observations={"actor": ObsGroupCfg(actor, noise=noise), "critic": ObsGroupCfg(critic)},
         rewards=rewards,
         terminations={
