@@ -1,7 +1,10 @@
 """Did a training collapse? Per run directory, from rsl_rl's TensorBoard scalars: the iterations
-logged, the value loss's largest and last values, and the policy's mean std at the start, its largest
-and its last. A collapsed run shows the value loss jumping by orders of magnitude and the std running
-away (the keypoint-only wipe seed that collapsed in 2026-12: value loss to 1e5, std 0.43 -> 1.56).
+logged, the value loss's largest value (and where), how many iterations it spent above 100, its last
+value, and the policy's mean std at the start, its largest and its last; the action-rate term's
+worst episode value (the wipe's blowups came with it 1000x its usual size:
+docs/results/tracking_recipe/, fifth round). A collapsed run shows the value loss jumping by orders
+of magnitude and the std running away (the keypoint-only wipe seed that collapsed in 2026-12:
+value loss to 1e5, std 0.43 -> 1.56).
 
     .venv/bin/python scripts/training_health.py runs/contact_wipe_whiteboard/train/keypoint_s*
 
@@ -23,8 +26,14 @@ def health(run_dir: Path) -> dict:
     tags = acc.Tags()["scalars"]
     value = [e.value for e in acc.Scalars("Loss/value")] if "Loss/value" in tags else []
     std = [e.value for e in acc.Scalars("Policy/mean_std")] if "Policy/mean_std" in tags else []
+    steps = [e.step for e in acc.Scalars("Loss/value")] if value else []
+    rate = "Episode_Reward/action_rate"
+    action_rate = [e.value for e in acc.Scalars(rate)] if rate in tags else []
     return {"run": run_dir.name, "iterations": len(value),
-            "value_loss_max": max(value, default=None), "value_loss_last": value[-1] if value else None,
+            "value_loss_max": max(value, default=None),
+            "value_loss_max_at": steps[value.index(max(value))] if value else None,
+            "value_loss_over_100": sum(v > 100 for v in value), "value_loss_last": value[-1] if value else None,
+            "action_rate_min": min(action_rate, default=None),
             "std_first": std[0] if std else None, "std_max": max(std, default=None),
             "std_last": std[-1] if std else None}
 
