@@ -65,4 +65,27 @@ def test_contactmimic_sweep_probes_the_onnx_files_it_scores(tmp_path):
     assert again["results"] == results["results"]
     with pytest.raises(ConfigError, match="iterations=1"):
         run_contactmimic(replace(fresh, iterations=2, out=str(tmp_path / "other")))
+    with pytest.raises(ConfigError, match="task overrides"):  # a study trained otherwise is not this one
+        run_contactmimic(replace(fresh, set=("action_saturation=true",), out=str(tmp_path / "other")))
     assert again["probes"] == results["probes"]  # the seeded protocol on the same files
+
+
+def test_set_reaches_every_training_and_a_bad_one_gets_one_line(tmp_path, capsys):
+    from dataclasses import asdict
+
+    from contactmimic.bench.contactmimic import ContactMimicCfg, _run_dir, _train_job
+    from contactmimic.cli import main
+    from contactmimic.rl.runner import latest_checkpoint, load_checkpoint
+
+    assert main(["bench", "contactmimic", "--motion", "sit_and_squat", "--out", str(tmp_path / "bad"),
+                 "--set", "action_saturaton=true"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "action_saturation" in err[0]  # the valid names are listed
+    assert not (tmp_path / "bad").exists()
+    cfg = ContactMimicCfg(motion="sit_and_squat", variants=("keypoint",), seeds=(0,), iterations=1, num_envs=2,
+                          num_steps_per_env=2, out=str(tmp_path / "cm"), deployable=True,
+                          set=("action_saturation=true",))
+    assert cfg.task_overrides() == {"state_estimation": False, "action_saturation": True}
+    _train_job(asdict(cfg), "keypoint", 0)
+    run = load_checkpoint(latest_checkpoint(_run_dir(cfg, "keypoint", 0)))["run"]
+    assert run["task_overrides"] == {"state_estimation": False, "action_saturation": True}

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import functools
 import inspect
+import json
 import os
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -69,6 +70,15 @@ def _library_motion_cfg(name: str, *, paired_on_feet: bool = False, **kwargs):
     return tracking_env_cfg(functools.partial(library_clip, name), paired=paired, **kwargs)
 
 
+def _tracking_env_cfg():
+    from contactmimic.tasks.humanoid.config import tracking_env_cfg
+
+    return tracking_env_cfg
+
+
+_library_motion_cfg.forwards_to = _tracking_env_cfg  # the override names a bad one's error lists
+
+
 MOTIONS_ENV = "CONTACTMIMIC_MOTIONS"
 """Environment variable: motion sets to register, directories of clip files separated by ``os.pathsep``."""
 
@@ -107,6 +117,32 @@ def get_task(task_id: str) -> TaskRecord:
     return records[task_id]
 
 
+def _override_names(factory: Callable) -> set[str]:
+    """The keyword names ``factory`` takes: its own, and where it passes ``**kwargs`` on, those of the
+    config function it names in a ``forwards_to`` attribute (a zero-argument callable returning it)."""
+    params = inspect.signature(factory).parameters.values()
+    names = {p.name for p in params if p.kind is not inspect.Parameter.VAR_KEYWORD}
+    func = getattr(factory, "func", factory)  # a functools.partial's function
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params) and hasattr(func, "forwards_to"):
+        names |= _override_names(func.forwards_to())
+    return names
+
+
+def parse_overrides(items: tuple[str, ...] | list[str], *, flag: str) -> dict:
+    """``KEY=VALUE`` task overrides as a dict, values parsed as JSON where they are JSON (``true``,
+    ``0.3``, ``["torso_link"]``), else kept as strings."""
+    out = {}
+    for item in items:
+        key, eq, value = item.partition("=")
+        if not eq or not key:
+            raise ConfigError(f"{flag} takes KEY=VALUE, got {item!r}.")
+        try:
+            out[key] = json.loads(value)
+        except json.JSONDecodeError:
+            out[key] = value
+    return out
+
+
 def make_env_cfg(task_id: str, *, num_envs: int | None = None, num_threads: int | None = None,
                  backend: str | None = None, device: str | None = None, **overrides) -> EnvCfg | MixedEnvCfg:
     """A fresh env config of ``task_id``: the factory builds the task with its keyword ``overrides``
@@ -116,7 +152,8 @@ def make_env_cfg(task_id: str, *, num_envs: int | None = None, num_threads: int 
     try:
         cfg = factory(**overrides)
     except TypeError as err:  # an override the factory does not take
-        names = sorted(n for n in inspect.signature(factory).parameters if n not in ("clip", "clips"))
-        raise ConfigError(f"task {task_id!r} does not take the overrides {sorted(overrides)}; "
+        names = sorted(n for n in _override_names(factory) if n not in ("clip", "clips"))
+        unknown = sorted(set(overrides) - set(names)) or sorted(overrides)
+        raise ConfigError(f"task {task_id!r} does not take the overrides {unknown}; "
                           f"its config takes {names}.") from err
     return with_sim(cfg, num_envs=num_envs, num_threads=num_threads, backend=backend, device=device)

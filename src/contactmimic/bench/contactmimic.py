@@ -47,6 +47,9 @@ class ContactMimicCfg:
     deployable: bool = False
     """Train every variant with ``state_estimation=False`` (the actor on IMU and encoders only), so its
     policies run in ``deploy`` and ``sim2sim``; the ten-motion study's setting."""
+    set: tuple[str, ...] = ()
+    """Task overrides KEY=VALUE (JSON values) for every variant's training, as ``train --set``
+    (e.g. ``action_saturation=true``); the policies carry them, so the evaluation replays them."""
     out: str = "runs/contactmimic"
     workers: int = 0
     """Parallel local jobs (0: the core count)."""
@@ -71,8 +74,22 @@ class ContactMimicCfg:
 
         if self.start not in START_NOISE:
             raise unknown_name("start", self.start, START_NOISE)
+        overrides = self.task_overrides()
+        if overrides:  # a bad name or value in one line now, not in every worker after minutes
+            from contactmimic.registry import make_env_cfg
+
+            for suffix in {VARIANTS[v] for v in self.variants}:
+                make_env_cfg(f"motion-{self.motion}{suffix}", **overrides)
         check(self.iterations >= 1 and self.episodes >= 1 and self.num_envs >= 1 and len(self.seeds) >= 1,
               "iterations, episodes, num_envs and seeds must be positive.")
+
+
+    def task_overrides(self) -> dict:
+        """The trainings' task overrides: ``--deployable``'s, then ``--set``'s."""
+        from contactmimic.registry import parse_overrides
+
+        return ({"state_estimation": False} if self.deployable else {}) | parse_overrides(
+            self.set, flag="bench contactmimic: --set")
 
 
 def _run_dir(cfg: ContactMimicCfg, variant: str, seed: int) -> Path:
@@ -103,7 +120,7 @@ def _train_job(cfg_dict: dict, variant: str, seed: int) -> str:
                    save_interval=max(1, min(50, cfg.iterations // 4)))  # a killed job loses <= 50 iterations
     if cfg.init_std is not None:
         tcfg = replace(tcfg, init_std=cfg.init_std)
-    overrides = {"state_estimation": False} if cfg.deployable else None
+    overrides = cfg.task_overrides() or None
     with contextlib.redirect_stdout(io.StringIO()):  # rsl_rl prints a block per iteration
         train(task, tcfg, num_envs=cfg.num_envs, num_threads=1,
               run_dir=_run_dir(cfg, variant, seed), task_overrides=overrides)
@@ -198,6 +215,11 @@ def restore(cfg: ContactMimicCfg, folder: str | Path) -> list[str]:
         if sweep.get(key) != getattr(cfg, key):
             raise ConfigError(f"{folder}/results.json is a study with {key}={sweep.get(key)!r}, this sweep has "
                               f"{getattr(cfg, key)!r}: restore from a folder of the same study.")
+    theirs = replace(cfg, deployable=bool(sweep.get("deployable", False)), set=tuple(sweep.get("set", ())))
+    if theirs.task_overrides() != cfg.task_overrides():
+        raise ConfigError(f"{folder}/results.json is a study trained with the task overrides "
+                          f"{theirs.task_overrides()}, this sweep has {cfg.task_overrides()}: restore from a "
+                          "folder of the same study.")
     restored = []
     for variant, policies in results["methods"].items():
         names = [Path(p).name for p in policies]

@@ -50,20 +50,6 @@ def train_defaults(args: list[str]) -> Train | None:
     return Train(task=args[0], train=registry.get_task(args[0]).recipe())
 
 
-def parse_overrides(items: tuple[str, ...], *, flag: str) -> dict:
-    """``KEY=VALUE`` items as a dict, values parsed as JSON where they are JSON."""
-    out = {}
-    for item in items:
-        key, eq, value = item.partition("=")
-        if not eq or not key:
-            raise ConfigError(f"{flag} takes KEY=VALUE, got {item!r}.")
-        try:
-            out[key] = json.loads(value)
-        except json.JSONDecodeError:
-            out[key] = value
-    return out
-
-
 def run_train(cmd: Train, ctx) -> int:
     from contactmimic import registry
     from contactmimic.rl.distributed import current_rank, launch
@@ -71,7 +57,7 @@ def run_train(cmd: Train, ctx) -> int:
 
     if cmd.resume is None:
         registry.get_task(cmd.task)  # a clear error for a bad task id before anything is built
-    overrides = parse_overrides(cmd.set, flag="train: --set")
+    overrides = registry.parse_overrides(cmd.set, flag="train: --set")
     if cmd.gpus < 1:
         raise ConfigError(f"train: --gpus must be >= 1, got {cmd.gpus}.")
     if cmd.gpus > 1 and not current_rank().distributed:
