@@ -25,14 +25,11 @@ from training_health import health
 
 
 def parse_arm(text: str) -> tuple[str, dict]:
+    """``NAME[:KEY=VALUE,...]`` as (name, task overrides), the values read as ``train --set`` reads them."""
+    from contactmimic.registry import parse_overrides
+
     name, _, rest = text.partition(":")
-    overrides = {}
-    for item in filter(None, rest.split(",")):
-        key, sep, value = item.partition("=")
-        if not sep:
-            raise SystemExit(f"resume_arms: --arm {text!r}: overrides are KEY=VALUE separated by commas.")
-        overrides[key] = json.loads(value) if value[:1] in "[{0123456789-tfn\"" else value
-    return name, overrides
+    return name, parse_overrides([item for item in rest.split(",") if item], flag=f"resume_arms: --arm {name}")
 
 
 def make_arm(checkpoint: Path, out: Path, overrides: dict) -> Path:
@@ -60,7 +57,13 @@ def main() -> None:
     args = parser.parse_args()
     if not args.checkpoint.is_file():
         raise SystemExit(f"resume_arms: {args.checkpoint} is not a checkpoint file.")
-    for name, overrides in map(parse_arm, args.arm):
+    from contactmimic.errors import ConfigError
+
+    try:
+        arms = [parse_arm(text) for text in args.arm]
+    except ConfigError as err:
+        raise SystemExit(str(err)) from None
+    for name, overrides in arms:
         run = make_arm(args.checkpoint, args.out / name, overrides)
         cli = Path(sys.executable).with_name("contactmimic")
         subprocess.run([str(cli), "train", "resumed", "--resume", str(run), "--iterations", str(args.iterations),

@@ -83,7 +83,6 @@ class ContactMimicCfg:
         check(self.iterations >= 1 and self.episodes >= 1 and self.num_envs >= 1 and len(self.seeds) >= 1,
               "iterations, episodes, num_envs and seeds must be positive.")
 
-
     def task_overrides(self) -> dict:
         """The trainings' task overrides: ``--deployable``'s, then ``--set``'s."""
         from contactmimic.registry import parse_overrides
