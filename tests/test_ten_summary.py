@@ -74,13 +74,14 @@ def test_a_broken_results_file_is_named(tmp_path):
 
 def test_motion_tables_print_the_committed_readme_figures():
     """``scripts/motion_tables.py`` on lean on backrest II's committed JSON prints the rows its README shows."""
-    out = subprocess.run([sys.executable, "scripts/motion_tables.py",
-                          "docs/results/contact_lean_on_backrest_2/results.json",
-                          "docs/results/contactmimic_ten/lean_on_backrest_2.json"],
+    repo = Path(__file__).resolve().parents[1]
+    folder = repo / "docs/results/contact_lean_on_backrest_2"
+    script = str(repo / "scripts/motion_tables.py")
+    out = subprocess.run([sys.executable, script, str(folder / "results.json"),
+                          str(repo / "docs/results/contactmimic_ten/lean_on_backrest_2.json")],
                          capture_output=True, text=True, check=True).stdout
-    readme = Path("docs/results/contact_lean_on_backrest_2/README.md").read_text()
+    readme = (folder / "README.md").read_text()
     rows = [line for line in out.splitlines() if line.startswith(("| on", "| off", "| kicked", "| still", "- `model"))]
     assert len(rows) == 9 and all(row in readme for row in rows)
-    missing = subprocess.run([sys.executable, "scripts/motion_tables.py", "nowhere.json"],
-                             capture_output=True, text=True)
+    missing = subprocess.run([sys.executable, script, "nowhere.json"], capture_output=True, text=True)
     assert missing.returncode == 2 and missing.stderr.strip() == "motion_tables.py: no such file: nowhere.json"
