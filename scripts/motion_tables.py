@@ -71,8 +71,9 @@ def shipping_tables(record: dict) -> str:
     for start in ("kicked", "still"):
         for command in ("on", "off"):
             m = record[start][f"original-{command}"]
+            pairs = f"{m['contact_steps_motion']:.2f}" if "contact_steps_motion" in m else "-"  # window never reached
             lines.append(
-                f"| {start} | {command} | {m['contact_steps_motion']:.2f} | {m['contact_steps_other']:.2f} | "
+                f"| {start} | {command} | {pairs} | {m['contact_steps_other']:.2f} | "
                 f"{m['mpjpe_root_mm']:.0f} / {m['mpjpe_global_mm']:.0f} | {m['terminated']:.2f} |"
             )
     return "\n".join(lines)
