@@ -51,6 +51,8 @@ LEVERS: dict[str, tuple[str, dict, dict, int]] = {
     # matching as TPR - FPR, the study's code's tp_fp mode for sparse-contact motions (sixth round)
     "contact2.0": ("", {"init_std": 0.3}, {"state_estimation": False, "contact_reward_scale": 2.0}, 64),  # both
     # contact rewards doubled: the sparse term's contrast without its shift (seventh round)
+    "deploy-fail": ("", {"init_std": 0.3}, {"state_estimation": False, "adaptive": {"failure_share": 0.3}}, 64),  # the
+    # deployable recipe with 30 % of starts one bin before a recent failure (single support: step foot on chair)
     "onfeet": ("", {"init_std": 0.3}, {"state_estimation": False, "paired_on_feet": True}, 64),  # the deployable
     # recipe paired with the inflated variant balanced on the feet alone (a seated motion's "off" that can be held)
     "onfeet-torsoterm": ("", {"init_std": 0.3}, {"state_estimation": False, "paired_on_feet": True,
