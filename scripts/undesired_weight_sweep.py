@@ -7,7 +7,8 @@ pairs and on other pairs, with the command on and off, MPJPE and terminations. R
 whose fine-tune or evaluation is on disk is not redone.
 
     OMP_NUM_THREADS=1 .venv/bin/python scripts/undesired_weight_sweep.py \
-        --checkpoint docs/results/contact_lean_against_table/state_estimation/checkpoints/contactmimic_s0/model_1499.pt \
+        --checkpoint \
+        docs/results/contact_lean_against_table/state_estimation/checkpoints/contactmimic_s0/model_1499.pt \
         --weights -0.1 -1.0 --iterations 300 --out runs/undesired_sweep
 """
 
