@@ -71,6 +71,9 @@ def main() -> None:
     parser.add_argument("--out", type=Path, help="the figures' JSON (default docs/results/contactmimic_ten/NAME.json)")
     parser.add_argument("--command", help="the command that trained it (default: the equivalent `contactmimic train`)")
     args = parser.parse_args()
+    if args.command and not args.command.startswith("contactmimic "):
+        # the shipped record's command is run as written (tests/test_shipped_policies.py); no env prefix
+        parser.error(f"--command must start with 'contactmimic ' (no environment prefix), got {args.command!r}")
     config = json.loads((args.run_dir / "config.json").read_text())
     figures = {it: {s: means(evaluation(args.run_dir, it, s, args.episodes)) for s in STARTS} for it in args.iterations}
     chosen = choose(figures, args.tie)

@@ -40,9 +40,9 @@ def main() -> None:
     actor = actor_from_checkpoint(args.checkpoint, env)
     logs = record_episodes(env, lambda obs: actor(obs), seed=1000)
     dt = env.step_dt
+    tail = max(1, round(LAST_S / dt))
     episodes = []
     for log in logs:
-        tail = max(1, round(LAST_S / dt))
         dz_tb = log.body_pos[-tail:, :, 2] - log.reference_pos[-tail:, :, 2]  # (T, B) m, + above the reference
         worst = int(np.argmax(np.abs(dz_tb).max(axis=0)))
         step = int(np.argmax(np.abs(dz_tb[:, worst])))
