@@ -53,6 +53,9 @@ LEVERS: dict[str, tuple[str, dict, dict, int]] = {
     # contact rewards doubled: the sparse term's contrast without its shift (seventh round)
     "deploy-fail": ("", {"init_std": 0.3}, {"state_estimation": False, "adaptive": {"failure_share": 0.3}}, 64),  # the
     # deployable recipe with 30 % of starts one bin before a recent failure (single support: step foot on chair)
+    "deploy-lead0.4": ("", {"init_std": 0.3}, {"state_estimation": False, "balance_lead_s": 0.4}, 64),  # the
+    # deployable recipe on the clips authored with their CoM planned 0.4 s ahead of each change of support
+    # (motion.anticipation; single support: step foot on chair)
     "onfeet": ("", {"init_std": 0.3}, {"state_estimation": False, "paired_on_feet": True}, 64),  # the deployable
     # recipe paired with the inflated variant balanced on the feet alone (a seated motion's "off" that can be held)
     "onfeet-torsoterm": ("", {"init_std": 0.3}, {"state_estimation": False, "paired_on_feet": True,

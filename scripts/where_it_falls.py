@@ -14,10 +14,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 import numpy as np
 
 from contactmimic.envs.env import ContactEnv
+from contactmimic.errors import ConfigError
 from contactmimic.eval.contact_eval import CLEAN_OBSERVATIONS, record_episodes, trained_task
 from contactmimic.motion.augment import AugmentCfg
 from contactmimic.registry import make_env_cfg
@@ -27,13 +29,17 @@ from contactmimic.tasks.humanoid.tracking import TRACKED_BODIES
 LAST_S = 0.2
 
 
-def main() -> None:
+def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("checkpoint")
     parser.add_argument("--episodes", type=int, default=8)
     parser.add_argument("--start", default="still", choices=("still", "kicked"))
     args = parser.parse_args()
-    task, trained = trained_task(args.checkpoint)
+    try:
+        task, trained = trained_task(args.checkpoint)
+    except ConfigError as err:  # a missing or foreign checkpoint: one line, not a traceback
+        print(f"error: {err}", file=sys.stderr)
+        return 2
     overrides = trained | {"start_noise": args.start, "randomize": False} | CLEAN_OBSERVATIONS
     env = ContactEnv(make_env_cfg(task, num_envs=args.episodes, num_threads=1, **overrides,
                                   augment=AugmentCfg(condition="original-on")))
@@ -53,7 +59,8 @@ def main() -> None:
                                                    for b in ("left_ankle_roll_link", "right_ankle_roll_link")]})
     print(json.dumps({"checkpoint": args.checkpoint, "start": args.start, "episodes": episodes}))
     env.close()
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -29,6 +29,64 @@ def test_local_jobs_run_and_failures_surface():
         run_jobs([(_fail, 3)], JobsCfg(workers=1), "t")
 
 
+def _sleep_and_report(pid_file: str) -> str:
+    import os
+    import time
+
+    Path(pid_file).write_text(str(os.getpid()))
+    time.sleep(120)
+    return "slept"
+
+
+_PARENT = """
+import sys
+from contactmimic.bench.jobs import JobsCfg, run_jobs
+from tests.test_jobs import _sleep_and_report
+run_jobs([(_sleep_and_report, sys.argv[1])], JobsCfg(workers=1), "t")
+"""
+
+
+def _alive(pid: int) -> bool:
+    import os
+
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    # a zombie (exited, not yet reaped by init) counts as gone
+    stat = Path(f"/proc/{pid}/stat")
+    return not (stat.exists() and stat.read_text().split(")")[-1].split()[0] == "Z")
+
+
+def test_a_killed_benchmark_leaves_no_worker(tmp_path):
+    """SIGKILL the parent of a local pool in the middle of a long job: its worker must end too,
+    not go on writing into the run folder that a rerun resumes."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    pid_file = tmp_path / "worker.pid"
+    repo = Path(__file__).resolve().parents[1]
+    parent = subprocess.Popen([sys.executable, "-c", _PARENT, str(pid_file)], cwd=repo,
+                              env=os.environ | {"PYTHONPATH": str(repo)})
+    deadline = time.monotonic() + 60
+    while not (pid_file.exists() and pid_file.read_text()) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    worker = int(pid_file.read_text())
+    assert _alive(worker)
+    parent.send_signal(signal.SIGKILL)
+    parent.wait()
+    deadline = time.monotonic() + 30  # the worker polls its parent every second
+    while _alive(worker) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    gone = not _alive(worker)
+    if not gone:
+        os.kill(worker, signal.SIGKILL)
+    assert gone, "the pool worker outlived its killed parent"
+
+
 def test_bad_executor_is_named():
     with pytest.raises(ConfigError, match="'local', 'ray'"):
         JobsCfg(executor="slurm")

@@ -10,6 +10,8 @@ every job's output back and writes one results JSON and one report, whichever wa
   None starts a local Ray instance). Ray is the optional extra ``[ray]``. Jobs read and write
   ``out``, so on a multi-node cluster it must be a path every node sees (a shared filesystem).
 
+A local worker ends with its parent: killed (a ``kill`` or a closed terminal), the benchmark leaves
+no orphaned worker to train on into the folder that its rerun then resumes (two writers of one run).
 Ray's own scheduler places the tasks, retries none (a failed job fails the run, as it does locally)
 and a rerun skips the jobs whose outputs exist, exactly as a local rerun does.
 """
@@ -19,6 +21,9 @@ from __future__ import annotations
 import concurrent.futures as cf
 import logging
 import multiprocessing
+import os
+import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -67,12 +72,32 @@ def run_jobs(jobs: list[Job], cfg: JobsCfg, label: str) -> list[str]:
     return _run_local(jobs, cfg.workers, label)
 
 
+PARENT_POLL_S = 1.0
+"""How often (s) a local worker checks that the process that started it is still there."""
+
+
+def exit_with_parent(parent_pid: int) -> None:
+    """A pool worker's initializer: a daemon thread ends the worker (``os._exit``) once its parent
+    is gone. ``ProcessPoolExecutor`` only notices a dead parent between jobs, and a job here is an
+    hour's training. Written here rather than with ``prctl(PR_SET_PDEATHSIG)``: that is Linux-only
+    and fires on the death of the parent *thread*; polling the parent pid is portable and enough at
+    a one-second grain."""
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(PARENT_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
+
+
 def _run_local(jobs: list[Job], workers: int, label: str) -> list[str]:
     from tqdm import tqdm
 
     done = []
     ctx = multiprocessing.get_context("spawn")
-    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=exit_with_parent,
+                                initargs=(os.getpid(),)) as pool:
         futures = [pool.submit(fn, *args) for fn, *args in jobs]
         try:
             with tqdm(total=len(futures), desc=label, unit="job") as bar:

@@ -252,7 +252,7 @@ def balanced_com(model: mujoco.MjModel, data: mujoco.MjData, commanded, body_geo
                  ) -> np.ndarray | None:
     """A CoM target BALANCE_MARGIN inside the support polygon (feet on the floor, plus the geoms of
     the bodies commanded onto a part), or None when the CoM is already there."""
-    from contactmimic.motion.balance import FOOT_CONTACT_HEIGHT, _geom_bottoms, distance_to
+    from contactmimic.motion.balance import FOOT_CONTACT_HEIGHT, _geom_bottoms
 
     soles = [model.geom(f"{side}_{g}").id for side in ("left", "right") for g in SOLE_GEOMS]
     bottoms = np.concatenate([_geom_bottoms(model, data, g) for g in soles])
@@ -262,22 +262,33 @@ def balanced_com(model: mujoco.MjModel, data: mujoco.MjData, commanded, body_geo
     support = np.concatenate(support)
     root_body = int(model.jnt_bodyid[model.joint(ROOT_JOINT).id])
     com = data.subtree_com[root_body].copy()
+    inside = pulled_inside(com[:2], support)
+    if inside is None:
+        return None
+    target = com.copy()
+    target[:2] = inside
+    return target
+
+
+def pulled_inside(com_xy: np.ndarray, support: np.ndarray, margin: float = BALANCE_MARGIN) -> np.ndarray | None:
+    """(2,) the smallest move of ``com_xy`` toward the centre of ``support`` (k, 2) that puts it
+    ``margin`` inside the support's hull, or None when it is already there (or there is no support)."""
+    from contactmimic.motion.balance import distance_to
+
     signed_distance = distance_to(support)
-    if len(support) == 0 or signed_distance(com[:2]) <= -BALANCE_MARGIN:
+    if len(support) == 0 or signed_distance(com_xy) <= -margin:
         return None
     centre = support.mean(axis=0)
     lo, hi = 0.0, 1.0  # the smallest step toward the support's centre that puts the CoM inside by the margin
-    if signed_distance(centre) > -BALANCE_MARGIN:
+    if signed_distance(centre) > -margin:
         lo = 1.0
     for _ in range(20 if lo < 1.0 else 0):
         mid = 0.5 * (lo + hi)
-        if signed_distance(com[:2] + mid * (centre - com[:2])) <= -BALANCE_MARGIN:
+        if signed_distance(com_xy + mid * (centre - com_xy)) <= -margin:
             hi = mid
         else:
             lo = mid
-    target = com.copy()
-    target[:2] = com[:2] + hi * (centre - com[:2])
-    return target
+    return com_xy + hi * (centre - com_xy)
 
 
 class FrameSpeedLimit:
@@ -368,14 +379,24 @@ INFLATED_CLEARANCE = 0.012
 """... and keep this far from the grown geoms: >= 3.2 cm from the real ones, beyond the labels' 2 cm."""
 
 
-def author(spec: MotionSpec, *, iterations: int = IK_ITERATIONS) -> MotionClip:
-    """The clip of ``spec``: IK, smoothing, labels from the geometry."""
-    return _clip_from_ik(spec, solve_ik(spec, iterations=iterations), "")
+def author(spec: MotionSpec, *, iterations: int = IK_ITERATIONS, lead_s: float = 0.0) -> MotionClip:
+    """The clip of ``spec``: IK, smoothing, labels from the geometry. ``lead_s`` > 0 plans the CoM
+    over the support ``lead_s`` ahead and behind (``motion.anticipation``), instead of balancing frame
+    by frame (``spec.balance``) or not at all: the clip is solved twice, without balance and then along
+    that path."""
+    if lead_s <= 0:
+        return _clip_from_ik(spec, solve_ik(spec, iterations=iterations), "")
+    from contactmimic.motion.anticipation import anticipated_com_path
+
+    free = _clip_from_ik(spec, solve_ik(dataclasses.replace(spec, balance=False), iterations=iterations), "")
+    com_path = anticipated_com_path(spec, free, lead_s)
+    return _clip_from_ik(spec, solve_ik(spec, iterations=iterations, com_path=com_path),
+                         f" (CoM planned {lead_s:g} s ahead)")
 
 
 def author_inflated(spec: MotionSpec, *, margin: float = INFLATE_MARGIN, clearance: float = INFLATED_CLEARANCE,
                     iterations: int = IK_ITERATIONS, original: MotionClip | None = None,
-                    on_feet: bool = False) -> MotionClip:
+                    on_feet: bool = False, lead_s: float = 0.0) -> MotionClip:
     """The inflated-geometry variant of ``spec``: the same targets solved with every prop grown by
     ``margin`` and no contact commanded, so the keypoints stay close to the original's while every
     body stays clear of the real props; labels from the real geometry (all off). With ``spec``
@@ -388,16 +409,27 @@ def author_inflated(spec: MotionSpec, *, margin: float = INFLATE_MARGIN, clearan
     without the prop, at the price of keypoints further from the original's (a forward lean where
     the original sits back). Without it, a seated motion's variant keeps the original's CoM behind
     the heels (``scripts/off_feasibility.py``), and the command "off" asks for a posture no
-    controller can hold."""
+    controller can hold.
+
+    ``lead_s`` > 0 plans the variant's free frames' CoM as ``author`` does (``motion.anticipation``),
+    on its own feet; the original (``author(spec, lead_s=lead_s)`` when not given) then has it too."""
     check(margin > 0 and clearance > 0, "author_inflated: margin and clearance must be > 0.")
     plain = dataclasses.replace(spec, contacts=(), balance=spec.balance or on_feet)
     com_path = None
     if spec.balance and not on_feet:
-        original = original if original is not None else author(spec, iterations=iterations)
+        original = original if original is not None else author(spec, iterations=iterations, lead_s=lead_s)
         com_path = clip_com(original)
         com_path[~_needs_prop_support(original)] = np.nan
-    result = solve_ik(plain, inflate=margin, clearance=clearance, iterations=iterations, com_path=com_path)
     note = f" (inflated geometry +{margin:g} m, contacts off{', balanced on the feet' if on_feet else ''})"
+    if lead_s > 0:
+        from contactmimic.motion.anticipation import anticipated_com_path
+
+        free = _clip_from_ik(spec, solve_ik(dataclasses.replace(plain, balance=False), inflate=margin,
+                                            clearance=clearance, iterations=iterations, com_path=com_path), note)
+        planned = anticipated_com_path(plain, free, lead_s)
+        com_path = planned if com_path is None else np.where(np.isfinite(com_path), com_path, planned)
+        note += f" (CoM planned {lead_s:g} s ahead)"
+    result = solve_ik(plain, inflate=margin, clearance=clearance, iterations=iterations, com_path=com_path)
     return _clip_from_ik(spec, result, note)
 
 

@@ -130,3 +130,70 @@ def check_balance(clip: MotionClip, *, tolerance: float = TOLERANCE, max_outside
     longest_s = longest_run(margin > tolerance) / clip.fps
     return BalanceCheck(max_outside_m=float(margin.max()), longest_outside_s=float(longest_s),
                         passed=bool(longest_s <= max_outside_s))
+
+
+def required_cop(clip: MotionClip, model: mujoco.MjModel | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(T, 2) the centre of pressure on the floor that the clip's motion requires, and (T,) the
+    vertical force (N) the ground must supply, from MuJoCo's inverse dynamics with every constraint
+    off: the free joint's generalized force is then the external wrench the floor (and the props)
+    must give. The CoP is where that wrench has no horizontal moment; it is the zero-moment point
+    of the motion, which the quasi-static check (``com_margin``) takes to be the CoM's projection.
+    Velocities by ``mj_differentiatePos`` between frames (averaged at each frame), accelerations by
+    central differences. Frames where a prop carries weight have no single floor CoP; the caller
+    leaves those out."""
+    model = model if model is not None else g1_spec().compile()
+    flags = int(model.opt.disableflags)
+    model.opt.disableflags = flags | int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)  # restored below
+    try:
+        return _required_cop(clip, model)
+    finally:
+        model.opt.disableflags = flags
+
+
+def _required_cop(clip: MotionClip, model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
+    free = model.joint(ROOT_JOINT).id
+    root_q, root_v = int(model.jnt_qposadr[free]), int(model.jnt_dofadr[free])
+    root_body = int(model.jnt_bodyid[free])
+    adr = [int(model.jnt_qposadr[model.joint(n).id]) for n in clip.joint_names]
+    dt = 1.0 / clip.fps
+    qpos = np.tile(model.qpos0, (clip.num_frames, 1))
+    qpos[:, root_q:root_q + 3], qpos[:, root_q + 3:root_q + 7] = clip.root_pos, clip.root_quat
+    qpos[:, adr] = clip.joint_pos
+    forward = np.zeros((clip.num_frames, model.nv))  # velocity from frame t to t + 1
+    for t in range(clip.num_frames - 1):
+        mujoco.mj_differentiatePos(model, forward[t], dt, qpos[t], qpos[t + 1])
+    forward[-1] = forward[-2] if clip.num_frames > 1 else 0.0
+    qvel = forward.copy()
+    qvel[1:] = 0.5 * (forward[1:] + forward[:-1])
+    qacc = np.gradient(qvel, dt, axis=0) if clip.num_frames > 1 else np.zeros_like(qvel)
+    data = mujoco.MjData(model)
+    cop, fz = np.zeros((clip.num_frames, 2)), np.zeros(clip.num_frames)
+    for t in range(clip.num_frames):
+        data.qpos[:], data.qvel[:], data.qacc[:] = qpos[t], qvel[t], qacc[t]
+        mujoco.mj_inverse(model, data)
+        force_w = data.qfrc_inverse[root_v:root_v + 3]  # the free joint: force in the world frame ...
+        torque_w = data.xmat[root_body].reshape(3, 3) @ data.qfrc_inverse[root_v + 3:root_v + 6]  # ... torque local
+        moment_o = torque_w + np.cross(data.xpos[root_body], force_w)  # about the world origin
+        fz[t] = force_w[2]
+        cop[t] = (-moment_o[1] / force_w[2], moment_o[0] / force_w[2])
+    return cop, fz
+
+
+def feet_support(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """(k, 2) the support points of the soles on the floor in a posed frame (``FOOT_CONTACT_HEIGHT``)."""
+    soles = [model.geom(f"{side}_{g}").id for side in ("left", "right") for g in SOLE_GEOMS]
+    bottoms = np.concatenate([_geom_bottoms(model, data, g) for g in soles])
+    return bottoms[bottoms[:, 2] < FOOT_CONTACT_HEIGHT, :2]
+
+
+def cop_margin(clip: MotionClip, model: mujoco.MjModel | None = None) -> np.ndarray:
+    """(T,) the signed distance (m) of the required CoP (``required_cop``) outside the feet's support,
+    NaN in the frames with a labelled prop contact (a prop then carries part of the weight)."""
+    model = model if model is not None else g1_spec().compile()
+    cop, _ = required_cop(clip, model)
+    on_prop = clip.contact_labels.any(axis=(1, 2)) if clip.contact_labels.size else np.zeros(clip.num_frames, bool)
+    out = np.full(clip.num_frames, np.nan)
+    for t, data in posed_frames(model, clip):
+        if not on_prop[t]:
+            out[t] = signed_distance(cop[t], feet_support(model, data))
+    return out
