@@ -12,8 +12,8 @@ stance sole. No controller can follow that, and every policy trained on it tips 
 
 Here the CoM path is planned over the whole clip instead: a support source (a sole on the floor, a
 commanded contact body on its part) counts at frame t only when it is there over the whole window
-[t - lead, t + lead]; the CoM of the clip solved without balance is moved ``BALANCE_MARGIN`` inside
-that support, and the move is smoothed with a bell of width ``lead``, so it starts about 1.5 lead
+[t - lead, t + lead]; the CoM of the clip solved without balance is moved ``authoring.BALANCE_MARGIN``
+inside that support, and the move is smoothed with a bell of width ``lead``, so it starts about 1.5 lead
 before the lift and is complete half a lead before it. The IK then follows that path
 (``solve_ik(com_path=...)``). Written here: the support polygons and the CoM come from the clip's own
 kinematics, and no library plans a CoM path over a keyframed clip's changing supports.
@@ -21,12 +21,13 @@ kinematics, and no library plans a CoM path over a keyframed clip's changing sup
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 
 from contactmimic.assets.g1.robot import ROOT_JOINT
 from contactmimic.assets.g1.sites import SOLE_GEOMS
 from contactmimic.errors import check
-from contactmimic.motion.balance import FOOT_CONTACT_HEIGHT, _geom_bottoms
+from contactmimic.motion.balance import FOOT_CONTACT_HEIGHT, _geom_bottoms, pulled_inside
 from contactmimic.motion.clip import MotionClip
 from contactmimic.motion.keyframes import MotionSpec
 from contactmimic.motion.kinematics import posed_frames
@@ -59,16 +60,15 @@ def bell_smooth(x_t: np.ndarray, width: int) -> np.ndarray:
     return sum(kernel[k] * pad[k:k + len(x_t)] for k in range(width))
 
 
-def anticipated_com_path(spec: MotionSpec, base: MotionClip, lead_s: float) -> np.ndarray:
-    """(T, 3) the CoM path for ``spec``'s balanced solve, planned on ``base`` (its clip solved without
-    balance): NaN in the frames where the CoM may stay free (see the module docstring)."""
-    from contactmimic.motion.authoring import BALANCE_MARGIN, _robot_body_geoms, ik_model, pulled_inside
-
+def anticipated_com_path(spec: MotionSpec, base: MotionClip, lead_s: float, *, model: mujoco.MjModel,
+                         body_geoms: dict[str, list[int]], margin: float) -> np.ndarray:
+    """(T, 3) the CoM path for ``spec``'s solve, planned on ``base`` (its clip solved without balance)
+    with the CoM ``margin`` m inside the held support: NaN in the frames where the CoM may stay free
+    (see the module docstring). ``model`` is the authoring IK's robot (``authoring.ik_model``) and
+    ``body_geoms`` its contact bodies' geoms, as the per-frame balance uses them."""
     check(lead_s > 0, f"anticipated_com_path: lead_s must be > 0, got {lead_s}.")
-    model = ik_model([])
     root_body = int(model.jnt_bodyid[model.joint(ROOT_JOINT).id])
     soles = {side: [model.geom(f"{side}_{g}").id for g in SOLE_GEOMS] for side in SIDES}
-    body_geoms = _robot_body_geoms(model)
     bodies = sorted({w.body for w in spec.contacts})
     times = spec.times()
     check(len(times) == base.num_frames, f"anticipated_com_path: the base clip has {base.num_frames} frames, "
@@ -95,7 +95,7 @@ def anticipated_com_path(spec: MotionSpec, base: MotionClip, lead_s: float) -> n
     for t, frame in enumerate(points):
         sources = held_ts[t] if held_ts[t].any() else active_ts[t]  # nothing held (a hop): today's support
         support = np.concatenate([frame[k] for k in np.flatnonzero(sources)] or [np.zeros((0, 2))])
-        target = pulled_inside(com_t3[t, :2], support, BALANCE_MARGIN)
+        target = pulled_inside(com_t3[t, :2], support, margin)
         if target is not None:
             move_t2[t] = target - com_t3[t, :2]
     move_t2 = bell_smooth(move_t2, half_window)

@@ -252,7 +252,7 @@ def balanced_com(model: mujoco.MjModel, data: mujoco.MjData, commanded, body_geo
                  ) -> np.ndarray | None:
     """A CoM target BALANCE_MARGIN inside the support polygon (feet on the floor, plus the geoms of
     the bodies commanded onto a part), or None when the CoM is already there."""
-    from contactmimic.motion.balance import FOOT_CONTACT_HEIGHT, _geom_bottoms
+    from contactmimic.motion.balance import FOOT_CONTACT_HEIGHT, _geom_bottoms, pulled_inside
 
     soles = [model.geom(f"{side}_{g}").id for side in ("left", "right") for g in SOLE_GEOMS]
     bottoms = np.concatenate([_geom_bottoms(model, data, g) for g in soles])
@@ -262,33 +262,12 @@ def balanced_com(model: mujoco.MjModel, data: mujoco.MjData, commanded, body_geo
     support = np.concatenate(support)
     root_body = int(model.jnt_bodyid[model.joint(ROOT_JOINT).id])
     com = data.subtree_com[root_body].copy()
-    inside = pulled_inside(com[:2], support)
+    inside = pulled_inside(com[:2], support, BALANCE_MARGIN)
     if inside is None:
         return None
     target = com.copy()
     target[:2] = inside
     return target
-
-
-def pulled_inside(com_xy: np.ndarray, support: np.ndarray, margin: float = BALANCE_MARGIN) -> np.ndarray | None:
-    """(2,) the smallest move of ``com_xy`` toward the centre of ``support`` (k, 2) that puts it
-    ``margin`` inside the support's hull, or None when it is already there (or there is no support)."""
-    from contactmimic.motion.balance import distance_to
-
-    signed_distance = distance_to(support)
-    if len(support) == 0 or signed_distance(com_xy) <= -margin:
-        return None
-    centre = support.mean(axis=0)
-    lo, hi = 0.0, 1.0  # the smallest step toward the support's centre that puts the CoM inside by the margin
-    if signed_distance(centre) > -margin:
-        lo = 1.0
-    for _ in range(20 if lo < 1.0 else 0):
-        mid = 0.5 * (lo + hi)
-        if signed_distance(com_xy + mid * (centre - com_xy)) <= -margin:
-            hi = mid
-        else:
-            lo = mid
-    return com_xy + hi * (centre - com_xy)
 
 
 class FrameSpeedLimit:
@@ -389,7 +368,7 @@ def author(spec: MotionSpec, *, iterations: int = IK_ITERATIONS, lead_s: float =
     from contactmimic.motion.anticipation import anticipated_com_path
 
     free = _clip_from_ik(spec, solve_ik(dataclasses.replace(spec, balance=False), iterations=iterations), "")
-    com_path = anticipated_com_path(spec, free, lead_s)
+    com_path = anticipated_com_path(spec, free, lead_s, **_planning(spec))
     return _clip_from_ik(spec, solve_ik(spec, iterations=iterations, com_path=com_path),
                          f" (CoM planned {lead_s:g} s ahead)")
 
@@ -426,11 +405,18 @@ def author_inflated(spec: MotionSpec, *, margin: float = INFLATE_MARGIN, clearan
 
         free = _clip_from_ik(spec, solve_ik(dataclasses.replace(plain, balance=False), inflate=margin,
                                             clearance=clearance, iterations=iterations, com_path=com_path), note)
-        planned = anticipated_com_path(plain, free, lead_s)
+        planned = anticipated_com_path(plain, free, lead_s, **_planning(plain))
         com_path = planned if com_path is None else np.where(np.isfinite(com_path), com_path, planned)
         note += f" (CoM planned {lead_s:g} s ahead)"
     result = solve_ik(plain, inflate=margin, clearance=clearance, iterations=iterations, com_path=com_path)
     return _clip_from_ik(spec, result, note)
+
+
+def _planning(spec: MotionSpec) -> dict:
+    """What ``anticipation.anticipated_com_path`` needs of the IK: the robot model, the contact bodies'
+    geoms and the balance margin."""
+    model = ik_model([])
+    return {"model": model, "body_geoms": _robot_body_geoms(model), "margin": BALANCE_MARGIN}
 
 
 def _needs_prop_support(clip: MotionClip) -> np.ndarray:

@@ -87,6 +87,25 @@ def distance_to(support: np.ndarray):
     return distance
 
 
+def pulled_inside(com_xy: np.ndarray, support: np.ndarray, margin: float) -> np.ndarray | None:
+    """(2,) the smallest move of ``com_xy`` toward the centre of ``support`` (k, 2) that puts it
+    ``margin`` inside the support's hull, or None when it is already there (or there is no support)."""
+    signed_distance = distance_to(support)
+    if len(support) == 0 or signed_distance(com_xy) <= -margin:
+        return None
+    centre = support.mean(axis=0)
+    lo, hi = 0.0, 1.0  # the smallest step toward the support's centre that puts the CoM inside by the margin
+    if signed_distance(centre) > -margin:
+        lo = 1.0
+    for _ in range(20 if lo < 1.0 else 0):
+        mid = 0.5 * (lo + hi)
+        if signed_distance(com_xy + mid * (centre - com_xy)) <= -margin:
+            hi = mid
+        else:
+            lo = mid
+    return com_xy + hi * (centre - com_xy)
+
+
 def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
     ab = b - a
     s = 0.0 if not ab.any() else float(np.clip((p - a) @ ab / (ab @ ab), 0.0, 1.0))
