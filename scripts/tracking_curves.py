@@ -56,6 +56,9 @@ LEVERS: dict[str, tuple[str, dict, dict, int]] = {
     "deploy-lead0.4": ("", {"init_std": 0.3}, {"state_estimation": False, "balance_lead_s": 0.4}, 64),  # the
     # deployable recipe on the clips authored with their CoM planned 0.4 s ahead of each change of support
     # (motion.anticipation; single support: step foot on chair)
+    "deploy-plan": ("", {"init_std": 0.3}, {"state_estimation": False, "balance_lead_s": 0.4, "paired_on_feet": True},
+                    64),  # the CoM planned 0.4 s ahead and carried by the pelvis (motion.anticipation), the
+    # inflated variant balanced on the stance foot (its foot hovers over the seat: the original's CoM is not its own)
     "onfeet": ("", {"init_std": 0.3}, {"state_estimation": False, "paired_on_feet": True}, 64),  # the deployable
     # recipe paired with the inflated variant balanced on the feet alone (a seated motion's "off" that can be held)
     "onfeet-torsoterm": ("", {"init_std": 0.3}, {"state_estimation": False, "paired_on_feet": True,

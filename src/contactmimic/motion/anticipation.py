@@ -14,8 +14,8 @@ Here the CoM path is planned over the whole clip instead: a support source (a so
 commanded contact body on its part) counts at frame t only when it is there over the whole window
 [t - lead, t + lead]; the CoM of the clip solved without balance is moved ``authoring.BALANCE_MARGIN``
 inside that support, and the move is smoothed with a bell of width ``lead``, so it starts about 1.5 lead
-before the lift and is complete half a lead before it. The IK then follows that path
-(``solve_ik(com_path=...)``). Written here: the support polygons and the CoM come from the clip's own
+before the lift and is complete half a lead before it. ``authoring.planned_solve`` then moves the pelvis
+target until the CoM follows that path. Written here: the support polygons and the CoM come from the clip's own
 kinematics, and no library plans a CoM path over a keyframed clip's changing supports.
 """
 

@@ -128,11 +128,13 @@ def push_out_of_props(points_w: np.ndarray, props: Sequence[PropCfg], prop_poses
 
 def solve_ik(spec: MotionSpec, *, inflate: float = 0.0, clearance: float = CLEARANCE,
              iterations: int = IK_ITERATIONS, com_path: np.ndarray | None = None,
-             max_joint_speed: float | None = MAX_JOINT_SPEED) -> IkResult:
+             max_joint_speed: float | None = MAX_JOINT_SPEED,
+             site_offsets: dict[str, np.ndarray] | None = None) -> IkResult:
     """Solve ``spec`` frame by frame (see the module docstring); ``inflate`` grows the props' geometry
     (and moves every tracked site's targets out of it, by the site's radius plus ``clearance``),
     ``clearance`` is the distance kept from parts a body must not touch, ``max_joint_speed`` (rad/s,
-    None: unbounded) the fastest a hinge may move between frames."""
+    None: unbounded) the fastest a hinge may move between frames, ``site_offsets`` (site: (T, 3) m)
+    moves tracked sites' targets (the planned balance moves the pelvis)."""
     import mink  # imported here: only authoring needs the QP stack
 
     props = [p.cfg for p in spec.props]
@@ -203,7 +205,8 @@ def solve_ik(spec: MotionSpec, *, inflate: float = 0.0, clearance: float = CLEAR
                 continue
             pos, quat = targets[site]
             rot = mink.SO3(quat[i]) if quat is not None else mink.SO3.identity()
-            task.set_target(mink.SE3.from_rotation_and_translation(rot, pos[i]))
+            at = pos[i] + site_offsets[site][i] if site_offsets and site in site_offsets else pos[i]
+            task.set_target(mink.SE3.from_rotation_and_translation(rot, at))
         commanded = spec.commanded(float(ti))
         if commanded not in limits_cache:
             limits_cache[commanded] = [mink.ConfigurationLimit(model),
@@ -361,16 +364,44 @@ INFLATED_CLEARANCE = 0.012
 def author(spec: MotionSpec, *, iterations: int = IK_ITERATIONS, lead_s: float = 0.0) -> MotionClip:
     """The clip of ``spec``: IK, smoothing, labels from the geometry. ``lead_s`` > 0 plans the CoM
     over the support ``lead_s`` ahead and behind (``motion.anticipation``), instead of balancing frame
-    by frame (``spec.balance``) or not at all: the clip is solved twice, without balance and then along
-    that path."""
+    by frame (``spec.balance``) or not at all (``planned_solve``)."""
     if lead_s <= 0:
         return _clip_from_ik(spec, solve_ik(spec, iterations=iterations), "")
-    from contactmimic.motion.anticipation import anticipated_com_path
+    return _clip_from_ik(spec, planned_solve(spec, lead_s, iterations=iterations), f" (CoM planned {lead_s:g} s ahead)")
 
-    free = _clip_from_ik(spec, solve_ik(dataclasses.replace(spec, balance=False), iterations=iterations), "")
-    com_path = anticipated_com_path(spec, free, lead_s, **_planning(spec))
-    return _clip_from_ik(spec, solve_ik(spec, iterations=iterations, com_path=com_path),
-                         f" (CoM planned {lead_s:g} s ahead)")
+
+PELVIS_ROUNDS = 3
+"""Corrections of the pelvis offset toward the planned CoM path (each one IK solve): the CoM follows
+the pelvis by about 0.6-0.8 of its move, so three leave about 1 cm (step_foot_on_chair: 7.4, 2.9, 1.6,
+0.9 cm of largest error after 0, 1, 2, 3)."""
+
+
+def planned_solve(spec: MotionSpec, lead_s: float, *, follow: np.ndarray | None = None, **solve) -> IkResult:
+    """``spec`` solved without the per-frame balance, its pelvis target moved so that the CoM follows
+    the path ``anticipation.anticipated_com_path`` plans ``lead_s`` ahead (``follow``, (T, 3), where
+    finite, overrides that path: the inflated variant following its original on a prop). The pelvis
+    carries the move, as the single-support keyframes' own shift does (``library.standing.SHIFT_Y``):
+    the CoM task the per-frame balance uses moves the CoM fastest with the arms, and swung them at the
+    IK's speed bound (docs/results/single_support/)."""
+    from contactmimic.motion.anticipation import anticipated_com_path, bell_smooth
+
+    check(any(track.site == "pelvis" for track in spec.tracks),
+          f"motion {spec.name!r}: a planned balance moves the pelvis target, and the spec has no pelvis track.")
+    free_spec = dataclasses.replace(spec, balance=False)
+    result = solve_ik(free_spec, **solve)
+    free = _clip_from_ik(spec, result, "")
+    com_t3 = clip_com(free)
+    path_t3 = anticipated_com_path(spec, free, lead_s, **_planning(spec))
+    target_t3 = np.where(np.isfinite(path_t3), path_t3, com_t3)
+    if follow is not None:
+        target_t3 = np.where(np.isfinite(follow), follow, target_t3)
+    offset_t3 = np.zeros_like(com_t3)
+    width = max(2, round(lead_s * FPS))
+    for _ in range(PELVIS_ROUNDS):
+        offset_t3[:, :2] += bell_smooth(target_t3[:, :2] - com_t3[:, :2], width)
+        result = solve_ik(free_spec, site_offsets={"pelvis": offset_t3}, **solve)
+        com_t3 = clip_com(_clip_from_ik(spec, result, ""))
+    return result
 
 
 def author_inflated(spec: MotionSpec, *, margin: float = INFLATE_MARGIN, clearance: float = INFLATED_CLEARANCE,
@@ -401,13 +432,9 @@ def author_inflated(spec: MotionSpec, *, margin: float = INFLATE_MARGIN, clearan
         com_path[~_needs_prop_support(original)] = np.nan
     note = f" (inflated geometry +{margin:g} m, contacts off{', balanced on the feet' if on_feet else ''})"
     if lead_s > 0:
-        from contactmimic.motion.anticipation import anticipated_com_path
-
-        free = _clip_from_ik(spec, solve_ik(dataclasses.replace(plain, balance=False), inflate=margin,
-                                            clearance=clearance, iterations=iterations, com_path=com_path), note)
-        planned = anticipated_com_path(plain, free, lead_s, **_planning(plain))
-        com_path = planned if com_path is None else np.where(np.isfinite(com_path), com_path, planned)
-        note += f" (CoM planned {lead_s:g} s ahead)"
+        result = planned_solve(plain, lead_s, follow=com_path, inflate=margin, clearance=clearance,
+                               iterations=iterations)
+        return _clip_from_ik(spec, result, note + f" (CoM planned {lead_s:g} s ahead)")
     result = solve_ik(plain, inflate=margin, clearance=clearance, iterations=iterations, com_path=com_path)
     return _clip_from_ik(spec, result, note)
 
