@@ -156,3 +156,28 @@ def test_evaluation_condition_starts_every_episode_at_the_first_frame():
     env.close()
     with pytest.raises(ConfigError, match="original-on"):
         AugmentCfg(condition="original")
+
+
+def test_one_part_off_clears_that_part_only_and_keeps_the_others():
+    """``original-off:PART``: the clip's labels with PART's column cleared, every other pair as the clip."""
+    env = _env(AugmentCfg(condition="original-off:seat"), n=4)
+    m = motion_command(env).state
+    seat = m.part_names.index("seat")
+    for _ in range(30):
+        env.step(torch.zeros(env.num_envs, env.num_actions))
+        expected = m.labels[m.time].clone()
+        expected[:, :, seat] = False
+        assert torch.equal(env.commands["contact"], expected)
+    assert m.labels[:, :, seat].any()  # the clip does put something on the seat: the test is not empty
+    env.close()
+
+
+def test_a_bad_part_condition_names_the_parts_and_the_forms():
+    with pytest.raises(ConfigError, match=r"original-off:PART"):
+        AugmentCfg(condition="original-on:seat")  # only "off" takes a part
+    with pytest.raises(ConfigError, match=r"original-off:PART"):
+        AugmentCfg(condition="original-off:")
+    active = torch.zeros(12, 3, dtype=torch.bool)
+    with pytest.raises(ConfigError, match=r"no part 'sofa'.*\['seat', 'backrest', 'legs'\]"):
+        draw(AugmentCfg(condition="original-off:sofa"), 2, active, has_paired=True,
+             generator=torch.Generator().manual_seed(0), part_names=("seat", "backrest", "legs"))

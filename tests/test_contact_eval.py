@@ -60,6 +60,30 @@ def test_episode_metrics_from_a_hand_built_log():
                     ["contact_steps_motion"])
 
 
+def test_contact_steps_per_part_by_hand():
+    """Two parts: the clip puts body 0 on part 0 (steps 0-3) and body 1 on part 1 (steps 2-5); the
+    robot keeps body 0 on part 0 for steps 0-1 only, body 1 on part 1 for all six, and body 0 on part 1
+    at step 5 (a pair the clip never makes: not part 1's)."""
+    t, b, p = 6, 2, 2
+    original = np.zeros((t, b, p), bool)
+    original[:4, 0, 0] = True
+    original[2:, 1, 1] = True
+    measured = np.zeros((t, b, p), bool)
+    measured[:2, 0, 0] = True
+    measured[:, 1, 1] = True
+    measured[5, 0, 1] = True
+    log = EpisodeLog(commanded=original, original=original, measured=measured, forces=np.zeros((t, b, p)),
+                     torques=np.zeros((t, 2)), body_pos=np.zeros((t, 2, 3)), reference_pos=np.zeros((t, 2, 3)),
+                     object_pos=np.zeros((t, 0, 3)), joint_pos=np.zeros((t, 2)), terminated=False)
+    m = episode_metrics(log, dt=0.02, joint_names=["left_knee_joint", "waist_yaw_joint"], part_names=("seat", "back"))
+    assert m["contact_steps_part:seat"] == pytest.approx(2 / 6) and m["contact_steps_part:back"] == 1.0
+    none_on_back = EpisodeLog(**{**log.__dict__, "original": original * np.array([True, False])})
+    m = episode_metrics(none_on_back, dt=0.02, joint_names=["left_knee_joint", "waist_yaw_joint"],
+                        part_names=("seat", "back"))
+    assert np.isnan(m["contact_steps_part:back"])  # the clip puts nothing on it in this episode
+    assert set(summarize([[m]])) >= {"contact_steps_part:seat", "contact_steps_part:back"}
+
+
 @pytest.mark.slow
 def test_protocol_end_to_end_on_a_tiny_run(tmp_path, capsys):
     from contactmimic.cli import main

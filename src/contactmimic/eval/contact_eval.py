@@ -34,7 +34,7 @@ from contactmimic.atomic import write_json
 from contactmimic.errors import ConfigError, check
 from contactmimic.eval import humanoid as metrics
 from contactmimic.eval.stats import bootstrap_mean
-from contactmimic.motion.augment import CONDITIONS, AugmentCfg
+from contactmimic.motion.augment import CONDITIONS, AugmentCfg, split_condition
 from contactmimic.runs.policy_file import policy_actor
 from contactmimic.sim import names as sensor_names
 from contactmimic.tasks.humanoid.commands import motion_command
@@ -148,7 +148,14 @@ def record_episodes(env, policy: Callable, *, seed: int = 0, probe_module=None,
     return logs
 
 
-def episode_metrics(log: EpisodeLog, *, dt: float, joint_names, root: int = 0) -> dict[str, float]:
+PART_METRIC = "contact_steps_part:"
+"""``contact_steps_part:NAME``: the share of steps in contact on the clip's pairs with part NAME (the
+pairs it puts in contact during the episode), per part the clip touches; what a one-part "off"
+condition (``original-off:PART``) is read by, beside the same figure with the command on."""
+
+
+def episode_metrics(log: EpisodeLog, *, dt: float, joint_names, root: int = 0,
+                    part_names: tuple[str, ...] = ()) -> dict[str, float]:
     t = len(log.commanded)
     flat = lambda a: a.reshape(t, 1, -1)  # noqa: E731  (every (body, part) pair as one)
     prf = metrics.contact_precision_recall_f1(flat(log.commanded), flat(log.measured))
@@ -164,7 +171,20 @@ def episode_metrics(log: EpisodeLog, *, dt: float, joint_names, root: int = 0) -
             "key_torque": metrics.mean_key_joint_torque(log.torques, joint_names),
             "mpjpe_global_mm": glob, "mpjpe_root_mm": rel, "object_displacement": disp,
             "object_lift": lift, "terminated": float(log.terminated),
-            "joint_jerk": metrics.joint_jerk(log.joint_pos, dt) if t >= 4 else float("nan"), "length": float(t)}
+            "joint_jerk": metrics.joint_jerk(log.joint_pos, dt) if t >= 4 else float("nan"), "length": float(t),
+            **_steps_by_part(log, part_names)}
+
+
+def _steps_by_part(log: EpisodeLog, part_names: tuple[str, ...]) -> dict[str, float]:
+    """``PART_METRIC + name`` per part the clip's labels ever touch (NaN in an episode whose frames
+    put nothing on it)."""
+    out = {}
+    t = len(log.measured)
+    for k, name in enumerate(part_names):
+        motion = log.original[:, :, k].any(axis=0)  # (B,) the bodies the clip puts on this part
+        out[PART_METRIC + name] = (float(log.measured[:, motion, k].reshape(t, -1).any(axis=1).mean())
+                                   if motion.any() else float("nan"))
+    return out
 
 
 def _steps_by_pairs(log: EpisodeLog) -> dict[str, float]:
@@ -181,7 +201,8 @@ def _steps_by_pairs(log: EpisodeLog) -> dict[str, float]:
 def summarize(by_seed: list[list[dict]]) -> dict:
     """Per metric: mean and 95 % CI over seeds and episodes (episodes where it is undefined left out)."""
     out = {}
-    for metric in METRICS:
+    parts = sorted({k for eps in by_seed for e in eps for k in e if k.startswith(PART_METRIC)})
+    for metric in (*METRICS, *parts):
         groups = [[e[metric] for e in eps if np.isfinite(e.get(metric, np.nan))] for eps in by_seed]
         out[metric] = bootstrap_mean(groups).as_dict() if any(groups) else None
     return out
@@ -216,9 +237,8 @@ def evaluate_contact(methods: dict[str, list[str]], *, episodes: int = 16, condi
 
     if start not in START_NOISE:
         raise ConfigError(f"unknown start {start!r}; valid: {sorted(START_NOISE)}.")
-    bad = [c for c in conditions if c not in CONDITIONS]
-    if bad:
-        raise ConfigError(f"unknown conditions {bad}; valid: {list(CONDITIONS)}.")
+    for c in conditions:
+        split_condition(c)  # one line naming the valid forms
     from contactmimic.eval.probes import probe_layers
 
     results, tasks, probe_results = [], {}, {}
@@ -240,8 +260,10 @@ def evaluate_contact(methods: dict[str, list[str]], *, episodes: int = 16, condi
                 logs = record_episodes(env, lambda obs, actor=actor: actor(obs), seed=1000 + len(by_seed),
                                        probe_module=actor if probes else None, probes=samples, episode_offset=offset)
                 offset += env.num_envs
+                parts = motion_command(env).state.part_names
                 by_seed.append([episode_metrics(log, dt=env.step_dt, joint_names=joint_order(),
-                                                root=TRACKED_BODIES.index("pelvis")) for log in logs])
+                                                root=TRACKED_BODIES.index("pelvis"), part_names=parts)
+                                for log in logs])
                 env.close()
             results.append({"method": name, "condition": condition, "metrics": summarize(by_seed),
                             "episodes_by_seed": by_seed})
@@ -321,6 +343,38 @@ def _per_seed_lines(results: dict) -> list[str]:
     return lines
 
 
+def _part_off_lines(results: dict) -> list[str]:
+    """The one-part "off" conditions beside the command on (same keypoints): each part's pairs in
+    contact, with the CIs, then the error and the falls."""
+    rows = {(r["method"], r["condition"]): r["metrics"] for r in results["results"]}
+    lines = []
+    for keypoints in ("original", "inflated"):
+        offs = [c for c in results["conditions"] if c.startswith(f"{keypoints}-off:")]
+        if not offs:
+            continue
+        conds = [c for c in (f"{keypoints}-on", *offs) if c in results["conditions"]]
+        parts = sorted({k[len(PART_METRIC):] for c in conds for m in results["methods"]
+                        for k, v in rows.get((m, c), {}).items() if k.startswith(PART_METRIC) and v})
+        lines += [f"## Keypoints of the {keypoints} clip, one part's contacts off", "",
+                  "Command `on` = the original's contacts; `off:PART` = the same except PART's, off. Cells: the "
+                  "share of steps with the clip's pairs on that part in contact.", "",
+                  "| method | command | " + " | ".join(f"on {p}" for p in parts)
+                  + " | on other pairs | MPJPE root-rel. (mm) | terminations |",
+                  "|---|---|" + "---:|" * (len(parts) + 3)]
+        for method in results["methods"]:
+            for cond in conds:
+                m = rows.get((method, cond))
+                if m is None:
+                    continue
+                cells = [_cell(m.get(PART_METRIC + p), "{:.2f}") for p in parts]
+                cells += [_cell(m.get(key), fmt) for key, fmt in (("contact_steps_other", "{:.2f}"),
+                                                                   ("mpjpe_root_mm", "{:.0f}"),
+                                                                   ("terminated", "{:.2f}"))]
+                lines.append(f"| {method} | {cond.split('-', 1)[1]} | " + " | ".join(cells) + " |")
+        lines.append("")
+    return lines
+
+
 SUMMARY_COLUMNS = (("contact_steps_motion", "the motion's pair", "{:.2f}"), ("contact_steps_other", "other pairs",
                    "{:.2f}"), ("mpjpe_root_mm", "MPJPE root-rel. (mm)", "{:.0f}"),
                    ("mpjpe_global_mm", "MPJPE global (mm)", "{:.0f}"), ("terminated", "terminated", "{:.2f}"))
@@ -369,6 +423,7 @@ def write_report(results: dict, out_dir: str | Path) -> Path:
                 lines.append(f"| {method} | {cond.split('-')[1]} | "
                              + " | ".join(_cell(m.get(key), fmt) for key, _, fmt in REPORT_METRICS) + " |")
         lines.append("")
+    lines += _part_off_lines(results)
     lines += _per_seed_lines(results)
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
     width = 0.8 / max(len(results["conditions"]), 1)

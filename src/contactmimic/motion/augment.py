@@ -28,6 +28,12 @@ from contactmimic.errors import ConfigError, check
 KINDS = ("flip", "mask", "remove", "paired", "swap", "stand_still")
 CONDITIONS = ("original-on", "original-off", "inflated-on", "inflated-off")
 """The 4-way evaluation: (keypoints of the original or the inflated clip) x (contact command on or off)."""
+PART_OFF = ":"
+"""``original-off:PART`` (or ``inflated-off:PART``): the original's contacts commanded except those on
+one part (e.g. ``original-off:backrest``: sit, but do not lean). The study's "off" of a seated motion
+on hardware reads most plainly this way (lean on the backrest or not), and it asks for a posture the
+feet and the seat can hold, where the 4-way "off" asks for a sitting posture without a seat
+(docs/results/seated_off/). Training draws it as the ``mask`` augmentation."""
 REMOVED_OFFSET = 100.0
 """Metres along x a removed prop is moved (out of reach and out of every distance sensor's range)."""
 
@@ -51,8 +57,8 @@ class AugmentCfg:
     every episode starts at the clip's first frame."""
 
     def __post_init__(self) -> None:
-        if self.condition is not None and self.condition not in CONDITIONS:
-            raise ConfigError(f"AugmentCfg.condition must be one of {CONDITIONS}, got {self.condition!r}.")
+        if self.condition is not None:
+            split_condition(self.condition)
         for kind in KINDS:
             p = getattr(self, kind)
             check(0.0 <= p <= 1.0, f"AugmentCfg.{kind} is a probability in [0, 1], got {p}.")
@@ -85,14 +91,26 @@ class AugmentDraw:
     """kind -> (N,) bool: which worlds drew it."""
 
 
+def split_condition(condition: str) -> tuple[str, str, str | None]:
+    """(keypoints, command, part or None) of an evaluation condition: one of ``CONDITIONS``, or
+    ``KEYPOINTS-off:PART`` (``PART_OFF``); anything else is a ``ConfigError`` naming the forms."""
+    base, sep, part = condition.partition(PART_OFF)
+    if base not in CONDITIONS or (sep and (not part or not base.endswith("-off"))):
+        raise ConfigError(f"AugmentCfg.condition must be one of {CONDITIONS} or original-off:PART / "
+                          f"inflated-off:PART (one part's contacts off), got {condition!r}.")
+    keypoints, cmd = base.split("-")
+    return keypoints, cmd, part or None
+
+
 def draw(cfg: AugmentCfg, n: int, active_pairs: torch.Tensor, *, has_paired: bool,
-         generator: torch.Generator) -> AugmentDraw:
+         generator: torch.Generator, part_names: tuple[str, ...] = ()) -> AugmentDraw:
     """Augmentations of ``n`` worlds; ``active_pairs`` (B, P) bool marks the pairs the clip ever
-    puts in contact (flips choose among them; among all pairs if there are none)."""
+    puts in contact (flips choose among them; among all pairs if there are none). ``part_names``
+    (P,) name the parts, for a condition that switches one part off."""
     b, p = active_pairs.shape
     device = generator.device  # the draws live where the env's tensors do
     if cfg.condition is not None:
-        return _condition_draw(cfg.condition, n, b, p, has_paired, device)
+        return _condition_draw(cfg.condition, n, b, p, has_paired, device, part_names)
 
     # one draw for the six coins, kind after kind: the same numbers as a draw per kind (the CPU
     # generator fills a tensor in order), in 2 operations instead of 12 (resets run every step)
@@ -120,12 +138,18 @@ def draw(cfg: AugmentCfg, n: int, active_pairs: torch.Tensor, *, has_paired: boo
                        segment=segment, label_segment=label_segment, kinds=kinds)
 
 
-def _condition_draw(condition: str, n: int, b: int, p: int, has_paired: bool, device: torch.device) -> AugmentDraw:
-    keypoints, cmd = condition.split("-")
+def _condition_draw(condition: str, n: int, b: int, p: int, has_paired: bool, device: torch.device,
+                    part_names: tuple[str, ...] = ()) -> AugmentDraw:
+    keypoints, cmd, part = split_condition(condition)
     if keypoints == "inflated" and not has_paired:
         raise ConfigError(f"condition {condition!r} needs the motion's paired (inflated) clip; this task has none.")
     segment = torch.full((n,), int(keypoints == "inflated"), dtype=torch.long, device=device)
-    off = torch.full((n, b, p), cmd == "off", dtype=torch.bool, device=device)
+    off = torch.full((n, b, p), cmd == "off" and part is None, dtype=torch.bool, device=device)
+    if part is not None:
+        if part not in part_names:
+            raise ConfigError(f"condition {condition!r}: no part {part!r} in this motion; its parts: "
+                              f"{list(part_names)}.")
+        off[:, :, part_names.index(part)] = True
     none = torch.zeros(n, dtype=torch.bool, device=device)
     return AugmentDraw(flip=torch.zeros(n, b, p, dtype=torch.bool, device=device), off=off, removed=none,
                        stand_still=none.clone(), segment=segment,

@@ -57,6 +57,7 @@ class MotionState:
         self.end_effectors = torch.tensor([TRACKED_BODIES.index(b) for b in END_EFFECTORS], device=dev)
         self.labels = torch.as_tensor(clip.contact_labels, dtype=torch.bool, device=dev)
         self.object_names = clip.object_names
+        self.part_names = tuple(clip.part_names)
         self.object_pos, self.object_quat = f(clip.object_pos_w), f(clip.object_quat_w)
         c, p = len(clip.contact_body_names), len(clip.part_names)
         if clip.contact_points_w.size:
