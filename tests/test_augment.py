@@ -181,3 +181,21 @@ def test_a_bad_part_condition_names_the_parts_and_the_forms():
     with pytest.raises(ConfigError, match=r"no part 'sofa'.*\['seat', 'backrest', 'legs'\]"):
         draw(AugmentCfg(condition="original-off:sofa"), 2, active, has_paired=True,
              generator=torch.Generator().manual_seed(0), part_names=("seat", "backrest", "legs"))
+
+
+def test_mask_touched_draws_only_parts_the_clip_touches():
+    """``mask_touched``: every masked world clears one of the touched parts (here part 2 only);
+    without it all three parts are drawn."""
+    active = torch.zeros(12, 3, dtype=torch.bool)
+    active[0, 2] = True
+    touched = _draw(_cfg(mask=1.0, mask_touched=True), active=active, n=200)
+    assert touched.off[:, :, 2].all() and not touched.off[:, :, :2].any()
+    anywhere = _draw(_cfg(mask=1.0), active=active, n=200)
+    assert all(anywhere.off[:, 0, k].any() for k in range(3))
+
+
+def test_augment_as_a_task_override_dict():
+    cfg = tracking_env_cfg(sitting_clip, randomize=False, augment={"mask": 0.5, "mask_touched": True})
+    assert cfg.commands["motion"].params["augment"] == AugmentCfg(mask=0.5, mask_touched=True)
+    with pytest.raises(ConfigError, match="unknown fields \\['masks'\\]"):
+        tracking_env_cfg(sitting_clip, randomize=False, augment={"masks": 0.5})

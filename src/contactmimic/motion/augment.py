@@ -45,6 +45,10 @@ class AugmentCfg:
     flip: float = 0.15
     flip_pairs: int = 1
     mask: float = 0.1
+    mask_touched: bool = False
+    """Draw the masked part among the parts the clip puts something on (True) instead of among all of
+    the scene's parts (False, the default): on a seated motion with P = 3-5 parts, two of them never
+    touched, a part the command could switch off is masked in 0.1 / P of resets only."""
     remove: float = 0.1
     paired: float = 0.3
     """Used only when the task has a paired clip."""
@@ -129,7 +133,11 @@ def draw(cfg: AugmentCfg, n: int, active_pairs: torch.Tensor, *, has_paired: boo
     off = torch.zeros(n, b, p, dtype=torch.bool, device=device)
     masked = torch.nonzero(kinds["mask"]).flatten()
     if len(masked):
-        parts = torch.randint(0, p, (len(masked),), generator=generator, device=device)
+        touched = torch.nonzero(active_pairs.any(dim=0)).flatten().to(device) if cfg.mask_touched else ()
+        if len(touched):
+            parts = touched[torch.randint(0, len(touched), (len(masked),), generator=generator, device=device)]
+        else:
+            parts = torch.randint(0, p, (len(masked),), generator=generator, device=device)
         off[masked, :, parts] = True
     off[kinds["remove"]] = True
     segment = kinds["paired"].long()

@@ -19,6 +19,7 @@ randomization and pushes unless ``randomize=False``. See docs/humanoid.md.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from pathlib import Path
 
@@ -163,7 +164,7 @@ defaults, mjlab's training ranges; ``still``: mjlab's play mode, joint noise onl
 def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bool = True,
                      episode_length_s: float | None = None,
                      sparse_lambda: float | None = None, paired=None,
-                     augment: AugmentCfg | bool = True, state_estimation: bool = True,
+                     augment: AugmentCfg | bool | dict = True, state_estimation: bool = True,
                      command_noise: float = 0.1, observation_noise: bool = True,
                      undesired_contacts_weight: float = -0.1, action_mode: str = "offset",
                      adaptive: AdaptiveCfg | dict | None = None, start_noise: str = "kicked",
@@ -220,6 +221,11 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
     check(not bad, f"support_termination: no link contact sensor for {bad}; valid links: {links}.")
     if isinstance(adaptive, dict):
         adaptive = AdaptiveCfg(**adaptive)
+    if isinstance(augment, dict):  # a task override (``--set augment='{"mask": 0.3}'``)
+        fields = [f.name for f in dataclasses.fields(AugmentCfg)]
+        bad = [k for k in augment if k not in fields]
+        check(not bad, f"augment: unknown fields {bad}; valid: {fields}.")
+        augment = AugmentCfg(**augment)
     augment = AugmentCfg() if augment is True else (NO_AUGMENTATION if augment is False else augment)
     paired = paired if paired is not None else paired_clip_path(clip)
     sim = SimCfg(decimation=DECIMATION, timestep=TIMESTEP)
