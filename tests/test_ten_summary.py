@@ -85,3 +85,14 @@ def test_motion_tables_print_the_committed_readme_figures():
     assert len(rows) == 9 and all(row in readme for row in rows)
     missing = subprocess.run([sys.executable, script, "nowhere.json"], capture_output=True, text=True)
     assert missing.returncode == 2 and missing.stderr.strip() == "motion_tables.py: no such file: nowhere.json"
+
+
+def test_a_motion_whose_episodes_all_end_before_its_first_contact(tmp_path):
+    """step foot on chair: every episode falls before the foot's contact, so the motion's share is
+    undefined in every episode (None); the row says so instead of hiding the training."""
+    (tmp_path / "contact_step_foot_on_chair").mkdir()
+    (tmp_path / "contact_step_foot_on_chair" / "results.json").write_text(json.dumps(
+        _results(None, None, (1.0, 1.0), 150.0, 95.0)))
+    rows, table = ten_summary(tmp_path, ["step_foot_on_chair"])
+    assert rows[0]["contactmimic"]["on"] is None and rows[0]["meets"]["apart"] is False
+    assert "never reached" in table.splitlines()[2] and "1.00 / 1.00 (**no**)" in table.splitlines()[2]

@@ -52,9 +52,10 @@ def summary_row(motion: str, results: dict | None) -> dict:
             * sweep.get("num_envs", 0) * sweep.get("num_steps_per_env", 0),
             "deployable": bool(sweep.get("deployable", False))}
     for method in ("contactmimic", "keypoint", "noaug"):
-        on = _metric(results, method, "original-on", "contact_steps_motion")
-        if on is None:
+        if not any(r["method"] == method and r["condition"] == "original-on" for r in results["results"]):
             continue
+        # None: no episode reached a frame where the clip makes a contact (all ended before it)
+        on = _metric(results, method, "original-on", "contact_steps_motion")
         off = _metric(results, method, "original-off", "contact_steps_motion")
         term = [_metric(results, method, c, "terminated") for c in ("original-on", "original-off")]
         mpjpe = _metric(results, method, "original-on", "mpjpe_root_mm")
@@ -64,7 +65,7 @@ def summary_row(motion: str, results: dict | None) -> dict:
                        "mpjpe_root_mm": mpjpe["mean"] if mpjpe else None,
                        "displacement": [d["mean"] if d else None for d in disp],
                        "lift": [d["mean"] if d else None for d in lift],
-                       "apart": bool(off and on["ci95"][0] > off["ci95"][1])}
+                       "apart": bool(on and off and on["ci95"][0] > off["ci95"][1])}
     cm, kp = row.get("contactmimic"), row.get("keypoint")
     if cm:
         row["meets"] = {
@@ -95,14 +96,14 @@ def summary_markdown(rows: list[dict]) -> str:
     for row in rows:
         name = row["motion"].replace("_", " ")
         if not row["run"] or "contactmimic" not in row:
-            status = "not run" if not row["run"] else "an older schema (no CONTACTMimic row)"
+            status = "not run" if not row["run"] else "no CONTACTMimic row in its results"
             lines.append(f"| {name} | {status} | - | - | - | - | - | - | - | {row['study']} |")
             continue
         cm, kp, na = row["contactmimic"], row.get("keypoint"), row.get("noaug")
         term = " / ".join(f"{t:.2f}" for t in cm["terminated"])
         kp_mm = f"{kp['mpjpe_root_mm']:.0f}" if kp and kp["mpjpe_root_mm"] is not None else "-"
         mpjpe = f"{cm['mpjpe_root_mm']:.0f} vs {kp_mm}" if cm["mpjpe_root_mm"] is not None else "-"
-        ablation = f"{na['on']['mean']:.2f} / {na['off']['mean']:.2f}" if na and na["off"] else "-"
+        ablation = f"{na['on']['mean']:.2f} / {na['off']['mean']:.2f}" if na and na["on"] and na["off"] else "-"
         disp = cm["displacement"]
         disp_s = " / ".join(f"{d:.2f}" for d in disp) if all(d is not None for d in disp) else "-"
         lift = cm.get("lift", [None, None])
@@ -110,8 +111,10 @@ def summary_markdown(rows: list[dict]) -> str:
             disp_s += " (" + " / ".join(f"{d:.2f}" for d in lift) + ")"
         deploy = ", deployable" if row["deployable"] else ""
         meets = row["meets"]
-        lines.append(f"| {name} | {row['seeds']}, {row['env_steps'] / 1e6:.2f} M{deploy} | {_share(cm['on'])} | "
-                     f"{_share(cm['off'])} | {_yes(meets['apart'])} | {term} ({_yes(meets['terminated'])}) | "
+        never = "never reached (every episode ends before the clip's first contact)"
+        on_s, off_s = (_share(cm["on"]), _share(cm["off"])) if cm["on"] else (never, "-")
+        lines.append(f"| {name} | {row['seeds']}, {row['env_steps'] / 1e6:.2f} M{deploy} | {on_s} | "
+                     f"{off_s} | {_yes(meets['apart'])} | {term} ({_yes(meets['terminated'])}) | "
                      f"{mpjpe} ({_yes(meets['mpjpe'])}) | {ablation} | {disp_s} | {row['study']} |")
     return "\n".join(lines) + "\n"
 
