@@ -59,6 +59,10 @@ LEVERS: dict[str, tuple[str, dict, dict, int]] = {
     "deploy-plan": ("", {"init_std": 0.3}, {"state_estimation": False, "balance_lead_s": 0.4, "paired_on_feet": True},
                     64),  # the CoM planned 0.4 s ahead and carried by the pelvis (motion.anticipation), the
     # inflated variant balanced on the stance foot (its foot hovers over the seat: the original's CoM is not its own)
+    "deploy-maskpart": ("", {"init_std": 0.3}, {"state_estimation": False,
+                                                "augment": {"mask": 0.3, "mask_touched": True}}, 64),  # one of the
+    # parts the clip touches switched off in 0.3 of resets (registered: any of the scene's P parts in 0.1),
+    # so "sit, but do not lean" is seen as often as the whole "off" (docs/results/part_off/)
     "onfeet": ("", {"init_std": 0.3}, {"state_estimation": False, "paired_on_feet": True}, 64),  # the deployable
     # recipe paired with the inflated variant balanced on the feet alone (a seated motion's "off" that can be held)
     "onfeet-torsoterm": ("", {"init_std": 0.3}, {"state_estimation": False, "paired_on_feet": True,
@@ -105,7 +109,9 @@ def training_seconds(run_dir: Path) -> list[float]:
 
 
 def curve_rows(name: str, run_dir: Path, *, iterations: int, eval_every: int, episodes: int, num_envs: int,
-               steps_per_env: int) -> list[dict]:
+               steps_per_env: int, part: str | None = None) -> list[dict]:
+    """One row per evaluated checkpoint. ``part``: also the condition ``original-off:PART`` (rows
+    ``offpart.*``), and every condition's share of steps on each touched part (``<cond>.part.<name>``)."""
     seconds = training_seconds(run_dir)
     rows = []
     for ckpt in sorted(run_dir.glob("model_*.pt"), key=lambda p: int(p.stem.split("_")[1])):
@@ -117,15 +123,24 @@ def curve_rows(name: str, run_dir: Path, *, iterations: int, eval_every: int, ep
         for start in STARTS:
             path = run_dir / "eval" / (f"curve_{ckpt.stem}.json" if start == "kicked" else
                                        f"curve_{ckpt.stem}_{start}.json")
-            if not path.is_file():
-                save_results(evaluate_contact({name: [str(ckpt)]}, episodes=episodes, num_threads=1, start=start,
-                                              conditions=("original-on", "original-off")), path)
+            paths = {path: ("original-on", "original-off")}
+            if part:  # its own file, so a curve evaluated before keeps its two conditions' file
+                paths[path.with_name(path.stem + f"_off-{part.replace('/', '_')}.json")] = (f"original-off:{part}",)
             prefix = "" if start == "kicked" else f"{start}."
-            for r in json.loads(path.read_text())["results"]:
-                cond = r["condition"].split("-")[1]
-                for m in ROWS:
-                    v = r["metrics"].get(m)
-                    row[f"{prefix}{cond}.{m}"] = None if v is None else round(v["mean"], 4)
+            for p, conditions in paths.items():
+                if not p.is_file():
+                    save_results(evaluate_contact({name: [str(ckpt)]}, episodes=episodes, num_threads=1, start=start,
+                                                  conditions=conditions), p)
+                for r in json.loads(p.read_text())["results"]:
+                    cond = r["condition"].split("-")[1]
+                    cond = "offpart" if ":" in cond else cond
+                    for m in ROWS:
+                        v = r["metrics"].get(m)
+                        row[f"{prefix}{cond}.{m}"] = None if v is None else round(v["mean"], 4)
+                    for k, v in r["metrics"].items():
+                        if k.startswith("contact_steps_part:"):
+                            key = f"{prefix}{cond}.part.{k.split(':', 1)[1]}"
+                            row[key] = None if v is None else round(v["mean"], 4)
         rows.append(row)
     return rows
 
@@ -176,6 +191,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--existing", nargs="*", default=[], help="NAME=RUN_DIR")
     parser.add_argument("--out", type=Path, default=Path("runs/tracking_curves"))
+    parser.add_argument("--part", default=None, help="also evaluate original-off:PART (one part's contacts off)")
     parser.add_argument("--plot-only", action="store_true", help="only draw curves.png from the .jsonl rows")
     args = parser.parse_args()
     if args.plot_only:
@@ -192,7 +208,7 @@ def main() -> None:
             cfg = replace(get_task(task).recipe(), iterations=iterations, seed=args.seed, **changes)
             train(task, cfg, num_envs=num_envs, num_threads=1, run_dir=run_dir, task_overrides=overrides or None)
         rows = curve_rows(name, run_dir, iterations=iterations, eval_every=args.eval_every * 64 // num_envs,
-                          episodes=args.episodes, num_envs=num_envs, steps_per_env=24)
+                          episodes=args.episodes, num_envs=num_envs, steps_per_env=24, part=args.part)
         out = args.out / f"{name}.jsonl"
         out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text("".join(json.dumps(r) + "\n" for r in rows))
