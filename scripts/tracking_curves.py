@@ -63,6 +63,8 @@ LEVERS: dict[str, tuple[str, dict, dict, int]] = {
                                                 "augment": {"mask": 0.3, "mask_touched": True}}, 64),  # one of the
     # parts the clip touches switched off in 0.3 of resets (registered: any of the scene's P parts in 0.1),
     # so "sit, but do not lean" is seen as often as the whole "off" (docs/results/part_off/)
+    "deploy-object0.1": ("", {"init_std": 0.3}, {"state_estimation": False, "object_std": 0.1}, 64),  # the free
+    # prop's world position against the clip's, std 0.1 m, while the command asks for contact with it (pick up box)
     "onfeet": ("", {"init_std": 0.3}, {"state_estimation": False, "paired_on_feet": True}, 64),  # the deployable
     # recipe paired with the inflated variant balanced on the feet alone (a seated motion's "off" that can be held)
     "onfeet-torsoterm": ("", {"init_std": 0.3}, {"state_estimation": False, "paired_on_feet": True,
@@ -77,7 +79,8 @@ LEVERS: dict[str, tuple[str, dict, dict, int]] = {
 STARTS = ("kicked", "still")
 """Every checkpoint runs the protocol from both starts (``tasks.humanoid.config.START_NOISE``); the
 kicked rows keep their old keys (``on.terminated``), the still ones are prefixed (``still.on.terminated``)."""
-ROWS = ("terminated", "mpjpe_root_mm", "mpjpe_global_mm", "contact_steps_motion", "contact_steps_other")
+ROWS = ("terminated", "mpjpe_root_mm", "mpjpe_global_mm", "contact_steps_motion", "contact_steps_other",
+        "object_displacement", "object_lift")
 
 
 def training_seconds(run_dir: Path) -> list[float]:

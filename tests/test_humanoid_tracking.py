@@ -170,3 +170,35 @@ def test_the_critic_senses_the_free_box_in_the_anchor_frame():
         assert "free_prop_pose" in env.cfg.observations["critic"].terms
         assert "free_prop_pose" not in env.cfg.observations["actor"].terms  # the policy deploys without a tracker
         env.close()
+
+
+def test_the_free_box_position_term_by_hand():
+    """``object_std``: exp(-|p - p_ref|^2 / std^2) of the box, where the command asks for contact with
+    it; zero where it does not. World 0's box at the reference, world 1's 0.1 m off (exp(-1) at std 0.1)."""
+    from contactmimic.errors import ConfigError
+    from contactmimic.motion.augment import AugmentCfg
+    from contactmimic.registry import make_env_cfg
+    from contactmimic.tasks.humanoid.mdp import FreePropPositionReward
+
+    env = ContactEnv(make_env_cfg("motion-pick_up_box", num_envs=2, num_threads=1, randomize=False, object_std=0.1,
+                                  augment=AugmentCfg(condition="original-on")))
+    assert "object_pos" in env.cfg.rewards
+    env.reset()
+    command = motion_command(env)
+    m = command.state
+    box = list(env.contact_sensor.spec.parts).index("box/box")
+    held = int(torch.nonzero(m.labels[:, :, box].any(dim=1))[0, 0]) + 20  # a frame that holds the box
+    command.set_time(torch.full((2,), held))
+    assert env.commands["contact"][:, :, box].any(dim=1).all()
+    adr, o = m.free_part_qpos[0], m.object_names.index("box")
+    qpos = env.sim.qpos.clone()
+    qpos[:, adr:adr + 3] = m.object_pos[m.time, o].double()
+    qpos[1, adr + 2] += 0.1
+    env.sim.reset(torch.arange(2), qpos=qpos, qvel=env.sim.qvel.clone(), ctrl=env.sim.ctrl.clone())
+    term = FreePropPositionReward(env, std=0.1)
+    torch.testing.assert_close(term(env), torch.tensor([1.0, math.exp(-1.0)]), atol=1e-5, rtol=0)
+    env.commands["contact"][1] = False  # world 1 told not to touch it: nothing to gain from the box
+    torch.testing.assert_close(term(env), torch.tensor([1.0, 0.0]), atol=1e-5, rtol=0)
+    env.close()
+    with pytest.raises(ConfigError, match="no free prop"):
+        make_env_cfg("motion-wipe_whiteboard", num_envs=1, num_threads=1, object_std=0.1)

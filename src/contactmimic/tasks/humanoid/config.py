@@ -170,6 +170,7 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
                      adaptive: AdaptiveCfg | dict | None = None, start_noise: str = "kicked",
                      pose_std_scale: float = 1.0, tight_std: float | None = None,
                      feet_std: float | None = None, torso_std: float | None = None, push_scale: float = 1.0,
+                     object_std: float | None = None,
                      support_termination: tuple[str, ...] = (), contact_reward_scale: float = 1.0,
                      action_saturation: bool = False) -> EnvCfg:
     """The tracking task of one clip (a MotionClip, a zero-argument factory of one, or a clip file).
@@ -198,6 +199,8 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
     and body-position term of that std beside mjlab's loose ones (weights 0.5 and 1.0): the loose
     terms still pull from far, the tight ones keep pulling once the error is under the loose std,
     where exp(-e^2 / 0.3^2) is flat (a 0.2 m error on three of 14 bodies costs 0.09 of it).
+    ``object_std`` (m) adds a term on each free prop's world position against the clip's, counted
+    while the command asks for contact with it (``FreePropPositionReward``, weight 1.0).
     ``feet_std`` (m) adds a term on the feet's world positions (``FeetPositionReward``, weight 1.0);
     ``torso_std`` (m) one on the torso link's (``WorldPositionReward``, weight 1.0): the chest's lean on
     a prop priced continuously, where ending the episode on its contact removed the support at once.
@@ -213,6 +216,7 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
     check(pose_std_scale > 0, f"pose_std_scale must be positive, got {pose_std_scale}.")
     check(tight_std is None or tight_std > 0, f"tight_std must be positive or None, got {tight_std}.")
     check(feet_std is None or feet_std > 0, f"feet_std must be positive or None, got {feet_std}.")
+    check(object_std is None or object_std > 0, f"object_std must be positive or None, got {object_std}.")
     check(torso_std is None or torso_std > 0, f"torso_std must be positive or None, got {torso_std}.")
     check(push_scale >= 0, f"push_scale must be 0 (no pushes) or positive, got {push_scale}.")
     check(contact_reward_scale > 0, f"contact_reward_scale must be positive, got {contact_reward_scale}.")
@@ -269,6 +273,10 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
         "joint_limits": RewardTermCfg(mdp.JointPosLimits, {"joints": joints}, weight=-10.0),
         "undesired_contacts": RewardTermCfg(hmdp.UndesiredContacts, weight=undesired_contacts_weight),
     }
+    if object_std is not None and contact:
+        check(any(getattr(p, "free", False) for p in clip_props(loaded)),
+              f"object_std: the clip has no free prop to track (its props: {list(loaded.object_names)}).")
+        rewards["object_pos"] = RewardTermCfg(hmdp.FreePropPositionReward, {"std": object_std}, weight=1.0)
     if feet_std is not None:
         rewards["feet_pos"] = RewardTermCfg(hmdp.FeetPositionReward, {"std": feet_std}, weight=1.0)
     if torso_std is not None:

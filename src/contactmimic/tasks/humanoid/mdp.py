@@ -76,6 +76,39 @@ FeetPositionReward = WorldPositionReward
 """The feet's term (``feet_std``), the default bodies; the name the feet lever was recorded with."""
 
 
+class FreePropPositionReward:
+    """exp(-|p - p_ref|^2 / std^2) of each free prop (a box) against the clip's pose of it at the
+    clock, world frame, averaged over the props; counted only in a world whose command asks for
+    contact with that prop at this step, so "off" (or a flipped pair) leaves nothing to gain from
+    moving it. Without it, nothing in the reward asks for the box to go anywhere: the contact
+    targets ride on the box (``tracking.contact_targets``), so touching it where it lies is worth as
+    much as lifting it, and the pick-up policy pushed the box 15 cm and lifted it 0.7 (the clip: 18)."""
+
+    def __init__(self, env: Any, std: float = 0.1) -> None:
+        state = motion_command(env).state
+        check(bool(state.free_parts), "FreePropPositionReward needs a free prop whose parts the clip's contacts "
+              "use; this scene has none.")
+        model = env.model
+        self.std = std
+        self.addresses, self.objects, self.parts = [], [], []
+        for adr in sorted(set(state.free_part_qpos)):
+            joint = next(j for j in range(model.njnt) if int(model.jnt_qposadr[j]) == adr)
+            self.addresses.append(adr)
+            self.objects.append(state.object_names.index(model.body(int(model.jnt_bodyid[joint])).name))
+            self.parts.append([p for p, a in zip(state.free_parts, state.free_part_qpos, strict=True) if a == adr])
+
+    def __call__(self, env: Any) -> torch.Tensor:
+        command = motion_command(env)
+        state, qpos, contact = command.state, env.sim.qpos, env.commands["contact"]
+        total = torch.zeros(env.num_envs, device=contact.device)
+        for adr, obj, parts in zip(self.addresses, self.objects, self.parts, strict=True):
+            reference = state.object_pos.index_select(0, state.time)[:, obj]  # (N, 3)
+            error = (qpos[:, adr:adr + 3].to(reference.dtype) - reference).square().sum(-1)
+            asked = contact[:, :, parts].flatten(1).any(dim=1)
+            total += torch.exp(-error / self.std**2) * asked
+        return total / len(self.addresses)
+
+
 class AnchorTermination:
     """The anchor's height error above ``height`` m, or its tilt error (the z component of gravity in
     the anchor frame, robot vs reference, as mjlab's) above ``gravity``."""
