@@ -2,7 +2,8 @@
 (with its metadata) and write ``NAME.json`` beside it: the command that trained it, its training and
 task config, its iteration and env steps, and the figures it scored (``--results``, a JSON file).
 A G1 policy's record also holds ``reproduce``: a short seeded ``eval-contact`` of the shipped file
-(``REPRODUCE``) and its figures, which ``tests/test_shipped_policies.py`` recomputes to the digits.
+(``REPRODUCE``) and its figures, which ``tests/test_shipped_policies.py`` recomputes (within the rounding
+a CPU of another family brings: its docstring).
 
     .venv/bin/python scripts/ship_policy.py runs/demo/train/drawer_wide/pica_s0/model_60.pt pica-drawer_wide \
         --command "contactmimic bench dragmesh --preset demo"
