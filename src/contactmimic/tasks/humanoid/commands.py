@@ -215,7 +215,7 @@ class MotionCommand:
         """Draw the worlds' augmentations (``motion.augment``) and set their clip offsets."""
         m = self.state
         d = draw_augmentation(m.augment, env_ids.numel(), m.active_pairs, has_paired=m.num_segments > 1,
-                              generator=self._env.generator, part_names=tuple(m.part_names))
+                              generator=self._env.generator, part_names=m.part_names)
         m.augment_stats.add(d)
         m.flip[env_ids], m.off[env_ids] = d.flip, d.off
         m.removed[env_ids], m.stand_still[env_ids] = d.removed, d.stand_still
