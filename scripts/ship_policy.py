@@ -3,7 +3,8 @@
 task config, its iteration and env steps, and the figures it scored (``--results``, a JSON file).
 A G1 policy's record also holds ``reproduce``: a short seeded ``eval-contact`` of the shipped file
 (``REPRODUCE``) and its figures, which ``tests/test_shipped_policies.py`` recomputes (within the rounding
-a CPU of another family brings: its docstring).
+a CPU of another family brings: its docstring). ``scripts/record_reproduction.py`` adds another
+machine's exact figures to the records.
 
     .venv/bin/python scripts/ship_policy.py runs/demo/train/drawer_wide/pica_s0/model_60.pt pica-drawer_wide \
         --command "contactmimic bench dragmesh --preset demo"
@@ -17,6 +18,7 @@ import json
 from pathlib import Path
 
 from contactmimic.atomic import write_json
+from contactmimic.eval.reproduction import numeric_fingerprint
 from contactmimic.policies import SHIPPED_DIR
 from contactmimic.rl.runner import load_checkpoint
 from contactmimic.runs.export import export_onnx
@@ -25,16 +27,23 @@ REPRODUCE = {"episodes": 2, "start": "still", "conditions": ("original-on", "ori
 REPRODUCED = ("terminated", "mpjpe_root_mm", "mpjpe_global_mm", "contact_steps_motion", "contact_steps_other")
 
 
-def reproduce_block(name: str) -> dict:
-    """The shipped policy ``name`` through ``REPRODUCE``: the command and its means, 3 decimals."""
+def reproduce_metrics(name: str) -> dict:
+    """The shipped policy ``name`` through ``REPRODUCE`` on this machine: condition -> means, 3 decimals."""
     from contactmimic.eval.contact_eval import evaluate_contact
 
     results = evaluate_contact({"shipped": [str(SHIPPED_DIR / f"{name}.onnx")]}, num_threads=1, **REPRODUCE)
-    metrics = {r["condition"]: {k: round(r["metrics"][k]["mean"], 3) for k in REPRODUCED
-                                if r["metrics"].get(k) is not None} for r in results["results"]}
+    return {r["condition"]: {k: round(r["metrics"][k]["mean"], 3) for k in REPRODUCED
+                             if r["metrics"].get(k) is not None} for r in results["results"]}
+
+
+def reproduce_block(name: str) -> dict:
+    """The command, its reference figures and this machine's entry under ``machines`` (the same figures
+    with its fingerprint: ``contactmimic.eval.reproduction``)."""
+    metrics = reproduce_metrics(name)
     command = (f"contactmimic eval-contact --method shipped={name} --episodes {REPRODUCE['episodes']} "
                f"--start {REPRODUCE['start']} --conditions {' '.join(REPRODUCE['conditions'])}")
-    return {"command": command, "metrics": metrics}
+    return {"command": command, "metrics": metrics,
+            "machines": [{"fingerprint": numeric_fingerprint(), "metrics": metrics}]}
 
 
 def main() -> None:

@@ -32,28 +32,32 @@ def test_every_shipped_g1_policy_runs_50_steps_in_the_deploy_runner(name, capsys
 @pytest.mark.slow
 @pytest.mark.parametrize("name", G1_POLICIES)
 def test_the_shipped_record_reproduces(name):
-    """The record's short seeded evaluation, rerun on the shipped file, gives its figures
-    (``scripts/ship_policy.py`` wrote them, to three decimals): millimetres within 1 mm, fractions
-    within 0.02, terminations exactly. That is far under what separates two checkpoints of one
-    training (the records' candidates differ by 5-25 mm and 0.05-0.2), so it still names the file.
+    """The record's short seeded evaluation, rerun on the shipped file, gives its figures: to the
+    record's three decimals on a machine whose fingerprint the record lists (``machines``: same CPU
+    family and numeric libraries; ``scripts/record_reproduction.py`` adds one), and elsewhere within the
+    rounding a CPU of another family brings (``contactmimic.eval.reproduction.rounding_bound``: 1 mm,
+    0.02, terminations exactly), far under what separates two checkpoints of one training.
 
-    Why not the three decimals: the evaluation is seeded, so one machine repeats it exactly, but a CPU
-    of another family rounds differently (onnxruntime's GEMM kernels, for one, are chosen per CPU at run
-    time) and a closed-loop rollout carries the difference on. Measured on 2026-12-22 on an AMD EPYC
-    without AVX-512, against records written on another machine: pick up box's MPJPE 102.818 mm
-    against 102.788 and its other pairs 0.374 against 0.382, kick chair's MPJPE 85.965 against 85.966;
-    the other eight to the record's three decimals."""
+    Why not three decimals everywhere: the evaluation is seeded, so one machine repeats it exactly, but
+    onnxruntime's and MuJoCo's kernels are chosen per CPU at run time and a closed-loop rollout carries
+    the difference on. Measured on 2026-12-22 on an AMD EPYC without AVX-512, against records written
+    on another machine: pick up box's MPJPE 102.818 mm against 102.788 and its other pairs 0.374
+    against 0.382, kick chair's MPJPE 85.965 against 85.966; the other eight to the three decimals."""
     from contactmimic.eval.contact_eval import evaluate_contact
+    from contactmimic.eval.reproduction import figures_for_this_machine, rounding_bound
     from contactmimic.policies import SHIPPED_DIR
 
     block = shipped_record(name)["reproduce"]
+    expected, exact = figures_for_this_machine(block)
     words = block["command"].split()
     episodes, start = int(words[words.index("--episodes") + 1]), words[words.index("--start") + 1]
-    conditions = tuple(block["metrics"])
+    conditions = tuple(expected)
     results = evaluate_contact({"shipped": [str(SHIPPED_DIR / f"{name}.onnx")]}, episodes=episodes, start=start,
                                conditions=conditions, num_threads=1)
     for r in results["results"]:
-        for key, value in block["metrics"][r["condition"]].items():
+        for key, value in expected[r["condition"]].items():
             got = r["metrics"][key]["mean"]
-            tolerance = 0.0 if key == "terminated" else 1.0 if key.endswith("_mm") else 0.02
-            assert abs(got - value) <= tolerance + 1e-9, (name, r["condition"], key, got, value)
+            if exact:
+                assert round(got, 3) == value, (name, r["condition"], key, got, value, "exact on this machine")
+            else:
+                assert abs(got - value) <= rounding_bound(key) + 1e-9, (name, r["condition"], key, got, value)
