@@ -1,0 +1,72 @@
+"""Print the per-object methods' x4 table from finished units (``bench dragmesh --preset
+per_object_methods`` writes one ``units/<object>/<method>_s<seed>.json.gz`` per training).
+
+Each cell is deterministic demo-definition success at damping x4 over 20 episodes, at the best
+checkpoint / the last / the best with EMA actions, with the share of episodes that lost the handle
+at the best checkpoint in brackets; a dash is a unit not yet trained. With ``--results`` (the
+per-object study's ``results.json.gz``) PICA's and state-only's same seed stand beside them, at the
+best checkpoint.
+
+    .venv/bin/python scripts/dragmesh_units_table.py docs/results/dragmesh_per_object/methods/units --seed 0 \
+        --results docs/results/dragmesh_per_object/results.json.gz
+"""
+
+from __future__ import annotations
+
+import argparse
+import gzip
+import json
+import sys
+from pathlib import Path
+
+METHODS = ("flat_history", "gru", "transformer", "gla_no_pica", "pica_no_gla")
+OBJECTS = ("drawer_wide", "drawer_tall", "door_left", "door_right", "door_wide", "dishwasher", "microwave")
+
+
+def x4_cell(unit: dict, method: str) -> str:
+    """'best / last / EMA (detached)' for one unit at damping 4, deterministic."""
+    rows = {r["method"]: r["metrics"] for r in unit["results"] if r["mode"] == "deterministic" and r["damping"] == 4.0}
+    best, last, ema = (rows[f"{method}{suffix}"]["success_demo"]["mean"] for suffix in ("", "_last", "_ema"))
+    return f"{best:.2f} / {last:.2f} / {ema:.2f} ({rows[method]['detached']['mean']:.2f})"
+
+
+def study_cell(results: dict, method: str, obj: str, seed: int) -> str:
+    """'success (detached)' of one seed of the per-object study's ``method`` at x4, best checkpoint."""
+    for r in results["results"]:
+        if (r["method"], r["object"], r["damping"], r["mode"]) == (method, obj, 4.0, "deterministic"):
+            episodes = r["episodes_by_seed"][str(seed)]
+            success = sum(e["success_demo"] for e in episodes) / len(episodes)
+            return f"{success:.2f} ({sum(e['detached'] for e in episodes) / len(episodes):.2f})"
+    return "-"
+
+
+def table(units_dir: Path, seed: int, results: dict | None = None) -> str:
+    study = ("pica", "state_only") if results else ()
+    lines = ["| object | " + " | ".join(METHODS + study) + " |", "|---|" + "---:|" * (len(METHODS) + len(study))]
+    for obj in OBJECTS:
+        cells = []
+        for method in METHODS:
+            path = units_dir / obj / f"{method}_s{seed}.json.gz"
+            cells.append(x4_cell(json.loads(gzip.decompress(path.read_bytes())), method) if path.is_file() else "-")
+        cells += [study_cell(results, m, obj, seed) for m in study]
+        lines.append(f"| {obj} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("units", type=Path)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--results", type=Path, help="the per-object study's results.json.gz")
+    args = parser.parse_args()
+    for path in (args.units, args.results):
+        if path is not None and not path.exists():
+            print(f"dragmesh_units_table.py: no such file or folder: {path}", file=sys.stderr)
+            return 2
+    results = json.loads(gzip.decompress(args.results.read_bytes())) if args.results else None
+    print(table(args.units, args.seed, results))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
