@@ -179,3 +179,31 @@ def test_range_success_reaches_the_training_and_bad_definitions_are_named(tmp_pa
     _train_job(asdict(cfg), "drawer_wide", "state_only", 0)
     run = load_checkpoint(latest_checkpoint(train_dir(cfg, "drawer_wide", "state_only", 0)))["run"]
     assert run["task_overrides"] == {"success": "range"}
+
+
+def test_a_study_committed_seed_by_seed_restores_its_finished_seeds(tmp_path):
+    """A results folder whose evaluation covers keypoint-only's seed 1 and which also keeps
+    CONTACTMimic's finished seed 0 (committed before its other seeds trained): restoring it puts both
+    policies back, so neither retrains; a file of another iteration count or of a variant the sweep
+    does not run stays where it is."""
+    from dataclasses import asdict
+
+    from contactmimic.bench.contactmimic import ContactMimicCfg, _needs_training, policy_path, restore
+    from contactmimic.eval.contact_eval import RESULTS_FORMAT
+
+    cfg = ContactMimicCfg(motion="sit_and_squat", variants=("contactmimic", "keypoint"), seeds=(0, 1, 2),
+                          iterations=3000, out=str(tmp_path / "out"), deployable=True)
+    folder = tmp_path / "committed"
+    (folder / "policies").mkdir(parents=True)
+    for name in ("keypoint_s1_it3000", "contactmimic_s0_it3000", "contactmimic_s1_it1000", "noaug_s0_it3000"):
+        (folder / "policies" / f"{name}.onnx").write_bytes(name.encode())
+    sweep = asdict(replace(cfg, variants=("keypoint",), seeds=(1,)))
+    (folder / "results.json").write_text(json.dumps({
+        "format": RESULTS_FORMAT, "sweep": sweep, "tasks": {"keypoint": "motion-sit_and_squat-keypoint"},
+        "methods": {"keypoint": ["runs/x/policies/keypoint_s1_it3000.onnx"]}, "results": [], "probes": {}}))
+    assert restore(cfg, folder) == ["keypoint", "contactmimic_s0"]
+    assert policy_path(cfg, "contactmimic", 0).read_bytes() == b"contactmimic_s0_it3000"
+    assert not _needs_training(cfg, "contactmimic", 0) and not _needs_training(cfg, "keypoint", 1)
+    assert _needs_training(cfg, "contactmimic", 1) and _needs_training(cfg, "keypoint", 0)
+    assert not (tmp_path / "out" / "policies" / "noaug_s0_it3000.onnx").exists()
+    assert restore(cfg, folder) == []  # nothing left to restore the second time

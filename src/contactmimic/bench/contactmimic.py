@@ -195,8 +195,10 @@ def _needs_training(cfg: ContactMimicCfg, variant: str, seed: int) -> bool:
 
 def restore(cfg: ContactMimicCfg, folder: str | Path) -> list[str]:
     """Put a results folder's per-variant evaluations, probes and ONNX policies back under
-    ``cfg.out`` where they are missing (what a sweep's own jobs would have written there); returns the
-    variants restored. The folder must be of the same motion, iterations and start."""
+    ``cfg.out`` where they are missing (what a sweep's own jobs would have written there), and the
+    policies of finished seeds that no evaluation covers yet (a study committed seed by seed: such a
+    seed is then not trained again); returns the variants and ``<variant>_s<seed>`` restored. The
+    folder must be of the same motion, iterations and start."""
     import re
     import shutil
     from dataclasses import replace
@@ -244,6 +246,16 @@ def restore(cfg: ContactMimicCfg, folder: str | Path) -> list[str]:
                          _probes_path(vcfg, variant))
         save_results(part, _eval_path(vcfg, variant))
         restored.append(variant)
+    for source in sorted((folder / "policies").glob("*.onnx")):  # finished seeds not yet in an evaluation
+        named = re.fullmatch(r"([a-z]+)_s(\d+)_it(\d+)\.onnx", source.name)
+        if not named or named[1] not in cfg.variants or int(named[3]) != cfg.iterations:
+            continue
+        target = policy_path(cfg, named[1], int(named[2]))
+        if not target.is_file():
+            target.parent.mkdir(parents=True, exist_ok=True)
+            with replacing(target) as tmp:
+                shutil.copyfile(source, tmp)
+            restored.append(f"{named[1]}_s{named[2]}")
     return restored
 
 
