@@ -50,8 +50,9 @@ def stability_margin(model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, fl
     ankle = model.joint("left_ankle_pitch_joint").id
     height = float(data.subtree_com[pelvis][2] - data.xanchor[ankle][2])
     gravity = float(model.body_subtreemass[pelvis] * -model.opt.gravity[2] * height)
-    servo = sum(float(model.actuator_gainprm[model.actuator(f"{side}_ankle_pitch_joint").id, 0])
-                for side in ("left", "right"))
+    servo = sum(
+        float(model.actuator_gainprm[model.actuator(f"{side}_ankle_pitch_joint").id, 0]) for side in ("left", "right")
+    )
     return {"gravity_stiffness": gravity, "ankle_stiffness": servo, "com_height_above_ankle": height}
 
 
@@ -60,8 +61,7 @@ class AnkleBalance:
     centre-of-mass feedback. Call ``ctrl(data)`` once per control period (``DECIMATION`` physics
     steps); it estimates the centre-of-mass velocity from consecutive calls."""
 
-    def __init__(self, model: mujoco.MjModel, gains: AnkleGains = AnkleGains(), *,
-                 period: float | None = None) -> None:
+    def __init__(self, model: mujoco.MjModel, gains: AnkleGains = AnkleGains(), *, period: float | None = None) -> None:
         names = [model.actuator(i).name for i in range(model.nu)]
         try:
             self._pitch = [names.index(f"{s}_ankle_pitch_joint") for s in ("left", "right")]

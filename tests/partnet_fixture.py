@@ -42,14 +42,21 @@ def write_partnet_folder(folder: Path, *, handle_mesh: trimesh.Trimesh | None = 
     trimesh.creation.box((0.6, 0.25, 0.4)).apply_translation((0, 0.125, -0.2)).export(objs / "body-0.obj")
     trimesh.creation.box((0.6, 0.25, 0.4)).apply_translation((0, 0.375, -0.2)).export(objs / "body-1.obj")
     trimesh.creation.box((0.5, 0.2, 0.02)).apply_translation((0, 0, 0.01)).export(objs / "drawer-0.obj")
-    bar = handle_mesh if handle_mesh is not None else trimesh.creation.box((0.14, 0.024, 0.024)).apply_translation(
-        (0, 0, 0.06))
+    bar = (
+        handle_mesh
+        if handle_mesh is not None
+        else trimesh.creation.box((0.14, 0.024, 0.024)).apply_translation((0, 0, 0.06))
+    )
     name = "handle-0"
     bar.export(objs / f"{name}.obj")
     (folder / "mobility_annotation_gapartnet.urdf").write_text(URDF.format(handle=name))
-    (folder / "link_anno_gapartnet.json").write_text(json.dumps([
-        {"link_name": "base", "is_gapart": False, "category": "others", "bbox": []},
-        {"link_name": "link_0", "is_gapart": True, "category": "slider_drawer", "bbox": []},
-        {"link_name": "link_1", "is_gapart": True, "category": "line_fixed_handle", "bbox": []},
-    ]))
+    (folder / "link_anno_gapartnet.json").write_text(
+        json.dumps(
+            [
+                {"link_name": "base", "is_gapart": False, "category": "others", "bbox": []},
+                {"link_name": "link_0", "is_gapart": True, "category": "slider_drawer", "bbox": []},
+                {"link_name": "link_1", "is_gapart": True, "category": "line_fixed_handle", "bbox": []},
+            ]
+        )
+    )
     return folder

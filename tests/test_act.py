@@ -17,12 +17,26 @@ N = 1062
 
 
 def _cfg(**kw):
-    return ACTConfig(**({"state_dim": 18, "action_dim": 18, "num_cameras": 2, "image_size": (64, 96), "chunk_size": 8,
-                         "d_model": 32, "n_heads": 4, "backbone_width": 8} | kw))
+    return ACTConfig(
+        **(
+            {
+                "state_dim": 18,
+                "action_dim": 18,
+                "num_cameras": 2,
+                "image_size": (64, 96),
+                "chunk_size": 8,
+                "d_model": 32,
+                "n_heads": 4,
+                "backbone_width": 8,
+            }
+            | kw
+        )
+    )
 
 
-@pytest.mark.parametrize("tactile,sparse", [("image", False), ("image", True), ("token", False), ("token", True),
-                                            ("none", False)])
+@pytest.mark.parametrize(
+    "tactile,sparse", [("image", False), ("image", True), ("token", False), ("token", True), ("none", False)]
+)
 def test_shapes_through_the_model(tactile, sparse):
     torch.manual_seed(0)
     policy = ACTPolicy(_cfg(tactile=tactile, sparse=sparse))
@@ -66,7 +80,7 @@ def test_tactile_image_puts_each_region_in_its_tile():
     layout = TaxelLayout.vendor()
     raw = torch.zeros(1, 2 * N, dtype=torch.int64)
     tip = layout.region("index_tip")
-    raw[0, N + tip.start:N + tip.stop] = 4095  # the right hand's index fingertip fully pressed
+    raw[0, N + tip.start : N + tip.stop] = 4095  # the right hand's index fingertip fully pressed
     dense = TactileImage(layout, (200, 200))
     image = dense(raw)[0, 0]
     assert image.shape == (200, 200) and image.max() == 1.0
@@ -149,8 +163,12 @@ def test_bench_act_reports_dense_and_sparse(tiny_dataset, tmp_path):
         for probe in ("probe_pressure", "probe_task"):  # held-out accuracies
             assert all(0.0 <= r[probe] <= 1.0 for r in mine)
             assert result["summary"][name][probe]["mean"] == pytest.approx(sum(r[probe] for r in mine) / 2)
-        assert set(result["summary"][name]["mae_by_task"]) == {"Towel Strong", "Towel Weak", "Sponge Strong",
-                                                                "Sponge Weak"}
+        assert set(result["summary"][name]["mae_by_task"]) == {
+            "Towel Strong",
+            "Towel Weak",
+            "Sponge Strong",
+            "Sponge Weak",
+        }
     # the variants differ only in how touch enters: same episodes per seed
     by_seed = {(r["variant"], r["seed"]): r["test_episodes"] for r in result["runs"]}
     assert by_seed[("dense", 0)] == by_seed[("sparse", 0)] and by_seed[("dense", 0)] != by_seed[("dense", 1)]

@@ -20,8 +20,15 @@ FAR = 100.0
 
 
 def _env(saturate: bool) -> ContactEnv:
-    cfg = tracking_env_cfg(sitting_clip, randomize=False, augment=False, state_estimation=False, command_noise=0.0,
-                           observation_noise=False, action_saturation=saturate)
+    cfg = tracking_env_cfg(
+        sitting_clip,
+        randomize=False,
+        augment=False,
+        state_estimation=False,
+        command_noise=0.0,
+        observation_noise=False,
+        action_saturation=saturate,
+    )
     return ContactEnv(with_sim(cfg, num_envs=1, num_threads=1))
 
 
@@ -73,4 +80,3 @@ def test_the_runner_keeps_the_action_the_env_kept():
         np.testing.assert_allclose(runner.last_action, env.actions[0].numpy(), rtol=1e-5, atol=1e-6)
         np.testing.assert_allclose(runner.targets, env.targets[0].numpy(), atol=1e-9)
         env.close()
-

@@ -13,8 +13,9 @@ from contactmimic.tasks.humanoid.sampling import AdaptiveCfg, AdaptiveSampler
 
 def test_probabilities_by_hand():
     # 4 bins of 10 frames; alpha 0.5: one failure in bin 2 gives failures [0, 0, 0.5, 0]
-    sampler = AdaptiveSampler(40, 10.0, 40, AdaptiveCfg(bin_s=1.0, alpha=0.5, uniform_ratio=0.4, kernel_size=1,
-                                                         kernel_lambda=0.5))
+    sampler = AdaptiveSampler(
+        40, 10.0, 40, AdaptiveCfg(bin_s=1.0, alpha=0.5, uniform_ratio=0.4, kernel_size=1, kernel_lambda=0.5)
+    )
     assert sampler.num_bins == 4
     sampler.record(torch.tensor([25]))
     torch.testing.assert_close(sampler.failures, torch.tensor([0.0, 0.0, 0.5, 0.0], dtype=torch.float64))

@@ -25,8 +25,9 @@ from contactmimic.tasks.articulated.config import success_threshold
 from contactmimic.tasks.articulated.demo import compute_grasp, demo_trajectory
 from contactmimic.tasks.articulated.scene import OBJECT_PREFIX, articulated_spec
 
-SMPLX_RIGHT_HAND = ["right_wrist"] + [f"right_{f}{i}" for f in ("index", "middle", "pinky", "ring", "thumb")
-                                      for i in (1, 2, 3)]
+SMPLX_RIGHT_HAND = ["right_wrist"] + [
+    f"right_{f}{i}" for f in ("index", "middle", "pinky", "ring", "thumb") for i in (1, 2, 3)
+]
 
 
 def test_hand_has_51_actuated_dof_with_smplx_names():
@@ -110,8 +111,12 @@ def env():
 
 def _set_state(env: ContactEnv, qpos: torch.Tensor) -> None:
     ids = torch.arange(env.num_envs)
-    env.sim.reset(ids, qpos=qpos, qvel=torch.zeros(env.num_envs, env.model.nv, dtype=torch.float64),
-                  ctrl=env.default_ctrl.repeat(env.num_envs, 1))
+    env.sim.reset(
+        ids,
+        qpos=qpos,
+        qvel=torch.zeros(env.num_envs, env.model.nv, dtype=torch.float64),
+        ctrl=env.default_ctrl.repeat(env.num_envs, 1),
+    )
     env.sync_sensors()
 
 

@@ -76,8 +76,11 @@ def _variant():
     """A stand-in paired clip: the sitting clip 2 cm to the side, no contact labels."""
     clip = sitting_clip()
     shift = np.array([0.0, 0.02, 0.0])
-    return clip.with_(root_pos=clip.root_pos + shift, body_pos_w=clip.body_pos_w + shift,
-                      contact_labels=np.zeros_like(clip.contact_labels))
+    return clip.with_(
+        root_pos=clip.root_pos + shift,
+        body_pos_w=clip.body_pos_w + shift,
+        contact_labels=np.zeros_like(clip.contact_labels),
+    )
 
 
 def _env(augment, paired=None, n=4):
@@ -179,8 +182,14 @@ def test_a_bad_part_condition_names_the_parts_and_the_forms():
         AugmentCfg(condition="original-off:")
     active = torch.zeros(12, 3, dtype=torch.bool)
     with pytest.raises(ConfigError, match=r"no part 'sofa'.*\['seat', 'backrest', 'legs'\]"):
-        draw(AugmentCfg(condition="original-off:sofa"), 2, active, has_paired=True,
-             generator=torch.Generator().manual_seed(0), part_names=("seat", "backrest", "legs"))
+        draw(
+            AugmentCfg(condition="original-off:sofa"),
+            2,
+            active,
+            has_paired=True,
+            generator=torch.Generator().manual_seed(0),
+            part_names=("seat", "backrest", "legs"),
+        )
 
 
 def test_mask_touched_draws_only_parts_the_clip_touches():

@@ -85,8 +85,12 @@ def test_batched_matches_with_per_world_parameters(model):
     backend.set_param(WorldParam.JOINT_DAMPING, damping, env_ids=ids, index=dofs)
     backend.set_param(WorldParam.JOINT_FRICTIONLOSS, friction, env_ids=ids, index=dofs)
     backend.set_param(WorldParam.BODY_MASS, mass, env_ids=ids, index=torch.tensor([forearm]))
-    backend.set_param(WorldParam.GEOM_FRICTION, torch.tensor([[[0.3, 0.01, 0.001]]]),
-                      env_ids=torch.tensor([2]), index=torch.tensor([pad]))
+    backend.set_param(
+        WorldParam.GEOM_FRICTION,
+        torch.tensor([[[0.3, 0.01, 0.001]]]),
+        env_ids=torch.tensor([2]),
+        index=torch.tensor([pad]),
+    )
     models = []
     for i in range(N):
         m = copy.copy(model)
@@ -159,10 +163,15 @@ def test_reset_of_a_model_with_mocap_bodies_keeps_each_worlds_default_pose():
       <body name="ball"><freejoint/><geom size="0.1"/></body></worldbody></mujoco>""")
     mocap_model = spec.compile()
     backend = CpuBackend(mocap_model, SimCfg(num_envs=2, num_threads=1))
-    backend.set_param(WorldParam.BODY_POS, torch.tensor([[[0.0, 0.0, 2.0]]], dtype=torch.float64),
-                      env_ids=torch.tensor([1]), index=torch.tensor([1]))
-    backend.reset(torch.tensor([0, 1]), qpos=backend.qpos[:2].clone(), qvel=torch.zeros(2, mocap_model.nv,
-                                                                                         dtype=torch.float64))
+    backend.set_param(
+        WorldParam.BODY_POS,
+        torch.tensor([[[0.0, 0.0, 2.0]]], dtype=torch.float64),
+        env_ids=torch.tensor([1]),
+        index=torch.tensor([1]),
+    )
+    backend.reset(
+        torch.tensor([0, 1]), qpos=backend.qpos[:2].clone(), qvel=torch.zeros(2, mocap_model.nv, dtype=torch.float64)
+    )
     mocap_z = backend._batch.bind("mocap_pos")[:, 0, 2]
     assert mocap_z.tolist() == [1.0, 2.0]
 
@@ -187,8 +196,11 @@ def test_nan_world_is_reset_and_does_not_poison_the_batch(model):
 
 def test_diverging_world_beyond_velocity_limit_is_reset(model):
     backend = CpuBackend(model, SimCfg(num_envs=N, decimation=1, num_threads=2, max_abs_qvel=50.0))
-    backend.reset(torch.tensor([1]), qpos=torch.zeros(1, model.nq, dtype=torch.float64),
-                  qvel=torch.tensor([[500.0, 0.0]], dtype=torch.float64))
+    backend.reset(
+        torch.tensor([1]),
+        qpos=torch.zeros(1, model.nq, dtype=torch.float64),
+        qvel=torch.tensor([[500.0, 0.0]], dtype=torch.float64),
+    )
     assert backend.step().tolist() == [False, True, False, False]
     assert backend.qvel.abs().max() < 50.0
 
@@ -216,8 +228,11 @@ def test_refresh_sensors_describe_the_new_state(model):
         backend.step()
     for world in range(2):
         d = mujoco.MjData(model)
-        d.qpos[:], d.qvel[:], d.ctrl[:] = (backend.qpos[world].numpy(), backend.qvel[world].numpy(),
-                                           backend.ctrl[world].numpy())
+        d.qpos[:], d.qvel[:], d.ctrl[:] = (
+            backend.qpos[world].numpy(),
+            backend.qvel[world].numpy(),
+            backend.ctrl[world].numpy(),
+        )
         mujoco.mj_forward(model, d)
         np.testing.assert_allclose(backend.sensordata[world].numpy(), d.sensordata, atol=1e-6)
 
@@ -233,8 +248,9 @@ def test_add_velocity_pushes_only_the_named_worlds(model):
         assert torch.equal(backend.qpos, qpos)
         backend.reset(torch.tensor([2]), qpos=qpos[2:], qvel=qvel[2:])  # a reset copies the sensors again:
         assert torch.equal(backend.sensordata[1], sensors[1])  # the pushed world's are still the last step's
-        torch.testing.assert_close(backend.qvel - qvel, torch.cat([torch.zeros(1, model.nv), delta,
-                                                                   torch.zeros(1, model.nv)]).double())
+        torch.testing.assert_close(
+            backend.qvel - qvel, torch.cat([torch.zeros(1, model.nv), delta, torch.zeros(1, model.nv)]).double()
+        )
         backend.step()
         assert torch.equal(backend.qpos[0], backend.qpos[2]) and not torch.equal(backend.qpos[0], backend.qpos[1])
         with pytest.raises(ConfigError, match="shape"):
@@ -252,13 +268,20 @@ def test_sensors_only_at_the_last_substep_change_nothing():
     from contactmimic.registry import make_env_cfg
 
     model = make_env_cfg("motion-wipe_whiteboard", num_envs=N).scene().model
-    backends = [CpuBackend(model, replace(SimCfg(num_envs=N, num_threads=1, decimation=4, timestep=0.005),
-                                          sensors_every_substep=every)) for every in (True, False)]
+    backends = [
+        CpuBackend(
+            model, replace(SimCfg(num_envs=N, num_threads=1, decimation=4, timestep=0.005), sensors_every_substep=every)
+        )
+        for every in (True, False)
+    ]
     rng = np.random.default_rng(0)
     low, high = model.actuator_ctrlrange.T
     for b in backends:
-        b.reset(torch.arange(N), qpos=torch.from_numpy(np.tile(model.key_qpos[0], (N, 1))),
-                qvel=torch.zeros(N, model.nv, dtype=torch.float64))
+        b.reset(
+            torch.arange(N),
+            qpos=torch.from_numpy(np.tile(model.key_qpos[0], (N, 1))),
+            qvel=torch.zeros(N, model.nv, dtype=torch.float64),
+        )
     for _ in range(30):
         ctrl = torch.from_numpy(rng.uniform(low, high, size=(N, model.nu)))
         for b in backends:

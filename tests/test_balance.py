@@ -43,12 +43,18 @@ def _tilted_clip(behind: float, seconds: float = 1.0):
     theta = phi + np.arcsin(behind / r)  # pitch back until it is ``behind`` m behind the heels
     turn = quat.from_axis_angle((0.0, 1.0, 0.0), -theta)
     pivot = np.array([heel, 0.0, 0.0])
-    pos = pivot + quat.rotate(turn, qpos[root:root + 3] - pivot)
+    pos = pivot + quat.rotate(turn, qpos[root : root + 3] - pivot)
     frames = int(seconds * 50) + 1
     joints = [qpos[model.jnt_qposadr[model.joint(j).id]] for j in joint_order()]
-    return clip_from_joints(Robot.from_model(model, joint_order()), fps=50.0, root_pos=np.tile(pos, (frames, 1)),
-                            root_quat=np.tile(quat.mul(turn, qpos[root + 3:root + 7]), (frames, 1)),
-                            joint_pos=np.tile(joints, (frames, 1)), joint_names=joint_order(), source="test")
+    return clip_from_joints(
+        Robot.from_model(model, joint_order()),
+        fps=50.0,
+        root_pos=np.tile(pos, (frames, 1)),
+        root_quat=np.tile(quat.mul(turn, qpos[root + 3 : root + 7]), (frames, 1)),
+        joint_pos=np.tile(joints, (frames, 1)),
+        joint_names=joint_order(),
+        source="test",
+    )
 
 
 def test_standing_passes_and_leaning_ten_centimetres_behind_the_heels_fails():
@@ -58,7 +64,6 @@ def test_standing_passes_and_leaning_ten_centimetres_behind_the_heels_fails():
     check = check_balance(leaning)
     assert not check.passed and check.longest_outside_s == pytest.approx(1.02)  # every frame, 51 at 50 fps
     assert check.max_outside_m == pytest.approx(0.10, abs=0.01)  # the heels' points are the support's back edge
-
 
 
 @pytest.mark.slow
@@ -106,8 +111,12 @@ def test_a_seat_behind_the_heels_carries_the_clip_only_when_the_props_count():
     leaning = _tilted_clip(behind=0.10)
     t = leaning.num_frames
     seat = clip_com(leaning) - np.array([0.10, 0.0, 0.0])  # (T, 3) a point behind the CoM, under the pelvis
-    seated = leaning.with_(contact_body_names=("pelvis",), part_names=("seat",),
-                           contact_labels=np.ones((t, 1, 1), dtype=bool), contact_points_w=seat[:, None, None, :])
+    seated = leaning.with_(
+        contact_body_names=("pelvis",),
+        part_names=("seat",),
+        contact_labels=np.ones((t, 1, 1), dtype=bool),
+        contact_points_w=seat[:, None, None, :],
+    )
     assert com_margin(seated).max() < 0
     assert com_margin(seated, props=False).max() == pytest.approx(0.10, abs=0.01)
     assert not check_balance(seated.with_(contact_labels=np.zeros((t, 1, 1), dtype=bool))).passed

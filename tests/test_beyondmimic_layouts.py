@@ -30,15 +30,29 @@ def source(robot):
     yaw = np.linspace(0, 0.6, T)
     root_quat = np.stack([np.cos(yaw / 2), 0 * yaw, 0 * yaw, np.sin(yaw / 2)], axis=1)
     root_pos = np.stack([np.linspace(0, 0.3, T), np.zeros(T), np.full(T, 0.78)], axis=1)
-    return clip_from_joints(robot, fps=50.0, root_pos=root_pos, root_quat=root_quat, joint_pos=joint_pos,
-                            joint_names=robot.joint_names, source="test")
+    return clip_from_joints(
+        robot,
+        fps=50.0,
+        root_pos=root_pos,
+        root_quat=root_quat,
+        joint_pos=joint_pos,
+        joint_names=robot.joint_names,
+        source="test",
+    )
 
 
 def _canonical(clip) -> dict:
-    return {"fps": np.array([50.0]), "joint_names": np.array(clip.joint_names), "joint_pos": clip.joint_pos,
-            "joint_vel": clip.joint_vel, "body_names": np.array(clip.body_names), "body_pos_w": clip.body_pos_w,
-            "body_quat_w": clip.body_quat_w, "body_lin_vel_w": clip.body_lin_vel_w,
-            "body_ang_vel_w": clip.body_ang_vel_w}
+    return {
+        "fps": np.array([50.0]),
+        "joint_names": np.array(clip.joint_names),
+        "joint_pos": clip.joint_pos,
+        "joint_vel": clip.joint_vel,
+        "body_names": np.array(clip.body_names),
+        "body_pos_w": clip.body_pos_w,
+        "body_quat_w": clip.body_quat_w,
+        "body_lin_vel_w": clip.body_lin_vel_w,
+        "body_ang_vel_w": clip.body_ang_vel_w,
+    }
 
 
 def _same(a, b) -> None:

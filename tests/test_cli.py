@@ -21,8 +21,27 @@ def test_list_prints_one_task_per_line(capsys):
 
 def test_bench_sim_prints_one_json_object():
     out = subprocess.run(
-        [sys.executable, "-m", "contactmimic.cli", "bench", "sim", "press", "--num-envs", "4", "--num-threads", "2",
-         "--steps", "5", "--rounds", "2", "--json"], capture_output=True, text=True, check=True).stdout
+        [
+            sys.executable,
+            "-m",
+            "contactmimic.cli",
+            "bench",
+            "sim",
+            "press",
+            "--num-envs",
+            "4",
+            "--num-threads",
+            "2",
+            "--steps",
+            "5",
+            "--rounds",
+            "2",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
     result = json.loads(out)
     for key in ("env_steps_per_s", "raw_steps_per_s", "ratio", "mujoco_version", "mechanisms"):
         assert key in result

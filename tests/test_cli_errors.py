@@ -19,10 +19,18 @@ def corpus(tmp_path_factory):
     rng = np.random.default_rng(0)
     good = root / "good.npz"
     np.savez(good, joint_pos=np.zeros((5, 29)), fps=np.array([50.0]))
-    files = {"missing": root / "missing.npz", "empty": root / "empty.npz", "random": root / "random.npz",
-             "truncated": root / "truncated.npz", "directory": root / "a_folder", "nan": root / "nan.npz",
-             "wrong_shape": root / "shape.npz", "wrong_names": root / "names.npz", "text": root / "notes.txt",
-             "inf": root / "inf.npz"}
+    files = {
+        "missing": root / "missing.npz",
+        "empty": root / "empty.npz",
+        "random": root / "random.npz",
+        "truncated": root / "truncated.npz",
+        "directory": root / "a_folder",
+        "nan": root / "nan.npz",
+        "wrong_shape": root / "shape.npz",
+        "wrong_names": root / "names.npz",
+        "text": root / "notes.txt",
+        "inf": root / "inf.npz",
+    }
     files["empty"].write_bytes(b"")
     files["random"].write_bytes(rng.bytes(4096))
     files["truncated"].write_bytes(good.read_bytes()[: good.stat().st_size // 2])
@@ -30,8 +38,9 @@ def corpus(tmp_path_factory):
     np.savez(files["nan"], joint_pos=np.full((5, 36), np.nan), fps=np.array([50.0]))
     np.savez(files["inf"], joint_pos=np.where(np.arange(36) == 7, np.inf, 0.0) * np.ones((5, 1)), fps=np.array([50.0]))
     np.savez(files["wrong_shape"], joint_pos=np.zeros((5, 13)), fps=np.array([50.0]))
-    np.savez(files["wrong_names"], joint_pos=np.zeros((5, 2)), joint_names=np.array(["knee", "elbow"]),
-             fps=np.array([50.0]))
+    np.savez(
+        files["wrong_names"], joint_pos=np.zeros((5, 2)), joint_names=np.array(["knee", "elbow"]), fps=np.array([50.0])
+    )
     files["text"].write_text("not a motion")
     return files
 
@@ -80,15 +89,16 @@ def test_every_command_refuses_a_bad_file_in_one_line(kind, corpus, tmp_path, ca
 
 @pytest.mark.parametrize("kind", CONTENT_KINDS)
 def test_motion_import_refuses_bad_content_in_one_line(kind, corpus, tmp_path, capsys):
-    _check(["motion", "import", str(corpus[kind]), "--out", str(tmp_path / "clip.npz")], corpus[kind], tmp_path,
-           capsys)
+    _check(["motion", "import", str(corpus[kind]), "--out", str(tmp_path / "clip.npz")], corpus[kind], tmp_path, capsys)
 
 
 def test_folders_that_are_not_what_the_command_reads(corpus, tmp_path, capsys):
     folder = corpus["directory"]
-    for argv in (["object", "import", str(folder), "--handle", "h", "--out", str(tmp_path / "o")],
-                 ["dataset", "validate", str(folder)],
-                 ["dataset", "view", str(folder), "--out", str(tmp_path / "e.mp4")]):
+    for argv in (
+        ["object", "import", str(folder), "--handle", "h", "--out", str(tmp_path / "o")],
+        ["dataset", "validate", str(folder)],
+        ["dataset", "view", str(folder), "--out", str(tmp_path / "e.mp4")],
+    ):
         _check(argv, folder, tmp_path, capsys)
 
 

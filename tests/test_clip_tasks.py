@@ -16,8 +16,10 @@ from contactmimic.motion.clip import MotionClip
 from contactmimic.motion.library.sitting import CHAIR, CHAIR_POS, sitting_clip
 from contactmimic.motion.scene import clip_props, parse_prop
 
-CHAIR_ARG = (f"chair:width={CHAIR.width},depth={CHAIR.depth},height={CHAIR.height},"
-             f"backrest_height={CHAIR.backrest_height},thickness={CHAIR.thickness}@{','.join(map(str, CHAIR_POS))}")
+CHAIR_ARG = (
+    f"chair:width={CHAIR.width},depth={CHAIR.depth},height={CHAIR.height},"
+    f"backrest_height={CHAIR.backrest_height},thickness={CHAIR.thickness}@{','.join(map(str, CHAIR_POS))}"
+)
 
 
 @pytest.fixture(scope="module")
@@ -28,8 +30,15 @@ def imported(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("clips")
     clip = sitting_clip()
     with open(tmp / "sit.pkl", "wb") as f:
-        pickle.dump({"fps": clip.fps, "root_pos": clip.root_pos, "root_rot": clip.root_quat[:, [1, 2, 3, 0]],
-                     "dof_pos": clip.joint_pos}, f)
+        pickle.dump(
+            {
+                "fps": clip.fps,
+                "root_pos": clip.root_pos,
+                "root_rot": clip.root_quat[:, [1, 2, 3, 0]],
+                "dof_pos": clip.joint_pos,
+            },
+            f,
+        )
     out = tmp / "set" / "sit_a.npz"
     out.parent.mkdir()
     assert main(["motion", "import", str(tmp / "sit.pkl"), "--out", str(out), "--prop", CHAIR_ARG]) == 0
@@ -78,10 +87,18 @@ def test_clip_without_props_is_keypoint_only(imported, tmp_path):
     from contactmimic.tasks.humanoid.config import tracking_env_cfg
 
     bare = MotionClip.load(imported)
-    bare = bare.with_(object_names=(), object_pos_w=np.zeros((bare.num_frames, 0, 3)),
-                      object_quat_w=np.zeros((bare.num_frames, 0, 4)), object_geometry={}, contact_body_names=(),
-                      part_names=(), contact_labels=np.zeros((bare.num_frames, 0, 0), bool), contact_frame_links=(),
-                      contact_points_w=np.zeros((0, 0, 0, 3)), contact_points_b=np.zeros((0, 0, 0, 3)))
+    bare = bare.with_(
+        object_names=(),
+        object_pos_w=np.zeros((bare.num_frames, 0, 3)),
+        object_quat_w=np.zeros((bare.num_frames, 0, 4)),
+        object_geometry={},
+        contact_body_names=(),
+        part_names=(),
+        contact_labels=np.zeros((bare.num_frames, 0, 0), bool),
+        contact_frame_links=(),
+        contact_points_w=np.zeros((0, 0, 0, 3)),
+        contact_points_b=np.zeros((0, 0, 0, 3)),
+    )
     cfg = with_sim(tracking_env_cfg(bare.save(tmp_path / "bare.npz")), num_envs=2, num_threads=1)
     assert "contact_match" not in cfg.rewards and "contact_command" not in cfg.observations["actor"].terms
     env = ContactEnv(cfg)

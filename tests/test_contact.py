@@ -16,8 +16,12 @@ from contactmimic.sim import CpuBackend, SimCfg
 PAD, BASE = 0, 1
 # probe centre (x, y, z) per world: resting on the pad, hovering 2 cm above it, resting on the base
 # away from the pad, resting on the floor beside the block
-PLACES = [(0.0, 0.0, PAD_TOP_Z + PROBE_RADIUS), (0.0, 0.0, PAD_TOP_Z + PROBE_RADIUS + 0.02),
-          (0.15, 0.0, BASE_TOP_Z + PROBE_RADIUS), (0.5, 0.0, PROBE_RADIUS)]
+PLACES = [
+    (0.0, 0.0, PAD_TOP_Z + PROBE_RADIUS),
+    (0.0, 0.0, PAD_TOP_Z + PROBE_RADIUS + 0.02),
+    (0.15, 0.0, BASE_TOP_Z + PROBE_RADIUS),
+    (0.5, 0.0, PROBE_RADIUS),
+]
 
 
 def _qpos(places) -> torch.Tensor:

@@ -20,8 +20,13 @@ def _episode(**values) -> dict:
 def test_statistics_on_synthetic_outcomes():
     rng = np.random.default_rng(0)
     # 3 seeds x 100 episodes, contacts made with a true mean of 2.0 (+-1 uniform), F1 undefined in a quarter
-    by_seed = [[_episode(contact_bodies=2.0 + rng.uniform(-1, 1), contact_f1=np.nan if i % 4 == 0 else 0.8)
-                for i in range(100)] for _ in range(3)]
+    by_seed = [
+        [
+            _episode(contact_bodies=2.0 + rng.uniform(-1, 1), contact_f1=np.nan if i % 4 == 0 else 0.8)
+            for i in range(100)
+        ]
+        for _ in range(3)
+    ]
     out = summarize(by_seed)
     est = out["contact_bodies"]
     values = [e["contact_bodies"] for eps in by_seed for e in eps]
@@ -39,9 +44,18 @@ def test_episode_metrics_from_a_hand_built_log():
     commanded[2:, 0] = True
     measured = commanded.copy()
     measured[5, 0] = False  # made 3 of 4 commanded steps
-    log = EpisodeLog(commanded=commanded, original=commanded, measured=measured, forces=measured * 10.0,
-                     torques=np.full((t, 2), 3.0), body_pos=np.zeros((t, 2, 3)), reference_pos=np.zeros((t, 2, 3)),
-                     object_pos=np.zeros((t, 0, 3)), joint_pos=np.zeros((t, 2)), terminated=True)
+    log = EpisodeLog(
+        commanded=commanded,
+        original=commanded,
+        measured=measured,
+        forces=measured * 10.0,
+        torques=np.full((t, 2), 3.0),
+        body_pos=np.zeros((t, 2, 3)),
+        reference_pos=np.zeros((t, 2, 3)),
+        object_pos=np.zeros((t, 0, 3)),
+        joint_pos=np.zeros((t, 2)),
+        terminated=True,
+    )
     m = episode_metrics(log, dt=0.02, joint_names=["left_knee_joint", "waist_yaw_joint"])
     assert m["contact_precision"] == 1.0 and m["contact_recall"] == 0.75 and m["contact_f1"] == pytest.approx(6 / 7)
     assert m["contact_bodies"] == 1.0 and m["contact_steps"] == pytest.approx(3 / 6)
@@ -51,13 +65,15 @@ def test_episode_metrics_from_a_hand_built_log():
     # split by pair: body 0 is the motion's (3 of 6 steps); body 1 touches on steps 0 and 1, never asked to
     other = measured.copy()
     other[:2, 1] = True
-    m = episode_metrics(EpisodeLog(**{**log.__dict__, "measured": other}), dt=0.02,
-                        joint_names=["left_knee_joint", "waist_yaw_joint"])
+    m = episode_metrics(
+        EpisodeLog(**{**log.__dict__, "measured": other}), dt=0.02, joint_names=["left_knee_joint", "waist_yaw_joint"]
+    )
     assert m["contact_steps"] == pytest.approx(5 / 6)
     assert m["contact_steps_motion"] == pytest.approx(3 / 6) and m["contact_steps_other"] == pytest.approx(2 / 6)
     nothing = EpisodeLog(**{**log.__dict__, "original": np.zeros_like(commanded)})
-    assert np.isnan(episode_metrics(nothing, dt=0.02, joint_names=["left_knee_joint", "waist_yaw_joint"])
-                    ["contact_steps_motion"])
+    assert np.isnan(
+        episode_metrics(nothing, dt=0.02, joint_names=["left_knee_joint", "waist_yaw_joint"])["contact_steps_motion"]
+    )
 
 
 def test_contact_steps_per_part_by_hand():
@@ -72,14 +88,24 @@ def test_contact_steps_per_part_by_hand():
     measured[:2, 0, 0] = True
     measured[:, 1, 1] = True
     measured[5, 0, 1] = True
-    log = EpisodeLog(commanded=original, original=original, measured=measured, forces=np.zeros((t, b, p)),
-                     torques=np.zeros((t, 2)), body_pos=np.zeros((t, 2, 3)), reference_pos=np.zeros((t, 2, 3)),
-                     object_pos=np.zeros((t, 0, 3)), joint_pos=np.zeros((t, 2)), terminated=False)
+    log = EpisodeLog(
+        commanded=original,
+        original=original,
+        measured=measured,
+        forces=np.zeros((t, b, p)),
+        torques=np.zeros((t, 2)),
+        body_pos=np.zeros((t, 2, 3)),
+        reference_pos=np.zeros((t, 2, 3)),
+        object_pos=np.zeros((t, 0, 3)),
+        joint_pos=np.zeros((t, 2)),
+        terminated=False,
+    )
     m = episode_metrics(log, dt=0.02, joint_names=["left_knee_joint", "waist_yaw_joint"], part_names=("seat", "back"))
     assert m["contact_steps_part:seat"] == pytest.approx(2 / 6) and m["contact_steps_part:back"] == 1.0
     none_on_back = EpisodeLog(**{**log.__dict__, "original": original * np.array([True, False])})
-    m = episode_metrics(none_on_back, dt=0.02, joint_names=["left_knee_joint", "waist_yaw_joint"],
-                        part_names=("seat", "back"))
+    m = episode_metrics(
+        none_on_back, dt=0.02, joint_names=["left_knee_joint", "waist_yaw_joint"], part_names=("seat", "back")
+    )
     assert np.isnan(m["contact_steps_part:back"])  # the clip puts nothing on it in this episode
     assert set(summarize([[m]])) >= {"contact_steps_part:seat", "contact_steps_part:back"}
 
@@ -98,8 +124,20 @@ def test_protocol_end_to_end_on_a_tiny_run(tmp_path, capsys):
         runs[name] = latest_checkpoint(run)
     capsys.readouterr()  # training's own output
     out = tmp_path / "eval"
-    args = ["eval-contact", "--method", f"contactmimic={runs['contactmimic']}", f"keypoint={runs['keypoint']}",
-            "--episodes", "2", "--out", str(out), "--num-threads", "1", "--probes", "--video"]
+    args = [
+        "eval-contact",
+        "--method",
+        f"contactmimic={runs['contactmimic']}",
+        f"keypoint={runs['keypoint']}",
+        "--episodes",
+        "2",
+        "--out",
+        str(out),
+        "--num-threads",
+        "1",
+        "--probes",
+        "--video",
+    ]
     assert main(args) in (0, 3)  # 3: no GL for the video here
     printed = json.loads(capsys.readouterr().out)
     assert len(printed["contacts_made"]) == 8  # 2 methods x 4 conditions
@@ -112,7 +150,7 @@ def test_protocol_end_to_end_on_a_tiny_run(tmp_path, capsys):
             assert r["metrics"]["contact_recall"] is None
     text = (out / "report.md").read_text()
     assert "## Keypoints of the original clip" in text and "## Keypoints of the inflated clip" in text
-    per_seed = text[text.index("## Per seed, keypoints of the original clip"):].splitlines()
+    per_seed = text[text.index("## Per seed, keypoints of the original clip") :].splitlines()
     rows = per_seed[4:6]  # one seed per method here
     assert [r.split(" | ")[0] for r in rows] == ["| contactmimic", "| keypoint"], rows
     first = cells[("contactmimic", "original-on")]["episodes_by_seed"][0]
@@ -142,8 +180,16 @@ def test_evaluation_observes_the_command_clean():
 
     observed = {}
     for name, extra in (("train", {}), ("eval", CLEAN_OBSERVATIONS)):
-        env = ContactEnv(make_env_cfg("motion-kick_chair", num_envs=2, num_threads=1, randomize=False,
-                                      augment=AugmentCfg(condition="original-on"), **extra))
+        env = ContactEnv(
+            make_env_cfg(
+                "motion-kick_chair",
+                num_envs=2,
+                num_threads=1,
+                randomize=False,
+                augment=AugmentCfg(condition="original-on"),
+                **extra,
+            )
+        )
         obs = env.step(torch.zeros(env.num_envs, env.num_actions))[0]["actor"]
         width = dict(env.observation_manager.layout["actor"])["contact_command"]
         observed[name] = (obs[:, -width:], env.commands["contact"].flatten(1).float())

@@ -52,8 +52,27 @@ def test_with_sim_replaces_every_part_and_names_bad_fields():
 
 def test_training_on_the_warp_backend(tmp_path, capsys):
     pytest.importorskip("mujoco_warp", reason="the [gpu] extra is not installed")
-    assert main(["train", "press", "--method", "state_only", "--backend", "warp", "--iterations", "2",
-                 "--num-envs", "4", "--num-steps-per-env", "8", "--runs", str(tmp_path)]) == 0
+    assert (
+        main(
+            [
+                "train",
+                "press",
+                "--method",
+                "state_only",
+                "--backend",
+                "warp",
+                "--iterations",
+                "2",
+                "--num-envs",
+                "4",
+                "--num-steps-per-env",
+                "8",
+                "--runs",
+                str(tmp_path),
+            ]
+        )
+        == 0
+    )
     run_dir = json.loads(capsys.readouterr().out.strip().splitlines()[-1])["run_dir"]
     config = json.loads((Path(run_dir) / "config.json").read_text())
     assert (config["backend"], config["device"], config["world_size"]) == ("warp", "cpu", 1)

@@ -44,8 +44,18 @@ def test_bootstrap_on_known_rates():
 
 
 def _episodes(rate: float, n: int, rng) -> list[Episode]:
-    return [Episode(success_demo=bool(rng.random() < rate), success_range=False, detached=False, final_opening=0.5,
-                    handle_force=3.0, saturation=0.01, length=300) for _ in range(n)]
+    return [
+        Episode(
+            success_demo=bool(rng.random() < rate),
+            success_range=False,
+            detached=False,
+            final_opening=0.5,
+            handle_force=3.0,
+            saturation=0.01,
+            length=300,
+        )
+        for _ in range(n)
+    ]
 
 
 def _synthetic_results() -> dict:
@@ -57,10 +67,23 @@ def _synthetic_results() -> dict:
             for mode in ("deterministic", "stochastic"):
                 by_seed = {str(s): [e.__dict__ for e in _episodes(rate, 100, rng)] for s in range(3)}
                 groups = [[Episode(**e) for e in v] for v in by_seed.values()]
-                results.append({"method": method, "object": obj, "damping": damping, "mode": mode,
-                                "metrics": summarize_episodes(groups), "episodes_by_seed": by_seed})
-    header = results_header(episodes=100, damping_levels=(1.0, 4.0), modes=("deterministic", "stochastic"),
-                            seeds={"pica": [0, 1, 2], "state_only": [0, 1, 2]}, objects=["drawer_wide", "door_left"])
+                results.append(
+                    {
+                        "method": method,
+                        "object": obj,
+                        "damping": damping,
+                        "mode": mode,
+                        "metrics": summarize_episodes(groups),
+                        "episodes_by_seed": by_seed,
+                    }
+                )
+    header = results_header(
+        episodes=100,
+        damping_levels=(1.0, 4.0),
+        modes=("deterministic", "stochastic"),
+        seeds={"pica": [0, 1, 2], "state_only": [0, 1, 2]},
+        objects=["drawer_wide", "door_left"],
+    )
     return header | {"results": results, "summary": summarize(results)}
 
 
@@ -123,8 +146,9 @@ def test_damping_calibration_criterion():
     from contactmimic.assets.articulated.objects import DAMPING_CALIBRATION
     from contactmimic.eval.calibration import calibration_row, passes
 
-    row = calibration_row(DAMPING_CALIBRATION, cells=(("replay", 1.0), ("replay", 2.0), ("replay", 4.0),
-                                                      ("adaptive", 4.0)))
+    row = calibration_row(
+        DAMPING_CALIBRATION, cells=(("replay", 1.0), ("replay", 2.0), ("replay", 4.0), ("adaptive", 4.0))
+    )
     rate = {k: sum(v.values()) / len(v) for k, v in row.items()}
     assert passes(row), row
     assert rate["replay_x2"] > 0.5, row  # S / 2 fails side (a)
@@ -139,13 +163,31 @@ def test_bench_dragmesh_end_to_end_and_continues(tmp_path):
 
     from contactmimic.bench.dragmesh import DragmeshCfg, run_dragmesh
 
-    cfg = DragmeshCfg(objects=("drawer_wide",), methods=("state_only",), seeds=(0,), iterations=2, num_envs=8,
-                      num_steps_per_env=16, episodes=4, damping_levels=(1.0, 4.0), out=str(tmp_path / "dm"),
-                      workers=2, video=False, checkpoints=("best", "last"), ema=0.5)
+    cfg = DragmeshCfg(
+        objects=("drawer_wide",),
+        methods=("state_only",),
+        seeds=(0,),
+        iterations=2,
+        num_envs=8,
+        num_steps_per_env=16,
+        episodes=4,
+        damping_levels=(1.0, 4.0),
+        out=str(tmp_path / "dm"),
+        workers=2,
+        video=False,
+        checkpoints=("best", "last"),
+        ema=0.5,
+    )
     written = run_dragmesh(cfg)
     results = json.loads((tmp_path / "dm" / "results.json").read_text())
-    assert set(results["summary"]) == {"state_only", "state_only_last", "state_only_ema", "parallel_jaw", "tracking",
-                                       "adaptive"}
+    assert set(results["summary"]) == {
+        "state_only",
+        "state_only_last",
+        "state_only_ema",
+        "parallel_jaw",
+        "tracking",
+        "adaptive",
+    }
     assert results["seeds"]["state_only_ema"] == [0]
     assert set(results["summary"]["state_only"]) == {"deterministic", "stochastic"}
     assert set(results["summary"]["tracking"]) == {"deterministic"}  # baselines do not sample
@@ -162,8 +204,15 @@ def test_bench_dragmesh_end_to_end_and_continues(tmp_path):
     assert [p.stat().st_mtime_ns for p in outputs] == stamps  # nothing retrained or re-evaluated
     assert json.loads(Path(again["results"]).read_text())["results"] == results["results"]
     # one policy over several objects (open-all restricted to the benchmark's objects)
-    both = replace(cfg, objects=("drawer_wide", "door_left"), over_all=True, out=str(tmp_path / "all"),
-                   baselines=(), damping_levels=(1.0,), num_envs=4)
+    both = replace(
+        cfg,
+        objects=("drawer_wide", "door_left"),
+        over_all=True,
+        out=str(tmp_path / "all"),
+        baselines=(),
+        damping_levels=(1.0,),
+        num_envs=4,
+    )
     run_dragmesh(both)
     assert [p.name for p in (tmp_path / "all" / "train").iterdir()] == ["all"]
     merged = json.loads((tmp_path / "all" / "results.json").read_text())

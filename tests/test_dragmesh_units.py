@@ -21,9 +21,22 @@ def test_dragmesh_units_give_the_grouped_results_and_continue_from_a_results_fol
     nothing; a missing unit shows in the coverage."""
     from contactmimic.bench.dragmesh import merge_units, unit_path
 
-    cfg = DragmeshCfg(objects=("drawer_wide",), methods=("state_only",), baselines=("parallel_jaw",), seeds=(0, 1),
-                      iterations=1, num_envs=4, num_steps_per_env=8, episodes=2, damping_levels=(4.0,),
-                      out=str(tmp_path / "grouped"), video=False, workers=1, checkpoints=("best", "last"), ema=0.5)
+    cfg = DragmeshCfg(
+        objects=("drawer_wide",),
+        methods=("state_only",),
+        baselines=("parallel_jaw",),
+        seeds=(0, 1),
+        iterations=1,
+        num_envs=4,
+        num_steps_per_env=8,
+        episodes=2,
+        damping_levels=(4.0,),
+        out=str(tmp_path / "grouped"),
+        video=False,
+        workers=1,
+        checkpoints=("best", "last"),
+        ema=0.5,
+    )
     run_dragmesh(cfg)
     grouped = json.loads((tmp_path / "grouped" / "results.json").read_text())
     units = replace(cfg, out=str(tmp_path / "units"), units=True)
@@ -36,8 +49,11 @@ def test_dragmesh_units_give_the_grouped_results_and_continue_from_a_results_fol
 
     assert keyed(by_units["results"]) == keyed(grouped["results"]) and len(grouped["results"]) == 3 * 2 + 1
     assert sorted(by_units["curve"]["rows"], key=str) == sorted(grouped["curve"]["rows"], key=str)
-    assert by_units["seeds"] == grouped["seeds"] == {"state_only": [0, 1], "state_only_last": [0, 1],
-                                                     "state_only_ema": [0, 1], "parallel_jaw": [0]}
+    assert (
+        by_units["seeds"]
+        == grouped["seeds"]
+        == {"state_only": [0, 1], "state_only_last": [0, 1], "state_only_ema": [0, 1], "parallel_jaw": [0]}
+    )
     assert by_units["coverage"] == {"state_only": {"done": 2, "of": 2}, "parallel_jaw": {"done": 1, "of": 1}}
 
     unit_path(units, "drawer_wide", "state_only", 1).unlink()  # the folder as committed part-way

@@ -111,12 +111,17 @@ def test_rsl_rl_ppo_runs_on_the_env(tmp_path):
 
     env = ContactEnv(make_env_cfg("press", num_envs=8, num_threads=2))
     train_cfg = {
-        "num_steps_per_env": 8, "save_interval": 100, "obs_groups": {"actor": ["actor"], "critic": ["critic"]},
-        "actor": {"class_name": "MLPModel", "hidden_dims": [32, 32], "activation": "elu",
-                  "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": 1.0}},
+        "num_steps_per_env": 8,
+        "save_interval": 100,
+        "obs_groups": {"actor": ["actor"], "critic": ["critic"]},
+        "actor": {
+            "class_name": "MLPModel",
+            "hidden_dims": [32, 32],
+            "activation": "elu",
+            "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": 1.0},
+        },
         "critic": {"class_name": "MLPModel", "hidden_dims": [32, 32], "activation": "elu"},
-        "algorithm": {"class_name": "PPO", "num_learning_epochs": 1, "num_mini_batches": 2,
-                      "learning_rate": 1e-3},
+        "algorithm": {"class_name": "PPO", "num_learning_epochs": 1, "num_mini_batches": 2, "learning_rate": 1e-3},
     }
     runner = OnPolicyRunner(env, train_cfg, log_dir=str(tmp_path), device="cpu")
     runner.learn(num_learning_iterations=2)

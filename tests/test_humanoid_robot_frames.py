@@ -29,10 +29,13 @@ def _direct(env):
     pos, q, lin, ang = BodyFrames(env).get(env)
     rot = quat.to_matrix(q)  # (N, B, 3, 3)
     pelvis_t = rot[:, PELVIS].transpose(1, 2)
-    imu = [pelvis_t @ lin[:, PELVIS, :, None], pelvis_t @ ang[:, PELVIS, :, None],
-           pelvis_t @ torch.tensor([0.0, 0.0, -1.0])[None, :, None].expand(env.num_envs, 3, 1)]
-    torso_t = rot[:, TORSO:TORSO + 1].transpose(-1, -2)  # (N, 1, 3, 3)
-    rel = (torso_t @ (pos - pos[:, TORSO:TORSO + 1])[..., None])[..., 0]
+    imu = [
+        pelvis_t @ lin[:, PELVIS, :, None],
+        pelvis_t @ ang[:, PELVIS, :, None],
+        pelvis_t @ torch.tensor([0.0, 0.0, -1.0])[None, :, None].expand(env.num_envs, 3, 1),
+    ]
+    torso_t = rot[:, TORSO : TORSO + 1].transpose(-1, -2)  # (N, 1, 3, 3)
+    rel = (torso_t @ (pos - pos[:, TORSO : TORSO + 1])[..., None])[..., 0]
     relative_rot = torso_t @ rot
     pose = torch.cat([rel, relative_rot[..., :, 0], relative_rot[..., :, 1]], dim=-1).flatten(1)
     return [x[..., 0] for x in imu], pose
@@ -45,8 +48,9 @@ def test_robot_frames_match_the_matrix_formulas(env):
             env.step(torch.rand(env.num_envs, env.num_actions, generator=gen) * 2 - 1)
         qpos = env.sim.qpos.clone()  # a random yaw of the whole robot: frames differ from the world's
         yaw = torch.rand(env.num_envs, generator=gen, dtype=torch.float64) * 2 * math.pi - math.pi
-        qpos[:, 3:7] = quat.mul(torch.stack([torch.cos(yaw / 2), 0 * yaw, 0 * yaw, torch.sin(yaw / 2)], dim=-1),
-                                qpos[:, 3:7])
+        qpos[:, 3:7] = quat.mul(
+            torch.stack([torch.cos(yaw / 2), 0 * yaw, 0 * yaw, torch.sin(yaw / 2)], dim=-1), qpos[:, 3:7]
+        )
         env.sim.reset(torch.arange(env.num_envs), qpos=qpos, qvel=env.sim.qvel.clone(), ctrl=env.sim.ctrl.clone())
         env.sync_sensors()
         (lin, ang, gravity), pose = _direct(env)
@@ -64,5 +68,4 @@ def test_robot_frames_match_the_matrix_formulas(env):
 def test_the_torso_is_at_its_own_origin(env):
     """By hand: the anchor's own pose in its frame is the origin with identity axes."""
     pose = hmdp.body_pose_b(env).view(env.num_envs, -1, 9)[:, TORSO]
-    torch.testing.assert_close(pose, torch.tensor([0, 0, 0, 1, 0, 0, 0, 1, 0.0]).expand_as(pose), atol=1e-5,
-                               rtol=0)
+    torch.testing.assert_close(pose, torch.tensor([0, 0, 0, 1, 0, 0, 0, 1, 0.0]).expand_as(pose), atol=1e-5, rtol=0)

@@ -28,8 +28,11 @@ def _env(motion: str, augment=NO_AUGMENTATION, n: int = 5) -> ContactEnv:
 
 
 def _buffers(env, n):
-    return (env.default_qpos.repeat(n, 1), torch.zeros(n, env.model.nv, dtype=torch.float64),
-            env.default_ctrl.repeat(n, 1))
+    return (
+        env.default_qpos.repeat(n, 1),
+        torch.zeros(n, env.model.nv, dtype=torch.float64),
+        env.default_ctrl.repeat(n, 1),
+    )
 
 
 @pytest.mark.parametrize("motion", ["pick_up_box", "sit-chair"])
@@ -42,7 +45,7 @@ def test_kernel_writes_what_the_torch_formulas_write(motion):
     start = torch.randint(0, m.num_frames, (n,), generator=gen)
     widths = torch.tensor([0.05, 0.05, 0.01, 0.4, 0.4, 3.0])  # yaw across the circle: every turn's sign
     pose = (torch.rand(n, 6, generator=gen, dtype=torch.float64) * 2 - 1) * widths
-    twist = (torch.rand(n, 6, generator=gen, dtype=torch.float64) * 2 - 1)
+    twist = torch.rand(n, 6, generator=gen, dtype=torch.float64) * 2 - 1
     joints = (torch.rand(n, len(index.joint_q), generator=gen, dtype=torch.float64) * 2 - 1) * 0.1
     away = (torch.rand(n, generator=gen) < 0.5).double()[:, None] * torch.tensor([REMOVED_OFFSET, 0.0, 0.0])
     fast, slow = _buffers(env, n), _buffers(env, n)
@@ -62,16 +65,26 @@ def test_noiseless_start_is_the_clip_frame():
     start = torch.tensor([0, 40, m.num_frames - 1])
     zeros = torch.zeros(3, 6, dtype=torch.float64)
     q, v, ctrl = _buffers(env, 3)
-    start_state.write_kernel(m, index, start, zeros, zeros, torch.zeros(3, len(index.joint_q), dtype=torch.float64),
-                             torch.zeros(3, 3, dtype=torch.float64), q, v, ctrl)
+    start_state.write_kernel(
+        m,
+        index,
+        start,
+        zeros,
+        zeros,
+        torch.zeros(3, len(index.joint_q), dtype=torch.float64),
+        torch.zeros(3, 3, dtype=torch.float64),
+        q,
+        v,
+        ctrl,
+    )
     r = index.root_q
-    torch.testing.assert_close(q[:, r:r + 3], m.root_pos[start].double())
-    torch.testing.assert_close(q[:, r + 3:r + 7], m.root_quat[start].double())
+    torch.testing.assert_close(q[:, r : r + 3], m.root_pos[start].double())
+    torch.testing.assert_close(q[:, r + 3 : r + 7], m.root_quat[start].double())
     torch.testing.assert_close(q[:, index.joint_q], m.joint_pos[start].double())
     torch.testing.assert_close(v[:, index.joint_v], m.joint_vel[start].double())
     torch.testing.assert_close(ctrl[:, index.actuators], m.joint_pos[start].double())
     box = index.prop_q[0].item()
-    torch.testing.assert_close(q[:, box:box + 3], m.object_pos[start, index.prop_objects[0]].double())
+    torch.testing.assert_close(q[:, box : box + 3], m.object_pos[start, index.prop_objects[0]].double())
     env.close()
 
 

@@ -22,8 +22,11 @@ def env():
     from dataclasses import replace
 
     cfg = with_sim(sit_env_cfg(augment=False), num_envs=3, num_threads=1)
-    motion = replace(cfg.commands["motion"], params=dict(cfg.commands["motion"].params) | {
-        "pose_noise": (0.0,) * 6, "velocity_noise": (0.0,) * 6, "joint_noise": 0.0})
+    motion = replace(
+        cfg.commands["motion"],
+        params=dict(cfg.commands["motion"].params)
+        | {"pose_noise": (0.0,) * 6, "velocity_noise": (0.0,) * 6, "joint_noise": 0.0},
+    )
     env = ContactEnv(replace(cfg, commands={"motion": motion}))
     yield env
     env.close()
@@ -207,8 +210,8 @@ def test_imu_observations_and_actor_noise(env):
     torch.testing.assert_close(gravity, expected, atol=1e-4, rtol=1e-4)
     obs = env.observation_manager.compute()
     layout = dict(env.observation_manager.layout["actor"])
-    start = sum(w for name, w in env.observation_manager.layout["actor"][:list(layout).index("projected_gravity")])
-    actor_gravity = obs["actor"][:, start:start + 3]
+    start = sum(w for name, w in env.observation_manager.layout["actor"][: list(layout).index("projected_gravity")])
+    actor_gravity = obs["actor"][:, start : start + 3]
     noise = (actor_gravity - gravity).abs()
     assert 0 < noise.max() <= 0.05 + 1e-6  # mjlab's +-0.05 on the projected gravity
     # every actor term against the critic's clean copy: noised within its own width, the rest exact
@@ -217,7 +220,7 @@ def test_imu_observations_and_actor_noise(env):
     def columns(group):
         out, start = {}, 0
         for name, width in env.observation_manager.layout[group]:
-            out[name] = obs[group][:, start:start + width]
+            out[name] = obs[group][:, start : start + width]
             start += width
         return out
 
@@ -242,12 +245,14 @@ def test_labels_reach_the_command_by_name_not_by_position():
     clip = sitting_clip()
     b = np.random.default_rng(0).permutation(len(clip.contact_body_names))
     p = np.array([2, 0, 1])
-    permuted = clip.with_(contact_body_names=tuple(clip.contact_body_names[i] for i in b),
-                          part_names=tuple(clip.part_names[i] for i in p),
-                          contact_labels=clip.contact_labels[:, b][:, :, p],
-                          contact_points_w=clip.contact_points_w[:, b][:, :, p],
-                          contact_points_b=clip.contact_points_b[:, b][:, :, p],
-                          contact_frame_links=tuple(clip.contact_frame_links[i] for i in b))
+    permuted = clip.with_(
+        contact_body_names=tuple(clip.contact_body_names[i] for i in b),
+        part_names=tuple(clip.part_names[i] for i in p),
+        contact_labels=clip.contact_labels[:, b][:, :, p],
+        contact_points_w=clip.contact_points_w[:, b][:, :, p],
+        contact_points_b=clip.contact_points_b[:, b][:, :, p],
+        contact_frame_links=tuple(clip.contact_frame_links[i] for i in b),
+    )
     assert not np.array_equal(permuted.contact_labels, clip.contact_labels)
     commands = []
     for source in (clip, permuted):
@@ -288,8 +293,10 @@ def test_compiled_clock_and_contact_command_match_the_torch_formulas():
         assert torch.equal(results[True][0], results[False][0])
         assert torch.equal(results[True][1], results[False][1])
         moved = ~m.stand_still
-        assert torch.equal(results[True][0][moved & (start < m.offset + m.num_frames - 3)], (start + 3)[
-            moved & (start < m.offset + m.num_frames - 3)])
+        assert torch.equal(
+            results[True][0][moved & (start < m.offset + m.num_frames - 3)],
+            (start + 3)[moved & (start < m.offset + m.num_frames - 3)],
+        )
         assert torch.equal(results[True][0][m.stand_still], start[m.stand_still])
     finally:
         env.close()

@@ -26,22 +26,29 @@ def _slow_state(env):
 
     def relative(p, o):
         heading = quat.yaw(o[:, a]).unsqueeze(1).expand_as(o)
-        return quat.rotate_inverse(heading, p - p[:, a:a + 1]), quat.mul(quat.conj(heading), o)
+        return quat.rotate_inverse(heading, p - p[:, a : a + 1]), quat.mul(quat.conj(heading), o)
 
     p, o = relative(pos, q)
     rp, ro = relative(rpos, rq)
-    errors = {"anchor_pos": (pos[:, a] - rpos[:, a]).square().sum(-1),
-              "anchor_ori": quat.angle_between(q[:, a], rq[:, a]).square(),
-              "body_pos": (p - rp).square().sum(-1).mean(-1),
-              "body_ori": quat.angle_between(o, ro).square().mean(-1),
-              "body_lin_vel": (lin - rlin).square().sum(-1).mean(-1),
-              "body_ang_vel": (ang - rang).square().sum(-1).mean(-1)}
+    errors = {
+        "anchor_pos": (pos[:, a] - rpos[:, a]).square().sum(-1),
+        "anchor_ori": quat.angle_between(q[:, a], rq[:, a]).square(),
+        "body_pos": (p - rp).square().sum(-1).mean(-1),
+        "body_ori": quat.angle_between(o, ro).square().mean(-1),
+        "body_lin_vel": (lin - rlin).square().sum(-1).mean(-1),
+        "body_ang_vel": (ang - rang).square().sum(-1).mean(-1),
+    }
     down = torch.tensor([0.0, 0.0, -1.0]).expand(env.num_envs, 3)
     gravity = (quat.rotate_inverse(q[:, a], down)[:, 2] - quat.rotate_inverse(rq[:, a], down)[:, 2]).abs()
     rel_q = quat.mul(quat.conj(q[:, a]), rq[:, a])
-    obs = torch.cat([quat.rotate_inverse(q[:, a], rpos[:, a] - pos[:, a]),
-                     quat.rotate(rel_q, torch.tensor([1.0, 0.0, 0.0]).expand(env.num_envs, 3)),
-                     quat.rotate(rel_q, torch.tensor([0.0, 1.0, 0.0]).expand(env.num_envs, 3))], dim=1)
+    obs = torch.cat(
+        [
+            quat.rotate_inverse(q[:, a], rpos[:, a] - pos[:, a]),
+            quat.rotate(rel_q, torch.tensor([1.0, 0.0, 0.0]).expand(env.num_envs, 3)),
+            quat.rotate(rel_q, torch.tensor([0.0, 1.0, 0.0]).expand(env.num_envs, 3)),
+        ],
+        dim=1,
+    )
     return errors, gravity, obs
 
 
@@ -67,8 +74,9 @@ def test_fast_geometry_matches_the_quaternion_formulas(env):
         env.sync_sensors()
         errors, gravity, obs = _slow_state(env)
         compiled, torch_path = _kernel_state(env, BodyFrames(env)), _torch_state(env, BodyFrames(env))
-        torch.testing.assert_close(compiled.contact_point_distance, torch_path.contact_point_distance,
-                                   atol=1e-5, rtol=1e-5)
+        torch.testing.assert_close(
+            compiled.contact_point_distance, torch_path.contact_point_distance, atol=1e-5, rtol=1e-5
+        )
         for fast in (compiled, torch_path):  # CPU, other devices
             assert float(fast.errors["body_pos"].max()) > 0.01 and float(fast.errors["body_ori"].max()) > 0.01
             for kind, value in errors.items():
@@ -120,16 +128,18 @@ def test_contact_targets_on_a_free_box_follow_the_box():
     qpos = env.sim.qpos.clone()
     d = torch.tensor([0.1, -0.2, 0.05], dtype=qpos.dtype)
     turn = torch.tensor([math.cos(math.pi / 4), 0.0, 0.0, math.sin(math.pi / 4)], dtype=qpos.dtype)
-    qpos[:, adr:adr + 3], qpos[:, adr + 3:adr + 7] = x_ref, q_ref  # the box where the reference has it,
-    qpos[0, adr:adr + 3] += d  # then world 0's shifted by d
-    qpos[1, adr + 3:adr + 7] = quat.mul(turn, q_ref[1])  # and world 1's turned
+    qpos[:, adr : adr + 3], qpos[:, adr + 3 : adr + 7] = x_ref, q_ref  # the box where the reference has it,
+    qpos[0, adr : adr + 3] += d  # then world 0's shifted by d
+    qpos[1, adr + 3 : adr + 7] = quat.mul(turn, q_ref[1])  # and world 1's turned
     env.sim.reset(torch.arange(2), qpos=qpos, qvel=env.sim.qvel.clone(), ctrl=env.sim.ctrl.clone())
     env.sync_sensors()
-    x_new, q_new = env.sim.qpos[:, adr:adr + 3].double(), env.sim.qpos[:, adr + 3:adr + 7].double()
+    x_new, q_new = env.sim.qpos[:, adr : adr + 3].double(), env.sim.qpos[:, adr + 3 : adr + 7].double()
     pos, q, _, _ = BodyFrames(env).get(env)
     links = m.contact_links
-    body_points = {p: quat.rotate(q[:, links].double(), m.contact_points_b[t][:, :, p].double())
-                   + pos[:, links].double() for p in (box, top)}  # (2, C, 3) the bodies' points nearest each part
+    body_points = {
+        p: quat.rotate(q[:, links].double(), m.contact_points_b[t][:, :, p].double()) + pos[:, links].double()
+        for p in (box, top)
+    }  # (2, C, 3) the bodies' points nearest each part
     p_w = m.contact_points_w[t][:, :, box].double()
     c = p_w.shape[1]
     local = quat.rotate_inverse(q_ref[:, None].expand(-1, c, 4), p_w - x_ref[:, None])
@@ -156,12 +166,12 @@ def test_the_critic_senses_the_free_box_in_the_anchor_frame():
         pose = term(env)
         pos, q, _, _ = BodyFrames(env).get(env)
         torso = TRACKED_BODIES.index("torso_link")
-        box = env.sim.qpos[:, adr:adr + 3].float()
+        box = env.sim.qpos[:, adr : adr + 3].float()
         torch.testing.assert_close(pose[:, :3], quat.rotate_inverse(q[:, torso], box - pos[:, torso]))
         # turning the box turns the observed columns by the same angle
         qpos = env.sim.qpos.clone()
         turn = torch.tensor([math.cos(math.pi / 4), 0.0, 0.0, math.sin(math.pi / 4)], dtype=qpos.dtype)
-        qpos[:, adr + 3:adr + 7] = quat.mul(turn, qpos[:, adr + 3:adr + 7])
+        qpos[:, adr + 3 : adr + 7] = quat.mul(turn, qpos[:, adr + 3 : adr + 7])
         env.sim.reset(torch.arange(2), qpos=qpos, qvel=env.sim.qvel.clone(), ctrl=env.sim.ctrl.clone())
         env.sync_sensors()
         before, after = pose[:, 3:6], term(env)[:, 3:6]
@@ -180,8 +190,16 @@ def test_the_free_box_position_term_by_hand():
     from contactmimic.registry import make_env_cfg
     from contactmimic.tasks.humanoid.mdp import FreePropPositionReward
 
-    env = ContactEnv(make_env_cfg("motion-pick_up_box", num_envs=2, num_threads=1, randomize=False, object_std=0.1,
-                                  augment=AugmentCfg(condition="original-on")))
+    env = ContactEnv(
+        make_env_cfg(
+            "motion-pick_up_box",
+            num_envs=2,
+            num_threads=1,
+            randomize=False,
+            object_std=0.1,
+            augment=AugmentCfg(condition="original-on"),
+        )
+    )
     assert "object_pos" in env.cfg.rewards
     env.reset()
     command = motion_command(env)
@@ -192,7 +210,7 @@ def test_the_free_box_position_term_by_hand():
     assert env.commands["contact"][:, :, box].any(dim=1).all()
     adr, o = m.free_part_qpos[0], m.object_names.index("box")
     qpos = env.sim.qpos.clone()
-    qpos[:, adr:adr + 3] = m.object_pos[m.time, o].double()
+    qpos[:, adr : adr + 3] = m.object_pos[m.time, o].double()
     qpos[1, adr + 2] += 0.1
     env.sim.reset(torch.arange(2), qpos=qpos, qvel=env.sim.qvel.clone(), ctrl=env.sim.ctrl.clone())
     term = FreePropPositionReward(env, std=0.1)

@@ -27,11 +27,15 @@ def _synthetic_sequence(path) -> None:
     adr = [model.jnt_qposadr[model.joint(n).id] for n in clip.joint_names]
     frames = []
     for t in range(0, clip.num_frames, 5):  # 50 fps -> every 5th frame: 10 fps, then duplicated to 30 fps below
-        data.qpos[root:root + 3], data.qpos[root + 3:root + 7] = clip.root_pos[t], clip.root_quat[t]
+        data.qpos[root : root + 3], data.qpos[root + 3 : root + 7] = clip.root_pos[t], clip.root_quat[t]
         data.qpos[adr] = clip.joint_pos[t]
         mujoco.mj_kinematics(model, data)
-        frames.append({PREFIX + bone: [1.0, 0.0, 0.0, 0.0, *(data.site(site).xpos * PERFORMER)]
-                       for bone, (site, _, _) in BONES.items()})
+        frames.append(
+            {
+                PREFIX + bone: [1.0, 0.0, 0.0, 0.0, *(data.site(site).xpos * PERFORMER)]
+                for bone, (site, _, _) in BONES.items()
+            }
+        )
     # linear interpolation to 30 fps of a 4 s motion
     times = np.arange(len(frames)) * 5 / 50.0
     out_t = np.arange(0.0, times[-1] + 1e-9, 1 / 30.0)
@@ -49,8 +53,10 @@ def _synthetic_sequence(path) -> None:
 def _human_chair():
     import dataclasses
 
-    return dataclasses.replace(CHAIR, **{f: getattr(CHAIR, f) * PERFORMER
-                                         for f in ("width", "depth", "height", "backrest_height", "thickness")})
+    return dataclasses.replace(
+        CHAIR,
+        **{f: getattr(CHAIR, f) * PERFORMER for f in ("width", "depth", "height", "backrest_height", "thickness")},
+    )
 
 
 def test_retargeted_sequence_sits_on_the_chair_again(tmp_path):
@@ -100,8 +106,10 @@ def test_cli_imports_a_humoto_sequence(tmp_path, capsys):
     seq = tmp_path / "sit_003"
     _synthetic_sequence(seq)
     c = _human_chair()
-    prop = f"chair:width={c.width},depth={c.depth},height={c.height},backrest_height={c.backrest_height}," \
-           f"thickness={c.thickness}"
+    prop = (
+        f"chair:width={c.width},depth={c.depth},height={c.height},backrest_height={c.backrest_height},"
+        f"thickness={c.thickness}"
+    )
     assert main(["motion", "import", str(seq), "--out", str(tmp_path / "sit.npz"), "--prop", prop]) == 0
     assert json.loads(capsys.readouterr().out)["format"] == "humoto"
     assert MotionClip.load(tmp_path / "sit.npz").contact_labels.any()

@@ -248,8 +248,9 @@ def test_partnet_errors_are_clear_and_leave_the_cache_intact(partnet, tmp_path):
     flat = trimesh.Trimesh(vertices=[[0, 0, 0], [0.1, 0, 0], [0.1, 0.1, 0], [0, 0.1, 0]], faces=[[0, 1, 2], [0, 2, 3]])
     bad = write_partnet_folder(tmp_path / "flat", handle_mesh=flat)
     with pytest.raises(ConfigError, match=r"link 'link_1'"):
-        import_partnet(bad, joint="joint_0", handle="link_1", out=tmp_path / "o", cache=str(cache),
-                       cfg=DecompositionCfg())
+        import_partnet(
+            bad, joint="joint_0", handle="link_1", out=tmp_path / "o", cache=str(cache), cfg=DecompositionCfg()
+        )
     (tmp_path / "missing").mkdir()
     write_partnet_folder(tmp_path / "missing")
     (tmp_path / "missing" / "textured_objs" / "drawer-0.obj").unlink()
@@ -265,12 +266,30 @@ def test_partnet_errors_are_clear_and_leave_the_cache_intact(partnet, tmp_path):
 def test_cli_object_import_prints_what_it_found(tmp_path, capsys):
     src = tmp_path / "door.xml"
     src.write_text(FOREIGN_DOOR)
-    assert main(["object", "import", str(src), "--joint", "door_hinge", "--handle", "grip",
-                 "--out", str(tmp_path / "obj")]) == 0
+    assert (
+        main(
+            ["object", "import", str(src), "--joint", "door_hinge", "--handle", "grip", "--out", str(tmp_path / "obj")]
+        )
+        == 0
+    )
     report = json.loads(capsys.readouterr().out)
     assert report["joint_type"] == "revolute" and report["handle"] == "grip" and report["part_mass_kg"] > 0
-    assert main(["object", "import", str(tmp_path / "nope.xml"), "--joint", "j", "--handle", "h",
-                 "--out", str(tmp_path / "x")]) == 2
+    assert (
+        main(
+            [
+                "object",
+                "import",
+                str(tmp_path / "nope.xml"),
+                "--joint",
+                "j",
+                "--handle",
+                "h",
+                "--out",
+                str(tmp_path / "x"),
+            ]
+        )
+        == 2
+    )
     assert "no such file" in capsys.readouterr().err
 
 
@@ -279,7 +298,8 @@ def test_target_joint_defaults_to_the_largest_motion(tmp_path):
     two = FOREIGN_DOOR.replace(
         '<body name="door" pos="-0.21 0.25 0.3">',
         '<body name="tray" pos="-0.1 0 0.5"><joint name="tray_slide" type="slide" axis="-1 0 0" range="0 0.1"/>'
-        '<geom type="box" size="0.1 0.2 0.02"/></body>\n<body name="door" pos="-0.21 0.25 0.3">')
+        '<geom type="box" size="0.1 0.2 0.02"/></body>\n<body name="door" pos="-0.21 0.25 0.3">',
+    )
     src = tmp_path / "two.xml"
     src.write_text(two)
     summary = import_mjcf(src, joint=None, handle="grip", out=tmp_path / "o")
@@ -326,16 +346,22 @@ def test_mjcf_with_relative_assets_and_an_include_imports_self_contained(tmp_pat
     Image.fromarray(np.full((4, 4, 3), 120, dtype=np.uint8)).save(src / "textures" / "wood.png")
     trimesh.creation.box(extents=(0.02, 0.02, 0.14)).export(src / "meshes" / "bar.obj")
     (src / "models" / "door_part.xml").write_text(
-        FOREIGN_DOOR[FOREIGN_DOOR.index('<body name="door"'):FOREIGN_DOOR.index("</body>\n    </body>") + 7]
-        .replace('<geom class="collision" name="bar" type="capsule" size="0.011" '
-                 'fromto="-0.055 -0.4 -0.07 -0.055 -0.4 0.07"/>',
-                 '<geom class="collision" name="bar" type="mesh" mesh="bar" pos="-0.055 -0.4 0"/>')
+        FOREIGN_DOOR[FOREIGN_DOOR.index('<body name="door"') : FOREIGN_DOOR.index("</body>\n    </body>") + 7]
+        .replace(
+            '<geom class="collision" name="bar" type="capsule" size="0.011" '
+            'fromto="-0.055 -0.4 -0.07 -0.055 -0.4 0.07"/>',
+            '<geom class="collision" name="bar" type="mesh" mesh="bar" pos="-0.055 -0.4 0"/>',
+        )
         .replace('name="door_panel" type="box"', 'name="door_panel" material="wood" type="box"')
-        .join(["<mujoco>", "</mujoco>"]))
-    main_xml = (FOREIGN_DOOR.replace('<compiler angle="degree"/>', '<compiler angle="degree" meshdir="../meshes" '
-                                     'texturedir="../textures"/>\n  <asset><texture name="wood" type="2d" '
-                                     'file="wood.png"/><material name="wood" texture="wood"/><mesh name="bar" '
-                                     'file="bar.obj"/></asset>'))
+        .join(["<mujoco>", "</mujoco>"])
+    )
+    main_xml = FOREIGN_DOOR.replace(
+        '<compiler angle="degree"/>',
+        '<compiler angle="degree" meshdir="../meshes" '
+        'texturedir="../textures"/>\n  <asset><texture name="wood" type="2d" '
+        'file="wood.png"/><material name="wood" texture="wood"/><mesh name="bar" '
+        'file="bar.obj"/></asset>',
+    )
     start, end = main_xml.index('<body name="door"'), main_xml.index("</body>\n    </body>") + 7
     main_xml = main_xml[:start] + '<include file="door_part.xml"/>\n' + main_xml[end:]  # inside the cabinet
     (src / "models" / "door.xml").write_text(main_xml)

@@ -69,8 +69,9 @@ def test_a_killed_benchmark_leaves_no_worker(tmp_path):
 
     pid_file = tmp_path / "worker.pid"
     repo = Path(__file__).resolve().parents[1]
-    parent = subprocess.Popen([sys.executable, "-c", _PARENT, str(pid_file)], cwd=repo,
-                              env=os.environ | {"PYTHONPATH": str(repo)})
+    parent = subprocess.Popen(
+        [sys.executable, "-c", _PARENT, str(pid_file)], cwd=repo, env=os.environ | {"PYTHONPATH": str(repo)}
+    )
     deadline = time.monotonic() + 60
     while not (pid_file.exists() and pid_file.read_text()) and time.monotonic() < deadline:
         time.sleep(0.1)
@@ -97,9 +98,19 @@ def test_bad_executor_is_named():
 @pytest.mark.slow
 def test_ray_sweep_matches_local(tmp_path):
     pytest.importorskip("ray", reason="the [ray] extra is not installed")
-    cfg = DragmeshCfg(objects=("drawer_wide",), methods=("state_only",), seeds=(0,), iterations=1, num_envs=4,
-                      num_steps_per_env=8, episodes=2, damping_levels=(1.0, 2.0), out=str(tmp_path / "ray"),
-                      video=False, executor="ray")
+    cfg = DragmeshCfg(
+        objects=("drawer_wide",),
+        methods=("state_only",),
+        seeds=(0,),
+        iterations=1,
+        num_envs=4,
+        num_steps_per_env=8,
+        episodes=2,
+        damping_levels=(1.0, 2.0),
+        out=str(tmp_path / "ray"),
+        video=False,
+        executor="ray",
+    )
     run_dragmesh(cfg)
     on_ray = json.loads((tmp_path / "ray" / "results.json").read_text())
     assert {r["damping"] for r in on_ray["results"]} == {1.0, 2.0}
@@ -117,9 +128,18 @@ def test_contactmimic_sweep_end_to_end_and_continues(tmp_path):
     one results file and report; a rerun retrains and re-evaluates nothing."""
     from contactmimic.bench.contactmimic import ContactMimicCfg, run_contactmimic
 
-    cfg = ContactMimicCfg(motion="sit_and_squat", variants=("contactmimic", "keypoint"), seeds=(0,), iterations=1,
-                          num_envs=4, num_steps_per_env=4, episodes=2, out=str(tmp_path / "cm"), workers=2,
-                          deployable=True)
+    cfg = ContactMimicCfg(
+        motion="sit_and_squat",
+        variants=("contactmimic", "keypoint"),
+        seeds=(0,),
+        iterations=1,
+        num_envs=4,
+        num_steps_per_env=4,
+        episodes=2,
+        out=str(tmp_path / "cm"),
+        workers=2,
+        deployable=True,
+    )
     written = run_contactmimic(cfg)
     from contactmimic.rl.runner import latest_checkpoint, load_checkpoint
 
@@ -129,13 +149,18 @@ def test_contactmimic_sweep_end_to_end_and_continues(tmp_path):
     assert set(results["methods"]) == {"contactmimic", "keypoint"}
     assert results["tasks"] == {"contactmimic": "motion-sit_and_squat", "keypoint": "motion-sit_and_squat-keypoint"}
     assert sorted((r["method"], r["condition"]) for r in results["results"]) == sorted(
-        (m, c) for m in ("contactmimic", "keypoint")
-        for c in ("original-on", "original-off", "inflated-on", "inflated-off"))
+        (m, c)
+        for m in ("contactmimic", "keypoint")
+        for c in ("original-on", "original-off", "inflated-on", "inflated-off")
+    )
     assert Path(written["report"]).is_file()
     policies = sorted(p.name for p in (tmp_path / "cm" / "policies").glob("*.onnx"))
     assert policies == ["contactmimic_s0_it1.onnx", "keypoint_s0_it1.onnx"]  # what the tables scored, kept
-    outputs = [*sorted((tmp_path / "cm").rglob("*.pt")), *sorted((tmp_path / "cm").rglob("*.onnx")),
-               *sorted((tmp_path / "cm" / "eval").glob("*.json"))]
+    outputs = [
+        *sorted((tmp_path / "cm").rglob("*.pt")),
+        *sorted((tmp_path / "cm").rglob("*.onnx")),
+        *sorted((tmp_path / "cm" / "eval").glob("*.json")),
+    ]
     stamps = [p.stat().st_mtime_ns for p in outputs]
     run_contactmimic(cfg)
     assert [p.stat().st_mtime_ns for p in outputs] == stamps
@@ -174,8 +199,16 @@ def test_range_success_reaches_the_training_and_bad_definitions_are_named(tmp_pa
     with pytest.raises(ConfigError, match="success definition"):
         DragmeshCfg(success="half")
     assert preset("per_object_range").success == "range" and len(preset("per_object_methods").methods) == 5
-    cfg = DragmeshCfg(objects=("drawer_wide",), methods=("state_only",), seeds=(0,), iterations=1, num_envs=4,
-                      num_steps_per_env=4, out=str(tmp_path / "range"), success="range")
+    cfg = DragmeshCfg(
+        objects=("drawer_wide",),
+        methods=("state_only",),
+        seeds=(0,),
+        iterations=1,
+        num_envs=4,
+        num_steps_per_env=4,
+        out=str(tmp_path / "range"),
+        success="range",
+    )
     _train_job(asdict(cfg), "drawer_wide", "state_only", 0)
     run = load_checkpoint(latest_checkpoint(train_dir(cfg, "drawer_wide", "state_only", 0)))["run"]
     assert run["task_overrides"] == {"success": "range"}
@@ -191,16 +224,31 @@ def test_a_study_committed_seed_by_seed_restores_its_finished_seeds(tmp_path):
     from contactmimic.bench.contactmimic import ContactMimicCfg, _needs_training, policy_path, restore
     from contactmimic.eval.contact_eval import RESULTS_FORMAT
 
-    cfg = ContactMimicCfg(motion="sit_and_squat", variants=("contactmimic", "keypoint"), seeds=(0, 1, 2),
-                          iterations=3000, out=str(tmp_path / "out"), deployable=True)
+    cfg = ContactMimicCfg(
+        motion="sit_and_squat",
+        variants=("contactmimic", "keypoint"),
+        seeds=(0, 1, 2),
+        iterations=3000,
+        out=str(tmp_path / "out"),
+        deployable=True,
+    )
     folder = tmp_path / "committed"
     (folder / "policies").mkdir(parents=True)
     for name in ("keypoint_s1_it3000", "contactmimic_s0_it3000", "contactmimic_s1_it1000", "noaug_s0_it3000"):
         (folder / "policies" / f"{name}.onnx").write_bytes(name.encode())
     sweep = asdict(replace(cfg, variants=("keypoint",), seeds=(1,)))
-    (folder / "results.json").write_text(json.dumps({
-        "format": RESULTS_FORMAT, "sweep": sweep, "tasks": {"keypoint": "motion-sit_and_squat-keypoint"},
-        "methods": {"keypoint": ["runs/x/policies/keypoint_s1_it3000.onnx"]}, "results": [], "probes": {}}))
+    (folder / "results.json").write_text(
+        json.dumps(
+            {
+                "format": RESULTS_FORMAT,
+                "sweep": sweep,
+                "tasks": {"keypoint": "motion-sit_and_squat-keypoint"},
+                "methods": {"keypoint": ["runs/x/policies/keypoint_s1_it3000.onnx"]},
+                "results": [],
+                "probes": {},
+            }
+        )
+    )
     assert restore(cfg, folder) == ["keypoint", "contactmimic_s0"]
     assert policy_path(cfg, "contactmimic", 0).read_bytes() == b"contactmimic_s0_it3000"
     assert not _needs_training(cfg, "contactmimic", 0) and not _needs_training(cfg, "keypoint", 1)

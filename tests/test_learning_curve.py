@@ -20,8 +20,9 @@ def runs(tmp_path_factory):
     out = {}
     for seed in (0, 1):
         cfg = TrainCfg(method="state_only", iterations=2, num_steps_per_env=8, seed=seed, save_interval=1)
-        out[("state_only", seed)] = train("open-drawer_wide", cfg, num_envs=4, num_threads=1,
-                                          run_dir=root / f"state_only_s{seed}")
+        out[("state_only", seed)] = train(
+            "open-drawer_wide", cfg, num_envs=4, num_threads=1, run_dir=root / f"state_only_s{seed}"
+        )
     return out
 
 
@@ -33,6 +34,7 @@ def test_batched_checkpoints_equal_one_env_each(runs):
     for row in rows[1:3]:  # one of each seed, checked against its own env
         env = make_eval_env("drawer_wide", 2.0, 1, num_threads=1, grasp_noise=0.0)
         actor = actor_from_checkpoint(runs[("state_only", row["seed"])] / f"model_{row['iteration']}.pt", env)
+
         def policy(env, obs, stochastic, actor=actor):
             return actor(obs, stochastic_output=False)
 
@@ -58,14 +60,27 @@ def _row(method, seed, obj, it, ok):
 def test_summary_by_hand():
     # pica: (s0, a) fails then succeeds (learned), (s0, b) succeeds throughout, (s1, a) succeeds then
     # fails (lost), (s1, b) fails throughout: success by iteration 0.5 / 0.5, 2 of 4 decided at start
-    rows = [_row("pica", 0, "a", 0, False), _row("pica", 0, "a", 10, True),
-            _row("pica", 0, "b", 0, True), _row("pica", 0, "b", 10, True),
-            _row("pica", 1, "a", 0, True), _row("pica", 1, "a", 10, False),
-            _row("pica", 1, "b", 0, False), _row("pica", 1, "b", 10, False),
-            _row("gru", 0, "a", 0, False), _row("gru", 0, "a", 5, False), _row("gru", 0, "a", 10, True)]
+    rows = [
+        _row("pica", 0, "a", 0, False),
+        _row("pica", 0, "a", 10, True),
+        _row("pica", 0, "b", 0, True),
+        _row("pica", 0, "b", 10, True),
+        _row("pica", 1, "a", 0, True),
+        _row("pica", 1, "a", 10, False),
+        _row("pica", 1, "b", 0, False),
+        _row("pica", 1, "b", 10, False),
+        _row("gru", 0, "a", 0, False),
+        _row("gru", 0, "a", 5, False),
+        _row("gru", 0, "a", 10, True),
+    ]
     summary = summarize_curve(rows)
-    assert summary["pica"] == {"success_by_iteration": {"0": 0.5, "10": 0.5}, "decided_at_start": 0.5,
-                               "learned": 0.25, "lost": 0.25, "pairs": 4}
+    assert summary["pica"] == {
+        "success_by_iteration": {"0": 0.5, "10": 0.5},
+        "decided_at_start": 0.5,
+        "learned": 0.25,
+        "lost": 0.25,
+        "pairs": 4,
+    }
     assert summary["gru"]["success_by_iteration"] == {"0": 0.0, "5": 0.0, "10": 1.0}
     assert summary["gru"]["decided_at_start"] == 0.0 and summary["gru"]["learned"] == 1.0
     table = curve_table({"curve": {"summary": summary}})
@@ -77,11 +92,20 @@ def _by(mean, lo, hi):
 
 
 def test_target_lines_say_met_or_not():
-    summary = {"pica": {"deterministic": {"by_damping": {"1.0": _by(0.9, 0.8, 1.0), "2.0": _by(0.5, 0.3, 0.7),
-                                                         "4.0": _by(0.2, 0.0, 0.4)}}},
-               "state_only": {"deterministic": {"by_damping": {"4.0": _by(0.3, 0.1, 0.5)}}}}
-    full = {"summary": summary, "damping_levels": [1.0, 2.0, 4.0], "objects": list("abcdefg"),
-            "training": {"iterations": 150, "num_envs": 64, "num_steps_per_env": 32}}
+    summary = {
+        "pica": {
+            "deterministic": {
+                "by_damping": {"1.0": _by(0.9, 0.8, 1.0), "2.0": _by(0.5, 0.3, 0.7), "4.0": _by(0.2, 0.0, 0.4)}
+            }
+        },
+        "state_only": {"deterministic": {"by_damping": {"4.0": _by(0.3, 0.1, 0.5)}}},
+    }
+    full = {
+        "summary": summary,
+        "damping_levels": [1.0, 2.0, 4.0],
+        "objects": list("abcdefg"),
+        "training": {"iterations": 150, "num_envs": 64, "num_steps_per_env": 32},
+    }
     assert "orientation only" in target_lines(full | {"objects": ["a"]})[0]
     lines = target_lines(full)
     assert lines[0] == f"- x1: PICA 0.90 [0.80, 1.00] against the study's {STUDY_TARGETS[1.0]:.2f}: met."

@@ -25,8 +25,15 @@ def _synthetic(robot, frames=40, fps=50.0) -> MotionClip:
     yaw = 0.5 * t
     root_quat = np.stack([np.cos(yaw / 2), 0 * t, 0 * t, np.sin(yaw / 2)], axis=1)
     joints = 0.2 * np.sin(np.outer(t, np.linspace(1, 3, len(robot.joint_names))))
-    return clip_from_joints(robot, fps=fps, root_pos=root_pos, root_quat=root_quat, joint_pos=joints,
-                            joint_names=robot.joint_names, source="synthetic")
+    return clip_from_joints(
+        robot,
+        fps=fps,
+        root_pos=root_pos,
+        root_quat=root_quat,
+        joint_pos=joints,
+        joint_names=robot.joint_names,
+        source="synthetic",
+    )
 
 
 def test_clip_save_load_round_trip(robot, tmp_path):
@@ -45,9 +52,17 @@ def test_fk_velocities_match_motion(robot):
 
 
 def _write_beyondmimic(path, clip: MotionClip, **extra):
-    np.savez(path, joint_pos=clip.joint_pos, joint_vel=clip.joint_vel, body_pos_w=clip.body_pos_w,
-             body_quat_w=clip.body_quat_w, body_lin_vel_w=clip.body_lin_vel_w, body_ang_vel_w=clip.body_ang_vel_w,
-             fps=np.array([clip.fps]), **extra)
+    np.savez(
+        path,
+        joint_pos=clip.joint_pos,
+        joint_vel=clip.joint_vel,
+        body_pos_w=clip.body_pos_w,
+        body_quat_w=clip.body_quat_w,
+        body_lin_vel_w=clip.body_lin_vel_w,
+        body_ang_vel_w=clip.body_ang_vel_w,
+        fps=np.array([clip.fps]),
+        **extra,
+    )
 
 
 def test_beyondmimic_export_then_import_is_identity(robot, tmp_path):
@@ -66,11 +81,17 @@ def test_beyondmimic_names_are_mapped_not_positions(robot, tmp_path):
     extra_bodies = [*robot.body_names, "left_rubber_hand", "head_link"]  # bodies the model lacks
     pad = np.zeros((clip.num_frames, 2, 3))
     quat_pad = np.tile([1.0, 0, 0, 0], (clip.num_frames, 2, 1))
-    np.savez(tmp_path / "names.npz", joint_pos=clip.joint_pos[:, perm], joint_names=names, fps=np.array([50.0]),
-             body_names=np.array(extra_bodies), body_pos_w=np.concatenate([clip.body_pos_w, pad], 1),
-             body_quat_w=np.concatenate([clip.body_quat_w, quat_pad], 1),
-             body_lin_vel_w=np.concatenate([clip.body_lin_vel_w, pad], 1),
-             body_ang_vel_w=np.concatenate([clip.body_ang_vel_w, pad], 1))
+    np.savez(
+        tmp_path / "names.npz",
+        joint_pos=clip.joint_pos[:, perm],
+        joint_names=names,
+        fps=np.array([50.0]),
+        body_names=np.array(extra_bodies),
+        body_pos_w=np.concatenate([clip.body_pos_w, pad], 1),
+        body_quat_w=np.concatenate([clip.body_quat_w, quat_pad], 1),
+        body_lin_vel_w=np.concatenate([clip.body_lin_vel_w, pad], 1),
+        body_ang_vel_w=np.concatenate([clip.body_ang_vel_w, pad], 1),
+    )
     back, report = import_motion(tmp_path / "names.npz", robot)
     np.testing.assert_allclose(back.joint_pos, clip.joint_pos, atol=1e-12)
     assert report.dropped_bodies == ["left_rubber_hand", "head_link"]
@@ -92,9 +113,14 @@ def test_root_in_joint_pos_and_bad_files_fail_clearly(robot, tmp_path):
         clip.with_(joint_pos=np.where(np.arange(29) == 3, np.nan, clip.joint_pos)).validate()
     with pytest.raises(ConfigError, match="shape"):
         clip.with_(joint_vel=clip.joint_vel[:-1]).validate()
-    np.savez(tmp_path / "names.npz", joint_pos=clip.joint_pos, fps=np.array([50.0]),
-             joint_names=np.array(["knee", *robot.joint_names[1:]]), body_pos_w=clip.body_pos_w,
-             body_quat_w=clip.body_quat_w)
+    np.savez(
+        tmp_path / "names.npz",
+        joint_pos=clip.joint_pos,
+        fps=np.array([50.0]),
+        joint_names=np.array(["knee", *robot.joint_names[1:]]),
+        body_pos_w=clip.body_pos_w,
+        body_quat_w=clip.body_quat_w,
+    )
     with pytest.raises(ConfigError, match="knee"):
         import_beyondmimic(tmp_path / "names.npz", robot)
     with pytest.raises(ConfigError, match="no such file"):
@@ -159,8 +185,14 @@ def test_contact_points_round_trip_and_older_files_load(tmp_path):
 def _gmr_file(path, clip, fps=None, **extra):
     import pickle
 
-    data = {"fps": fps or clip.fps, "root_pos": clip.root_pos, "root_rot": clip.root_quat[:, [1, 2, 3, 0]],
-            "dof_pos": clip.joint_pos, "local_body_pos": None, "link_body_list": None} | extra
+    data = {
+        "fps": fps or clip.fps,
+        "root_pos": clip.root_pos,
+        "root_rot": clip.root_quat[:, [1, 2, 3, 0]],
+        "dof_pos": clip.joint_pos,
+        "local_body_pos": None,
+        "link_body_list": None,
+    } | extra
     with open(path, "wb") as f:
         pickle.dump(data, f)
     return path
@@ -169,8 +201,9 @@ def _gmr_file(path, clip, fps=None, **extra):
 def test_gmr_pkl_round_trip_and_resampling(robot, tmp_path):
     clip = _synthetic(robot, frames=31, fps=50.0)
     imported, report = import_motion(_gmr_file(tmp_path / "m.pkl", clip), robot)
-    assert report.source_format == "gmr-pkl" and clip_arrays_equal(clip.with_(source=imported.source), imported,
-                                                                   atol=1e-9)
+    assert report.source_format == "gmr-pkl" and clip_arrays_equal(
+        clip.with_(source=imported.source), imported, atol=1e-9
+    )
     # the same samples read as 30 fps: 1 s of motion, resampled to 51 frames at 50 fps
     slow, report = import_motion(_gmr_file(tmp_path / "s.pkl", clip, fps=30.0), robot)
     assert slow.num_frames == 51 and slow.fps == 50.0 and any("30 -> 50" in d for d in report.derived)

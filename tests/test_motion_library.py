@@ -91,8 +91,15 @@ def test_the_ik_keeps_joints_under_the_speed_bound_when_a_target_jumps():
     (tens of rad/s); bounded, no hinge moves faster than MAX_JOINT_SPEED between frames."""
     from contactmimic.motion.authoring import solve_ik
 
-    hand = Track("right_hand_tip", (Key(0.0, (0.25, -0.25, 0.9)), Key(0.5, (0.25, -0.25, 0.9), ease=False),
-                                    Key(0.52, (0.25, -0.25, 1.3), ease=False)), position_cost=2.0)
+    hand = Track(
+        "right_hand_tip",
+        (
+            Key(0.0, (0.25, -0.25, 0.9)),
+            Key(0.5, (0.25, -0.25, 0.9), ease=False),
+            Key(0.52, (0.25, -0.25, 1.3), ease=False),
+        ),
+        position_cost=2.0,
+    )
     spec = MotionSpec("jump", "", 1.0, (), (Track("pelvis", (Key(0.0, (0.0, 0.0, 0.76)),)), hand))
     free, bounded = (solve_ik(spec, iterations=6, max_joint_speed=v) for v in (None, MAX_JOINT_SPEED))
 

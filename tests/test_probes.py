@@ -53,8 +53,11 @@ def test_recorder_records_input_and_every_hidden_layer():
     actor = nn.Sequential(nn.Linear(6, 8), nn.ELU(), nn.Linear(8, 4), nn.ELU(), nn.Linear(4, 2))
     layers = record_policy(actor, torch.randn(5, 6))
     assert {k: v.shape for k, v in layers.items()} == {"input": (5, 6), "hidden_0": (5, 8), "hidden_1": (5, 4)}
-    np.testing.assert_allclose(layers["hidden_1"], torch.nn.functional.elu(actor[2](actor[1](actor[0](
-        torch.from_numpy(layers["input"]))))).detach().numpy(), atol=1e-6)
+    np.testing.assert_allclose(
+        layers["hidden_1"],
+        torch.nn.functional.elu(actor[2](actor[1](actor[0](torch.from_numpy(layers["input"]))))).detach().numpy(),
+        atol=1e-6,
+    )
     recorder = ActivationRecorder(actor)
     actor(torch.randn(3, 6))
     actor(torch.randn(2, 6))
@@ -78,5 +81,4 @@ def test_recorder_follows_execution_not_registration():
             return self.head(self.encoder(x))
 
     layers = record_policy(HeadFirst(), torch.randn(4, 5))
-    assert [(k, v.shape) for k, v in layers.items()] == [("input", (4, 5)), ("hidden_0", (4, 8)),
-                                                         ("hidden_1", (4, 3))]
+    assert [(k, v.shape) for k, v in layers.items()] == [("input", (4, 5)), ("hidden_0", (4, 8)), ("hidden_1", (4, 3))]

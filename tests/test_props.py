@@ -79,7 +79,7 @@ def test_free_box_rests_on_a_table_and_fixed_props_never_meet():
     for _ in range(400):
         mujoco.mj_step(model, data)
     assert data.qpos[2] == pytest.approx(0.5, abs=3e-3)  # fell 2 cm onto the top and rests there
-    geoms = {model.geom(g).name.split("/")[0] for c in data.contact[:data.ncon] for g in (c.geom1, c.geom2)}
+    geoms = {model.geom(g).name.split("/")[0] for c in data.contact[: data.ncon] for g in (c.geom1, c.geom2)}
     assert geoms == {"box", "table"}  # the box on the table only: no table-chair contact
 
 

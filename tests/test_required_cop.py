@@ -24,12 +24,18 @@ def _home_clip(accel_y: float, frames: int = 41):
     qpos = home_qpos(model)
     root = model.jnt_qposadr[model.joint(ROOT_JOINT).id]
     t = np.arange(frames) / 50.0
-    pos = np.tile(qpos[root:root + 3], (frames, 1))
-    pos[:, 1] += 0.5 * accel_y * t ** 2
+    pos = np.tile(qpos[root : root + 3], (frames, 1))
+    pos[:, 1] += 0.5 * accel_y * t**2
     joints = [qpos[model.jnt_qposadr[model.joint(j).id]] for j in joint_order()]
-    clip = clip_from_joints(Robot.from_model(model, joint_order()), fps=50.0, root_pos=pos,
-                            root_quat=np.tile(qpos[root + 3:root + 7], (frames, 1)),
-                            joint_pos=np.tile(joints, (frames, 1)), joint_names=joint_order(), source="test")
+    clip = clip_from_joints(
+        Robot.from_model(model, joint_order()),
+        fps=50.0,
+        root_pos=pos,
+        root_quat=np.tile(qpos[root + 3 : root + 7], (frames, 1)),
+        joint_pos=np.tile(joints, (frames, 1)),
+        joint_names=joint_order(),
+        source="test",
+    )
     data = mujoco.MjData(model)
     data.qpos[:] = qpos
     mujoco.mj_kinematics(model, data)

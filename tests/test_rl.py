@@ -72,12 +72,8 @@ def test_encoders_are_causal(kind):
 
 def test_pica_losses_by_hand():
     cfg = PicaCfg()
-    target = torch.tensor([[0.1, 0.05, 0.0, 0.2],
-                           [0.3, 0.02, 1.0, 0.4],
-                           [-0.1, 0.08, 0.0, 0.0]])
-    pred = torch.tensor([[0.0, 0.5, 2.0, 0.1],
-                         [1.0, -0.5, -1.0, 0.2],
-                         [0.5, 0.0, 0.0, -0.3]])
+    target = torch.tensor([[0.1, 0.05, 0.0, 0.2], [0.3, 0.02, 1.0, 0.4], [-0.1, 0.08, 0.0, 0.0]])
+    pred = torch.tensor([[0.0, 0.5, 2.0, 0.1], [1.0, -0.5, -1.0, 0.2], [0.5, 0.0, 0.0, -0.3]])
     losses = pica_losses(pred, target, cfg)
     # BCE on the raw 0/1 detachment target: mean of -log sigmoid(-2), -log sigmoid(-1), -log sigmoid(0)
     sig = lambda x: 1 / (1 + math.exp(-x))  # noqa: E731
@@ -113,17 +109,40 @@ def test_same_seed_same_first_iterations(tmp_path):
     a, b = (load_checkpoint(latest_checkpoint(r)) for r in runs)
     for key, value in a["actor_state_dict"].items():
         torch.testing.assert_close(value, b["actor_state_dict"][key], msg=key)
-    other = _quiet_train("press", TrainCfg(method="pica", iterations=2, num_steps_per_env=8, seed=4), num_envs=8,
-                         num_threads=1, runs_root=tmp_path / "r2")
+    other = _quiet_train(
+        "press",
+        TrainCfg(method="pica", iterations=2, num_steps_per_env=8, seed=4),
+        num_envs=8,
+        num_threads=1,
+        runs_root=tmp_path / "r2",
+    )
     c = load_checkpoint(latest_checkpoint(other))
     assert any(not torch.equal(v, c["actor_state_dict"][k]) for k, v in a["actor_state_dict"].items())
 
 
 def test_killed_run_resumes_and_bad_checkpoints_are_refused(tmp_path):
     runs = tmp_path / "runs"
-    cmd = [sys.executable, "-m", "contactmimic.cli", "train", "press", "--method", "gla_no_pica", "--iterations", "500",
-           "--num-envs", "8", "--num-steps-per-env", "8", "--save-interval", "1", "--num-threads", "1",
-           "--runs", str(runs)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "contactmimic.cli",
+        "train",
+        "press",
+        "--method",
+        "gla_no_pica",
+        "--iterations",
+        "500",
+        "--num-envs",
+        "8",
+        "--num-steps-per-env",
+        "8",
+        "--save-interval",
+        "1",
+        "--num-threads",
+        "1",
+        "--runs",
+        str(runs),
+    ]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.time() + 240
@@ -164,8 +183,13 @@ def test_onnx_export_matches_torch(tmp_path, method):
 
     from contactmimic.cli import main
 
-    run = _quiet_train("press", TrainCfg(method=method, iterations=1, num_steps_per_env=8), num_envs=8,
-                       num_threads=1, runs_root=tmp_path)
+    run = _quiet_train(
+        "press",
+        TrainCfg(method=method, iterations=1, num_steps_per_env=8),
+        num_envs=8,
+        num_threads=1,
+        runs_root=tmp_path,
+    )
     ckpt = latest_checkpoint(run)
     with contextlib.redirect_stdout(io.StringIO()):
         assert main(["export", str(ckpt), "--onnx", "--out", str(tmp_path / "policy.onnx")]) == 0
@@ -186,7 +210,7 @@ def test_onnx_export_matches_torch(tmp_path, method):
     feeds = {"state": state}
     if METHODS[method][0] != "none":
         feeds["history"] = obs["history"].numpy()
-    got = np.concatenate([session.run(None, {k: v[i:i + 1] for k, v in feeds.items()})[0] for i in range(4)])
+    got = np.concatenate([session.run(None, {k: v[i : i + 1] for k, v in feeds.items()})[0] for i in range(4)])
     np.testing.assert_allclose(got, expected, atol=1e-5, rtol=1e-4)
     env.close()
 
@@ -209,8 +233,9 @@ def test_importer_and_onnx_runtime_share_a_process(tmp_path):
         "import onnxruntime\n"
         "print('ok', onnxruntime.__version__)\n"
     )
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
-                          cwd=Path(__file__).parents[1])
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=300, cwd=Path(__file__).parents[1]
+    )
     assert done.returncode == 0, done.stderr[-2000:]
     assert done.stdout.strip().startswith("ok")
 
@@ -301,8 +326,27 @@ def test_cli_train_then_eval(tmp_path, capsys):
 
     from contactmimic.cli import main
 
-    assert main(["train", "press", "--method", "state_only", "--iterations", "2", "--num-envs", "8",
-                 "--num-steps-per-env", "8", "--num-threads", "1", "--runs", str(tmp_path)]) == 0
+    assert (
+        main(
+            [
+                "train",
+                "press",
+                "--method",
+                "state_only",
+                "--iterations",
+                "2",
+                "--num-envs",
+                "8",
+                "--num-steps-per-env",
+                "8",
+                "--num-threads",
+                "1",
+                "--runs",
+                str(tmp_path),
+            ]
+        )
+        == 0
+    )
     run_dir = Path(json.loads(capsys.readouterr().out.strip().splitlines()[-1])["run_dir"])
     config = json.loads((run_dir / "config.json").read_text())
     assert config["task"] == "press" and config["train_cfg"]["method"] == "state_only"

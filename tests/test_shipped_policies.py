@@ -52,8 +52,13 @@ def test_the_shipped_record_reproduces(name):
     words = block["command"].split()
     episodes, start = int(words[words.index("--episodes") + 1]), words[words.index("--start") + 1]
     conditions = tuple(expected)
-    results = evaluate_contact({"shipped": [str(SHIPPED_DIR / f"{name}.onnx")]}, episodes=episodes, start=start,
-                               conditions=conditions, num_threads=1)
+    results = evaluate_contact(
+        {"shipped": [str(SHIPPED_DIR / f"{name}.onnx")]},
+        episodes=episodes,
+        start=start,
+        conditions=conditions,
+        num_threads=1,
+    )
     for r in results["results"]:
         for key, value in expected[r["condition"]].items():
             got = r["metrics"][key]["mean"]

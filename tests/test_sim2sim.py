@@ -19,8 +19,18 @@ from contactmimic.tasks.humanoid.config import tracking_env_cfg
 
 
 def _deploy_env():
-    cfg = with_sim(tracking_env_cfg(sitting_clip, randomize=False, augment=False, state_estimation=False,
-                                    command_noise=0.0, observation_noise=False), num_envs=1, num_threads=1)
+    cfg = with_sim(
+        tracking_env_cfg(
+            sitting_clip,
+            randomize=False,
+            augment=False,
+            state_estimation=False,
+            command_noise=0.0,
+            observation_noise=False,
+        ),
+        num_envs=1,
+        num_threads=1,
+    )
     return ContactEnv(cfg)
 
 
@@ -31,7 +41,7 @@ def test_observation_parity_with_the_training_env(frame):
     env = _deploy_env()
     clip = sitting_clip()
     rng = np.random.default_rng(frame)
-    qpos = torch.from_numpy(clip_qpos(env.model, clip, clip_props(clip))[frame:frame + 1].copy())
+    qpos = torch.from_numpy(clip_qpos(env.model, clip, clip_props(clip))[frame : frame + 1].copy())
     qpos[:, 7:] += torch.from_numpy(rng.normal(0.0, 0.05, qpos.shape[1] - 7))  # a state off the reference
     qvel = torch.from_numpy(rng.normal(0.0, 0.3, (1, env.model.nv)))
     env.sim.reset(torch.tensor([0]), qpos=qpos, qvel=qvel)
@@ -86,8 +96,14 @@ def test_exported_policy_runs_in_the_runner(tmp_path):
     from contactmimic.runs.train import train
 
     cfg = TrainCfg(method="state_only", iterations=1, num_steps_per_env=4, seed=0, save_interval=1)
-    run = train("sit-chair", cfg, num_envs=2, num_threads=1, run_dir=tmp_path / "deploy",
-                task_overrides={"state_estimation": False, "randomize": False})
+    run = train(
+        "sit-chair",
+        cfg,
+        num_envs=2,
+        num_threads=1,
+        run_dir=tmp_path / "deploy",
+        task_overrides={"state_estimation": False, "randomize": False},
+    )
     onnx_path = export_onnx(latest_checkpoint(run), tmp_path / "policy.onnx")
     meta = read_metadata(onnx_path)
     assert meta["kp"] and len(meta["kp"]) == 29 and meta["task_overrides"]["state_estimation"] is False
@@ -99,8 +115,20 @@ def test_exported_policy_runs_in_the_runner(tmp_path):
     from contactmimic.cli import main
 
     clip_file = sitting_clip().save(tmp_path / "sit.npz")
-    assert main(["deploy", str(onnx_path), "--clip", str(clip_file), "--steps", "12", "--switch", "5:pelvis=off",
-                 "--video", str(tmp_path / "onoff.mp4")]) in (0, 3)  # 3: no GL here
+    assert main(
+        [
+            "deploy",
+            str(onnx_path),
+            "--clip",
+            str(clip_file),
+            "--steps",
+            "12",
+            "--switch",
+            "5:pelvis=off",
+            "--video",
+            str(tmp_path / "onoff.mp4"),
+        ]
+    ) in (0, 3)  # 3: no GL here
     assert main(["deploy", str(onnx_path), "--switch", "5:pelvis=maybe", "--clip", str(clip_file)]) == 2
     assert main(["deploy", str(onnx_path)]) == 2  # neither --clip nor --motion
     if (tmp_path / "onoff.mp4").exists():
@@ -117,8 +145,23 @@ def test_exported_policy_runs_in_the_runner(tmp_path):
 def test_train_rejects_unknown_task_overrides(tmp_path, capsys):
     from contactmimic.cli import main
 
-    assert main(["train", "sit-chair", "--iterations", "1", "--num-envs", "2", "--runs", str(tmp_path),
-                 "--set", "state_estimaton=false"]) == 2
+    assert (
+        main(
+            [
+                "train",
+                "sit-chair",
+                "--iterations",
+                "1",
+                "--num-envs",
+                "2",
+                "--runs",
+                str(tmp_path),
+                "--set",
+                "state_estimaton=false",
+            ]
+        )
+        == 2
+    )
     assert "state_estimation" in capsys.readouterr().err  # the valid names are listed
 
 
@@ -131,10 +174,26 @@ def test_resume_refuses_other_task_overrides(tmp_path, capsys):
     last = lambda: max(int(p.stem.split("_")[1]) for p in run_dir.glob("model_*.pt"))  # noqa: E731
     first = last()
     capsys.readouterr()
-    assert main(["train", "sit-chair", "--iterations", "2", "--resume", str(run_dir),
-                 "--set", "state_estimation=false", "action_saturation=true"]) == 2
+    assert (
+        main(
+            [
+                "train",
+                "sit-chair",
+                "--iterations",
+                "2",
+                "--resume",
+                str(run_dir),
+                "--set",
+                "state_estimation=false",
+                "action_saturation=true",
+            ]
+        )
+        == 2
+    )
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "would change it" in err[0]
-    assert main(["train", "sit-chair", "--iterations", "2", "--resume", str(run_dir),
-                 "--set", "state_estimation=false"]) == 0  # the same overrides: it continues
+    assert (
+        main(["train", "sit-chair", "--iterations", "2", "--resume", str(run_dir), "--set", "state_estimation=false"])
+        == 0
+    )  # the same overrides: it continues
     assert last() > first

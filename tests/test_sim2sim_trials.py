@@ -17,8 +17,18 @@ from contactmimic.tasks.humanoid.config import build_tracking_scene, tracking_en
 
 
 def _meta() -> dict:
-    cfg = with_sim(tracking_env_cfg(sitting_clip, randomize=False, augment=False, state_estimation=False,
-                                    command_noise=0.0, observation_noise=False), num_envs=1, num_threads=1)
+    cfg = with_sim(
+        tracking_env_cfg(
+            sitting_clip,
+            randomize=False,
+            augment=False,
+            state_estimation=False,
+            command_noise=0.0,
+            observation_noise=False,
+        ),
+        num_envs=1,
+        num_threads=1,
+    )
     env = ContactEnv(cfg)
     meta = env_metadata(env, ["actor"]) | {"history_group": None}
     env.close()
@@ -62,16 +72,21 @@ def test_latency_holds_the_previous_targets_for_its_pd_steps(latency):
     data.qpos[:], data.qvel[:] = runner.data.qpos, runner.data.qvel
     action = np.full(len(previous), 0.5)
     runner.act(action)
-    new = np.clip(runner.default + runner.action_scale * np.clip(action, -runner.action_clip, runner.action_clip)
-                  if runner.action_clip else runner.default + runner.action_scale * action,
-                  runner.ctrl_low, runner.ctrl_high)
+    new = np.clip(
+        runner.default + runner.action_scale * np.clip(action, -runner.action_clip, runner.action_clip)
+        if runner.action_clip
+        else runner.default + runner.action_scale * action,
+        runner.ctrl_low,
+        runner.ctrl_high,
+    )
     np.testing.assert_allclose(runner.targets, new)
     for k in range(runner.decimation):
         target = previous if k < latency else new
         q, qd = data.qpos[runner._qadr], data.qvel[runner._dadr]
         data.qfrc_applied[:] = 0.0
-        data.qfrc_applied[runner._dadr] = np.clip(runner.kp * (target - q) - runner.kd * qd, -runner.effort,
-                                                  runner.effort)
+        data.qfrc_applied[runner._dadr] = np.clip(
+            runner.kp * (target - q) - runner.kd * qd, -runner.effort, runner.effort
+        )
         mujoco.mj_step(runner.model, data)
     np.testing.assert_allclose(runner.data.qpos, data.qpos, atol=1e-12)
 
@@ -79,8 +94,11 @@ def test_latency_holds_the_previous_targets_for_its_pd_steps(latency):
 def test_bad_trial_settings_get_one_clear_error():
     from contactmimic.eval.sim2sim import TrialCfg, run_trial
 
-    for field, value, message in (("runs", 0, "runs must be at least 1"), ("latency_ms", -1, "latency_ms"),
-                                  ("joint_noise", -0.1, "joint_noise")):
+    for field, value, message in (
+        ("runs", 0, "runs must be at least 1"),
+        ("latency_ms", -1, "latency_ms"),
+        ("joint_noise", -0.1, "joint_noise"),
+    ):
         with pytest.raises(ConfigError, match=message):
             TrialCfg(**{field: value})
     with pytest.raises(ConfigError, match="setting must be one of"):
@@ -102,8 +120,14 @@ def test_trials_of_an_untrained_policy_on_the_sitting_clip(tmp_path):
     from contactmimic.runs.train import train
 
     cfg = TrainCfg(method="state_only", iterations=1, num_steps_per_env=4, seed=0, save_interval=1)
-    run = train("sit-chair", cfg, num_envs=2, num_threads=1, run_dir=tmp_path / "run",
-                task_overrides={"state_estimation": False, "randomize": False})
+    run = train(
+        "sit-chair",
+        cfg,
+        num_envs=2,
+        num_threads=1,
+        run_dir=tmp_path / "run",
+        task_overrides={"state_estimation": False, "randomize": False},
+    )
     onnx_path = export_onnx(latest_checkpoint(run), tmp_path / "policy.onnx")
     clip = sitting_clip()
     torso = clip.body_names.index("torso_link")

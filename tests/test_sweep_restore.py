@@ -28,9 +28,19 @@ def test_contactmimic_sweep_probes_the_onnx_files_it_scores(tmp_path):
     from contactmimic.rl.runner import actor_from_checkpoint, latest_checkpoint
     from contactmimic.runs.policy_file import policy_actor
 
-    cfg = ContactMimicCfg(motion="sit_and_squat", variants=("contactmimic",), seeds=(0,), iterations=1,
-                          num_envs=4, num_steps_per_env=4, episodes=2, out=str(tmp_path / "cm"), workers=1,
-                          deployable=True, probes=True)
+    cfg = ContactMimicCfg(
+        motion="sit_and_squat",
+        variants=("contactmimic",),
+        seeds=(0,),
+        iterations=1,
+        num_envs=4,
+        num_steps_per_env=4,
+        episodes=2,
+        out=str(tmp_path / "cm"),
+        workers=1,
+        deployable=True,
+        probes=True,
+    )
     results = json.loads(Path(run_contactmimic(cfg)["results"]).read_text())
     assert results["methods"]["contactmimic"][0].endswith(".onnx")
     assert "contactmimic" in results["probes"] and results["probes"]["contactmimic"]
@@ -77,14 +87,35 @@ def test_set_reaches_every_training_and_a_bad_one_gets_one_line(tmp_path, capsys
     from contactmimic.cli import main
     from contactmimic.rl.runner import latest_checkpoint, load_checkpoint
 
-    assert main(["bench", "contactmimic", "--motion", "sit_and_squat", "--out", str(tmp_path / "bad"),
-                 "--set", "action_saturaton=true"]) == 2
+    assert (
+        main(
+            [
+                "bench",
+                "contactmimic",
+                "--motion",
+                "sit_and_squat",
+                "--out",
+                str(tmp_path / "bad"),
+                "--set",
+                "action_saturaton=true",
+            ]
+        )
+        == 2
+    )
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "action_saturation" in err[0]  # the valid names are listed
     assert not (tmp_path / "bad").exists()
-    cfg = ContactMimicCfg(motion="sit_and_squat", variants=("keypoint",), seeds=(0,), iterations=1, num_envs=2,
-                          num_steps_per_env=2, out=str(tmp_path / "cm"), deployable=True,
-                          set=("action_saturation=true",))
+    cfg = ContactMimicCfg(
+        motion="sit_and_squat",
+        variants=("keypoint",),
+        seeds=(0,),
+        iterations=1,
+        num_envs=2,
+        num_steps_per_env=2,
+        out=str(tmp_path / "cm"),
+        deployable=True,
+        set=("action_saturation=true",),
+    )
     assert cfg.task_overrides() == {"state_estimation": False, "action_saturation": True}
     _train_job(asdict(cfg), "keypoint", 0)
     run = load_checkpoint(latest_checkpoint(_run_dir(cfg, "keypoint", 0)))["run"]

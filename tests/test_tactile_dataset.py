@@ -19,19 +19,26 @@ FPS = 10
 
 
 def _features():
-    return tactile_features(state_names=[f"joint{i}" for i in range(4)], action_names=[f"a{i}" for i in range(4)],
-                            image_shape=(48, 64), carpet_shape=(4, 6), fps=FPS)
+    return tactile_features(
+        state_names=[f"joint{i}" for i in range(4)],
+        action_names=[f"a{i}" for i in range(4)],
+        image_shape=(48, 64),
+        carpet_shape=(4, 6),
+        fps=FPS,
+    )
 
 
 def _episode(rng, t=12):
-    return {"observation.images.egocentric": rng.integers(0, 255, (t, 48, 64, 3), dtype=np.uint8),
-            "observation.images.third_person": np.full((t, 48, 64, 3), 128, dtype=np.uint8),
-            "observation.tactile.left": rng.integers(0, 4096, (t, 1062), dtype=np.uint16),
-            "observation.tactile.right": rng.integers(0, 4096, (t, 1062), dtype=np.uint16),
-            "observation.tactile_carpet": rng.integers(0, 4096, (t, 4, 6), dtype=np.uint16),
-            "observation.state": rng.standard_normal((t, 4)).astype(np.float32),
-            "action": rng.standard_normal((t, 4)).astype(np.float32),
-            "pressure": np.full(t, 1, dtype=np.int64)}
+    return {
+        "observation.images.egocentric": rng.integers(0, 255, (t, 48, 64, 3), dtype=np.uint8),
+        "observation.images.third_person": np.full((t, 48, 64, 3), 128, dtype=np.uint8),
+        "observation.tactile.left": rng.integers(0, 4096, (t, 1062), dtype=np.uint16),
+        "observation.tactile.right": rng.integers(0, 4096, (t, 1062), dtype=np.uint16),
+        "observation.tactile_carpet": rng.integers(0, 4096, (t, 4, 6), dtype=np.uint16),
+        "observation.state": rng.standard_normal((t, 4)).astype(np.float32),
+        "action": rng.standard_normal((t, 4)).astype(np.float32),
+        "pressure": np.full(t, 1, dtype=np.int64),
+    }
 
 
 @pytest.fixture(scope="module")
@@ -60,8 +67,13 @@ def test_round_trip(written):
     assert ds.tasks == list(TASKS) and len(ds.episodes) == 8
     for i in (0, 5):
         got = ds.episode(i)
-        for key in ("observation.tactile.left", "observation.tactile_carpet", "observation.state", "action",
-                    "pressure"):
+        for key in (
+            "observation.tactile.left",
+            "observation.tactile_carpet",
+            "observation.state",
+            "action",
+            "pressure",
+        ):
             np.testing.assert_array_equal(got[key], episodes[i][key])
         assert got["observation.tactile.left"].dtype == np.uint16
         video = got["observation.images.third_person"]
@@ -92,11 +104,24 @@ def test_layout_matches_lerobot_v3(written):
     assert data.column("index").to_pylist()[0] == 36 and set(data.column("episode_index").to_pylist()) == {3}
     # episode index file: the columns lerobot reads to locate each episode's rows and video segments
     episodes = pq.read_table(root / "meta/episodes/chunk-000/file-000.parquet")
-    expected = {"episode_index", "tasks", "length", "data/chunk_index", "data/file_index", "dataset_from_index",
-                "dataset_to_index", "meta/episodes/chunk_index", "meta/episodes/file_index"}
+    expected = {
+        "episode_index",
+        "tasks",
+        "length",
+        "data/chunk_index",
+        "data/file_index",
+        "dataset_from_index",
+        "dataset_to_index",
+        "meta/episodes/chunk_index",
+        "meta/episodes/file_index",
+    }
     for key in ("observation.images.egocentric", "observation.images.third_person"):
-        expected |= {f"videos/{key}/chunk_index", f"videos/{key}/file_index", f"videos/{key}/from_timestamp",
-                     f"videos/{key}/to_timestamp"}
+        expected |= {
+            f"videos/{key}/chunk_index",
+            f"videos/{key}/file_index",
+            f"videos/{key}/from_timestamp",
+            f"videos/{key}/to_timestamp",
+        }
     assert set(episodes.column_names) == expected
     assert episodes.column("tasks").to_pylist()[4] == ["Sponge Strong"]
     # tasks: the task string is the (pandas) index, task_index the column
@@ -132,20 +157,29 @@ def test_validate_catches_each_problem(written, tmp_path):
     path = root / "data/chunk-000/file-004.parquet"
     table = pq.read_table(path)
     column = table.column("observation.tactile.right").cast(pa.list_(pa.int32(), 1062))
-    pq.write_table(table.set_column(table.column_names.index("observation.tactile.right"), "observation.tactile.right",
-                                    column), path)
+    pq.write_table(
+        table.set_column(table.column_names.index("observation.tactile.right"), "observation.tactile.right", column),
+        path,
+    )
     cases["int32>[1062], the feature says uint16"] = root
     root = _copy(written, tmp_path / "range")
     path = root / "data/chunk-000/file-005.parquet"
     table = pq.read_table(path)
     values = np.asarray(table.column("observation.tactile.left").to_pylist(), dtype=np.uint16)
     values[3, 10] = 5000
-    pq.write_table(table.set_column(table.column_names.index("observation.tactile.left"), "observation.tactile.left",
-                                    pa.array(values.tolist(), pa.list_(pa.uint16(), 1062))), path)
+    pq.write_table(
+        table.set_column(
+            table.column_names.index("observation.tactile.left"),
+            "observation.tactile.left",
+            pa.array(values.tolist(), pa.list_(pa.uint16(), 1062)),
+        ),
+        path,
+    )
     cases["above the 12-bit 4095"] = root
     root = _copy(written, tmp_path / "frames")
-    write_mp4([np.zeros((48, 64, 3), np.uint8)] * 7,
-              root / "videos/observation.images.egocentric/chunk-000/file-006.mp4", FPS)
+    write_mp4(
+        [np.zeros((48, 64, 3), np.uint8)] * 7, root / "videos/observation.images.egocentric/chunk-000/file-006.mp4", FPS
+    )
     cases["has 7 frames, the episode 12"] = root
     for message, root in cases.items():
         report = validate(root)
@@ -192,9 +226,13 @@ def test_views_of_an_episode_and_the_dataset(written, tmp_path):
     ds = Dataset.open(root)
     video = episode_video(ds, 3, tmp_path / "ep3.mp4")
     assert count_mp4_frames(video) == 12
-    png = save_frame_heatmap(TaxelLayout.vendor(), episodes[0]["observation.tactile.left"][0],
-                             episodes[0]["observation.tactile.right"][0], episodes[0]["observation.tactile_carpet"][0],
-                             tmp_path / "frame.png")
+    png = save_frame_heatmap(
+        TaxelLayout.vendor(),
+        episodes[0]["observation.tactile.left"][0],
+        episodes[0]["observation.tactile.right"][0],
+        episodes[0]["observation.tactile_carpet"][0],
+        tmp_path / "frame.png",
+    )
     assert png.stat().st_size > 1000
     curves = summary_plot(ds, tmp_path / "summary.png")
     assert set(curves) == set(TASKS) and (tmp_path / "summary.png").is_file()
@@ -208,8 +246,22 @@ def test_cli_view(written, tmp_path, capsys):
     from contactmimic.cli import main
 
     root, _ = written
-    assert main(["dataset", "view", str(root), "--episode", "1", "--out", str(tmp_path / "e.mp4"), "--summary",
-                 str(tmp_path / "s.png")]) == 0
+    assert (
+        main(
+            [
+                "dataset",
+                "view",
+                str(root),
+                "--episode",
+                "1",
+                "--out",
+                str(tmp_path / "e.mp4"),
+                "--summary",
+                str(tmp_path / "s.png"),
+            ]
+        )
+        == 0
+    )
     out = _json.loads(capsys.readouterr().out)
     assert out["video"].endswith("e.mp4") and (tmp_path / "s.png").is_file()
     assert set(out["summary"]["intensity_by_task"]) == set(TASKS)
@@ -220,9 +272,11 @@ def test_bad_episodes_fail_clearly_and_write_nothing(tmp_path):
 
     writer = DatasetWriter(tmp_path / "bad", _features(), FPS)
     frames = _episode(np.random.default_rng(3))
-    for key, value, message in (("observation.tactile.left", frames["observation.tactile.left"][:, :100], "shape"),
-                                ("observation.images.egocentric", np.zeros((12, 48, 64), np.uint8), "uint8"),
-                                ("observation.tactile.right", frames["observation.tactile.right"] + 4095, "0-4095")):
+    for key, value, message in (
+        ("observation.tactile.left", frames["observation.tactile.left"][:, :100], "shape"),
+        ("observation.images.egocentric", np.zeros((12, 48, 64), np.uint8), "uint8"),
+        ("observation.tactile.right", frames["observation.tactile.right"] + 4095, "0-4095"),
+    ):
         with pytest.raises(ConfigError, match=message):
             writer.add_episode(frames | {key: value}, "Towel Strong")
     assert not (tmp_path / "bad" / "meta").exists()

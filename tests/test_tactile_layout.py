@@ -31,7 +31,7 @@ def test_vendor_totals_and_regions(layout):
 def test_sparse_pooling_on_a_hand_made_frame(layout):
     frame = np.zeros(1062, dtype=np.uint16)
     tip = layout.region("index_tip")
-    frame[tip.start:tip.stop] = [0, 0, 0, 0, 900, 0, 0, 0, 0]  # one pressed taxel in the centre of the tip
+    frame[tip.start : tip.stop] = [0, 0, 0, 0, 900, 0, 0, 0, 0]  # one pressed taxel in the centre of the tip
     palm = layout.region("palm")
     grid = np.arange(palm.start, palm.stop).reshape(8, 14)
     frame[grid[:, 6:8].ravel()] = 4095  # the whole middle palm zone (2 columns) saturated
@@ -64,8 +64,9 @@ def test_normalization():
 def test_layout_file_round_trip_and_bad_layouts(layout, tmp_path):
     assert TaxelLayout.load(layout.save(tmp_path / "layout.json")) == layout
     with pytest.raises(ConfigError, match="without gaps"):
-        TaxelLayout((Region("index", "tip", 3, 3, 0, (0, 0, 0), 0.001), Region("index", "pad", 2, 2, 10, (0, 0, 0),
-                                                                                0.001)))
+        TaxelLayout(
+            (Region("index", "tip", 3, 3, 0, (0, 0, 0), 0.001), Region("index", "pad", 2, 2, 10, (0, 0, 0), 0.001))
+        )
     (tmp_path / "bad.json").write_text("{}")
     with pytest.raises(ConfigError, match="regions"):
         TaxelLayout.load(tmp_path / "bad.json")

@@ -16,15 +16,28 @@ def _m(mean, lo, hi):
 def _results(cm_on, cm_off, cm_term, cm_mm, kp_mm, prop=None):
     """``prop``: {condition: (displacement, lift)} of a free prop, None where the motion has none."""
     rows = []
-    for method, on, off, term, mm in (("contactmimic", cm_on, cm_off, cm_term, cm_mm),
-                                      ("keypoint", _m(0.9, 0.8, 1.0), _m(0.9, 0.8, 1.0), (0.0, 0.0), kp_mm)):
+    for method, on, off, term, mm in (
+        ("contactmimic", cm_on, cm_off, cm_term, cm_mm),
+        ("keypoint", _m(0.9, 0.8, 1.0), _m(0.9, 0.8, 1.0), (0.0, 0.0), kp_mm),
+    ):
         for cond, share, t in (("original-on", on, term[0]), ("original-off", off, term[1])):
-            rows.append({"method": method, "condition": cond, "metrics": {
-                "contact_steps_motion": share, "terminated": _m(t, 0, 1), "mpjpe_root_mm": _m(mm, mm - 5, mm + 5),
-                "object_displacement": _m(prop[cond][0], 0, 1) if prop else None,
-                "object_lift": _m(prop[cond][1], 0, 1) if prop else None}})
-    return {"results": rows, "sweep": {"seeds": [0, 1, 2], "iterations": 3000, "num_envs": 64,
-                                       "num_steps_per_env": 24, "deployable": True}}
+            rows.append(
+                {
+                    "method": method,
+                    "condition": cond,
+                    "metrics": {
+                        "contact_steps_motion": share,
+                        "terminated": _m(t, 0, 1),
+                        "mpjpe_root_mm": _m(mm, mm - 5, mm + 5),
+                        "object_displacement": _m(prop[cond][0], 0, 1) if prop else None,
+                        "object_lift": _m(prop[cond][1], 0, 1) if prop else None,
+                    },
+                }
+            )
+    return {
+        "results": rows,
+        "sweep": {"seeds": [0, 1, 2], "iterations": 3000, "num_envs": 64, "num_steps_per_env": 24, "deployable": True},
+    }
 
 
 def test_the_bar_by_hand():
@@ -37,8 +50,9 @@ def test_the_bar_by_hand():
 
 def test_every_motion_has_a_row(tmp_path):
     (tmp_path / "contact_wipe_whiteboard").mkdir()
-    (tmp_path / "contact_wipe_whiteboard" / "results.json").write_text(json.dumps(
-        _results(_m(0.4, 0.3, 0.5), _m(0.0, 0.0, 0.01), (0.0, 0.0), 90.0, 85.0)))
+    (tmp_path / "contact_wipe_whiteboard" / "results.json").write_text(
+        json.dumps(_results(_m(0.4, 0.3, 0.5), _m(0.0, 0.0, 0.01), (0.0, 0.0), 90.0, 85.0))
+    )
     rows, table = ten_summary(tmp_path, ["wipe_whiteboard", "kick_chair"])
     assert [r["run"] for r in rows] == [True, False]
     lines = table.splitlines()
@@ -49,8 +63,9 @@ def test_every_motion_has_a_row(tmp_path):
 def test_a_free_props_displacement_and_lift_are_listed(tmp_path):
     (tmp_path / "contact_pick_up_box").mkdir()
     prop = {"original-on": (0.02, 0.17), "original-off": (0.0, 0.004)}  # lifted and put back / left alone
-    (tmp_path / "contact_pick_up_box" / "results.json").write_text(json.dumps(
-        _results(_m(0.4, 0.3, 0.5), _m(0.0, 0.0, 0.01), (0.0, 0.0), 90.0, 85.0, prop=prop)))
+    (tmp_path / "contact_pick_up_box" / "results.json").write_text(
+        json.dumps(_results(_m(0.4, 0.3, 0.5), _m(0.0, 0.0, 0.01), (0.0, 0.0), 90.0, 85.0, prop=prop))
+    )
     _, table = ten_summary(tmp_path, ["pick_up_box"])
     assert "| 0.02 / 0.00 (0.17 / 0.00) |" in table.splitlines()[2]
 
@@ -77,9 +92,17 @@ def test_motion_tables_print_the_committed_readme_figures():
     repo = Path(__file__).resolve().parents[1]
     folder = repo / "docs/results/contact_lean_on_backrest_2"
     script = str(repo / "scripts/motion_tables.py")
-    out = subprocess.run([sys.executable, script, str(folder / "results.json"),
-                          str(repo / "docs/results/contactmimic_ten/lean_on_backrest_2.json")],
-                         capture_output=True, text=True, check=True).stdout
+    out = subprocess.run(
+        [
+            sys.executable,
+            script,
+            str(folder / "results.json"),
+            str(repo / "docs/results/contactmimic_ten/lean_on_backrest_2.json"),
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
     readme = (folder / "README.md").read_text()
     rows = [line for line in out.splitlines() if line.startswith(("| on", "| off", "| kicked", "| still", "- `model"))]
     assert len(rows) == 9 and all(row in readme for row in rows)
@@ -91,8 +114,9 @@ def test_a_motion_whose_episodes_all_end_before_its_first_contact(tmp_path):
     """step foot on chair: every episode falls before the foot's contact, so the motion's share is
     undefined in every episode (None); the row says so instead of hiding the training."""
     (tmp_path / "contact_step_foot_on_chair").mkdir()
-    (tmp_path / "contact_step_foot_on_chair" / "results.json").write_text(json.dumps(
-        _results(None, None, (1.0, 1.0), 150.0, 95.0)))
+    (tmp_path / "contact_step_foot_on_chair" / "results.json").write_text(
+        json.dumps(_results(None, None, (1.0, 1.0), 150.0, 95.0))
+    )
     rows, table = ten_summary(tmp_path, ["step_foot_on_chair"])
     assert rows[0]["contactmimic"]["on"] is None and rows[0]["meets"]["apart"] is False
     assert "never reached" in table.splitlines()[2] and "1.00 / 1.00 (**no**)" in table.splitlines()[2]

@@ -42,9 +42,9 @@ def test_contact_patch_spreads_the_normal_force_by_its_kernel():
     weight = MASS * 9.81
     peak = weight / (2 * math.pi * SIGMA**2)
     # centre taxel: 1 mm from the contact; its x neighbours 1 mm and 3 mm away
-    assert pressure[4, 4] == pytest.approx(peak * math.exp(-0.001**2 / (2 * SIGMA**2)), rel=0.02)
+    assert pressure[4, 4] == pytest.approx(peak * math.exp(-(0.001**2) / (2 * SIGMA**2)), rel=0.02)
     assert pressure[4, 5] == pytest.approx(pressure[4, 4], rel=0.02)  # both 1 mm away
-    assert pressure[4, 3] == pytest.approx(peak * math.exp(-0.003**2 / (2 * SIGMA**2)), rel=0.02)
+    assert pressure[4, 3] == pytest.approx(peak * math.exp(-(0.003**2) / (2 * SIGMA**2)), rel=0.02)
     # the kernel integrates to 1: taxels x their area sum to the normal force
     assert pressure.sum() * PITCH**2 == pytest.approx(weight, rel=0.03)
     raw = patch.raw(data)["pad"].reshape(9, 9)

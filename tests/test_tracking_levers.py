@@ -18,16 +18,18 @@ from contactmimic.tasks.humanoid.sampling import AdaptiveCfg, AdaptiveSampler
 
 
 def _env(**overrides) -> ContactEnv:
-    cfg = tracking_env_cfg(sitting_clip, randomize=False, augment=False, observation_noise=False, command_noise=0.0,
-                           **overrides)
+    cfg = tracking_env_cfg(
+        sitting_clip, randomize=False, augment=False, observation_noise=False, command_noise=0.0, **overrides
+    )
     return ContactEnv(with_sim(cfg, num_envs=2, num_threads=1))
 
 
 def test_zero_action_in_reference_mode_targets_the_reference_joints():
     env = _env(action_mode="reference")
     clip = sitting_clip()
-    cols = clip.joint_index([env.model.joint(int(env.model.actuator_trnid[i, 0])).name
-                             for i in env.actuator_ids.tolist()])
+    cols = clip.joint_index(
+        [env.model.joint(int(env.model.actuator_trnid[i, 0])).name for i in env.actuator_ids.tolist()]
+    )
     low, high = env._ctrl_low, env._ctrl_high  # the targets are clipped to the actuators' ranges
     for scale in (0.0, 0.1):
         frames = motion_command(env).state.time.clone()  # each world's clock, where its episode started
@@ -146,7 +148,7 @@ def test_still_start_puts_the_root_on_the_reference_and_keeps_the_joint_noise():
         frames = m.time.clone()
         root = env.sim.qpos[:, :7].double()
         reference = torch.cat([m.root_pos[frames], m.root_quat[frames]], dim=1).double()
-        joints = env.sim.qpos[:, 7:7 + 29].double() - m.joint_pos[frames].double()
+        joints = env.sim.qpos[:, 7 : 7 + 29].double() - m.joint_pos[frames].double()
         assert bool((root - reference).abs().max() > 1e-4) == root_moved
         assert 1e-3 < float(joints.abs().max()) <= 0.1 + 1e-6  # the joints' +-0.1 rad in both starts
         env.close()
@@ -162,8 +164,12 @@ def test_pose_std_scale_and_tight_terms_read_the_same_error():
     env.step(torch.full((2, env.num_actions), 0.3))  # off the reference, so the errors are not zero
     terms = dict(env.reward_manager._terms)
     errors = tracking_state(env).errors
-    for name, kind, std in (("body_pos", "body_pos", 0.15), ("anchor_ori", "anchor_ori", 0.2),
-                            ("body_pos_tight", "body_pos", 0.1), ("anchor_pos_tight", "anchor_pos", 0.1)):
+    for name, kind, std in (
+        ("body_pos", "body_pos", 0.15),
+        ("anchor_ori", "anchor_ori", 0.2),
+        ("body_pos_tight", "body_pos", 0.1),
+        ("anchor_pos_tight", "anchor_pos", 0.1),
+    ):
         assert float(errors[kind].min()) > 0
         torch.testing.assert_close(terms[name](env), torch.exp(-errors[kind] / std**2))
     assert "body_pos_tight" not in dict(_env().reward_manager._terms)
@@ -250,7 +256,8 @@ def test_support_termination_ends_an_episode_on_the_torsos_uncommanded_contact()
     from contactmimic.runs.policy_file import replay_overrides
 
     assert replay_overrides({"support_termination": ["torso_link"], "push_scale": 0.0, "tight_std": 0.1}) == {
-        "tight_std": 0.1}  # the evaluation ends every policy's episodes by the same falls
+        "tight_std": 0.1
+    }  # the evaluation ends every policy's episodes by the same falls
     with pytest.raises(ConfigError, match="support_termination: no link contact sensor for \\['tail'\\]"):
         tracking_env_cfg(sitting_clip, support_termination=("tail",))
 

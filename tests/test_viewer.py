@@ -46,7 +46,7 @@ def test_contact_override_reaches_the_command_and_the_observation(humanoid):
     start = sum(layout[n] for n in names[: names.index("contact_command")])
 
     def observed() -> np.ndarray:  # the policy's view of the command, (B, P) as the sensor orders it
-        return s.env.get_observations()["actor"][0, start:start + layout["contact_command"]].numpy()
+        return s.env.get_observations()["actor"][0, start : start + layout["contact_command"]].numpy()
 
     s.start_here(free)
     assert s.frame == free and not s.commanded()[wrist]

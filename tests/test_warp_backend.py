@@ -41,8 +41,17 @@ from contactmimic.sim import SimCfg, WorldParam, make_backend
 
 STEPS = 100
 QPOS_TOL, OBS_TOL, SENSOR_TOL = 2e-2, 0.2, 1e-2
-FAST_TASKS = ["press", "sit-chair", "open-drawer_wide", "open-drawer_tall", "open-door_left", "open-door_right",
-              "open-door_wide", "open-dishwasher", "open-microwave"]
+FAST_TASKS = [
+    "press",
+    "sit-chair",
+    "open-drawer_wide",
+    "open-drawer_tall",
+    "open-door_left",
+    "open-door_right",
+    "open-door_wide",
+    "open-dishwasher",
+    "open-microwave",
+]
 """One task per distinct physics model outside the motion library (open-all's parts are these)."""
 MOTION_TASKS = [t for t in task_ids() if t.startswith("motion-") and not t.endswith(("-keypoint", "-noaug"))]
 """One per library motion: its -keypoint and -noaug variants compile to the same model (checked below)."""
@@ -81,7 +90,9 @@ def _agreement(task: str) -> dict:
         sensor_errors.append(((a - b).abs() / (1 + a.abs())).flatten())
         assert torch.allclose(rew_c, rew_w, atol=1e-2), f"{task}: rewards differ at step {step}"
     errors = torch.cat(sensor_errors)
-    worst["sensors_p99"] = torch.quantile(errors[torch.randperm(len(errors), generator=generator)[:2**20]], 0.99).item()
+    worst["sensors_p99"] = torch.quantile(
+        errors[torch.randperm(len(errors), generator=generator)[: 2**20]], 0.99
+    ).item()
     worst["sensors_max"] = errors.max().item()
     return worst
 
@@ -114,6 +125,7 @@ def _model_hash(model: mujoco.MjModel) -> str:
 def test_agreement_tests_cover_every_registered_model():
     """Every registered task (open-all's parts included) compiles to a model one of the agreement
     tests above steps."""
+
     def models(task):
         cfg = make_env_cfg(task, num_envs=7 if task == "open-all" else 2)
         parts = [c for _, c in cfg.parts] if hasattr(cfg, "parts") else [cfg]
@@ -140,8 +152,12 @@ def test_per_world_parameters_and_pushes_match_cpu():
         sim.set_param(WorldParam.JOINT_DAMPING, torch.tensor([[5.0], [9.0]]), env_ids=worlds, index=torch.arange(6, 12))
         sim.set_param(WorldParam.GEOM_FRICTION, torch.tensor([0.3, 0.005, 1e-4]), env_ids=torch.tensor([1]))
         sim.set_param(WorldParam.BODY_MASS, torch.tensor([[30.0]]), env_ids=worlds, index=torch.tensor([torso]))
-        sim.set_param(WorldParam.BODY_POS, torch.tensor([[[0.0, 0.0, -5.0]]]), env_ids=torch.tensor([2]),
-                      index=torch.tensor([chair]))
+        sim.set_param(
+            WorldParam.BODY_POS,
+            torch.tensor([[[0.0, 0.0, -5.0]]]),
+            env_ids=torch.tensor([2]),
+            index=torch.tensor([chair]),
+        )
         sim.reset(torch.arange(3), qpos=start, qvel=torch.zeros(3, model.nv))
     for name in ("JOINT_DAMPING", "GEOM_FRICTION", "BODY_MASS", "BODY_POS"):
         param = WorldParam[name]
@@ -165,8 +181,9 @@ def test_backend_selection_errors_are_clear():
         SimCfg(backend="gpu")
     with pytest.raises(ConfigError, match=r"sim\.device must be 'cpu' for the cpu backend"):
         SimCfg(device="cuda")
-    model = mujoco.MjModel.from_xml_string("<mujoco><worldbody><body><freejoint/><geom size='.1'/></body>"
-                                           "</worldbody></mujoco>")
+    model = mujoco.MjModel.from_xml_string(
+        "<mujoco><worldbody><body><freejoint/><geom size='.1'/></body></worldbody></mujoco>"
+    )
     if not torch.cuda.is_available():
         with pytest.raises(ConfigError, match="no CUDA device"):
             make_backend(model, SimCfg(num_envs=1, backend="warp", device="cuda:0"))
@@ -175,8 +192,9 @@ def test_backend_selection_errors_are_clear():
 
 
 def test_unsupported_model_feature_is_named():
-    model = mujoco.MjModel.from_xml_string("<mujoco><option solver='PGS'/><worldbody><body><freejoint/>"
-                                           "<geom size='.1'/></body></worldbody></mujoco>")
+    model = mujoco.MjModel.from_xml_string(
+        "<mujoco><option solver='PGS'/><worldbody><body><freejoint/><geom size='.1'/></body></worldbody></mujoco>"
+    )
     with pytest.raises(ConfigError, match=r"MuJoCo Warp does not support.*PGS"):
         make_backend(model, SimCfg(num_envs=1, backend="warp"))
 
@@ -184,9 +202,11 @@ def test_unsupported_model_feature_is_named():
 def test_buffer_overflow_raises_naming_the_setting():
     model = mujoco.MjModel.from_xml_string(
         "<mujoco><worldbody><geom type='plane' size='5 5 .1'/>"
-        + "".join(f"<body pos='{0.3 * i} 0 0.1'><freejoint/><geom type='box' size='.1 .1 .1'/></body>"
-                  for i in range(6))
-        + "</worldbody></mujoco>")
+        + "".join(
+            f"<body pos='{0.3 * i} 0 0.1'><freejoint/><geom type='box' size='.1 .1 .1'/></body>" for i in range(6)
+        )
+        + "</worldbody></mujoco>"
+    )
     sim = make_backend(model, SimCfg(num_envs=2, backend="warp", nconmax=2, njmax=8))
     with pytest.raises(ConfigError, match=r"Raise sim\.nconmax"):
         for _ in range(5):

@@ -38,8 +38,15 @@ def mul(a: Array, b: Array) -> Array:
     """The Hamilton product a b (apply b, then a)."""
     aw, ax, ay, az = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
     bw, bx, by, bz = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
-    return _stack([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
-                   aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw], a)
+    return _stack(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ],
+        a,
+    )
 
 
 _CONJ: dict = {}
@@ -95,9 +102,20 @@ def to_matrix(q: Array) -> Array:
     """(..., 3, 3) rotation matrices of unit quaternions (..., 4)."""
     w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     xx, yy, zz, xy, xz, yz, wx, wy, wz = x * x, y * y, z * z, x * y, x * z, y * z, w * x, w * y, w * z
-    rows = _stack([1 - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy),
-                   2 * (xy + wz), 1 - 2 * (xx + zz), 2 * (yz - wx),
-                   2 * (xz - wy), 2 * (yz + wx), 1 - 2 * (xx + yy)], q)
+    rows = _stack(
+        [
+            1 - 2 * (yy + zz),
+            2 * (xy - wz),
+            2 * (xz + wy),
+            2 * (xy + wz),
+            1 - 2 * (xx + zz),
+            2 * (yz - wx),
+            2 * (xz - wy),
+            2 * (yz + wx),
+            1 - 2 * (xx + yy),
+        ],
+        q,
+    )
     return rows.reshape(*rows.shape[:-1], 3, 3)
 
 

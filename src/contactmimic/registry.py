@@ -33,8 +33,9 @@ def _records() -> dict[str, TaskRecord]:
     from contactmimic.tasks.press import press_env_cfg
 
     records = [
-        TaskRecord("press", "2-link arm presses a pad on command (built-in test task; 1 contact body x 2 parts)",
-                   press_env_cfg),
+        TaskRecord(
+            "press", "2-link arm presses a pad on command (built-in test task; 1 contact body x 2 parts)", press_env_cfg
+        ),
     ]
     for name, obj in DEFAULT_OBJECTS.items():
         description = f"51-DoF hand opens the {obj.kind} {name!r} from its grasp (DragMesh-2)"
@@ -42,20 +43,38 @@ def _records() -> dict[str, TaskRecord]:
     from contactmimic.motion.library.sitting import sitting_clip
     from contactmimic.tasks.humanoid.config import tracking_env_cfg
 
-    records.append(TaskRecord("sit-chair", "G1 tracks the built-in sitting clip onto a chair under its contact command "
-                              "(CONTACTMimic)", functools.partial(tracking_env_cfg, sitting_clip), tracking_recipe))
-    records.append(TaskRecord("open-all", "51-DoF hand opens all seven default objects, worlds split evenly among them",
-                              articulated_mixed_cfg))
+    records.append(
+        TaskRecord(
+            "sit-chair",
+            "G1 tracks the built-in sitting clip onto a chair under its contact command (CONTACTMimic)",
+            functools.partial(tracking_env_cfg, sitting_clip),
+            tracking_recipe,
+        )
+    )
+    records.append(
+        TaskRecord(
+            "open-all",
+            "51-DoF hand opens all seven default objects, worlds split evenly among them",
+            articulated_mixed_cfg,
+        )
+    )
     from contactmimic.motion.library import MOTIONS
 
-    variants = {"": ({}, "under its contact command with the augmentations (CONTACTMimic)"),
-                "-keypoint": ({"contact": False}, "without a contact command (the keypoint-only baseline)"),
-                "-noaug": ({"augment": False}, "under its contact command, no augmentation (the ablation)")}
+    variants = {
+        "": ({}, "under its contact command with the augmentations (CONTACTMimic)"),
+        "-keypoint": ({"contact": False}, "without a contact command (the keypoint-only baseline)"),
+        "-noaug": ({"augment": False}, "under its contact command, no augmentation (the ablation)"),
+    }
     for name in MOTIONS:  # authored on first use (~10 s), cached per process
         for suffix, (overrides, text) in variants.items():
-            records.append(TaskRecord(
-                f"motion-{name}{suffix}", f"G1 tracks the library motion {name!r} {text}, paired with its inflated "
-                "variant", functools.partial(_library_motion_cfg, name, **overrides), tracking_recipe))
+            records.append(
+                TaskRecord(
+                    f"motion-{name}{suffix}",
+                    f"G1 tracks the library motion {name!r} {text}, paired with its inflated variant",
+                    functools.partial(_library_motion_cfg, name, **overrides),
+                    tracking_recipe,
+                )
+            )
     records += _motion_records()
     return {r.task_id: r for r in records}
 
@@ -97,15 +116,29 @@ def _motion_records() -> list[TaskRecord]:
         if not folder.is_dir():
             raise ConfigError(f"{MOTIONS_ENV}: {folder} is not a directory of motion clips.")
         # a clip's inflated-geometry variant (NAME_inflated.npz) is its pair, not a motion of the set
-        clips = [c for c in sorted(folder.glob("*.npz"))
-                 if not (c.stem.endswith("_inflated") and (folder / f"{c.stem[:-len('_inflated')]}.npz").is_file())]
+        clips = [
+            c
+            for c in sorted(folder.glob("*.npz"))
+            if not (c.stem.endswith("_inflated") and (folder / f"{c.stem[: -len('_inflated')]}.npz").is_file())
+        ]
         for clip in clips:
-            records.append(TaskRecord(f"track-{clip.stem}", f"G1 tracks the clip {clip} under its contact command",
-                                      functools.partial(tracking_env_cfg, clip), tracking_recipe))
+            records.append(
+                TaskRecord(
+                    f"track-{clip.stem}",
+                    f"G1 tracks the clip {clip} under its contact command",
+                    functools.partial(tracking_env_cfg, clip),
+                    tracking_recipe,
+                )
+            )
         if clips:
-            records.append(TaskRecord(f"track-set-{folder.name}", f"G1 tracks the {len(clips)} clips of {folder}, "
-                                      "worlds split evenly among them", functools.partial(tracking_set_cfg, clips),
-                                      tracking_recipe))
+            records.append(
+                TaskRecord(
+                    f"track-set-{folder.name}",
+                    f"G1 tracks the {len(clips)} clips of {folder}, worlds split evenly among them",
+                    functools.partial(tracking_set_cfg, clips),
+                    tracking_recipe,
+                )
+            )
     return records
 
 
@@ -146,8 +179,15 @@ def parse_overrides(items: tuple[str, ...] | list[str], *, flag: str) -> dict:
     return out
 
 
-def make_env_cfg(task_id: str, *, num_envs: int | None = None, num_threads: int | None = None,
-                 backend: str | None = None, device: str | None = None, **overrides) -> EnvCfg | MixedEnvCfg:
+def make_env_cfg(
+    task_id: str,
+    *,
+    num_envs: int | None = None,
+    num_threads: int | None = None,
+    backend: str | None = None,
+    device: str | None = None,
+    **overrides,
+) -> EnvCfg | MixedEnvCfg:
     """A fresh env config of ``task_id``: the factory builds the task with its keyword ``overrides``
     (e.g. ``seed``, ``objects``), then the sim settings given here (None: the task's default) are
     applied once, through ``envs.mixed.with_sim`` (a mixed task's worlds are re-split)."""
@@ -157,6 +197,5 @@ def make_env_cfg(task_id: str, *, num_envs: int | None = None, num_threads: int 
     except TypeError as err:  # an override the factory does not take
         names = sorted(n for n in _override_names(factory) if n not in ("clip", "clips"))
         unknown = sorted(set(overrides) - set(names)) or sorted(overrides)
-        raise ConfigError(f"task {task_id!r} does not take the overrides {unknown}; "
-                          f"its config takes {names}.") from err
+        raise ConfigError(f"task {task_id!r} does not take the overrides {unknown}; its config takes {names}.") from err
     return with_sim(cfg, num_envs=num_envs, num_threads=num_threads, backend=backend, device=device)

@@ -24,8 +24,10 @@ def make_renderer(model, width: int, height: int):
         return mujoco.Renderer(model, height=height, width=width)
     except Exception as err:  # the GL backends raise assorted errors when no display/driver exists
         backend = os.environ.get("MUJOCO_GL")
-        raise RenderUnavailableError(f"cannot create an offscreen GL context (MUJOCO_GL={backend}): "
-                                     f"{err}. Install libegl1 libegl-mesa0 libgl1 and use MUJOCO_GL=egl.") from err
+        raise RenderUnavailableError(
+            f"cannot create an offscreen GL context (MUJOCO_GL={backend}): "
+            f"{err}. Install libegl1 libegl-mesa0 libgl1 and use MUJOCO_GL=egl."
+        ) from err
 
 
 def write_mp4(frames: list[np.ndarray], path: Path, fps: int) -> None:

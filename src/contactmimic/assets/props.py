@@ -74,7 +74,7 @@ def free_joint_name(body_name: str) -> str:
 
 def prop_of_free_joint(joint_name: str) -> str | None:
     """The prop body whose free joint is ``joint_name``, or None for any other joint."""
-    return joint_name[:-len(FREE_SUFFIX)] if joint_name.endswith(FREE_SUFFIX) else None
+    return joint_name[: -len(FREE_SUFFIX)] if joint_name.endswith(FREE_SUFFIX) else None
 
 
 def part_name(body_name: str, part: str, *, num_props: int) -> str:
@@ -87,10 +87,12 @@ def part_geoms(cfg: PropCfg) -> dict[str, tuple[str, ...]]:
     """Part name -> geom names of a prop (the contact spec's ``parts``)."""
     n = cfg.body_name
     legs = tuple(f"{n}/leg{i}" for i in range(4))
-    return {"chair": {"seat": (f"{n}/seat",), "backrest": (f"{n}/backrest",), "legs": legs},
-            "table": {"top": (f"{n}/top",), "legs": legs},
-            "whiteboard": {"board": (f"{n}/board",), "frame": (f"{n}/frame0", f"{n}/frame1")},
-            "box": {"box": (f"{n}/box",)}}[cfg.kind]
+    return {
+        "chair": {"seat": (f"{n}/seat",), "backrest": (f"{n}/backrest",), "legs": legs},
+        "table": {"top": (f"{n}/top",), "legs": legs},
+        "whiteboard": {"board": (f"{n}/board",), "frame": (f"{n}/frame0", f"{n}/frame1")},
+        "box": {"box": (f"{n}/box",)},
+    }[cfg.kind]
 
 
 def add_prop(spec: mujoco.MjSpec, cfg: PropCfg, *, pos=(0.0, 0.0, 0.0), quat=(1.0, 0.0, 0.0, 0.0)) -> mujoco.MjsBody:
@@ -106,16 +108,27 @@ def add_prop(spec: mujoco.MjSpec, cfg: PropCfg, *, pos=(0.0, 0.0, 0.0), quat=(1.
     volume = sum(8 * hx * hy * hz for _, _, (hx, hy, hz) in boxes)
     conaffinity = PROP_CONAFFINITY | PROP_CONTYPE if cfg.free else PROP_CONAFFINITY  # fixed props never meet
     for name, center, half in boxes:
-        body.add_geom(name=f"{cfg.body_name}/{name}", type=mujoco.mjtGeom.mjGEOM_BOX, pos=list(center),
-                      size=list(half), density=cfg.mass / volume, friction=[cfg.friction, 0.005, 0.0001],
-                      contype=PROP_CONTYPE, conaffinity=conaffinity, condim=3, rgba=[0.6, 0.45, 0.3, 1.0])
+        body.add_geom(
+            name=f"{cfg.body_name}/{name}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            pos=list(center),
+            size=list(half),
+            density=cfg.mass / volume,
+            friction=[cfg.friction, 0.005, 0.0001],
+            contype=PROP_CONTYPE,
+            conaffinity=conaffinity,
+            condim=3,
+            rgba=[0.6, 0.45, 0.3, 1.0],
+        )
     return body
 
 
 def _legs(cfg: PropCfg, top_z: float) -> list:
     t, hx, hy = cfg.thickness, cfg.depth / 2, cfg.width / 2
-    return [(f"leg{i}", (sx * (hx - t / 2), sy * (hy - t / 2), top_z / 2), (t / 2, t / 2, top_z / 2))
-            for i, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1)))]
+    return [
+        (f"leg{i}", (sx * (hx - t / 2), sy * (hy - t / 2), top_z / 2), (t / 2, t / 2, top_z / 2))
+        for i, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1)))
+    ]
 
 
 def _boxes(cfg: PropCfg) -> list[tuple[str, tuple[float, float, float], tuple[float, float, float]]]:
@@ -123,15 +136,22 @@ def _boxes(cfg: PropCfg) -> list[tuple[str, tuple[float, float, float], tuple[fl
     t, hx, hy = cfg.thickness, cfg.depth / 2, cfg.width / 2
     if cfg.kind == "chair":
         seat_z = cfg.height - t / 2
-        return [("seat", (0.0, 0.0, seat_z), (hx, hy, t / 2)),
-                ("backrest", (-hx + t / 2, 0.0, cfg.height + cfg.backrest_height / 2),
-                 (t / 2, hy, cfg.backrest_height / 2)),
-                *_legs(cfg, cfg.height - t)]
+        return [
+            ("seat", (0.0, 0.0, seat_z), (hx, hy, t / 2)),
+            (
+                "backrest",
+                (-hx + t / 2, 0.0, cfg.height + cfg.backrest_height / 2),
+                (t / 2, hy, cfg.backrest_height / 2),
+            ),
+            *_legs(cfg, cfg.height - t),
+        ]
     if cfg.kind == "table":
         return [("top", (0.0, 0.0, cfg.height - t / 2), (hx, hy, t / 2)), *_legs(cfg, cfg.height - t)]
     if cfg.kind == "whiteboard":  # a board on two posts at its sides, facing +x
         top = cfg.height + cfg.board_height
-        return [("board", (0.0, 0.0, cfg.height + cfg.board_height / 2), (t / 2, hy, cfg.board_height / 2)),
-                ("frame0", (0.0, hy + t / 2, top / 2), (t / 2, t / 2, top / 2)),
-                ("frame1", (0.0, -hy - t / 2, top / 2), (t / 2, t / 2, top / 2))]
+        return [
+            ("board", (0.0, 0.0, cfg.height + cfg.board_height / 2), (t / 2, hy, cfg.board_height / 2)),
+            ("frame0", (0.0, hy + t / 2, top / 2), (t / 2, t / 2, top / 2)),
+            ("frame1", (0.0, -hy - t / 2, top / 2), (t / 2, t / 2, top / 2)),
+        ]
     return [("box", (0.0, 0.0, cfg.height / 2), (hx, hy, cfg.height / 2))]

@@ -146,27 +146,41 @@ class HandCfg:
 
 def _rot(axis: str, angle: float) -> np.ndarray:
     c, s = math.cos(angle), math.sin(angle)
-    return {"x": np.array([[1, 0, 0], [0, c, -s], [0, s, c]]),
-            "y": np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]),
-            "z": np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])}[axis]
+    return {
+        "x": np.array([[1, 0, 0], [0, c, -s], [0, s, c]]),
+        "y": np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]),
+        "z": np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]),
+    }[axis]
 
 
 def _add_hinges(spec: mujoco.MjSpec, body: mujoco.MjsBody, ranges, cfg: HandCfg) -> None:
     for (axis_name, axis), rng in zip(AXES, ranges, strict=True):
         name = f"{body.name}_{axis_name}"
-        body.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_HINGE, axis=list(axis), range=list(rng),
-                       damping=cfg.finger_damping, armature=cfg.finger_armature)
+        body.add_joint(
+            name=name,
+            type=mujoco.mjtJoint.mjJNT_HINGE,
+            axis=list(axis),
+            range=list(rng),
+            damping=cfg.finger_damping,
+            armature=cfg.finger_armature,
+        )
         add_pd_actuator(spec, joint=name, kp=cfg.finger_kp, ctrlrange=rng, force=cfg.finger_torque)
-
-
 
 
 def _add_capsule_link(body: mujoco.MjsBody, length: float, radius: float, cfg: HandCfg) -> None:
     # the capsule ends short of the next joint by its radius, so neighbouring links do not overlap
-    body.add_geom(name=body.name, type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[radius, 0, 0],
-                  fromto=[0, 0, 0, max(length - radius, 1e-3), 0, 0], density=cfg.density,
-                  friction=[cfg.friction, 0.02, 0.002], contype=HAND_CONTYPE, conaffinity=HAND_CONAFFINITY,
-                  condim=4, rgba=[0.85, 0.68, 0.58, 1.0])
+    body.add_geom(
+        name=body.name,
+        type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+        size=[radius, 0, 0],
+        fromto=[0, 0, 0, max(length - radius, 1e-3), 0, 0],
+        density=cfg.density,
+        friction=[cfg.friction, 0.02, 0.002],
+        contype=HAND_CONTYPE,
+        conaffinity=HAND_CONAFFINITY,
+        condim=4,
+        rgba=[0.85, 0.68, 0.58, 1.0],
+    )
 
 
 def _add_finger(spec: mujoco.MjSpec, palm: mujoco.MjsBody, finger: str, cfg: HandCfg) -> None:
@@ -212,24 +226,44 @@ def add_hand(spec: mujoco.MjSpec, mount: mujoco.MjsBody, cfg: HandCfg | None = N
     wrist = mount.add_body(name=WRIST, gravcomp=1.0)
     for axis_name, axis in zip(WRIST_SLIDES, np.eye(3), strict=True):
         name = f"{WRIST}_{axis_name}"
-        wrist.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis.tolist(),
-                        range=[-WRIST_SLIDE_RANGE, WRIST_SLIDE_RANGE], damping=cfg.slide_damping,
-                        armature=cfg.wrist_armature)
-        add_pd_actuator(spec, joint=name, kp=cfg.slide_kp, ctrlrange=(-WRIST_SLIDE_RANGE, WRIST_SLIDE_RANGE),
-                        force=cfg.slide_force)
+        wrist.add_joint(
+            name=name,
+            type=mujoco.mjtJoint.mjJNT_SLIDE,
+            axis=axis.tolist(),
+            range=[-WRIST_SLIDE_RANGE, WRIST_SLIDE_RANGE],
+            damping=cfg.slide_damping,
+            armature=cfg.wrist_armature,
+        )
+        add_pd_actuator(
+            spec, joint=name, kp=cfg.slide_kp, ctrlrange=(-WRIST_SLIDE_RANGE, WRIST_SLIDE_RANGE), force=cfg.slide_force
+        )
     for axis_name in WRIST_HINGES:
         name = f"{WRIST}_{axis_name}"
         axis = {"rz": [0, 0, 1], "ry": [0, 1, 0], "rx": [1, 0, 0]}[axis_name]
         rng = WRIST_HINGE_RANGES[axis_name]
-        wrist.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_HINGE, axis=axis, range=list(rng),
-                        damping=cfg.hinge_damping, armature=cfg.wrist_armature)
+        wrist.add_joint(
+            name=name,
+            type=mujoco.mjtJoint.mjJNT_HINGE,
+            axis=axis,
+            range=list(rng),
+            damping=cfg.hinge_damping,
+            armature=cfg.wrist_armature,
+        )
         add_pd_actuator(spec, joint=name, kp=cfg.hinge_kp, ctrlrange=rng, force=cfg.hinge_torque)
     breadth, thickness = PALM_BREADTH_RATIO * hl, PALM_THICKNESS_RATIO * hl
     palm_length = SEGMENT_RATIOS["middle"][0] * hl
-    wrist.add_geom(name="palm", type=mujoco.mjtGeom.mjGEOM_BOX, pos=[palm_length / 2, 0, 0],
-                   size=[palm_length / 2, breadth / 2, thickness / 2], density=cfg.density,
-                   friction=[cfg.friction, 0.02, 0.002], contype=HAND_CONTYPE, conaffinity=HAND_CONAFFINITY,
-                   condim=4, rgba=[0.85, 0.68, 0.58, 1.0])
+    wrist.add_geom(
+        name="palm",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        pos=[palm_length / 2, 0, 0],
+        size=[palm_length / 2, breadth / 2, thickness / 2],
+        density=cfg.density,
+        friction=[cfg.friction, 0.02, 0.002],
+        contype=HAND_CONTYPE,
+        conaffinity=HAND_CONAFFINITY,
+        condim=4,
+        rgba=[0.85, 0.68, 0.58, 1.0],
+    )
     wrist.add_site(name=PALM_SITE, pos=[palm_length * PALM_SITE_X, 0.0, -thickness / 2], size=[0.005, 0, 0])
     for finger in FINGERS:
         _add_finger(spec, wrist, finger, cfg)
@@ -245,6 +279,8 @@ def wrist_qpos_from_pose(pos_mount: np.ndarray, rot_mount: np.ndarray) -> np.nda
     rz = math.atan2(rot[1, 0], rot[0, 0])
     rx = math.atan2(rot[2, 1], rot[2, 2])
     lo, hi = WRIST_HINGE_RANGES["ry"]
-    check(lo <= ry <= hi, f"wrist pose needs ry = {ry:.3f} rad, outside [{lo}, {hi}]; mount the hand closer "
-                          "to the grasp orientation.")
+    check(
+        lo <= ry <= hi,
+        f"wrist pose needs ry = {ry:.3f} rad, outside [{lo}, {hi}]; mount the hand closer to the grasp orientation.",
+    )
     return np.array([*np.asarray(pos_mount, dtype=float), rz, ry, rx])

@@ -37,10 +37,22 @@ from contactmimic.tasks.articulated.scene import OBJECT_PREFIX
 class AdaptiveOpener:
     name = "adaptive"
 
-    def __init__(self, env, grasp: Grasp, handle_site: str, joint: str, opening: float, *,
-                 lead_min: float = 0.003, lead_max: float = 0.05, lead_gain: float = 0.0005,
-                 stall_speed: float = 0.25, window: int = 10, squeeze_min: float = 0.5,
-                 regrip_distance: float = 0.06) -> None:
+    def __init__(
+        self,
+        env,
+        grasp: Grasp,
+        handle_site: str,
+        joint: str,
+        opening: float,
+        *,
+        lead_min: float = 0.003,
+        lead_max: float = 0.05,
+        lead_gain: float = 0.0005,
+        stall_speed: float = 0.25,
+        window: int = 10,
+        squeeze_min: float = 0.5,
+        regrip_distance: float = 0.06,
+    ) -> None:
         if not 0 < lead_min <= lead_max:
             raise ConfigError(f"AdaptiveOpener: need 0 < lead_min <= lead_max, got {lead_min}, {lead_max}.")
         self._follow = HandleFollower(env, grasp, handle_site)
@@ -74,10 +86,15 @@ class AdaptiveOpener:
         touching = env.contact.forces[:, 1:, self._handle].sum(dim=1).numpy() > 0.0  # fingers on the handle
         regrip = (palm_gap > self._regrip) | ~touching
         lead = np.where(regrip, 0.0, self._lead)
-        squeeze = np.where(regrip, 1.0, self._squeeze_min + (1 - self._squeeze_min) * (self._lead - self._lead_min)
-                           / max(self._lead_max - self._lead_min, 1e-9))
-        actions = env.actions_toward(torch.cat([self._follow.wrist_targets(env, lead),
-                                                self._grasp_fingers.expand(env.num_envs, -1)], dim=1))
+        squeeze = np.where(
+            regrip,
+            1.0,
+            self._squeeze_min
+            + (1 - self._squeeze_min) * (self._lead - self._lead_min) / max(self._lead_max - self._lead_min, 1e-9),
+        )
+        actions = env.actions_toward(
+            torch.cat([self._follow.wrist_targets(env, lead), self._grasp_fingers.expand(env.num_envs, -1)], dim=1)
+        )
         flex = actions[:, 6:][:, self._flex]
         closing = flex.sign().clamp(min=0)  # squeeze only the joints still short of the grasp's closing
         actions[:, 6:][:, self._flex] = torch.as_tensor(squeeze, dtype=torch.float32)[:, None] * closing

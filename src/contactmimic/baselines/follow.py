@@ -39,6 +39,7 @@ class HandleFollower:
         out = env.target_base()[:, :6].numpy().copy()
         for i in range(env.num_envs):  # closed form per world: microseconds each
             with contextlib.suppress(ConfigError):
-                out[i] = hand_mod.wrist_qpos_from_pose(self._mount_rot.T @ (wrist_pos[i] - self._mount_pos),
-                                                       self._mount_rot.T @ wrist_rot[i])
+                out[i] = hand_mod.wrist_qpos_from_pose(
+                    self._mount_rot.T @ (wrist_pos[i] - self._mount_pos), self._mount_rot.T @ wrist_rot[i]
+                )
         return torch.as_tensor(out)

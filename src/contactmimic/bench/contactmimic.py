@@ -80,15 +80,18 @@ class ContactMimicCfg:
 
             for suffix in {VARIANTS[v] for v in self.variants}:
                 make_env_cfg(f"motion-{self.motion}{suffix}", **overrides)
-        check(self.iterations >= 1 and self.episodes >= 1 and self.num_envs >= 1 and len(self.seeds) >= 1,
-              "iterations, episodes, num_envs and seeds must be positive.")
+        check(
+            self.iterations >= 1 and self.episodes >= 1 and self.num_envs >= 1 and len(self.seeds) >= 1,
+            "iterations, episodes, num_envs and seeds must be positive.",
+        )
 
     def task_overrides(self) -> dict:
         """The trainings' task overrides: ``--deployable``'s, then ``--set``'s."""
         from contactmimic.registry import parse_overrides
 
         return ({"state_estimation": False} if self.deployable else {}) | parse_overrides(
-            self.set, flag="bench contactmimic: --set")
+            self.set, flag="bench contactmimic: --set"
+        )
 
 
 def _run_dir(cfg: ContactMimicCfg, variant: str, seed: int) -> Path:
@@ -114,15 +117,26 @@ def _train_job(cfg_dict: dict, variant: str, seed: int) -> str:
 
     cfg = ContactMimicCfg(**cfg_dict)
     task = f"motion-{cfg.motion}{VARIANTS[variant]}"
-    tcfg = replace(get_task(task).recipe(), method=cfg.method, iterations=cfg.iterations,
-                   num_steps_per_env=cfg.num_steps_per_env, seed=seed,
-                   save_interval=max(1, min(50, cfg.iterations // 4)))  # a killed job loses <= 50 iterations
+    tcfg = replace(
+        get_task(task).recipe(),
+        method=cfg.method,
+        iterations=cfg.iterations,
+        num_steps_per_env=cfg.num_steps_per_env,
+        seed=seed,
+        save_interval=max(1, min(50, cfg.iterations // 4)),
+    )  # a killed job loses <= 50 iterations
     if cfg.init_std is not None:
         tcfg = replace(tcfg, init_std=cfg.init_std)
     overrides = cfg.task_overrides() or None
     with contextlib.redirect_stdout(io.StringIO()):  # rsl_rl prints a block per iteration
-        train(task, tcfg, num_envs=cfg.num_envs, num_threads=1,
-              run_dir=_run_dir(cfg, variant, seed), task_overrides=overrides)
+        train(
+            task,
+            tcfg,
+            num_envs=cfg.num_envs,
+            num_threads=1,
+            run_dir=_run_dir(cfg, variant, seed),
+            task_overrides=overrides,
+        )
     return f"train {variant} s{seed}"
 
 
@@ -153,8 +167,9 @@ def _eval_job(cfg_dict: dict, variant: str) -> str:
         if not path.is_file():
             export_onnx(latest_checkpoint(_run_dir(cfg, variant, s)), path)
         policies.append(str(path))
-    results = evaluate_contact({variant: policies}, episodes=cfg.episodes, num_threads=1, start=cfg.start,
-                               probes=cfg.probes)
+    results = evaluate_contact(
+        {variant: policies}, episodes=cfg.episodes, num_threads=1, start=cfg.start, probes=cfg.probes
+    )
     if cfg.probes:
         save_results({"policies": policies, "probes": results["probes"]}, _probes_path(cfg, variant))
     save_results(results | {"probes": {}}, _eval_path(cfg, variant))
@@ -169,8 +184,7 @@ def _probes_job(cfg_dict: dict, variant: str) -> str:
 
     cfg = ContactMimicCfg(**cfg_dict)
     policies = [str(policy_path(cfg, variant, s)) for s in cfg.seeds]
-    results = evaluate_contact({variant: policies}, episodes=cfg.episodes, num_threads=1, probes=True,
-                               start=cfg.start)
+    results = evaluate_contact({variant: policies}, episodes=cfg.episodes, num_threads=1, probes=True, start=cfg.start)
     save_results({"policies": policies, "probes": results["probes"]}, _probes_path(cfg, variant))
     return f"probes {variant}"
 
@@ -208,19 +222,26 @@ def restore(cfg: ContactMimicCfg, folder: str | Path) -> list[str]:
     from contactmimic.eval.contact_eval import load_results, save_results
 
     folder = Path(folder)
-    check((folder / "results.json").is_file(), f"--restore-from {folder}: no results.json there (a results folder of "
-          "`bench contactmimic` holds results.json and policies/).")
+    check(
+        (folder / "results.json").is_file(),
+        f"--restore-from {folder}: no results.json there (a results folder of "
+        "`bench contactmimic` holds results.json and policies/).",
+    )
     results = load_results(folder / "results.json")
     sweep = results.get("sweep") or {}
     for key in ("motion", "iterations", "start"):
         if sweep.get(key) != getattr(cfg, key):
-            raise ConfigError(f"{folder}/results.json is a study with {key}={sweep.get(key)!r}, this sweep has "
-                              f"{getattr(cfg, key)!r}: restore from a folder of the same study.")
+            raise ConfigError(
+                f"{folder}/results.json is a study with {key}={sweep.get(key)!r}, this sweep has "
+                f"{getattr(cfg, key)!r}: restore from a folder of the same study."
+            )
     theirs = replace(cfg, deployable=bool(sweep.get("deployable", False)), set=tuple(sweep.get("set", ())))
     if theirs.task_overrides() != cfg.task_overrides():
-        raise ConfigError(f"{folder}/results.json is a study trained with the task overrides "
-                          f"{theirs.task_overrides()}, this sweep has {cfg.task_overrides()}: restore from a "
-                          "folder of the same study.")
+        raise ConfigError(
+            f"{folder}/results.json is a study trained with the task overrides "
+            f"{theirs.task_overrides()}, this sweep has {cfg.task_overrides()}: restore from a "
+            "folder of the same study."
+        )
     restored = []
     for variant, policies in results["methods"].items():
         names = [Path(p).name for p in policies]
@@ -239,11 +260,15 @@ def restore(cfg: ContactMimicCfg, folder: str | Path) -> list[str]:
                     shutil.copyfile(source, tmp)
         paths = [str(t) for t in targets]
         part = {k: v for k, v in results.items() if k != "sweep"} | {
-            "tasks": {variant: results["tasks"][variant]}, "methods": {variant: paths},
-            "results": [r for r in results["results"] if r["method"] == variant], "probes": {}}
+            "tasks": {variant: results["tasks"][variant]},
+            "methods": {variant: paths},
+            "results": [r for r in results["results"] if r["method"] == variant],
+            "probes": {},
+        }
         if (results.get("probes") or {}).get(variant):
-            save_results({"policies": paths, "probes": {variant: results["probes"][variant]}},
-                         _probes_path(vcfg, variant))
+            save_results(
+                {"policies": paths, "probes": {variant: results["probes"][variant]}}, _probes_path(vcfg, variant)
+            )
         save_results(part, _eval_path(vcfg, variant))
         restored.append(variant)
     for source in sorted((folder / "policies").glob("*.onnx")):  # finished seeds not yet in an evaluation
@@ -269,13 +294,16 @@ def run_contactmimic(cfg: ContactMimicCfg) -> dict:
         restore(cfg, cfg.restore_from)
     jobs = JobsCfg(executor=cfg.executor, workers=cfg.workers or os.cpu_count() or 1, ray_address=cfg.ray_address)
     cfg_dict = asdict(cfg)
-    run_jobs([(_train_job, cfg_dict, v, s) for v in cfg.variants for s in cfg.seeds
-              if _needs_training(cfg, v, s)], jobs, "train")
-    run_jobs([(_eval_job, cfg_dict, v) for v in cfg.variants if not _eval_path(cfg, v).is_file()],
-             jobs, "eval")
+    run_jobs(
+        [(_train_job, cfg_dict, v, s) for v in cfg.variants for s in cfg.seeds if _needs_training(cfg, v, s)],
+        jobs,
+        "train",
+    )
+    run_jobs([(_eval_job, cfg_dict, v) for v in cfg.variants if not _eval_path(cfg, v).is_file()], jobs, "eval")
     if cfg.probes:
-        run_jobs([(_probes_job, cfg_dict, v) for v in cfg.variants if not _probes_path(cfg, v).is_file()],
-                 jobs, "probes")
+        run_jobs(
+            [(_probes_job, cfg_dict, v) for v in cfg.variants if not _probes_path(cfg, v).is_file()], jobs, "probes"
+        )
     parts = []
     for v in cfg.variants:
         part = json.loads(_eval_path(cfg, v).read_text())

@@ -25,9 +25,15 @@ def _read_rate(root: Path, videos: bool) -> float:
 
 
 def bench_dataset(*, seconds: float = 2.0, render_seconds: float = 1.0, width: int = 848, height: int = 480) -> dict:
-    out = {"benchmark": "dataset", "episode_seconds": seconds, "render_episode_seconds": render_seconds,
-           "resolution": [width, height], "mujoco_version": mujoco.__version__, "machine": platform.processor() or
-           platform.machine(), "date": datetime.date.today().isoformat()}
+    out = {
+        "benchmark": "dataset",
+        "episode_seconds": seconds,
+        "render_episode_seconds": render_seconds,
+        "resolution": [width, height],
+        "mujoco_version": mujoco.__version__,
+        "machine": platform.processor() or platform.machine(),
+        "date": datetime.date.today().isoformat(),
+    }
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
         report = synth_dataset(Path(tmp) / "plain", 1, SynthCfg(seconds=seconds, render=False))
@@ -35,8 +41,9 @@ def bench_dataset(*, seconds: float = 2.0, render_seconds: float = 1.0, width: i
         out["reader_fps_no_video"] = _read_rate(Path(tmp) / "plain", videos=False)
         try:
             start = time.perf_counter()
-            report = synth_dataset(Path(tmp) / "video", 1, SynthCfg(seconds=render_seconds, render=True, width=width,
-                                                                     height=height))
+            report = synth_dataset(
+                Path(tmp) / "video", 1, SynthCfg(seconds=render_seconds, render=True, width=width, height=height)
+            )
             out["generator_fps_render"] = report["frames"] / (time.perf_counter() - start)
             out["reader_fps_with_video"] = _read_rate(Path(tmp) / "video", videos=True)
         except Exception as err:  # no GL: report it instead of a number

@@ -97,27 +97,49 @@ class DragmeshCfg:
 
         if self.success not in SUCCESS_DEFINITIONS:
             raise unknown_name("success definition", self.success, SUCCESS_DEFINITIONS)
-        check(self.iterations >= 1 and self.episodes >= 1 and self.num_envs >= 1 and len(self.seeds) >= 1,
-              "iterations, episodes, num_envs and seeds must be positive.")
+        check(
+            self.iterations >= 1 and self.episodes >= 1 and self.num_envs >= 1 and len(self.seeds) >= 1,
+            "iterations, episodes, num_envs and seeds must be positive.",
+        )
         check(not (self.units and self.over_all), "units are per object: they cannot be used with over_all.")
         check(self.restore_from is None or self.units, "restore_from restores units: set units too.")
 
 
 PRESETS = {
     "full": DragmeshCfg(),
-    "per_object": DragmeshCfg(methods=("pica", "state_only"), out="runs/dragmesh_per_object",
-                              checkpoints=("best", "last"), ema=0.5),
+    "per_object": DragmeshCfg(
+        methods=("pica", "state_only"), out="runs/dragmesh_per_object", checkpoints=("best", "last"), ema=0.5
+    ),
     # the issue's third pass: the study's five other learned rows per object, and PICA and state-only
     # trained for the joint-range success; each beside ``per_object``'s committed results
     # (units: 105 and 42 trainings, more than one machine's session; each finished one is committed)
-    "per_object_methods": DragmeshCfg(methods=("flat_history", "gru", "transformer", "gla_no_pica", "pica_no_gla"),
-                                      baselines=(), out="runs/dragmesh_per_object_methods",
-                                      checkpoints=("best", "last"), ema=0.5, units=True),
-    "per_object_range": DragmeshCfg(methods=("pica", "state_only"), baselines=(), success="range",
-                                    out="runs/dragmesh_per_object_range", checkpoints=("best", "last"), ema=0.5,
-                                    units=True),
-    "demo": DragmeshCfg(objects=("drawer_wide", "door_left"), methods=("pica", "state_only"), seeds=(0,),
-                        iterations=60, num_envs=32, num_steps_per_env=32, episodes=16, out="runs/demo"),
+    "per_object_methods": DragmeshCfg(
+        methods=("flat_history", "gru", "transformer", "gla_no_pica", "pica_no_gla"),
+        baselines=(),
+        out="runs/dragmesh_per_object_methods",
+        checkpoints=("best", "last"),
+        ema=0.5,
+        units=True,
+    ),
+    "per_object_range": DragmeshCfg(
+        methods=("pica", "state_only"),
+        baselines=(),
+        success="range",
+        out="runs/dragmesh_per_object_range",
+        checkpoints=("best", "last"),
+        ema=0.5,
+        units=True,
+    ),
+    "demo": DragmeshCfg(
+        objects=("drawer_wide", "door_left"),
+        methods=("pica", "state_only"),
+        seeds=(0,),
+        iterations=60,
+        num_envs=32,
+        num_steps_per_env=32,
+        episodes=16,
+        out="runs/demo",
+    ),
 }
 
 
@@ -139,14 +161,21 @@ def _train_job(cfg_dict: dict, obj: str, method: str, seed: int) -> str:
 
     cfg = DragmeshCfg(**cfg_dict)
     recipe = hand_recipe()
-    tcfg = replace(recipe, method=method, iterations=cfg.iterations, num_steps_per_env=cfg.num_steps_per_env,
-                   seed=seed, save_interval=max(1, cfg.iterations // 6),
-                   fixed_std=None if cfg.learned_std else recipe.fixed_std,
-                   init_std=recipe.fixed_std if cfg.learned_std else recipe.init_std)
+    tcfg = replace(
+        recipe,
+        method=method,
+        iterations=cfg.iterations,
+        num_steps_per_env=cfg.num_steps_per_env,
+        seed=seed,
+        save_interval=max(1, cfg.iterations // 6),
+        fixed_std=None if cfg.learned_std else recipe.fixed_std,
+        init_std=recipe.fixed_std if cfg.learned_std else recipe.init_std,
+    )
     task = "open-all" if obj == "all" else f"open-{obj}"
     run_dir = Path(cfg.out) / "train" / obj / f"{method}_s{seed}"
     overrides = ({"objects": tuple(cfg.objects)} if obj == "all" else {}) | (
-        {"success": cfg.success} if cfg.success != "demo" else {})
+        {"success": cfg.success} if cfg.success != "demo" else {}
+    )
     with contextlib.redirect_stdout(io.StringIO()):  # rsl_rl prints a block per iteration
         train(task, tcfg, num_envs=cfg.num_envs, num_threads=1, run_dir=run_dir, task_overrides=overrides or None)
     return f"train {method} {obj} s{seed}"
@@ -171,6 +200,7 @@ def _policy_factories(cfg: DragmeshCfg) -> dict:
             actor = actor_from_checkpoint(best_checkpoint(run) if choice == "best" else latest_checkpoint(run), env)
             policy = lambda env, obs, stochastic: actor(obs, stochastic_output=stochastic)  # noqa: E731
             return policy if ema is None else EmaPolicy(policy, ema)
+
         return make
 
     def baseline(name):
@@ -182,6 +212,7 @@ def _policy_factories(cfg: DragmeshCfg) -> dict:
             if name == "adaptive":
                 return AdaptiveOpener(env, grasp, info.handle_site, info.joint, info.demo_opening)
             return TrajectoryTracking(env, demo)
+
         return make
 
     factories = {}
@@ -208,8 +239,9 @@ def _eval_job(cfg_dict: dict, obj: str, damping: float) -> str:
         is_learned = name not in BASELINES
         seeds = {name: list(cfg.seeds) if is_learned else [0]}
         modes = MODES if is_learned else ("deterministic",)  # baselines ignore sampling
-        part = evaluate({name: factory}, seeds, [obj], episodes=cfg.episodes, damping_levels=(damping,),
-                        modes=modes, num_threads=1)
+        part = evaluate(
+            {name: factory}, seeds, [obj], episodes=cfg.episodes, damping_levels=(damping,), modes=modes, num_threads=1
+        )
         results += part["results"]
     save_results({"results": results}, Path(cfg.out) / "eval" / f"{obj}_x{damping:g}.json")
     return f"eval {obj} x{damping:g}"
@@ -247,8 +279,9 @@ def _unit_job(cfg_dict: dict, obj: str, name: str, seed: int | None) -> str:
             _train_job(cfg_dict, obj, name, seed)
         factories = _policy_factories(replace(cfg, methods=(name,), baselines=()))  # name, name_last, name_ema
         seeds, modes = {k: [seed] for k in factories}, MODES
-    results = evaluate(factories, seeds, [obj], episodes=cfg.episodes, damping_levels=cfg.damping_levels,
-                       modes=modes, num_threads=1)["results"]
+    results = evaluate(
+        factories, seeds, [obj], episodes=cfg.episodes, damping_levels=cfg.damping_levels, modes=modes, num_threads=1
+    )["results"]
     unit = {"object": obj, "name": name, "seed": seed, "results": results}
     if seed is not None and cfg.curve:
         from contactmimic.eval.curve import learning_curve
@@ -261,7 +294,8 @@ def _unit_job(cfg_dict: dict, obj: str, name: str, seed: int | None) -> str:
 def _units(cfg: DragmeshCfg) -> list[tuple[str, str, int | None]]:
     """Every unit, seed-major (a sweep stopped part-way holds whole seeds), then the baselines."""
     return [(o, m, s) for s in cfg.seeds for o in cfg.objects for m in cfg.methods] + [
-        (o, b, None) for o in cfg.objects for b in cfg.baselines]
+        (o, b, None) for o in cfg.objects for b in cfg.baselines
+    ]
 
 
 def restore_units(cfg: DragmeshCfg, folder: str | Path) -> int:
@@ -336,11 +370,20 @@ def run_dragmesh(cfg: DragmeshCfg, *, command: str | None = None) -> dict:
     if cfg.units:
         return _run_units(cfg, cfg_dict, jobs, out, start, command)
     # seed-major, so a run stopped part-way holds complete seeds (every object and method of seed 0 first)
-    train_jobs = [(_train_job, cfg_dict, o, m, s) for s in cfg.seeds for o in _train_units(cfg) for m in cfg.methods
-                  if not _trained(cfg, o, m, s)]
+    train_jobs = [
+        (_train_job, cfg_dict, o, m, s)
+        for s in cfg.seeds
+        for o in _train_units(cfg)
+        for m in cfg.methods
+        if not _trained(cfg, o, m, s)
+    ]
     run_jobs(train_jobs, jobs, "train")
-    eval_jobs = [(_eval_job, cfg_dict, o, d) for o in cfg.objects for d in cfg.damping_levels
-                 if not (out / "eval" / f"{o}_x{d:g}.json").is_file()]
+    eval_jobs = [
+        (_eval_job, cfg_dict, o, d)
+        for o in cfg.objects
+        for d in cfg.damping_levels
+        if not (out / "eval" / f"{o}_x{d:g}.json").is_file()
+    ]
     run_jobs(eval_jobs, jobs, "eval")
     if cfg.curve and cfg.methods:
         curve_jobs = [(_curve_job, cfg_dict, o) for o in cfg.objects if not (out / "curve" / f"{o}.json").is_file()]
@@ -358,14 +401,18 @@ def run_dragmesh(cfg: DragmeshCfg, *, command: str | None = None) -> dict:
 def _run_units(cfg: DragmeshCfg, cfg_dict: dict, jobs, out: Path, start: float, command: str | None) -> dict:
     if cfg.restore_from:
         log.info("restored %d units from %s", restore_units(cfg, cfg.restore_from), cfg.restore_from)
-    run_jobs([(_unit_job, cfg_dict, o, n, s) for o, n, s in _units(cfg) if not unit_path(cfg, o, n, s).is_file()],
-             jobs, "unit")
+    run_jobs(
+        [(_unit_job, cfg_dict, o, n, s) for o, n, s in _units(cfg) if not unit_path(cfg, o, n, s).is_file()],
+        jobs,
+        "unit",
+    )
     results, curve_rows = merge_units(cfg)
     return _finish(cfg, out, results, curve_rows if cfg.curve and cfg.methods else None, start, command)
 
 
-def _finish(cfg: DragmeshCfg, out: Path, results: list[dict], curve_rows: list[dict] | None, start: float,
-            command: str | None) -> dict:
+def _finish(
+    cfg: DragmeshCfg, out: Path, results: list[dict], curve_rows: list[dict] | None, start: float, command: str | None
+) -> dict:
     """The results JSON (header, rows, summary, training, curve), the report and the video."""
     from contactmimic.eval.articulated import MODES, results_header, save_results, summarize
     from contactmimic.eval.report import study_table, write_report
@@ -374,10 +421,18 @@ def _finish(cfg: DragmeshCfg, out: Path, results: list[dict], curve_rows: list[d
     for r in results:
         seeds.setdefault(r["method"], set()).update(int(k) for k in r["episodes_by_seed"])
     seeds = {m: sorted(v) for m, v in seeds.items()}
-    merged = results_header(episodes=cfg.episodes, damping_levels=cfg.damping_levels, modes=MODES, seeds=seeds,
-                            objects=list(cfg.objects))
-    merged |= {"results": results, "summary": summarize(results), "training": {
-        "iterations": cfg.iterations, "num_envs": cfg.num_envs, "num_steps_per_env": cfg.num_steps_per_env}}
+    merged = results_header(
+        episodes=cfg.episodes, damping_levels=cfg.damping_levels, modes=MODES, seeds=seeds, objects=list(cfg.objects)
+    )
+    merged |= {
+        "results": results,
+        "summary": summarize(results),
+        "training": {
+            "iterations": cfg.iterations,
+            "num_envs": cfg.num_envs,
+            "num_steps_per_env": cfg.num_steps_per_env,
+        },
+    }
     if cfg.units:  # which units the rows hold, per method: a partial sweep's means are over fewer objects
         coverage: dict[str, dict[str, int]] = {}
         for o, n, s in _units(cfg):
@@ -388,16 +443,25 @@ def _finish(cfg: DragmeshCfg, out: Path, results: list[dict], curve_rows: list[d
     if curve_rows is not None:
         from contactmimic.eval.curve import summarize_curve
 
-        merged["curve"] = {"damping": 1.0, "mode": "deterministic", "rows": curve_rows,
-                           "summary": summarize_curve(curve_rows)}
+        merged["curve"] = {
+            "damping": 1.0,
+            "mode": "deterministic",
+            "rows": curve_rows,
+            "summary": summarize_curve(curve_rows),
+        }
     results_path = save_results(merged, out / "results.json")
     video = None
     if cfg.video and cfg.methods:
         video = _video(cfg, out)
     wall = time.perf_counter() - start
     report = write_report(results_path, out / "report.md", video=video, command=command, wall_s=wall)
-    return {"results": str(results_path), "report": str(report), "video": video, "wall_s": wall,
-            "table": study_table(merged)}
+    return {
+        "results": str(results_path),
+        "report": str(report),
+        "video": video,
+        "wall_s": wall,
+        "table": study_table(merged),
+    }
 
 
 def _video(cfg: DragmeshCfg, out: Path) -> str | None:
@@ -412,8 +476,9 @@ def _video(cfg: DragmeshCfg, out: Path) -> str | None:
         log.warning("no video: %s holds no checkpoint", run)
         return None
     try:
-        render_policy(latest_checkpoint(train_dir(cfg, obj, method, cfg.seeds[0])), obj, path,
-                      damping=max(cfg.damping_levels))
+        render_policy(
+            latest_checkpoint(train_dir(cfg, obj, method, cfg.seeds[0])), obj, path, damping=max(cfg.damping_levels)
+        )
     except RenderUnavailableError as err:
         log.warning("no video: %s", err)
         return None

@@ -96,8 +96,9 @@ def _run_local(jobs: list[Job], workers: int, label: str) -> list[str]:
 
     done = []
     ctx = multiprocessing.get_context("spawn")
-    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=exit_with_parent,
-                                initargs=(os.getpid(),)) as pool:
+    with cf.ProcessPoolExecutor(
+        max_workers=workers, mp_context=ctx, initializer=exit_with_parent, initargs=(os.getpid(),)
+    ) as pool:
         futures = [pool.submit(fn, *args) for fn, *args in jobs]
         try:
             with tqdm(total=len(futures), desc=label, unit="job") as bar:
@@ -117,8 +118,10 @@ def import_ray():
     try:
         import ray
     except ImportError as err:
-        raise ConfigError(f"the ray executor needs Ray, which is not installed ({err}); install the extra: "
-                          "pip install 'contactmimic[ray]', or use executor='local'.") from err
+        raise ConfigError(
+            f"the ray executor needs Ray, which is not installed ({err}); install the extra: "
+            "pip install 'contactmimic[ray]', or use executor='local'."
+        ) from err
     return ray
 
 

@@ -174,22 +174,37 @@ def _threads_runner(model: mujoco.MjModel, num_envs: int, num_threads: int, deci
     return run
 
 
-def bench_sim(*, task: str, num_envs: int = 64, num_threads: int = 2, steps: int = 300, rounds: int = 5,
-              mechanisms: bool = True, seed: int = 0, backend: str = "cpu", device: str = "cpu") -> dict:
+def bench_sim(
+    *,
+    task: str,
+    num_envs: int = 64,
+    num_threads: int = 2,
+    steps: int = 300,
+    rounds: int = 5,
+    mechanisms: bool = True,
+    seed: int = 0,
+    backend: str = "cpu",
+    device: str = "cpu",
+) -> dict:
     """Run the benchmark and return its JSON-ready result."""
     cfg = make_env_cfg(task, num_envs=num_envs, num_threads=num_threads, seed=seed)
     if not isinstance(cfg, EnvCfg):
-        raise ConfigError(f"bench sim measures one scene against raw MuJoCo; {task!r} mixes several. "
-                          "Benchmark one of its single-object tasks instead.")
+        raise ConfigError(
+            f"bench sim measures one scene against raw MuJoCo; {task!r} mixes several. "
+            "Benchmark one of its single-object tasks instead."
+        )
     cfg = replace(cfg, sim=replace(cfg.sim, backend=backend, device=device))
     env = ContactEnv(cfg)
     model, decimation = env.model, env.sim.decimation
     controls = _env_controls(env, seed + 1)
     in_run: list[float] = []
     warp = backend == "warp"
-    runners = {"env": _env_runner(env, seed, in_run),
-               "replay": _warp_runner(env, controls) if warp else
-               _batch_runner(model, num_envs, num_threads, decimation, controls)}
+    runners = {
+        "env": _env_runner(env, seed, in_run),
+        "replay": _warp_runner(env, controls)
+        if warp
+        else _batch_runner(model, num_envs, num_threads, decimation, controls),
+    }
     mechanisms = mechanisms and not warp  # the C engine's stepping mechanisms
     if mechanisms:
         runners["rollout"] = _rollout_runner(model, num_envs, num_threads, decimation, controls)

@@ -24,8 +24,10 @@ STUDY_FINDINGS = {
     "step_foot_on_chair": "the augmentation hardly matters",
     "sit_on_table": "the augmentation matters",
     "lean_against_table": "the augmentation matters",
-    "sit_and_squat": ("the ablation's clearest failure (the same contact with the command on or off); "
-                      "on the real G1 0.8-1.0 success in each command setting"),
+    "sit_and_squat": (
+        "the ablation's clearest failure (the same contact with the command on or off); "
+        "on the real G1 0.8-1.0 success in each command setting"
+    ),
     "kick_chair": "the augmentation hardly matters",
     "pick_up_box": "the augmentation matters; the box's displacement is measured",
 }
@@ -48,9 +50,12 @@ def summary_row(motion: str, results: dict | None) -> dict:
     if results is None:
         return row | {"run": False}
     sweep = results.get("sweep", {})
-    row |= {"run": True, "seeds": len(sweep.get("seeds", [])), "env_steps": sweep.get("iterations", 0)
-            * sweep.get("num_envs", 0) * sweep.get("num_steps_per_env", 0),
-            "deployable": bool(sweep.get("deployable", False))}
+    row |= {
+        "run": True,
+        "seeds": len(sweep.get("seeds", [])),
+        "env_steps": sweep.get("iterations", 0) * sweep.get("num_envs", 0) * sweep.get("num_steps_per_env", 0),
+        "deployable": bool(sweep.get("deployable", False)),
+    }
     for method in ("contactmimic", "keypoint", "noaug"):
         if not any(r["method"] == method and r["condition"] == "original-on" for r in results["results"]):
             continue
@@ -61,18 +66,25 @@ def summary_row(motion: str, results: dict | None) -> dict:
         mpjpe = _metric(results, method, "original-on", "mpjpe_root_mm")
         disp = [_metric(results, method, c, "object_displacement") for c in ("original-on", "original-off")]
         lift = [_metric(results, method, c, "object_lift") for c in ("original-on", "original-off")]
-        row[method] = {"on": on, "off": off, "terminated": [t["mean"] for t in term if t],
-                       "mpjpe_root_mm": mpjpe["mean"] if mpjpe else None,
-                       "displacement": [d["mean"] if d else None for d in disp],
-                       "lift": [d["mean"] if d else None for d in lift],
-                       "apart": bool(on and off and on["ci95"][0] > off["ci95"][1])}
+        row[method] = {
+            "on": on,
+            "off": off,
+            "terminated": [t["mean"] for t in term if t],
+            "mpjpe_root_mm": mpjpe["mean"] if mpjpe else None,
+            "displacement": [d["mean"] if d else None for d in disp],
+            "lift": [d["mean"] if d else None for d in lift],
+            "apart": bool(on and off and on["ci95"][0] > off["ci95"][1]),
+        }
     cm, kp = row.get("contactmimic"), row.get("keypoint")
     if cm:
         row["meets"] = {
             "apart": cm["apart"],
             "terminated": bool(cm["terminated"]) and max(cm["terminated"]) <= TERMINATED_BAR,
-            "mpjpe": (None if not kp or kp["mpjpe_root_mm"] is None or cm["mpjpe_root_mm"] is None
-                      else cm["mpjpe_root_mm"] <= (1 + MPJPE_MARGIN) * kp["mpjpe_root_mm"]),
+            "mpjpe": (
+                None
+                if not kp or kp["mpjpe_root_mm"] is None or cm["mpjpe_root_mm"] is None
+                else cm["mpjpe_root_mm"] <= (1 + MPJPE_MARGIN) * kp["mpjpe_root_mm"]
+            ),
         }
     return row
 
@@ -90,9 +102,11 @@ def _yes(flag: bool | None) -> str:
 
 def summary_markdown(rows: list[dict]) -> str:
     """The summary table: one line per motion, the bar's three checks, the ablation and the study."""
-    lines = ["| motion | seeds, env steps | CONTACTMimic on | off | CIs apart | terminated on / off | "
-             "MPJPE root-rel. vs keypoint (mm) | no-aug on / off | free prop moved on / off (lifted) (m) | the study |",
-             "|---|---|---:|---:|---|---:|---:|---:|---:|---|"]
+    lines = [
+        "| motion | seeds, env steps | CONTACTMimic on | off | CIs apart | terminated on / off | "
+        "MPJPE root-rel. vs keypoint (mm) | no-aug on / off | free prop moved on / off (lifted) (m) | the study |",
+        "|---|---|---:|---:|---|---:|---:|---:|---:|---|",
+    ]
     for row in rows:
         name = row["motion"].replace("_", " ")
         if not row["run"] or "contactmimic" not in row:
@@ -113,9 +127,11 @@ def summary_markdown(rows: list[dict]) -> str:
         meets = row["meets"]
         never = "never reached (every episode ends before the clip's first contact)"
         on_s, off_s = (_share(cm["on"]), _share(cm["off"])) if cm["on"] else (never, "-")
-        lines.append(f"| {name} | {row['seeds']}, {row['env_steps'] / 1e6:.2f} M{deploy} | {on_s} | "
-                     f"{off_s} | {_yes(meets['apart'])} | {term} ({_yes(meets['terminated'])}) | "
-                     f"{mpjpe} ({_yes(meets['mpjpe'])}) | {ablation} | {disp_s} | {row['study']} |")
+        lines.append(
+            f"| {name} | {row['seeds']}, {row['env_steps'] / 1e6:.2f} M{deploy} | {on_s} | "
+            f"{off_s} | {_yes(meets['apart'])} | {term} ({_yes(meets['terminated'])}) | "
+            f"{mpjpe} ({_yes(meets['mpjpe'])}) | {ablation} | {disp_s} | {row['study']} |"
+        )
     return "\n".join(lines) + "\n"
 
 

@@ -22,11 +22,16 @@ from contactmimic.rl.configs import TrainCfg
 from contactmimic.runs.train import build
 
 
-def _time_method(task: str, method: str, *, num_envs: int, iterations: int, num_steps_per_env: int,
-                 num_threads: int | None) -> dict:
+def _time_method(
+    task: str, method: str, *, num_envs: int, iterations: int, num_steps_per_env: int, num_threads: int | None
+) -> dict:
     with contextlib.redirect_stdout(io.StringIO()):  # rsl_rl prints models and iteration summaries
-        env, runner = build(task, TrainCfg(method=method, num_steps_per_env=num_steps_per_env), num_envs=num_envs,
-                            num_threads=num_threads)
+        env, runner = build(
+            task,
+            TrainCfg(method=method, num_steps_per_env=num_steps_per_env),
+            num_envs=num_envs,
+            num_threads=num_threads,
+        )
     timing = time_iterations(runner, iterations)
     env.close()
     params = sum(p.numel() for model in (runner.alg.actor, runner.alg.critic) for p in model.parameters())
@@ -59,16 +64,39 @@ def time_iterations(runner, iterations: int) -> dict:
     return {"iteration_s": iteration_s, "update_s": update_s, "collection_s": iteration_s - update_s}
 
 
-def bench_train(*, task: str, num_envs: int = 64, iterations: int = 2, num_steps_per_env: int = 32,
-                methods: tuple[str, ...] = ("state_only", "pica"), num_threads: int | None = None) -> dict:
-    results = {m: _time_method(task, m, num_envs=num_envs, iterations=iterations,
-                               num_steps_per_env=num_steps_per_env, num_threads=num_threads) for m in methods}
+def bench_train(
+    *,
+    task: str,
+    num_envs: int = 64,
+    iterations: int = 2,
+    num_steps_per_env: int = 32,
+    methods: tuple[str, ...] = ("state_only", "pica"),
+    num_threads: int | None = None,
+) -> dict:
+    results = {
+        m: _time_method(
+            task,
+            m,
+            num_envs=num_envs,
+            iterations=iterations,
+            num_steps_per_env=num_steps_per_env,
+            num_threads=num_threads,
+        )
+        for m in methods
+    }
     base = results.get("state_only")
     if base is not None:
         for r in results.values():
             r["ratio_to_state_only"] = r["iteration_s"] / base["iteration_s"]
-    return {"benchmark": "train", "task": task, "num_envs": num_envs, "num_steps_per_env": num_steps_per_env,
-            "iterations": iterations, "methods": results, "torch_version": torch.__version__,
-            "torch_threads": torch.get_num_threads(),
-            "machine": {"cpus": os.cpu_count(), "platform": platform.platform()},
-            "date": datetime.date.today().isoformat()}
+    return {
+        "benchmark": "train",
+        "task": task,
+        "num_envs": num_envs,
+        "num_steps_per_env": num_steps_per_env,
+        "iterations": iterations,
+        "methods": results,
+        "torch_version": torch.__version__,
+        "torch_threads": torch.get_num_threads(),
+        "machine": {"cpus": os.cpu_count(), "platform": platform.platform()},
+        "date": datetime.date.today().isoformat(),
+    }

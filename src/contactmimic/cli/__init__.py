@@ -40,15 +40,17 @@ def _refuse_repeated_flags(words: tuple[str, ...], rest: list[str]) -> None:
     flags = [a.split("=", 1)[0] for a in rest if a.startswith("--") and len(a) > 2]
     repeated = sorted({f for f in flags if flags.count(f) > 1})
     if repeated:
-        raise ConfigError(f"{' '.join(words)}: {repeated[0]} is given more than once (only the last would count); "
-                          f"give all its values after one flag: {repeated[0]} VALUE VALUE ...")
+        raise ConfigError(
+            f"{' '.join(words)}: {repeated[0]} is given more than once (only the last would count); "
+            f"give all its values after one flag: {repeated[0]} VALUE VALUE ..."
+        )
 
 
 def _parse(table: dict, argv: list[str]):
     """Pick the subcommand by its leading words, then let tyro parse the rest into its dataclass."""
     for words, command in table.items():
         if tuple(argv[: len(words)]) == words:
-            rest = argv[len(words):]
+            rest = argv[len(words) :]
             _refuse_repeated_flags(words, rest)
             default = command.default(rest) if command.default is not None else None
             return command, tyro.cli(command.cfg, args=rest, prog="contactmimic " + " ".join(words), default=default)
@@ -85,6 +87,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"contactmimic: error: {err}", file=sys.stderr)
         return 3
     except KeyboardInterrupt:
-        print("contactmimic: interrupted; what was finished is kept, and the same command continues from it.",
-              file=sys.stderr)
+        print(
+            "contactmimic: interrupted; what was finished is kept, and the same command continues from it.",
+            file=sys.stderr,
+        )
         return 130

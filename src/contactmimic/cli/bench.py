@@ -46,13 +46,23 @@ def run_bench_sim(cmd: BenchSim, ctx) -> int:
     if min(cmd.num_envs, cmd.num_threads, cmd.steps, cmd.rounds) < 1:
         raise ConfigError("bench sim: --num-envs, --num-threads, --steps and --rounds must all be >= 1.")
     registry.get_task(cmd.task)  # fail fast on a bad task id
-    result = bench_sim(task=cmd.task, num_envs=cmd.num_envs, num_threads=cmd.num_threads, steps=cmd.steps,
-                       rounds=cmd.rounds, mechanisms=cmd.mechanisms, backend=cmd.backend, device=cmd.device)
+    result = bench_sim(
+        task=cmd.task,
+        num_envs=cmd.num_envs,
+        num_threads=cmd.num_threads,
+        steps=cmd.steps,
+        rounds=cmd.rounds,
+        mechanisms=cmd.mechanisms,
+        backend=cmd.backend,
+        device=cmd.device,
+    )
     if cmd.json:
         print(json.dumps(result))
     else:
-        print(f"{cmd.task}: env {result['env_steps_per_s']:.0f} steps/s, raw {result['raw_steps_per_s']:.0f} "
-              f"steps/s, ratio {result['ratio']:.3f}")
+        print(
+            f"{cmd.task}: env {result['env_steps_per_s']:.0f} steps/s, raw {result['raw_steps_per_s']:.0f} "
+            f"steps/s, ratio {result['ratio']:.3f}"
+        )
     return 0
 
 
@@ -158,8 +168,11 @@ class BenchDataset:
 def run_bench_dataset(cmd: BenchDataset, ctx) -> int:
     from contactmimic.bench.dataset import bench_dataset
 
-    print(json.dumps(bench_dataset(seconds=cmd.seconds, render_seconds=cmd.render_seconds, width=cmd.width,
-                                   height=cmd.height)))
+    print(
+        json.dumps(
+            bench_dataset(seconds=cmd.seconds, render_seconds=cmd.render_seconds, width=cmd.width, height=cmd.height)
+        )
+    )
     return 0
 
 
@@ -191,7 +204,8 @@ def run_bench_act(cmd: BenchAct, ctx) -> int:
     Dataset.open(cmd.dataset)  # the dataset's problems first, before the run's settings
     base = STUDY_CONFIG if cmd.study else replace(CPU_CONFIG, steps=cmd.steps, eval_every=cmd.eval_every)
     sizes = {k: v for k, v in (("chunk_size", cmd.chunk_size), ("image_size", cmd.image_size)) if v is not None}
-    result = run_act_bench(cmd.dataset, cmd.out, replace(base, seeds=tuple(cmd.seeds), fusions=tuple(cmd.fusions),
-                                                         **sizes))
+    result = run_act_bench(
+        cmd.dataset, cmd.out, replace(base, seeds=tuple(cmd.seeds), fusions=tuple(cmd.fusions), **sizes)
+    )
     print(json.dumps({"out": cmd.out, "summary": result["summary"]}))
     return 0

@@ -23,8 +23,10 @@ def policy_and_clip(command: str, policy: str, clip: str | None, motion: str | N
 
     path = resolve_policy(policy)
     if path.suffix != ".onnx":
-        raise ConfigError(f"{command}: runs an exported policy; export {path} with `contactmimic export "
-                          f"{path} --onnx` or give a shipped policy's name (`contactmimic policies`).")
+        raise ConfigError(
+            f"{command}: runs an exported policy; export {path} with `contactmimic export "
+            f"{path} --onnx` or give a shipped policy's name (`contactmimic policies`)."
+        )
     if clip is not None and motion is not None:
         raise ConfigError(f"{command}: give the motion as --clip FILE.npz or --motion NAME, not both.")
     if clip is not None:
@@ -34,8 +36,10 @@ def policy_and_clip(command: str, policy: str, clip: str | None, motion: str | N
     if motion is None:
         task = read_metadata(path).get("task", "")
         if not task.startswith("motion-"):
-            raise ConfigError(f"{command}: {path} was trained on {task!r}, not a library motion; give --clip "
-                              "FILE.npz or --motion NAME.")
+            raise ConfigError(
+                f"{command}: {path} was trained on {task!r}, not a library motion; give --clip "
+                "FILE.npz or --motion NAME."
+            )
         motion = task.removeprefix("motion-").removesuffix("-keypoint")
     motion_spec(motion)  # a clear error for an unknown name
     return path, library_clip(motion)
@@ -73,9 +77,12 @@ def run_deploy(cmd: Deploy, ctx) -> int:
             raise ConfigError(f"deploy: --switch takes STEP:BODY=on|off|clip, got {item!r}.")
         switches.setdefault(int(step), {})[body] = {"on": True, "off": False, "clip": None}[state]
     out = Sim2Sim.from_onnx(policy, clip).run(cmd.steps or clip.num_frames - 1, switches=switches)
-    summary = {"steps": len(out["pelvis_height"]), "final_pelvis_height": float(out["pelvis_height"][-1]),
-               "min_pelvis_height": float(out["pelvis_height"].min()),
-               "steps_in_contact": float(out["measured"].reshape(len(out["measured"]), -1).any(axis=1).mean())}
+    summary = {
+        "steps": len(out["pelvis_height"]),
+        "final_pelvis_height": float(out["pelvis_height"][-1]),
+        "min_pelvis_height": float(out["pelvis_height"].min()),
+        "steps_in_contact": float(out["measured"].reshape(len(out["measured"]), -1).any(axis=1).mean()),
+    }
     if cmd.video:
         summary["video_frames"] = render_on_off(policy, clip, cmd.video, steps=cmd.steps)
         summary["video"] = cmd.video
@@ -112,8 +119,9 @@ class Sim2SimTrials:
 def run_sim2sim(cmd: Sim2SimTrials, ctx) -> int:
     from contactmimic.eval.sim2sim import TrialCfg, run_trials, save_trials
 
-    cfg = TrialCfg(runs=cmd.runs, latency_ms=cmd.latency_ms, joint_noise=cmd.joint_noise,
-                   randomize=not cmd.nominal, seed=cmd.seed)
+    cfg = TrialCfg(
+        runs=cmd.runs, latency_ms=cmd.latency_ms, joint_noise=cmd.joint_noise, randomize=not cmd.nominal, seed=cmd.seed
+    )
     policy, clip = policy_and_clip("sim2sim", cmd.policy, cmd.clip, cmd.motion)
     result = run_trials(policy, clip, cfg) | {"command": "contactmimic " + " ".join(ctx.argv)}
     if cmd.out:

@@ -62,8 +62,17 @@ def run_train(cmd: Train, ctx) -> int:
         raise ConfigError(f"train: --gpus must be >= 1, got {cmd.gpus}.")
     if cmd.gpus > 1 and not current_rank().distributed:
         return launch(list(ctx.argv), cmd.gpus)
-    run_dir = train(cmd.task, cmd.train, num_envs=cmd.num_envs, num_threads=cmd.num_threads, runs_root=cmd.runs,
-                    resume=cmd.resume, task_overrides=overrides or None, backend=cmd.backend, device=cmd.device)
+    run_dir = train(
+        cmd.task,
+        cmd.train,
+        num_envs=cmd.num_envs,
+        num_threads=cmd.num_threads,
+        runs_root=cmd.runs,
+        resume=cmd.resume,
+        task_overrides=overrides or None,
+        backend=cmd.backend,
+        device=cmd.device,
+    )
     if run_dir is not None:  # rank 0 (or the only process)
         print(json.dumps({"run_dir": str(run_dir)}))
     return 0
@@ -86,8 +95,9 @@ def run_eval(cmd: Eval, ctx) -> int:
     from contactmimic.atomic import write_json
     from contactmimic.runs.evaluate import evaluate
 
-    result = evaluate(cmd.checkpoint, episodes=cmd.episodes, num_envs=cmd.num_envs, stochastic=cmd.stochastic,
-                      task=cmd.task)
+    result = evaluate(
+        cmd.checkpoint, episodes=cmd.episodes, num_envs=cmd.num_envs, stochastic=cmd.stochastic, task=cmd.task
+    )
     stem = Path(cmd.checkpoint).stem + ("_stochastic" if cmd.stochastic else "_mean")
     write_json(result, Path(cmd.checkpoint).parent / "eval" / f"{stem}.json", indent=2)
     print(json.dumps(result))
@@ -151,9 +161,15 @@ def run_eval_contact(cmd: EvalContact, ctx) -> int:
         if not eq or not name or not paths:
             raise ConfigError(f"eval-contact: --method takes NAME=CHECKPOINT[,CHECKPOINT...], got {item!r}.")
         methods[name] = [str(resolve_policy(p)) for p in paths.split(",")]  # files or shipped names
-    results = evaluate_contact(methods, episodes=cmd.episodes, conditions=cmd.conditions,
-                               num_threads=cmd.num_threads, probes=cmd.probes, start=cmd.start,
-                               progress=lambda m: print(f"done {m}", file=sys.stderr))
+    results = evaluate_contact(
+        methods,
+        episodes=cmd.episodes,
+        conditions=cmd.conditions,
+        num_threads=cmd.num_threads,
+        probes=cmd.probes,
+        start=cmd.start,
+        progress=lambda m: print(f"done {m}", file=sys.stderr),
+    )
     out = Path(cmd.out)
     save_results(results, out / "results.json")
     report = write_report(results, out)
@@ -164,8 +180,7 @@ def run_eval_contact(cmd: EvalContact, ctx) -> int:
         print(f"\nreport: {report}" + (f"; video (command on | off): {out / 'on_off.mp4'}" if cmd.video else ""))
         return 0
     summary = {f"{r['method']} {r['condition']}": r["metrics"]["contact_bodies"]["mean"] for r in results["results"]}
-    print(json.dumps({"results": str(out / "results.json"), "report": str(report), "contacts_made": summary},
-                     indent=1))
+    print(json.dumps({"results": str(out / "results.json"), "report": str(report), "contacts_made": summary}, indent=1))
     return 0
 
 
@@ -184,7 +199,16 @@ class BenchTrain:
 def run_bench_train(cmd: BenchTrain, ctx) -> int:
     from contactmimic.bench.train import bench_train
 
-    print(json.dumps(bench_train(task=cmd.task, num_envs=cmd.num_envs, iterations=cmd.iterations,
-                                 num_steps_per_env=cmd.num_steps_per_env, methods=cmd.methods,
-                                 num_threads=cmd.num_threads)))
+    print(
+        json.dumps(
+            bench_train(
+                task=cmd.task,
+                num_envs=cmd.num_envs,
+                iterations=cmd.iterations,
+                num_steps_per_env=cmd.num_steps_per_env,
+                methods=cmd.methods,
+                num_threads=cmd.num_threads,
+            )
+        )
+    )
     return 0

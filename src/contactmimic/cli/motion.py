@@ -45,20 +45,34 @@ def run_motion_import(cmd: MotionImport, ctx) -> int:
     if is_humoto(cmd.path):
         clip = import_humoto(cmd.path, {p.body_name: p for p, _ in parsed})
         clip.save(cmd.out)
-        print(json.dumps({"out": cmd.out, "duration_s": clip.duration, "format": "humoto",
-                          "derived": [label_summary(clip)], "balance": _balance_warning(clip, cmd.out)}))
+        print(
+            json.dumps(
+                {
+                    "out": cmd.out,
+                    "duration_s": clip.duration,
+                    "format": "humoto",
+                    "derived": [label_summary(clip)],
+                    "balance": _balance_warning(clip, cmd.out),
+                }
+            )
+        )
         return 0
     # a prop the file places is a mocap object: its pose is its centre unless told otherwise (a HUMOTO
     # sequence above places its own props by its own convention)
-    parsed = [(dataclasses.replace(p, origin="center") if at is None and "origin=" not in text else p, at)
-              for (p, at), text in zip(parsed, cmd.prop, strict=True)]
+    parsed = [
+        (dataclasses.replace(p, origin="center") if at is None and "origin=" not in text else p, at)
+        for (p, at), text in zip(parsed, cmd.prop, strict=True)
+    ]
     clip, report = import_motion(cmd.path, Robot.from_model(g1_spec().compile()))
     if parsed:
         clip = label_clip(clip, [p for p, _ in parsed], {p.body_name: at for p, at in parsed if at is not None})
         report.derived.append(label_summary(clip))
     clip.save(cmd.out)
-    print(json.dumps({"out": cmd.out, "duration_s": clip.duration, **asdict(report),
-                      "balance": _balance_warning(clip, cmd.out)}))
+    print(
+        json.dumps(
+            {"out": cmd.out, "duration_s": clip.duration, **asdict(report), "balance": _balance_warning(clip, cmd.out)}
+        )
+    )
     return 0
 
 
@@ -70,9 +84,14 @@ def _balance_warning(clip, out: str) -> dict:
 
     check = check_balance(clip)
     if not check.passed:
-        log.warning("motion import: %s may not be one a body can perform: its CoM is up to %.0f cm outside the "
-                    "support for %.2f s at a stretch (library motions must stay within %.1f s; motion.balance)",
-                    out, 100 * check.max_outside_m, check.longest_outside_s, MAX_OUTSIDE_S)
+        log.warning(
+            "motion import: %s may not be one a body can perform: its CoM is up to %.0f cm outside the "
+            "support for %.2f s at a stretch (library motions must stay within %.1f s; motion.balance)",
+            out,
+            100 * check.max_outside_m,
+            check.longest_outside_s,
+            MAX_OUTSIDE_S,
+        )
     return check.as_dict()
 
 

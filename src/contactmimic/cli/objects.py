@@ -38,8 +38,16 @@ def run_render(cmd: Render, ctx) -> int:
     from contactmimic.eval.render import render_demo
 
     result = render_demo(cmd.object, cmd.out, width=cmd.width, height=cmd.height, fps=cmd.fps, still=cmd.still)
-    print(json.dumps({"video": str(result.video), "frames": result.frames, "final_opening": result.final_opening,
-                      "still": None if result.still is None else str(result.still)}))
+    print(
+        json.dumps(
+            {
+                "video": str(result.video),
+                "frames": result.frames,
+                "final_opening": result.final_opening,
+                "still": None if result.still is None else str(result.still),
+            }
+        )
+    )
     return 0
 
 

@@ -89,7 +89,9 @@ class Policies:
 def run_policies(cmd: Policies, ctx) -> int:
     from contactmimic.policies import shipped_policies, shipped_record
 
-    rows = {name: {"file": str(path), "bytes": path.stat().st_size, **shipped_record(name)}
-            for name, path in shipped_policies().items()}
+    rows = {
+        name: {"file": str(path), "bytes": path.stat().st_size, **shipped_record(name)}
+        for name, path in shipped_policies().items()
+    }
     print(json.dumps(rows, indent=1))
     return 0

@@ -23,23 +23,40 @@ def usable(*tensors: torch.Tensor) -> bool:
     return all(t.device.type == "cpu" and not t.requires_grad for t in tensors)
 
 
-def label_matching(measured: torch.Tensor, commanded: torch.Tensor, pairs: torch.Tensor | None,
-                   sparse_lambda: float | None) -> torch.Tensor:
+def label_matching(
+    measured: torch.Tensor, commanded: torch.Tensor, pairs: torch.Tensor | None, sparse_lambda: float | None
+) -> torch.Tensor:
     """(N,) float32 r_lm as ``contact.rewards.label_matching``, from (N, B, P) bool maps and
     optional (B, P) bool scored pairs."""
     n = measured.shape[0]
     m = np.ascontiguousarray(measured.reshape(n, -1).numpy(), dtype=np.bool_)
     c = np.ascontiguousarray(commanded.reshape(n, -1).numpy(), dtype=np.bool_)
-    scored = np.ones(m.shape[1], np.bool_) if pairs is None else np.ascontiguousarray(
-        pairs.reshape(-1).numpy(), dtype=np.bool_)
+    scored = (
+        np.ones(m.shape[1], np.bool_)
+        if pairs is None
+        else np.ascontiguousarray(pairs.reshape(-1).numpy(), dtype=np.bool_)
+    )
     out = np.empty(n, np.float32)
-    _label_matching(m, c, scored, pairs is None, 0.0 if sparse_lambda is None else float(sparse_lambda),
-                    sparse_lambda is not None, out)
+    _label_matching(
+        m,
+        c,
+        scored,
+        pairs is None,
+        0.0 if sparse_lambda is None else float(sparse_lambda),
+        sparse_lambda is not None,
+        out,
+    )
     return torch.from_numpy(out)
 
 
-def contact_distance(to_reference: torch.Tensor, to_part: torch.Tensor, commanded: torch.Tensor,
-                     sigma: float, margin: float, penalty: float) -> torch.Tensor:
+def contact_distance(
+    to_reference: torch.Tensor,
+    to_part: torch.Tensor,
+    commanded: torch.Tensor,
+    sigma: float,
+    margin: float,
+    penalty: float,
+) -> torch.Tensor:
     """(N,) r_cd (float32, or float64 from float64 distances) as ``contact.rewards.contact_distance``,
     from (N, B, P) tensors."""
     n = commanded.shape[0]
@@ -98,14 +115,18 @@ def _contact_distance(to_reference, to_part, commanded, sigma, margin, penalty, 
         out[i] = pull / max(count, 1) - penalty * close
 
 
-def undesired_link_contacts(sensordata: torch.Tensor, force_cols: np.ndarray, body_of_link: np.ndarray,
-                            command: torch.Tensor | None, threshold: float) -> torch.Tensor:
+def undesired_link_contacts(
+    sensordata: torch.Tensor,
+    force_cols: np.ndarray,
+    body_of_link: np.ndarray,
+    command: torch.Tensor | None,
+    threshold: float,
+) -> torch.Tensor:
     """(N,) float32: how many links press anything harder than ``threshold`` N, leaving out a link
     whose logical body (``body_of_link``, (L,) int; B for none) is commanded to touch some part.
     ``force_cols`` (L, 3) int: each link sensor's force columns in ``sensordata`` (N, S)."""
     n = sensordata.shape[0]
-    cmd = (np.zeros((n, 1, 1), np.bool_) if command is None
-           else np.ascontiguousarray(command.numpy(), dtype=np.bool_))
+    cmd = np.zeros((n, 1, 1), np.bool_) if command is None else np.ascontiguousarray(command.numpy(), dtype=np.bool_)
     out = np.empty(n, np.float32)
     _undesired_link_contacts(sensordata.numpy(), force_cols, body_of_link, cmd, float(threshold) ** 2, out)
     return torch.from_numpy(out)

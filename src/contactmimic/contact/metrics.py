@@ -62,19 +62,24 @@ class ContactScores:
         return {k: getattr(self, k).tolist() for k in keys}
 
 
-def score_contacts(predicted: torch.Tensor, reference: torch.Tensor, scored: torch.Tensor | None = None
-                   ) -> ContactScores:
+def score_contacts(
+    predicted: torch.Tensor, reference: torch.Tensor, scored: torch.Tensor | None = None
+) -> ContactScores:
     """Score ``predicted`` against ``reference`` label maps of equal shape ``(..., B, P)``; with
     ``scored`` (same shape, bool) only the samples it marks are counted."""
-    check(predicted.shape == reference.shape,
-          f"score_contacts: shapes differ, predicted {tuple(predicted.shape)} vs reference {tuple(reference.shape)}.")
+    check(
+        predicted.shape == reference.shape,
+        f"score_contacts: shapes differ, predicted {tuple(predicted.shape)} vs reference {tuple(reference.shape)}.",
+    )
     check(predicted.dim() >= 2, "score_contacts: label maps must have at least the (B, P) axes.")
     pred, ref = predicted.bool().flatten(0, -3), reference.bool().flatten(0, -3)  # (S, B, P)
     if scored is None:
         keep = torch.ones_like(pred)
     else:
-        check(scored.shape == predicted.shape,
-              f"score_contacts: scored must have shape {tuple(predicted.shape)}, got {tuple(scored.shape)}.")
+        check(
+            scored.shape == predicted.shape,
+            f"score_contacts: scored must have shape {tuple(predicted.shape)}, got {tuple(scored.shape)}.",
+        )
         keep = scored.bool().flatten(0, -3)
     pred = pred & keep  # the other counts from tp and the margins: the reward runs this every step
     tp, predicted_on, reference_on = (pred & ref).sum(0), pred.sum(0), (ref & keep).sum(0)

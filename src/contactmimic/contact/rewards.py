@@ -22,8 +22,13 @@ from contactmimic.contact.metrics import score_contacts
 from contactmimic.errors import check
 
 
-def label_matching(measured: torch.Tensor, commanded: torch.Tensor, *, sparse_lambda: float | None = None,
-                   pairs: torch.Tensor | None = None) -> torch.Tensor:
+def label_matching(
+    measured: torch.Tensor,
+    commanded: torch.Tensor,
+    *,
+    sparse_lambda: float | None = None,
+    pairs: torch.Tensor | None = None,
+) -> torch.Tensor:
     """(N,) r_lm of bool maps (N, B, P); ``sparse_lambda`` switches to TPR - lambda FPR. With
     ``pairs`` (B, P) bool (the motion's pairs), each world scores those pairs, the pairs it is
     commanded and every pair it touches: the pairs left out are the ones nothing asked for and
@@ -31,15 +36,22 @@ def label_matching(measured: torch.Tensor, commanded: torch.Tensor, *, sparse_la
     ``contact.metrics`` (the evaluation's implementation), per world over its pairs; on CPU by
     ``contact.kernels``' compiled pass, tested equal to it."""
     if pairs is not None:
-        check(tuple(pairs.shape) == tuple(measured.shape[1:]),
-              f"label_matching: pairs must have shape {tuple(measured.shape[1:])}, got {tuple(pairs.shape)}.")
+        check(
+            tuple(pairs.shape) == tuple(measured.shape[1:]),
+            f"label_matching: pairs must have shape {tuple(measured.shape[1:])}, got {tuple(pairs.shape)}.",
+        )
     if kernels.usable(measured, commanded, *(() if pairs is None else (pairs,))):
         return kernels.label_matching(measured, commanded, pairs, sparse_lambda)
     return label_matching_torch(measured, commanded, sparse_lambda=sparse_lambda, pairs=pairs)
 
 
-def label_matching_torch(measured: torch.Tensor, commanded: torch.Tensor, *, sparse_lambda: float | None = None,
-                         pairs: torch.Tensor | None = None) -> torch.Tensor:
+def label_matching_torch(
+    measured: torch.Tensor,
+    commanded: torch.Tensor,
+    *,
+    sparse_lambda: float | None = None,
+    pairs: torch.Tensor | None = None,
+) -> torch.Tensor:
     """``label_matching`` in torch operations through ``contact.metrics.score_contacts``: the
     reference of the compiled pass, and the path off the CPU."""
     scored = None
@@ -55,8 +67,15 @@ def label_matching_torch(measured: torch.Tensor, commanded: torch.Tensor, *, spa
     return 0.5 * (tpr + (1 - fpr))
 
 
-def contact_distance(to_reference: torch.Tensor, to_part: torch.Tensor, commanded: torch.Tensor, *,
-                     sigma: float = 0.2, margin: float = 0.05, penalty: float = 1.0) -> torch.Tensor:
+def contact_distance(
+    to_reference: torch.Tensor,
+    to_part: torch.Tensor,
+    commanded: torch.Tensor,
+    *,
+    sigma: float = 0.2,
+    margin: float = 0.05,
+    penalty: float = 1.0,
+) -> torch.Tensor:
     """(N,) r_cd. ``to_reference`` (N, B, P): distance of each body to its reference contact point
     on the part; ``to_part`` (N, B, P): distance of each body to the part; ``commanded`` (N, B, P) bool.
     On CPU one compiled pass (``contact.kernels``), tested equal to ``contact_distance_torch``."""
@@ -65,8 +84,15 @@ def contact_distance(to_reference: torch.Tensor, to_part: torch.Tensor, commande
     return contact_distance_torch(to_reference, to_part, commanded, sigma=sigma, margin=margin, penalty=penalty)
 
 
-def contact_distance_torch(to_reference: torch.Tensor, to_part: torch.Tensor, commanded: torch.Tensor, *,
-                           sigma: float = 0.2, margin: float = 0.05, penalty: float = 1.0) -> torch.Tensor:
+def contact_distance_torch(
+    to_reference: torch.Tensor,
+    to_part: torch.Tensor,
+    commanded: torch.Tensor,
+    *,
+    sigma: float = 0.2,
+    margin: float = 0.05,
+    penalty: float = 1.0,
+) -> torch.Tensor:
     """``contact_distance`` in torch operations (the compiled pass's reference; off the CPU)."""
     c = commanded.float()
     pull = (torch.exp(-to_reference.square() / sigma**2) * c).flatten(1).sum(1) / c.flatten(1).sum(1).clamp(min=1)

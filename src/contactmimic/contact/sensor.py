@@ -99,12 +99,23 @@ class ContactSensor:
         forces = np.empty((n, cells), sensordata.dtype)
         labels = np.empty((n, cells), np.bool_)
         distances = np.empty((n, cells), sensordata.dtype)
-        _decode(sensordata, self._force_cols_np, self._pair_to_cell_np, self._dist_cols_np, self._dist_gather,
-                float(self.spec.force_threshold), float(self.spec.distance_cutoff), forces, labels, distances)
+        _decode(
+            sensordata,
+            self._force_cols_np,
+            self._pair_to_cell_np,
+            self._dist_cols_np,
+            self._dist_gather,
+            float(self.spec.force_threshold),
+            float(self.spec.distance_cutoff),
+            forces,
+            labels,
+            distances,
+        )
         shape = (n, self.num_bodies, self.num_parts)
         f = torch.from_numpy
-        return ContactState(labels=f(labels).reshape(shape), forces=f(forces).reshape(shape),
-                            distances=f(distances).reshape(shape))
+        return ContactState(
+            labels=f(labels).reshape(shape), forces=f(forces).reshape(shape), distances=f(distances).reshape(shape)
+        )
 
     def _read_torch(self, sensordata: torch.Tensor) -> ContactState:
         n = sensordata.shape[0]
@@ -112,8 +123,11 @@ class ContactSensor:
         force_pairs = self.pair_forces(sensordata)  # (N, K)
         dist_pairs = sensordata[:, self._dist_cols]  # (N, K)
         if self._one_to_one:
-            return ContactState(labels=(force_pairs > self.spec.force_threshold).reshape(shape),
-                                forces=force_pairs.reshape(shape), distances=dist_pairs.reshape(shape))
+            return ContactState(
+                labels=(force_pairs > self.spec.force_threshold).reshape(shape),
+                forces=force_pairs.reshape(shape),
+                distances=dist_pairs.reshape(shape),
+            )
         assign = self._assign[sensordata.dtype]
         touching_pairs = (force_pairs > self.spec.force_threshold).to(assign.dtype)
         forces = (force_pairs @ assign).reshape(shape)
@@ -124,8 +138,9 @@ class ContactSensor:
 
 
 @numba.njit(cache=True)
-def _decode(sensordata, force_cols, pair_to_cell, dist_cols, dist_gather, threshold, cutoff, forces, labels,
-            distances):  # pragma: no cover - compiled; tested against ContactSensor._read_torch
+def _decode(
+    sensordata, force_cols, pair_to_cell, dist_cols, dist_gather, threshold, cutoff, forces, labels, distances
+):  # pragma: no cover - compiled; tested against ContactSensor._read_torch
     """Per world: pair force norms summed into cells (OR of pairs above ``threshold`` for labels),
     and each cell's smallest pair distance (with the cutoff; NaN where the cell has none)."""
     n, k_pairs = sensordata.shape[0], force_cols.shape[0]

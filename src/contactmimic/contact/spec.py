@@ -50,8 +50,10 @@ class ContactSpec:
         check(len(self.parts) > 0, "ContactSpec.parts must name at least one object part.")
         for kind, table in (("body", self.bodies), ("part", self.parts)):
             for name, members in table.items():
-                check(isinstance(members, tuple) and len(members) > 0,
-                      f"ContactSpec {kind} {name!r} must map to a non-empty tuple of names, got {members!r}.")
+                check(
+                    isinstance(members, tuple) and len(members) > 0,
+                    f"ContactSpec {kind} {name!r} must map to a non-empty tuple of names, got {members!r}.",
+                )
         check(self.force_threshold >= 0, f"ContactSpec.force_threshold must be >= 0, got {self.force_threshold}.")
         check(self.distance_cutoff > 0, f"ContactSpec.distance_cutoff must be > 0, got {self.distance_cutoff}.")
         for part in self.distance_parts or ():
@@ -68,10 +70,13 @@ class ContactSpec:
 
     def pairs(self) -> list[tuple[int, int, str, str]]:
         """Every (body index, part index, link, geom) the sensors watch, in sensor order."""
-        return [(b, p, link, geom)
-                for b, links in enumerate(self.bodies.values())
-                for p, geoms in enumerate(self.parts.values())
-                for link in links for geom in geoms]
+        return [
+            (b, p, link, geom)
+            for b, links in enumerate(self.bodies.values())
+            for p, geoms in enumerate(self.parts.values())
+            for link in links
+            for geom in geoms
+        ]
 
     def measures_distance(self, part_index: int) -> bool:
         return self.distance_parts is None or self.part_names[part_index] in self.distance_parts
@@ -103,8 +108,10 @@ def add_contact_sensors(spec: mujoco.MjSpec, contact: ContactSpec) -> None:
             if geom_owner[geom] == "world" and geom == "floor":
                 raise ConfigError(f"Part {part!r} lists the floor geom; floor contact never counts as contact.")
             if geom_owner[geom] in links:
-                raise ConfigError(f"Part {part!r} geom {geom!r} belongs to robot link {geom_owner[geom]!r}; "
-                                  "self contact never counts as contact.")
+                raise ConfigError(
+                    f"Part {part!r} geom {geom!r} belongs to robot link {geom_owner[geom]!r}; "
+                    "self contact never counts as contact."
+                )
     # intprm = [data field bits, reduction, slots]; mjtConDataField values are bit positions and
     # reduce="netforce" is 3 in MuJoCo's sensor compiler (none, mindist, maxforce, netforce).
     data_bits = (1 << int(mujoco.mjtConDataField.mjCONDATA_FOUND)) | (1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE))
@@ -112,16 +119,27 @@ def add_contact_sensors(spec: mujoco.MjSpec, contact: ContactSpec) -> None:
     for _, p, link, geom in contact.pairs():
         if contact_sensor_name(link, geom) not in existing:  # another ContactSpec may watch this pair
             existing.add(contact_sensor_name(link, geom))
-            spec.add_sensor(name=contact_sensor_name(link, geom), type=mujoco.mjtSensor.mjSENS_CONTACT,
-                            objtype=mujoco.mjtObj.mjOBJ_BODY, objname=link,
-                            reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=geom,
-                            intprm=[data_bits, _REDUCE_NETFORCE, 1])
+            spec.add_sensor(
+                name=contact_sensor_name(link, geom),
+                type=mujoco.mjtSensor.mjSENS_CONTACT,
+                objtype=mujoco.mjtObj.mjOBJ_BODY,
+                objname=link,
+                reftype=mujoco.mjtObj.mjOBJ_GEOM,
+                refname=geom,
+                intprm=[data_bits, _REDUCE_NETFORCE, 1],
+            )
         if not contact.measures_distance(p) or distance_sensor_name(link, geom) in existing:
             continue
         existing.add(distance_sensor_name(link, geom))
-        spec.add_sensor(name=distance_sensor_name(link, geom), type=mujoco.mjtSensor.mjSENS_GEOMDIST,
-                        objtype=mujoco.mjtObj.mjOBJ_BODY, objname=link,
-                        reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=geom, cutoff=contact.distance_cutoff)
+        spec.add_sensor(
+            name=distance_sensor_name(link, geom),
+            type=mujoco.mjtSensor.mjSENS_GEOMDIST,
+            objtype=mujoco.mjtObj.mjOBJ_BODY,
+            objname=link,
+            reftype=mujoco.mjtObj.mjOBJ_GEOM,
+            refname=geom,
+            cutoff=contact.distance_cutoff,
+        )
 
 
 def link_contact_sensor_name(link: str) -> str:
@@ -137,5 +155,10 @@ def add_link_contact_sensors(spec: mujoco.MjSpec, links) -> None:
     for link in links:
         if link not in body_names:
             raise unknown_name("robot link", link, sorted(n for n in body_names if n != "world"))
-        spec.add_sensor(name=link_contact_sensor_name(link), type=mujoco.mjtSensor.mjSENS_CONTACT,
-                        objtype=mujoco.mjtObj.mjOBJ_BODY, objname=link, intprm=[data_bits, _REDUCE_NETFORCE, 1])
+        spec.add_sensor(
+            name=link_contact_sensor_name(link),
+            type=mujoco.mjtSensor.mjSENS_CONTACT,
+            objtype=mujoco.mjtObj.mjOBJ_BODY,
+            objname=link,
+            intprm=[data_bits, _REDUCE_NETFORCE, 1],
+        )

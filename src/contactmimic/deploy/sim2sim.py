@@ -30,8 +30,16 @@ from contactmimic.motion.clip import MotionClip
 from contactmimic.sim import names as sensor_names
 
 PD_DT = 0.001
-SUPPORTED_TERMS = ("reference", "anchor_ori_error", "base_ang_vel", "projected_gravity", "joint_pos", "joint_vel",
-                   "last_action", "contact_command")
+SUPPORTED_TERMS = (
+    "reference",
+    "anchor_ori_error",
+    "base_ang_vel",
+    "projected_gravity",
+    "joint_pos",
+    "joint_vel",
+    "last_action",
+    "contact_command",
+)
 ESTIMATED_TERMS = ("anchor_pos_error", "base_lin_vel")
 """Terms a real G1 cannot measure without a state estimator."""
 ANCHOR = "torso_link"
@@ -62,20 +70,26 @@ class Sim2Sim:
         terms = [name for name, _ in metadata["state_layout"]["actor"]]
         estimated = [t for t in terms if t in ESTIMATED_TERMS]
         if estimated:
-            raise ConfigError(f"this policy observes {estimated}, which a real G1 cannot measure without a state "
-                              "estimator; train with state_estimation=False to deploy it.")
+            raise ConfigError(
+                f"this policy observes {estimated}, which a real G1 cannot measure without a state "
+                "estimator; train with state_estimation=False to deploy it."
+            )
         unknown = [t for t in terms if t not in SUPPORTED_TERMS]
         if unknown:
-            raise ConfigError(f"the deployment runner cannot rebuild the observation terms {unknown}; it supports "
-                              f"{list(SUPPORTED_TERMS)}.")
+            raise ConfigError(
+                f"the deployment runner cannot rebuild the observation terms {unknown}; it supports "
+                f"{list(SUPPORTED_TERMS)}."
+            )
         check(metadata.get("history_group") is None, "the deployment runner supports policies without history.")
         self.meta, self.clip, self.policy = metadata, clip, policy
         self.terms = list(zip(terms, metadata["state_scales"]["actor"], strict=True))
         self.model = model if model is not None else build_tracking_scene(clip).model
         self.model.opt.timestep = PD_DT
         self.decimation = round(metadata["control_dt"] / PD_DT)
-        check(abs(self.decimation * PD_DT - metadata["control_dt"]) < 1e-9,
-              f"the control period {metadata['control_dt']} is not a multiple of {PD_DT} s.")
+        check(
+            abs(self.decimation * PD_DT - metadata["control_dt"]) < 1e-9,
+            f"the control period {metadata['control_dt']} is not a multiple of {PD_DT} s.",
+        )
         joints = metadata["joint_names"]
         self._jid = [self.model.joint(j).id for j in joints]
         self._qadr = np.array([self.model.jnt_qposadr[j] for j in self._jid])
@@ -86,10 +100,16 @@ class Sim2Sim:
             self.model.actuator_gainprm[act, :] = 0.0
             self.model.actuator_biasprm[act, :] = 0.0
         self.data = mujoco.MjData(self.model)
-        self._sensor = {name: (self.model.sensor(name).adr[0], self.model.sensor(name).dim[0])
-                        for name in [*map(sensor_names.jointpos, joints), *map(sensor_names.jointvel, joints),
-                                     sensor_names.framequat(ANCHOR), sensor_names.framequat(IMU),
-                                     sensor_names.frameangvel(IMU)]}
+        self._sensor = {
+            name: (self.model.sensor(name).adr[0], self.model.sensor(name).dim[0])
+            for name in [
+                *map(sensor_names.jointpos, joints),
+                *map(sensor_names.jointvel, joints),
+                sensor_names.framequat(ANCHOR),
+                sensor_names.framequat(IMU),
+                sensor_names.frameangvel(IMU),
+            ]
+        }
         self.kp, self.kd = np.array(metadata["kp"]), np.array(metadata["kd"])
         self.effort = np.array(metadata["effort_limit"])
         self.default = np.array(metadata["default_joint_pos"])
@@ -97,8 +117,10 @@ class Sim2Sim:
         self.action_scale, self.action_clip = np.asarray(metadata["action_scale"]), metadata["action_clip"]
         self.action_mode = metadata.get("action_mode", "offset")
         self.action_saturate = bool(metadata.get("action_saturate", False))
-        check(self.action_mode in ("offset", "reference"),
-              f"the runner deploys 'offset' or 'reference' actions; this policy's are {self.action_mode!r}.")
+        check(
+            self.action_mode in ("offset", "reference"),
+            f"the runner deploys 'offset' or 'reference' actions; this policy's are {self.action_mode!r}.",
+        )
         cols = clip.joint_index(joints)
         self._ref_q, self._ref_qd = clip.joint_pos[:, cols], clip.joint_vel[:, cols]
         anchor = clip.body_names.index(ANCHOR)
@@ -123,7 +145,7 @@ class Sim2Sim:
 
     def _read(self, name: str) -> np.ndarray:
         adr, dim = self._sensor[name]
-        return self.data.sensordata[adr:adr + dim]
+        return self.data.sensordata[adr : adr + dim]
 
     def joint_pos(self) -> np.ndarray:
         return np.array([self._read(sensor_names.jointpos(j))[0] for j in self.meta["joint_names"]])
@@ -246,8 +268,16 @@ class Sim2Sim:
         return {"pelvis_height": np.array(heights), "measured": np.array(made), "commanded": np.array(commanded)}
 
 
-def render_on_off(onnx_path: str | Path, clip: MotionClip, out: str | Path, *, steps: int | None = None,
-                  width: int = 480, height: int = 360, fps: int = 25) -> int:
+def render_on_off(
+    onnx_path: str | Path,
+    clip: MotionClip,
+    out: str | Path,
+    *,
+    steps: int | None = None,
+    width: int = 480,
+    height: int = 360,
+    fps: int = 25,
+) -> int:
     """An mp4 of the policy with the clip's contact command (left) and with every contact command
     off (right), side by side, same start; returns the number of frames."""
     from contactmimic.video import make_renderer, write_mp4

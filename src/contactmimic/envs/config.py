@@ -104,13 +104,19 @@ class EventTermCfg(TermCfg):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        check(self.mode in ("startup", "reset", "interval"),
-              f"Event mode must be one of 'startup', 'reset', 'interval', got {self.mode!r}.")
-        check((self.mode == "interval") == (self.interval_s is not None),
-              "Event interval_s must be set exactly when mode is 'interval'.")
+        check(
+            self.mode in ("startup", "reset", "interval"),
+            f"Event mode must be one of 'startup', 'reset', 'interval', got {self.mode!r}.",
+        )
+        check(
+            (self.mode == "interval") == (self.interval_s is not None),
+            "Event interval_s must be set exactly when mode is 'interval'.",
+        )
         if isinstance(self.interval_s, tuple):
-            check(len(self.interval_s) == 2 and 0 < self.interval_s[0] <= self.interval_s[1],
-                  f"interval_s as a range must be (low, high) with 0 < low <= high, got {self.interval_s}.")
+            check(
+                len(self.interval_s) == 2 and 0 < self.interval_s[0] <= self.interval_s[1],
+                f"interval_s as a range must be (low, high) with 0 < low <= high, got {self.interval_s}.",
+            )
         else:
             check(self.interval_s is None or self.interval_s > 0, f"interval_s must be > 0, got {self.interval_s}.")
 
@@ -177,5 +183,6 @@ class EnvCfg:
 
     def __post_init__(self) -> None:
         check(self.episode_length_s > 0, f"episode_length_s must be > 0, got {self.episode_length_s}.")
-        check("actor" in self.observations,
-              f"observations must have an 'actor' group; got {sorted(self.observations)}.")
+        check(
+            "actor" in self.observations, f"observations must have an 'actor' group; got {sorted(self.observations)}."
+        )

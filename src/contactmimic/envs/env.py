@@ -47,15 +47,17 @@ class ContactEnv(VecEnv):
         self.device = self.sim.device
         self.step_dt = self.sim.step_dt
         self.sensors = SensorIndex(self.model)
-        self.contact_sensor = (ContactSensor(self.model, self.scene.contact, device=self.device) if self.scene.contact
-                               else None)
+        self.contact_sensor = (
+            ContactSensor(self.model, self.scene.contact, device=self.device) if self.scene.contact else None
+        )
         self.generator = torch.Generator(device=self.device).manual_seed(cfg.seed)
 
         self.actuator_ids = self._resolve_actuators(self.scene.actuators)
         self.num_actions = len(self.actuator_ids)
         key = 0 if self.model.nkey else None
-        self.default_qpos = torch.as_tensor(self.model.key_qpos[0] if key is not None else self.model.qpos0,
-                                           device=self.device).clone()
+        self.default_qpos = torch.as_tensor(
+            self.model.key_qpos[0] if key is not None else self.model.qpos0, device=self.device
+        ).clone()
         self.default_ctrl = torch.zeros(self.model.nu, dtype=torch.float64, device=self.device)
         if key is not None:
             self.default_ctrl[:] = torch.as_tensor(self.model.key_ctrl[0], device=self.device)
@@ -67,8 +69,10 @@ class ContactEnv(VecEnv):
 
         scale = cfg.actions.scale
         if isinstance(scale, tuple) and len(scale) != self.num_actions:
-            raise ConfigError(f"actions.scale has {len(scale)} values for {self.num_actions} actions; give one "
-                              "value, or one per driven actuator in action order.")
+            raise ConfigError(
+                f"actions.scale has {len(scale)} values for {self.num_actions} actions; give one "
+                "value, or one per driven actuator in action order."
+            )
         self.action_scale = torch.as_tensor(scale, dtype=torch.float64, device=self.device).expand(self.num_actions)
         """(A,) target offset (or increment) per unit action, per actuator."""
         self._joint_qpos_adr = self._actuated_qpos_addresses() if cfg.actions.mode == "relative" else None
@@ -168,8 +172,9 @@ class ContactEnv(VecEnv):
 
     def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
         if actions.shape != (self.num_envs, self.num_actions):
-            raise ConfigError(f"step: actions must have shape ({self.num_envs}, {self.num_actions}), "
-                              f"got {tuple(actions.shape)}.")
+            raise ConfigError(
+                f"step: actions must have shape ({self.num_envs}, {self.num_actions}), got {tuple(actions.shape)}."
+            )
         actions = actions.to(self.device, torch.float32)
         if not bool(torch.isfinite(actions).all()):
             bad = torch.nonzero(~torch.isfinite(actions).all(dim=1)).flatten().tolist()
@@ -203,9 +208,13 @@ class ContactEnv(VecEnv):
         dones = terminated | time_outs
 
         self._diverged_total += num_diverged
-        extras: dict = {"time_outs": time_outs,
-                        "log": {"Sim/diverged_resets": float(num_diverged),
-                                "Sim/diverged_resets_total": float(self._diverged_total)}}
+        extras: dict = {
+            "time_outs": time_outs,
+            "log": {
+                "Sim/diverged_resets": float(num_diverged),
+                "Sim/diverged_resets_total": float(self._diverged_total),
+            },
+        }
         reset_ids = torch.nonzero(dones).flatten()
         if reset_ids.numel():
             extras["log"].update(self.reward_manager.reset(reset_ids, self.cfg.episode_length_s))

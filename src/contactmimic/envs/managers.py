@@ -102,8 +102,9 @@ class ObservationManager:
                     value = value.clamp(-cfg.clip, cfg.clip)
                 cache[id(cfg)] = value
             parts.append(value)
-        self._layout[group] = [(name, int(p.shape[-1])) for (name, _, _), p in zip(self._groups[group], parts,
-                                                                                   strict=True)]
+        self._layout[group] = [
+            (name, int(p.shape[-1])) for (name, _, _), p in zip(self._groups[group], parts, strict=True)
+        ]
         frame = torch.cat(parts, dim=-1) if len(parts) > 1 else parts[0]  # (N, D)
         frame = frame if frame.dtype == torch.float32 else frame.float()
         widths = self._noise_widths(group, frame)
@@ -119,8 +120,9 @@ class ObservationManager:
             return None
         widths = self._noise_columns.get(group)
         if widths is None:
-            widths = torch.cat([torch.full((width,), float(self._noise[group].get(name, 0.0)))
-                                for name, width in self._layout[group]]).to(frame.device)
+            widths = torch.cat(
+                [torch.full((width,), float(self._noise[group].get(name, 0.0))) for name, width in self._layout[group]]
+            ).to(frame.device)
             self._noise_columns[group] = widths
         return widths
 

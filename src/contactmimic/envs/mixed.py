@@ -53,13 +53,16 @@ class MixedEnv(VecEnv):
         first = self.envs[0]
         for name, env in zip(self.names, self.envs, strict=True):
             if env.num_actions != first.num_actions or env.max_episode_length != first.max_episode_length:
-                raise ConfigError(f"MixedEnv part {name!r} differs in actions or episode length "
-                                  f"from {self.names[0]!r}.")
+                raise ConfigError(
+                    f"MixedEnv part {name!r} differs in actions or episode length from {self.names[0]!r}."
+                )
             for group, value in env.get_observations().items():
                 if value.shape[1:] != first.get_observations()[group].shape[1:]:
-                    raise ConfigError(f"MixedEnv part {name!r}: observation group {group!r} has shape "
-                                      f"{tuple(value.shape[1:])}, {self.names[0]!r} has "
-                                      f"{tuple(first.get_observations()[group].shape[1:])}.")
+                    raise ConfigError(
+                        f"MixedEnv part {name!r}: observation group {group!r} has shape "
+                        f"{tuple(value.shape[1:])}, {self.names[0]!r} has "
+                        f"{tuple(first.get_observations()[group].shape[1:])}."
+                    )
         self.sizes = [env.num_envs for env in self.envs]
         self.num_envs = sum(self.sizes)
         self.num_actions = first.num_actions
@@ -67,7 +70,8 @@ class MixedEnv(VecEnv):
         self.device = first.device
         self.step_dt = first.step_dt
         self.object_index = torch.repeat_interleave(torch.arange(len(self.envs)), torch.tensor(self.sizes)).to(
-            first.device)
+            first.device
+        )
         """(N,) which part (index into ``names``) each world belongs to."""
 
     @property
@@ -84,14 +88,17 @@ class MixedEnv(VecEnv):
 
     def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
         if actions.shape != (self.num_envs, self.num_actions):
-            raise ConfigError(f"step: actions must have shape ({self.num_envs}, {self.num_actions}), "
-                              f"got {tuple(actions.shape)}.")
+            raise ConfigError(
+                f"step: actions must have shape ({self.num_envs}, {self.num_actions}), got {tuple(actions.shape)}."
+            )
         results = [env.step(chunk) for env, chunk in zip(self.envs, torch.split(actions, self.sizes), strict=True)]
         obs = torch.cat([r[0] for r in results], dim=0)
         rewards = torch.cat([r[1] for r in results])
         dones = torch.cat([r[2] for r in results])
-        extras = {"time_outs": torch.cat([r[3]["time_outs"] for r in results]), "log": _merge_logs(
-            [r[3]["log"] for r in results], self.sizes)}
+        extras = {
+            "time_outs": torch.cat([r[3]["time_outs"] for r in results]),
+            "log": _merge_logs([r[3]["log"] for r in results], self.sizes),
+        }
         return obs, rewards, dones, extras
 
     def state_dict(self) -> dict:
@@ -141,10 +148,17 @@ def with_sim(cfg: EnvCfg | MixedEnvCfg, **changes) -> EnvCfg | MixedEnvCfg:
         if key not in valid:
             raise unknown_name("sim setting", key, valid)
     if isinstance(cfg, MixedEnvCfg):
-        sizes = (split_worlds(changes["num_envs"], len(cfg.parts)) if "num_envs" in changes
-                 else [part.sim.num_envs for _, part in cfg.parts])
-        return MixedEnvCfg(tuple((name, with_sim(part, **(changes | {"num_envs": n})))
-                                 for (name, part), n in zip(cfg.parts, sizes, strict=True)))
+        sizes = (
+            split_worlds(changes["num_envs"], len(cfg.parts))
+            if "num_envs" in changes
+            else [part.sim.num_envs for _, part in cfg.parts]
+        )
+        return MixedEnvCfg(
+            tuple(
+                (name, with_sim(part, **(changes | {"num_envs": n})))
+                for (name, part), n in zip(cfg.parts, sizes, strict=True)
+            )
+        )
     return replace(cfg, sim=replace(cfg.sim, **changes))
 
 

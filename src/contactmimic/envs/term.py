@@ -23,8 +23,7 @@ def build_term(env: Any, name: str, cfg: TermCfg) -> Callable[..., Any]:
     has_var_kw = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in signature.parameters.values())
     unknown = [k for k in params if k not in accepted]
     if unknown and not has_var_kw:
-        raise ConfigError(f"Term {name!r} ({cfg.func.__name__}) got unknown params {unknown}; "
-                          f"it accepts {accepted}.")
+        raise ConfigError(f"Term {name!r} ({cfg.func.__name__}) got unknown params {unknown}; it accepts {accepted}.")
     func = cfg.func
 
     def bound(env_: Any, *args: Any) -> Any:

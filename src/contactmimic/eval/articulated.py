@@ -102,10 +102,17 @@ def _run_episodes(env: ContactEnv, policy: Policy, *, stochastic: bool, seed: in
     out = []
     for i in range(n):
         length = int(steps[i])
-        out.append(Episode(success_demo=bool(best_q[i] >= demo_q), success_range=bool(best_q[i] >= range_q),
-                           detached=bool(detached[i]), final_opening=float(final_q[i] / info.demo_opening),
-                           handle_force=float(force_sum[i] / max(length - 1, 1)),  # steps measured
-                           saturation=float(saturated[i] / max(length, 1)), length=length))
+        out.append(
+            Episode(
+                success_demo=bool(best_q[i] >= demo_q),
+                success_range=bool(best_q[i] >= range_q),
+                detached=bool(detached[i]),
+                final_opening=float(final_q[i] / info.demo_opening),
+                handle_force=float(force_sum[i] / max(length - 1, 1)),  # steps measured
+                saturation=float(saturated[i] / max(length, 1)),
+                length=length,
+            )
+        )
     return out
 
 
@@ -133,20 +140,30 @@ class EvalEnv(ContactEnv):
     at success by the stricter of the two definitions, so an evaluation episode ends as a training
     episode does and both definitions are observed."""
 
-    def __init__(self, object_name: str, damping: float, episodes: int, num_threads: int | None = None,
-                 grasp_noise: float = GRASP_NOISE) -> None:
+    def __init__(
+        self,
+        object_name: str,
+        damping: float,
+        episodes: int,
+        num_threads: int | None = None,
+        grasp_noise: float = GRASP_NOISE,
+    ) -> None:
         self.object_info: ObjectInfo = resolve_object(object_name)[2]
         """The object's facts (joint, range, handle, demo opening)."""
         strict = max(("demo", "range"), key=lambda d: success_threshold(self.object_info, d))
         self.strict_success_q = success_threshold(self.object_info, strict)
         """The part's joint value at which an episode ends as a success."""
-        cfg = with_sim(articulated_env_cfg(object=object_name, success=strict, grasp_noise=grasp_noise),
-                       num_envs=episodes, num_threads=num_threads)
+        cfg = with_sim(
+            articulated_env_cfg(object=object_name, success=strict, grasp_noise=grasp_noise),
+            num_envs=episodes,
+            num_threads=num_threads,
+        )
         super().__init__(with_fixed_damping(cfg, damping))
 
 
-def make_eval_env(object_name: str, damping: float, episodes: int, num_threads: int | None = None,
-                  grasp_noise: float = GRASP_NOISE) -> EvalEnv:
+def make_eval_env(
+    object_name: str, damping: float, episodes: int, num_threads: int | None = None, grasp_noise: float = GRASP_NOISE
+) -> EvalEnv:
     """``EvalEnv`` of ``object_name`` at ``damping`` x nominal, ``episodes`` worlds, each starting
     ``grasp_noise`` (uniform, per wrist joint) off the reference grasp."""
     return EvalEnv(object_name, damping, episodes, num_threads, grasp_noise)
@@ -154,8 +171,10 @@ def make_eval_env(object_name: str, damping: float, episodes: int, num_threads: 
 
 def summarize_episodes(by_seed: list[list[Episode]], *, seed: int = 0) -> dict:
     """Bootstrap estimates of every metric over seeds and episodes."""
-    return {m: bootstrap_mean([[float(getattr(e, m)) for e in eps] for eps in by_seed], seed=seed).as_dict()
-            for m in METRICS}
+    return {
+        m: bootstrap_mean([[float(getattr(e, m)) for e in eps] for eps in by_seed], seed=seed).as_dict()
+        for m in METRICS
+    }
 
 
 def summarize(results: list[dict]) -> dict:
@@ -181,14 +200,24 @@ def summarize(results: list[dict]) -> dict:
                     entry[metric] = bootstrap_mean(groups).as_dict()
                 per_damping[str(damping)] = entry
             worst = min(per_damping.values(), key=lambda e: e["success_demo"]["mean"])
-            summary[method][mode] = {"by_damping": per_damping,
-                                     "worst_case_success_demo": worst["success_demo"]["mean"]}
+            summary[method][mode] = {
+                "by_damping": per_damping,
+                "worst_case_success_demo": worst["success_demo"]["mean"],
+            }
     return summary
 
 
-def evaluate(methods: dict[str, Callable[[ContactEnv, str, int], Policy]], seeds: dict[str, list[int]],
-             objects: list[str], *, episodes: int = 20, damping_levels=DAMPING_LEVELS, modes=MODES,
-             num_threads: int | None = None, progress: Callable[[str], None] | None = None) -> dict:
+def evaluate(
+    methods: dict[str, Callable[[ContactEnv, str, int], Policy]],
+    seeds: dict[str, list[int]],
+    objects: list[str],
+    *,
+    episodes: int = 20,
+    damping_levels=DAMPING_LEVELS,
+    modes=MODES,
+    num_threads: int | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> dict:
     """Run the protocol. ``methods[name](env, object, seed)`` builds the policy of one training seed;
     ``seeds[name]`` lists them. Returns the versioned results dict (see ``save_results``)."""
     results = []
@@ -203,13 +232,22 @@ def evaluate(methods: dict[str, Callable[[ContactEnv, str, int], Policy]], seeds
                         eps = run_episodes(env, policy, stochastic=mode == "stochastic", seed=1000 + seed)
                         by_seed[str(seed)] = [asdict(e) for e in eps]
                     groups = [[Episode(**e) for e in v] for v in by_seed.values()]
-                    results.append({"method": name, "object": obj, "damping": damping, "mode": mode,
-                                    "metrics": summarize_episodes(groups), "episodes_by_seed": by_seed})
+                    results.append(
+                        {
+                            "method": name,
+                            "object": obj,
+                            "damping": damping,
+                            "mode": mode,
+                            "metrics": summarize_episodes(groups),
+                            "episodes_by_seed": by_seed,
+                        }
+                    )
                     if progress:
                         progress(f"eval {name} {obj} x{damping:g} {mode}")
             env.close()
-    return results_header(episodes=episodes, damping_levels=damping_levels, modes=modes, seeds=seeds,
-                          objects=objects) | {"summary": summarize(results), "results": results}
+    return results_header(
+        episodes=episodes, damping_levels=damping_levels, modes=modes, seeds=seeds, objects=objects
+    ) | {"summary": summarize(results), "results": results}
 
 
 def results_header(*, episodes: int, damping_levels, modes, seeds: dict, objects: list[str]) -> dict:
@@ -217,12 +255,19 @@ def results_header(*, episodes: int, damping_levels, modes, seeds: dict, objects
     return {
         "format": RESULTS_FORMAT,
         "date": datetime.datetime.now().isoformat(timespec="seconds"),
-        "mujoco_version": mujoco.__version__, "torch_version": torch.__version__, "backend": "cpu",
+        "mujoco_version": mujoco.__version__,
+        "torch_version": torch.__version__,
+        "backend": "cpu",
         "solver": {"timestep": TIMESTEP, "integrator": "implicitfast", "cone": "elliptic", "impratio": 10.0},
-        "success_definitions": {"demo": "part passes 50 % of the demo's scripted opening",
-                                "range": "part passes 50 % of its joint range"},
-        "episodes": episodes, "damping_levels": list(damping_levels), "modes": list(modes),
-        "seeds": seeds, "objects": list(objects),
+        "success_definitions": {
+            "demo": "part passes 50 % of the demo's scripted opening",
+            "range": "part passes 50 % of its joint range",
+        },
+        "episodes": episodes,
+        "damping_levels": list(damping_levels),
+        "modes": list(modes),
+        "seeds": seeds,
+        "objects": list(objects),
     }
 
 

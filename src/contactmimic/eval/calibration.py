@@ -26,13 +26,21 @@ def calibration_row(multiplier: float, *, objects=tuple(DEFAULT_OBJECTS), cells=
         key, spec, info = resolve_object(name)
         grasp, demo = grasp_and_demo(key, lambda spec=spec, info=info: (spec, info))
         for shift in sorted({m for _, m in cells}):
-            env = make_eval_env(name, REFERENCE_DAMPING * multiplier * shift / NOMINAL_DAMPING, episodes=1,
-                                num_threads=1, grasp_noise=0.0)
+            env = make_eval_env(
+                name,
+                REFERENCE_DAMPING * multiplier * shift / NOMINAL_DAMPING,
+                episodes=1,
+                num_threads=1,
+                grasp_noise=0.0,
+            )
             for controller, m in cells:
                 if m != shift:
                     continue
-                policy = (TrajectoryTracking(env, demo) if controller == "replay" else
-                          AdaptiveOpener(env, grasp, info.handle_site, info.joint, info.demo_opening))
+                policy = (
+                    TrajectoryTracking(env, demo)
+                    if controller == "replay"
+                    else AdaptiveOpener(env, grasp, info.handle_site, info.joint, info.demo_opening)
+                )
                 row[f"{controller}_x{m:g}"][name] = run_episodes(env, policy, stochastic=False, seed=0)[0].success_demo
             env.close()
     return row

@@ -45,11 +45,24 @@ CLEAN_OBSERVATIONS = {"observation_noise": False, "command_noise": 0.0}
 +-0.1 noise on the observed contact command are corruptions for robustness, not part of the task.
 (The command's noise left on at evaluation doubled CONTACTMimic's joint jerk on lean_against_table,
 seed 0: 1398 against 603, and its terminations, 0.125 against 0.062.)"""
-METRICS = ("contact_f1", "contact_precision", "contact_recall", "contact_bodies", "contact_steps",
-           "contact_steps_motion", "contact_steps_other", "contact_impulse",
-           "key_torque",
-           "mpjpe_global_mm", "mpjpe_root_mm", "object_displacement", "object_lift", "terminated", "joint_jerk",
-           "length")
+METRICS = (
+    "contact_f1",
+    "contact_precision",
+    "contact_recall",
+    "contact_bodies",
+    "contact_steps",
+    "contact_steps_motion",
+    "contact_steps_other",
+    "contact_impulse",
+    "key_torque",
+    "mpjpe_global_mm",
+    "mpjpe_root_mm",
+    "object_displacement",
+    "object_lift",
+    "terminated",
+    "joint_jerk",
+    "length",
+)
 
 
 @dataclass
@@ -78,8 +91,15 @@ class ProbeSamples:
     episode: list[np.ndarray]
 
 
-def record_episodes(env, policy: Callable, *, seed: int = 0, probe_module=None,
-                    probes: ProbeSamples | None = None, episode_offset: int = 0) -> list[EpisodeLog]:
+def record_episodes(
+    env,
+    policy: Callable,
+    *,
+    seed: int = 0,
+    probe_module=None,
+    probes: ProbeSamples | None = None,
+    episode_offset: int = 0,
+) -> list[EpisodeLog]:
     """One episode in every world of ``env`` (a tracking env), recorded step by step. With
     ``probe_module`` (the actor: a torch module, or an ``OnnxActor`` made with ``record_layers``) and
     ``probes``, also its activations per alive world and step, with the true contact per body (any
@@ -94,8 +114,11 @@ def record_episodes(env, policy: Callable, *, seed: int = 0, probe_module=None,
     torque_cols = env.sensors.columns([sensor_names.actuatorfrc(j) for j in joints])
     joint_cols = env.sensors.columns([sensor_names.jointpos(j) for j in joints])
     pos_cols = env.sensors.columns([sensor_names.framepos(b) for b in TRACKED_BODIES])
-    free = [int(env.model.jnt_qposadr[j]) for j in range(env.model.njnt)
-            if env.model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE and prop_of_free_joint(env.model.joint(j).name)]
+    free = [
+        int(env.model.jnt_qposadr[j])
+        for j in range(env.model.njnt)
+        if env.model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE and prop_of_free_joint(env.model.joint(j).name)
+    ]
     with torch.inference_mode():
         obs = env.reset()
         steps: list[dict] = []
@@ -123,15 +146,22 @@ def record_episodes(env, policy: Callable, *, seed: int = 0, probe_module=None,
             if live.any():
                 m = motion_command(env).state
                 qpos = env.sim.qpos
-                steps.append({
-                    "live": live.clone(), "commanded": env.commands["contact"].clone(),
-                    "original": m.labels[m.local_time].clone(), "measured": env.contact.labels.clone(),
-                    "forces": env.contact.forces.clone(), "torques": env.sensordata[:, torque_cols].clone(),
-                    "body_pos": env.sensordata[:, pos_cols].view(n, -1, 3).clone(),
-                    "reference_pos": m.body_pos[m.time].clone(),
-                    "object_pos": (torch.stack([qpos[:, a:a + 3] for a in free], dim=1) if free
-                                   else torch.zeros(n, 0, 3)),
-                    "joint_pos": env.sensordata[:, joint_cols].clone()})
+                steps.append(
+                    {
+                        "live": live.clone(),
+                        "commanded": env.commands["contact"].clone(),
+                        "original": m.labels[m.local_time].clone(),
+                        "measured": env.contact.labels.clone(),
+                        "forces": env.contact.forces.clone(),
+                        "torques": env.sensordata[:, torque_cols].clone(),
+                        "body_pos": env.sensordata[:, pos_cols].view(n, -1, 3).clone(),
+                        "reference_pos": m.body_pos[m.time].clone(),
+                        "object_pos": (
+                            torch.stack([qpos[:, a : a + 3] for a in free], dim=1) if free else torch.zeros(n, 0, 3)
+                        ),
+                        "joint_pos": env.sensordata[:, joint_cols].clone(),
+                    }
+                )
             alive &= ~dones
         if recorder is not None:
             recorder.close()
@@ -140,11 +170,20 @@ def record_episodes(env, policy: Callable, *, seed: int = 0, probe_module=None,
         rows = [s for s in steps if s["live"][w]]
         check(len(rows) > 0, "record_episodes: a world ended on its first step; nothing to measure.")
         get = lambda key, w=w, rows=rows: np.stack([r[key][w].numpy() for r in rows])  # noqa: E731
-        logs.append(EpisodeLog(commanded=get("commanded"), original=get("original"), measured=get("measured"),
-                               forces=get("forces"),
-                               torques=get("torques"), body_pos=get("body_pos"), reference_pos=get("reference_pos"),
-                               object_pos=get("object_pos"), joint_pos=get("joint_pos"),
-                               terminated=bool(ended_by_fall[w])))
+        logs.append(
+            EpisodeLog(
+                commanded=get("commanded"),
+                original=get("original"),
+                measured=get("measured"),
+                forces=get("forces"),
+                torques=get("torques"),
+                body_pos=get("body_pos"),
+                reference_pos=get("reference_pos"),
+                object_pos=get("object_pos"),
+                joint_pos=get("joint_pos"),
+                terminated=bool(ended_by_fall[w]),
+            )
+        )
     return logs
 
 
@@ -154,25 +193,33 @@ pairs it puts in contact during the episode), per part the clip touches; what a 
 condition (``original-off:PART``) is read by, beside the same figure with the command on."""
 
 
-def episode_metrics(log: EpisodeLog, *, dt: float, joint_names, root: int = 0,
-                    part_names: tuple[str, ...] = ()) -> dict[str, float]:
+def episode_metrics(
+    log: EpisodeLog, *, dt: float, joint_names, root: int = 0, part_names: tuple[str, ...] = ()
+) -> dict[str, float]:
     t = len(log.commanded)
     flat = lambda a: a.reshape(t, 1, -1)  # noqa: E731  (every (body, part) pair as one)
     prf = metrics.contact_precision_recall_f1(flat(log.commanded), flat(log.measured))
     glob, rel = metrics.mpjpe(log.body_pos, log.reference_pos, root)
     disp = float(metrics.object_displacement(log.object_pos).mean()) if log.object_pos.shape[1] else float("nan")
     lift = float(metrics.object_lift(log.object_pos).max()) if log.object_pos.shape[1] else float("nan")
-    return {"contact_f1": float(prf["f1"][0]), "contact_precision": float(prf["precision"][0]),
-            "contact_recall": float(prf["recall"][0]),
-            "contact_bodies": float(metrics.contact_bodies_made(log.original, log.measured)),
-            "contact_steps": float(log.measured.reshape(t, -1).any(axis=1).mean()),
-            **_steps_by_pairs(log),
-            "contact_impulse": float(metrics.contact_impulse(log.forces, dt).sum()),
-            "key_torque": metrics.mean_key_joint_torque(log.torques, joint_names),
-            "mpjpe_global_mm": glob, "mpjpe_root_mm": rel, "object_displacement": disp,
-            "object_lift": lift, "terminated": float(log.terminated),
-            "joint_jerk": metrics.joint_jerk(log.joint_pos, dt) if t >= 4 else float("nan"), "length": float(t),
-            **_steps_by_part(log, part_names)}
+    return {
+        "contact_f1": float(prf["f1"][0]),
+        "contact_precision": float(prf["precision"][0]),
+        "contact_recall": float(prf["recall"][0]),
+        "contact_bodies": float(metrics.contact_bodies_made(log.original, log.measured)),
+        "contact_steps": float(log.measured.reshape(t, -1).any(axis=1).mean()),
+        **_steps_by_pairs(log),
+        "contact_impulse": float(metrics.contact_impulse(log.forces, dt).sum()),
+        "key_torque": metrics.mean_key_joint_torque(log.torques, joint_names),
+        "mpjpe_global_mm": glob,
+        "mpjpe_root_mm": rel,
+        "object_displacement": disp,
+        "object_lift": lift,
+        "terminated": float(log.terminated),
+        "joint_jerk": metrics.joint_jerk(log.joint_pos, dt) if t >= 4 else float("nan"),
+        "length": float(t),
+        **_steps_by_part(log, part_names),
+    }
 
 
 def _steps_by_part(log: EpisodeLog, part_names: tuple[str, ...]) -> dict[str, float]:
@@ -182,8 +229,9 @@ def _steps_by_part(log: EpisodeLog, part_names: tuple[str, ...]) -> dict[str, fl
     t = len(log.measured)
     for k, name in enumerate(part_names):
         motion = log.original[:, :, k].any(axis=0)  # (B,) the bodies the clip puts on this part
-        out[PART_METRIC + name] = (float(log.measured[:, motion, k].reshape(t, -1).any(axis=1).mean())
-                                   if motion.any() else float("nan"))
+        out[PART_METRIC + name] = (
+            float(log.measured[:, motion, k].reshape(t, -1).any(axis=1).mean()) if motion.any() else float("nan")
+        )
     return out
 
 
@@ -218,9 +266,16 @@ def trained_task(checkpoint: str | Path) -> tuple[str, dict]:
     return task, replay_overrides(overrides)
 
 
-def evaluate_contact(methods: dict[str, list[str]], *, episodes: int = 16, conditions=CONDITIONS,
-                     num_threads: int | None = None, progress: Callable[[str], None] | None = None,
-                     probes: bool = False, start: str = "kicked") -> dict:
+def evaluate_contact(
+    methods: dict[str, list[str]],
+    *,
+    episodes: int = 16,
+    conditions=CONDITIONS,
+    num_threads: int | None = None,
+    progress: Callable[[str], None] | None = None,
+    probes: bool = False,
+    start: str = "kicked",
+) -> dict:
     """Run the protocol: ``methods[name]`` lists that method's checkpoints, one per training seed.
     ``probes``: also fit linear probes of every layer of each method's actor for each body's true
     contact, over all its evaluation rollouts (``eval.probes``). ``start``: the episodes' start noise
@@ -252,33 +307,71 @@ def evaluate_contact(methods: dict[str, list[str]], *, episodes: int = 16, condi
                 task, trained = trained_task(checkpoint)
                 tasks[name] = task
                 overrides = trained | {"start_noise": start, "randomize": False} | CLEAN_OBSERVATIONS
-                env = ContactEnv(make_env_cfg(task, num_envs=episodes, num_threads=num_threads, **overrides,
-                                              augment=AugmentCfg(condition=condition)))
-                actor = policy_actor(checkpoint, env, record_layers=probes) if str(checkpoint).endswith(".onnx") else \
-                    actor_from_checkpoint(checkpoint, env)
+                env = ContactEnv(
+                    make_env_cfg(
+                        task,
+                        num_envs=episodes,
+                        num_threads=num_threads,
+                        **overrides,
+                        augment=AugmentCfg(condition=condition),
+                    )
+                )
+                actor = (
+                    policy_actor(checkpoint, env, record_layers=probes)
+                    if str(checkpoint).endswith(".onnx")
+                    else actor_from_checkpoint(checkpoint, env)
+                )
                 body_names = list(env.contact_sensor.spec.bodies)
-                logs = record_episodes(env, lambda obs, actor=actor: actor(obs), seed=1000 + len(by_seed),
-                                       probe_module=actor if probes else None, probes=samples, episode_offset=offset)
+                logs = record_episodes(
+                    env,
+                    lambda obs, actor=actor: actor(obs),
+                    seed=1000 + len(by_seed),
+                    probe_module=actor if probes else None,
+                    probes=samples,
+                    episode_offset=offset,
+                )
                 offset += env.num_envs
                 parts = motion_command(env).state.part_names
-                by_seed.append([episode_metrics(log, dt=env.step_dt, joint_names=joint_order(),
-                                                root=TRACKED_BODIES.index("pelvis"), part_names=parts)
-                                for log in logs])
+                by_seed.append(
+                    [
+                        episode_metrics(
+                            log,
+                            dt=env.step_dt,
+                            joint_names=joint_order(),
+                            root=TRACKED_BODIES.index("pelvis"),
+                            part_names=parts,
+                        )
+                        for log in logs
+                    ]
+                )
                 env.close()
-            results.append({"method": name, "condition": condition, "metrics": summarize(by_seed),
-                            "episodes_by_seed": by_seed})
+            results.append(
+                {"method": name, "condition": condition, "metrics": summarize(by_seed), "episodes_by_seed": by_seed}
+            )
             if progress:
                 progress(f"{name} {condition}")
         if probes:
             layers = {k: np.concatenate(v) for k, v in samples.layers.items()}
-            probe_results[name] = probe_layers(layers, np.concatenate(samples.contact), np.concatenate(samples.episode),
-                                               reference=np.concatenate(samples.reference), body_names=body_names)
-    return {"format": RESULTS_FORMAT, "date": datetime.datetime.now().isoformat(timespec="seconds"),
-            "mujoco_version": mujoco.__version__, "torch_version": torch.__version__, "episodes": episodes,
-            "start": start,
-            "conditions": list(conditions), "tasks": tasks,
-            "methods": {k: [str(c) for c in v] for k, v in methods.items()}, "results": results,
-            "probes": probe_results}
+            probe_results[name] = probe_layers(
+                layers,
+                np.concatenate(samples.contact),
+                np.concatenate(samples.episode),
+                reference=np.concatenate(samples.reference),
+                body_names=body_names,
+            )
+    return {
+        "format": RESULTS_FORMAT,
+        "date": datetime.datetime.now().isoformat(timespec="seconds"),
+        "mujoco_version": mujoco.__version__,
+        "torch_version": torch.__version__,
+        "episodes": episodes,
+        "start": start,
+        "conditions": list(conditions),
+        "tasks": tasks,
+        "methods": {k: [str(c) for c in v] for k, v in methods.items()},
+        "results": results,
+        "probes": probe_results,
+    }
 
 
 def save_results(results: dict, path: str | Path) -> Path:
@@ -292,14 +385,20 @@ def load_results(path: str | Path) -> dict:
     return data
 
 
-REPORT_METRICS = (("contact_f1", "contact F1", "{:.2f}"), ("contact_bodies", "motion's contacts made", "{:.1f}"),
-                  ("contact_steps", "steps in contact", "{:.2f}"),
-                  ("contact_steps_motion", "on the motion's pairs", "{:.2f}"),
-                  ("contact_steps_other", "on other pairs", "{:.2f}"),
-                  ("contact_impulse", "impulse (N s)", "{:.1f}"), ("key_torque", "key-joint torque (N m)", "{:.1f}"),
-                  ("mpjpe_global_mm", "MPJPE (mm)", "{:.0f}"), ("mpjpe_root_mm", "MPJPE root-rel. (mm)", "{:.0f}"),
-                  ("terminated", "terminations", "{:.2f}"), ("object_displacement", "object moved (m)", "{:.2f}"),
-                  ("object_lift", "object lifted (m)", "{:.2f}"))
+REPORT_METRICS = (
+    ("contact_f1", "contact F1", "{:.2f}"),
+    ("contact_bodies", "motion's contacts made", "{:.1f}"),
+    ("contact_steps", "steps in contact", "{:.2f}"),
+    ("contact_steps_motion", "on the motion's pairs", "{:.2f}"),
+    ("contact_steps_other", "on other pairs", "{:.2f}"),
+    ("contact_impulse", "impulse (N s)", "{:.1f}"),
+    ("key_torque", "key-joint torque (N m)", "{:.1f}"),
+    ("mpjpe_global_mm", "MPJPE (mm)", "{:.0f}"),
+    ("mpjpe_root_mm", "MPJPE root-rel. (mm)", "{:.0f}"),
+    ("terminated", "terminations", "{:.2f}"),
+    ("object_displacement", "object moved (m)", "{:.2f}"),
+    ("object_lift", "object lifted (m)", "{:.2f}"),
+)
 
 
 def _cell(entry: dict | None, fmt: str) -> str:
@@ -309,9 +408,12 @@ def _cell(entry: dict | None, fmt: str) -> str:
     return f"{fmt.format(entry['mean'])} [{fmt.format(low)}, {fmt.format(high)}]"
 
 
-PER_SEED_METRICS = (("contact_steps_motion", "on the motion's pairs", "{:.2f}"),
-                    ("contact_steps_other", "on other pairs", "{:.2f}"), ("mpjpe_global_mm", "MPJPE (mm)", "{:.0f}"),
-                    ("terminated", "terminations", "{:.2f}"))
+PER_SEED_METRICS = (
+    ("contact_steps_motion", "on the motion's pairs", "{:.2f}"),
+    ("contact_steps_other", "on other pairs", "{:.2f}"),
+    ("mpjpe_global_mm", "MPJPE (mm)", "{:.0f}"),
+    ("terminated", "terminations", "{:.2f}"),
+)
 
 
 def _per_seed_lines(results: dict) -> list[str]:
@@ -323,9 +425,12 @@ def _per_seed_lines(results: dict) -> list[str]:
         on, off = f"{keypoints}-on", f"{keypoints}-off"
         if on not in results["conditions"] or off not in results["conditions"]:
             continue
-        lines += [f"## Per seed, keypoints of the {keypoints} clip (command on / off)", "",
-                  "| method | checkpoint | " + " | ".join(label for _, label, _ in PER_SEED_METRICS) + " |",
-                  "|---|---|" + "---:|" * len(PER_SEED_METRICS)]
+        lines += [
+            f"## Per seed, keypoints of the {keypoints} clip (command on / off)",
+            "",
+            "| method | checkpoint | " + " | ".join(label for _, label, _ in PER_SEED_METRICS) + " |",
+            "|---|---|" + "---:|" * len(PER_SEED_METRICS),
+        ]
         for method, checkpoints in results["methods"].items():
             for seed, checkpoint in enumerate(checkpoints):
                 values = []
@@ -333,8 +438,11 @@ def _per_seed_lines(results: dict) -> list[str]:
                     pair = []
                     for cond in (on, off):
                         episodes = cells.get((method, cond), [])
-                        got = [e[key] for e in (episodes[seed] if seed < len(episodes) else [])
-                               if e[key] is not None and np.isfinite(e[key])]
+                        got = [
+                            e[key]
+                            for e in (episodes[seed] if seed < len(episodes) else [])
+                            if e[key] is not None and np.isfinite(e[key])
+                        ]
                         pair.append(fmt.format(float(np.mean(got))) if got else "-")
                     values.append(" / ".join(pair))
                 name = "/".join(Path(checkpoint).parts[-2:])
@@ -353,41 +461,65 @@ def _part_off_lines(results: dict) -> list[str]:
         if not offs:
             continue
         conds = [c for c in (f"{keypoints}-on", *offs) if c in results["conditions"]]
-        parts = sorted({k[len(PART_METRIC):] for c in conds for m in results["methods"]
-                        for k, v in rows.get((m, c), {}).items() if k.startswith(PART_METRIC) and v})
-        lines += [f"## Keypoints of the {keypoints} clip, one part's contacts off", "",
-                  "Command `on` = the original's contacts; `off:PART` = the same except PART's, off. Cells: the "
-                  "share of steps with the clip's pairs on that part in contact.", "",
-                  "| method | command | " + " | ".join(f"on {p}" for p in parts)
-                  + " | on other pairs | MPJPE root-rel. (mm) | terminations |",
-                  "|---|---|" + "---:|" * (len(parts) + 3)]
+        parts = sorted(
+            {
+                k[len(PART_METRIC) :]
+                for c in conds
+                for m in results["methods"]
+                for k, v in rows.get((m, c), {}).items()
+                if k.startswith(PART_METRIC) and v
+            }
+        )
+        lines += [
+            f"## Keypoints of the {keypoints} clip, one part's contacts off",
+            "",
+            "Command `on` = the original's contacts; `off:PART` = the same except PART's, off. Cells: the "
+            "share of steps with the clip's pairs on that part in contact.",
+            "",
+            "| method | command | "
+            + " | ".join(f"on {p}" for p in parts)
+            + " | on other pairs | MPJPE root-rel. (mm) | terminations |",
+            "|---|---|" + "---:|" * (len(parts) + 3),
+        ]
         for method in results["methods"]:
             for cond in conds:
                 m = rows.get((method, cond))
                 if m is None:
                     continue
                 cells = [_cell(m.get(PART_METRIC + p), "{:.2f}") for p in parts]
-                cells += [_cell(m.get(key), fmt) for key, fmt in (("contact_steps_other", "{:.2f}"),
-                                                                   ("mpjpe_root_mm", "{:.0f}"),
-                                                                   ("terminated", "{:.2f}"))]
+                cells += [
+                    _cell(m.get(key), fmt)
+                    for key, fmt in (
+                        ("contact_steps_other", "{:.2f}"),
+                        ("mpjpe_root_mm", "{:.0f}"),
+                        ("terminated", "{:.2f}"),
+                    )
+                ]
                 lines.append(f"| {method} | {cond.split('-', 1)[1]} | " + " | ".join(cells) + " |")
         lines.append("")
     return lines
 
 
-SUMMARY_COLUMNS = (("contact_steps_motion", "the motion's pair", "{:.2f}"), ("contact_steps_other", "other pairs",
-                   "{:.2f}"), ("mpjpe_root_mm", "MPJPE root-rel. (mm)", "{:.0f}"),
-                   ("mpjpe_global_mm", "MPJPE global (mm)", "{:.0f}"), ("terminated", "terminated", "{:.2f}"))
+SUMMARY_COLUMNS = (
+    ("contact_steps_motion", "the motion's pair", "{:.2f}"),
+    ("contact_steps_other", "other pairs", "{:.2f}"),
+    ("mpjpe_root_mm", "MPJPE root-rel. (mm)", "{:.0f}"),
+    ("mpjpe_global_mm", "MPJPE global (mm)", "{:.0f}"),
+    ("terminated", "terminated", "{:.2f}"),
+)
 
 
 def summary_table(results: dict) -> str:
     """A short markdown table: per method and condition, the share of steps in contact on the
     motion's pair and on other pairs, MPJPE and terminations (means over seeds and episodes)."""
-    lines = ["| method | condition | " + " | ".join(c[1] for c in SUMMARY_COLUMNS) + " |",
-             "|---|---|" + "---:|" * len(SUMMARY_COLUMNS)]
+    lines = [
+        "| method | condition | " + " | ".join(c[1] for c in SUMMARY_COLUMNS) + " |",
+        "|---|---|" + "---:|" * len(SUMMARY_COLUMNS),
+    ]
     for r in results["results"]:
-        cells = [fmt.format(r["metrics"][key]["mean"]) if r["metrics"].get(key) else "-"
-                 for key, _, fmt in SUMMARY_COLUMNS]
+        cells = [
+            fmt.format(r["metrics"][key]["mean"]) if r["metrics"].get(key) else "-" for key, _, fmt in SUMMARY_COLUMNS
+        ]
         lines.append(f"| {r['method']} | {r['condition']} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -403,25 +535,36 @@ def write_report(results: dict, out_dir: str | Path) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     rows = {(r["method"], r["condition"]): r["metrics"] for r in results["results"]}
     methods = list(results["methods"])
-    lines = ["# CONTACTMimic contact-controllability report", "",
-             f"Tasks: {results['tasks']}. Episodes per cell and seed: {results['episodes']}. "
-             f"Date {results['date']}, MuJoCo {results['mujoco_version']}. Start: "
-             f"{results.get('start', 'kicked')} (kicked: training's root pose and velocity noise; still: "
-             "mjlab's play mode, the joints' noise only).", "",
-             "Means with 95 % hierarchical bootstrap CIs over seeds and episodes. Keypoints: of the original clip "
-             "or of its inflated-geometry variant; command on = the original's contacts, off = none.", ""]
+    lines = [
+        "# CONTACTMimic contact-controllability report",
+        "",
+        f"Tasks: {results['tasks']}. Episodes per cell and seed: {results['episodes']}. "
+        f"Date {results['date']}, MuJoCo {results['mujoco_version']}. Start: "
+        f"{results.get('start', 'kicked')} (kicked: training's root pose and velocity noise; still: "
+        "mjlab's play mode, the joints' noise only).",
+        "",
+        "Means with 95 % hierarchical bootstrap CIs over seeds and episodes. Keypoints: of the original clip "
+        "or of its inflated-geometry variant; command on = the original's contacts, off = none.",
+        "",
+    ]
     for keypoints in ("original", "inflated"):
         conds = [c for c in (f"{keypoints}-on", f"{keypoints}-off") if c in results["conditions"]]
         if not conds:
             continue
-        lines += [f"## Keypoints of the {keypoints} clip", "",
-                  "| method | command | " + " | ".join(label for _, label, _ in REPORT_METRICS) + " |",
-                  "|---|---|" + "---:|" * len(REPORT_METRICS)]
+        lines += [
+            f"## Keypoints of the {keypoints} clip",
+            "",
+            "| method | command | " + " | ".join(label for _, label, _ in REPORT_METRICS) + " |",
+            "|---|---|" + "---:|" * len(REPORT_METRICS),
+        ]
         for method in methods:
             for cond in conds:
                 m = rows.get((method, cond), {})
-                lines.append(f"| {method} | {cond.split('-')[1]} | "
-                             + " | ".join(_cell(m.get(key), fmt) for key, _, fmt in REPORT_METRICS) + " |")
+                lines.append(
+                    f"| {method} | {cond.split('-')[1]} | "
+                    + " | ".join(_cell(m.get(key), fmt) for key, _, fmt in REPORT_METRICS)
+                    + " |"
+                )
         lines.append("")
     lines += _part_off_lines(results)
     lines += _per_seed_lines(results)
@@ -446,27 +589,45 @@ def write_report(results: dict, out_dir: str | Path) -> Path:
     lines += ["![contact F1](contact_f1.png)", ""]
     for method, layers in (results.get("probes") or {}).items():
         if not any(layers.values()):
-            lines += [f"## Linear probes of {method}'s actor", "",
-                      "No body both touched and did not touch a prop in these rollouts: nothing to probe.", ""]
+            lines += [
+                f"## Linear probes of {method}'s actor",
+                "",
+                "No body both touched and did not touch a prop in these rollouts: nothing to probe.",
+                "",
+            ]
             continue
-        lines += [f"## Linear probes of {method}'s actor (true contact per body, held-out episodes)", "",
-                  "Class-balanced F1 of a logistic probe per layer, against chance (guessing at the training rate), "
-                  "the commanded label as the predictor, and the probe refit on shuffled labels.", "",
-                  "| layer | body | probe F1 | chance | commanded label | shuffled | test positives |",
-                  "|---|---|---:|---:|---:|---:|---:|"]
+        lines += [
+            f"## Linear probes of {method}'s actor (true contact per body, held-out episodes)",
+            "",
+            "Class-balanced F1 of a logistic probe per layer, against chance (guessing at the training rate), "
+            "the commanded label as the predictor, and the probe refit on shuffled labels.",
+            "",
+            "| layer | body | probe F1 | chance | commanded label | shuffled | test positives |",
+            "|---|---|---:|---:|---:|---:|---:|",
+        ]
         for layer, bodies in layers.items():
             for body, r in bodies.items():
                 ref = "-" if r["reference"] is None else f"{r['reference']:.2f}"
-                lines.append(f"| {layer} | {body} | {r['f1']:.2f} | {r['chance']:.2f} | {ref} | {r['shuffled']:.2f} | "
-                             f"{r['positives_test']} |")
+                lines.append(
+                    f"| {layer} | {body} | {r['f1']:.2f} | {r['chance']:.2f} | {ref} | {r['shuffled']:.2f} | "
+                    f"{r['positives_test']} |"
+                )
         lines.append("")
     report = out / "report.md"
     report.write_text("\n".join(lines))
     return report
 
 
-def render_on_off(checkpoint: str | Path, out: str | Path, *, keypoints: str = "original", width: int = 480,
-                  height: int = 360, fps: int = 25, num_threads: int | None = None) -> int:
+def render_on_off(
+    checkpoint: str | Path,
+    out: str | Path,
+    *,
+    keypoints: str = "original",
+    width: int = 480,
+    height: int = 360,
+    fps: int = 25,
+    num_threads: int | None = None,
+) -> int:
     """An mp4 of one episode of ``checkpoint``'s policy with the command on (left) and off (right),
     the same keypoints (``original`` or ``inflated``) and start; returns the number of frames."""
     from contactmimic.envs.env import ContactEnv
@@ -477,9 +638,20 @@ def render_on_off(checkpoint: str | Path, out: str | Path, *, keypoints: str = "
     if out.suffix != ".mp4":
         raise ConfigError(f"the video must be an .mp4 file, got {out}.")
     task, trained = trained_task(checkpoint)
-    envs = [ContactEnv(make_env_cfg(task, num_envs=1, num_threads=num_threads, **trained, randomize=False,
-                                    **CLEAN_OBSERVATIONS, augment=AugmentCfg(condition=f"{keypoints}-{cmd}")))
-            for cmd in ("on", "off")]
+    envs = [
+        ContactEnv(
+            make_env_cfg(
+                task,
+                num_envs=1,
+                num_threads=num_threads,
+                **trained,
+                randomize=False,
+                **CLEAN_OBSERVATIONS,
+                augment=AugmentCfg(condition=f"{keypoints}-{cmd}"),
+            )
+        )
+        for cmd in ("on", "off")
+    ]
     actors = [policy_actor(checkpoint, env) for env in envs]
     datas = [mujoco.MjData(env.model) for env in envs]
     renderers = [make_renderer(env.model, width, height) for env in envs]

@@ -33,29 +33,44 @@ def checkpoint_iterations(run_dir: str | Path) -> list[int]:
     return its
 
 
-def learning_curve(object_name: str, runs: dict[tuple[str, int], Path], *, damping: float = 1.0,
-                   num_threads: int | None = 1) -> list[dict]:
+def learning_curve(
+    object_name: str, runs: dict[tuple[str, int], Path], *, damping: float = 1.0, num_threads: int | None = 1
+) -> list[dict]:
     """One deterministic episode per checkpoint of every run in ``runs`` ((method, seed) -> run dir)
     on ``object_name`` at ``damping``: rows of method, seed, iteration and the episode's outcome."""
     from contactmimic.rl.runner import actor_from_checkpoint
 
-    units = [(method, seed, it, Path(run_dir) / f"model_{it}.pt")
-             for (method, seed), run_dir in sorted(runs.items()) for it in checkpoint_iterations(run_dir)]
+    units = [
+        (method, seed, it, Path(run_dir) / f"model_{it}.pt")
+        for (method, seed), run_dir in sorted(runs.items())
+        for it in checkpoint_iterations(run_dir)
+    ]
     # every world from the exact reference grasp (no reset noise), so one episode is the checkpoint's outcome
     env = make_eval_env(object_name, damping, len(units), num_threads=num_threads, grasp_noise=0.0)
     try:
         actors = [actor_from_checkpoint(path, env) for *_, path in units]
 
         def policy(env, obs, stochastic):
-            return torch.cat([actor(obs[i:i + 1], stochastic_output=False) for i, actor in enumerate(actors)])
+            return torch.cat([actor(obs[i : i + 1], stochastic_output=False) for i, actor in enumerate(actors)])
 
         episodes = run_episodes(env, policy, stochastic=False, seed=0)
     finally:
         env.close()
-    return [{"method": method, "seed": seed, "iteration": it, "object": object_name, "damping": damping,
-             "success_demo": ep.success_demo, "detached": ep.detached, "final_opening": ep.final_opening,
-             "handle_force": ep.handle_force, "length": ep.length}
-            for (method, seed, it, _), ep in zip(units, episodes, strict=True)]
+    return [
+        {
+            "method": method,
+            "seed": seed,
+            "iteration": it,
+            "object": object_name,
+            "damping": damping,
+            "success_demo": ep.success_demo,
+            "detached": ep.detached,
+            "final_opening": ep.final_opening,
+            "handle_force": ep.handle_force,
+            "length": ep.length,
+        }
+        for (method, seed, it, _), ep in zip(units, episodes, strict=True)
+    ]
 
 
 def summarize_curve(rows: Sequence[dict]) -> dict:
@@ -77,6 +92,11 @@ def summarize_curve(rows: Sequence[dict]) -> dict:
             same += first == last
             learned += (not first) and last
             lost += first and not last
-        out[method] = {"success_by_iteration": by_it, "decided_at_start": same / len(pairs),
-                       "learned": learned / len(pairs), "lost": lost / len(pairs), "pairs": len(pairs)}
+        out[method] = {
+            "success_by_iteration": by_it,
+            "decided_at_start": same / len(pairs),
+            "learned": learned / len(pairs),
+            "lost": lost / len(pairs),
+            "pairs": len(pairs),
+        }
     return out

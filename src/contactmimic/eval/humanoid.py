@@ -49,8 +49,9 @@ def mpjpe(body_pos: np.ndarray, reference_pos: np.ndarray, root: int = 0) -> tup
     frame's root body position from both."""
     _same(body_pos, reference_pos)
     glob = np.linalg.norm(body_pos - reference_pos, axis=-1).mean()
-    rel = np.linalg.norm((body_pos - body_pos[:, root:root + 1]) - (reference_pos - reference_pos[:, root:root + 1]),
-                         axis=-1).mean()
+    rel = np.linalg.norm(
+        (body_pos - body_pos[:, root : root + 1]) - (reference_pos - reference_pos[:, root : root + 1]), axis=-1
+    ).mean()
     return float(glob * 1000.0), float(rel * 1000.0)
 
 

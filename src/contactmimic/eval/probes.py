@@ -83,8 +83,13 @@ class ProbeResult:
     positives_test: int
 
     def as_dict(self) -> dict:
-        return {"f1": self.f1, "chance": self.chance, "reference": self.reference, "shuffled": self.shuffled,
-                "positives_test": self.positives_test}
+        return {
+            "f1": self.f1,
+            "chance": self.chance,
+            "reference": self.reference,
+            "shuffled": self.shuffled,
+            "positives_test": self.positives_test,
+        }
 
 
 def split_by_episode(episodes: np.ndarray, test_fraction: float = 0.3, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -103,9 +108,16 @@ def _macro_f1(y: np.ndarray, pred: np.ndarray) -> float:
     return float(f1_score(y, pred, average="macro", labels=[False, True], zero_division=0))
 
 
-def probe_layers(layers: dict[str, np.ndarray], contact: np.ndarray, episodes: np.ndarray, *,
-                 reference: np.ndarray | None = None, body_names: list[str] | None = None, seed: int = 0,
-                 test_fraction: float = 0.3) -> dict[str, dict[str, dict]]:
+def probe_layers(
+    layers: dict[str, np.ndarray],
+    contact: np.ndarray,
+    episodes: np.ndarray,
+    *,
+    reference: np.ndarray | None = None,
+    body_names: list[str] | None = None,
+    seed: int = 0,
+    test_fraction: float = 0.3,
+) -> dict[str, dict[str, dict]]:
     """{layer: {body: ProbeResult.as_dict()}} (see the module docstring). ``contact`` (S, B) bool is
     the true contact per sample and body, ``reference`` (S, B) the commanded label, ``episodes`` (S,)."""
     from sklearn.linear_model import LogisticRegression
@@ -113,8 +125,10 @@ def probe_layers(layers: dict[str, np.ndarray], contact: np.ndarray, episodes: n
 
     contact = np.asarray(contact, dtype=bool)
     s, b = contact.shape
-    check(len(episodes) == s and all(len(x) == s for x in layers.values()),
-          "probe_layers: every layer, the labels and the episode ids need one row per sample.")
+    check(
+        len(episodes) == s and all(len(x) == s for x in layers.values()),
+        "probe_layers: every layer, the labels and the episode ids need one row per sample.",
+    )
     names = body_names or [f"body_{i}" for i in range(b)]
     train, test = split_by_episode(np.asarray(episodes), test_fraction, seed)
     rng = np.random.default_rng(seed)
@@ -128,12 +142,25 @@ def probe_layers(layers: dict[str, np.ndarray], contact: np.ndarray, episodes: n
             if ytr.all() or not ytr.any():  # one class only: nothing to probe
                 continue
             fit = LogisticRegression(max_iter=2000, class_weight="balanced").fit(xtr, ytr)
-            shuffled = np.mean([_macro_f1(yte, LogisticRegression(max_iter=2000, class_weight="balanced")
-                                          .fit(xtr, rng.permutation(ytr)).predict(xte)) for _ in range(SHUFFLES)])
+            shuffled = np.mean(
+                [
+                    _macro_f1(
+                        yte,
+                        LogisticRegression(max_iter=2000, class_weight="balanced")
+                        .fit(xtr, rng.permutation(ytr))
+                        .predict(xte),
+                    )
+                    for _ in range(SHUFFLES)
+                ]
+            )
             rate = ytr.mean()
             chance = float(np.mean([_macro_f1(yte, rng.random(len(yte)) < rate) for _ in range(20)]))
             ref = None if reference is None else _macro_f1(yte, np.asarray(reference, dtype=bool)[test, j])
-            out[layer][names[j]] = ProbeResult(f1=_macro_f1(yte, fit.predict(xte)), chance=chance, reference=ref,
-                                               shuffled=float(shuffled),
-                                               positives_test=int(yte.sum())).as_dict()
+            out[layer][names[j]] = ProbeResult(
+                f1=_macro_f1(yte, fit.predict(xte)),
+                chance=chance,
+                reference=ref,
+                shuffled=float(shuffled),
+                positives_test=int(yte.sum()),
+            ).as_dict()
     return out

@@ -47,8 +47,15 @@ def _camera(model, data):
     return cam
 
 
-def render_demo(object_name: str, out: str | Path, *, width: int = 640, height: int = 360, fps: int = 25,
-                still: str | Path | None = None) -> RenderResult:
+def render_demo(
+    object_name: str,
+    out: str | Path,
+    *,
+    width: int = 640,
+    height: int = 360,
+    fps: int = 25,
+    still: str | Path | None = None,
+) -> RenderResult:
     """Replay the demo of ``object_name`` (default name or imported directory) and write an mp4;
     ``still`` also saves the frame at the middle of the opening as a PNG."""
     import mujoco
@@ -57,8 +64,10 @@ def render_demo(object_name: str, out: str | Path, *, width: int = 640, height: 
     from contactmimic.tasks.articulated.demo import grasp_and_demo
     from contactmimic.tasks.articulated.scene import OBJECT_PREFIX, articulated_spec
 
-    check(width % 2 == 0 and height % 2 == 0 and width >= 64 and height >= 64,
-          f"render size must be even and >= 64, got {width}x{height}.")
+    check(
+        width % 2 == 0 and height % 2 == 0 and width >= 64 and height >= 64,
+        f"render size must be even and >= 64, got {width}x{height}.",
+    )
     out = Path(out)
     if out.suffix != ".mp4":
         raise ConfigError(f"render: the output must be an .mp4 file, got {out}.")
@@ -95,8 +104,17 @@ def render_demo(object_name: str, out: str | Path, *, width: int = 640, height: 
     return RenderResult(video=out, frames=len(frames), final_opening=final, still=still_path)
 
 
-def render_policy(checkpoint: str | Path, object_name: str, out: str | Path, *, damping: float = 1.0,
-                  width: int = 640, height: int = 360, fps: int = 25, stochastic: bool = False) -> RenderResult:
+def render_policy(
+    checkpoint: str | Path,
+    object_name: str,
+    out: str | Path,
+    *,
+    damping: float = 1.0,
+    width: int = 640,
+    height: int = 360,
+    fps: int = 25,
+    stochastic: bool = False,
+) -> RenderResult:
     """One episode of a trained policy on ``object_name`` at ``damping`` x nominal, as an mp4 with
     the opening fraction and the hand-handle contact force drawn on every frame."""
     import mujoco
@@ -130,9 +148,12 @@ def render_policy(checkpoint: str | Path, object_name: str, out: str | Path, *, 
                 image = Image.fromarray(renderer.render())
                 opening = float(env.sensordata[0, joint]) / info.demo_opening
                 force = float(env.contact.forces[0, :, handle].sum())
-                ImageDraw.Draw(image).text((8, 8), f"{object_name}  damping x{damping:g}  t={t * env.step_dt:4.2f} s\n"
-                                           f"opening {opening:5.2f} of demo   handle force {force:6.1f} N",
-                                           fill=(255, 255, 255))
+                ImageDraw.Draw(image).text(
+                    (8, 8),
+                    f"{object_name}  damping x{damping:g}  t={t * env.step_dt:4.2f} s\n"
+                    f"opening {opening:5.2f} of demo   handle force {force:6.1f} N",
+                    fill=(255, 255, 255),
+                )
                 frames.append(np.asarray(image).copy())
             obs, _, dones, _ = env.step(actor(obs, stochastic_output=stochastic))
             done, t = bool(dones[0]), t + 1

@@ -16,8 +16,10 @@ multiplier, at the reference learning budget (64 worlds x 32 steps x 150 iterati
 STUDY_STATE_ONLY = {1.0: 0.58, 2.0: 0.44, 4.0: 0.27}
 """State-only PPO's deterministic success in the study, by damping multiplier."""
 REFERENCE_BUDGET = {"iterations": 150, "num_envs": 64, "num_steps_per_env": 32}
-STUDY_ROBUSTNESS = {"pica": {"worst": 0.56, "clip": "~0.45", "detached": "0.43"},
-                    "state_only": {"worst": 0.27, "clip": "> 0.9", "detached": "~0.90"}}
+STUDY_ROBUSTNESS = {
+    "pica": {"worst": 0.56, "clip": "~0.45", "detached": "0.43"},
+    "state_only": {"worst": 0.27, "clip": "> 0.9", "detached": "~0.90"},
+}
 """The study's robustness figures at x4 (read from its figures: worst-case success over the dampings,
 the share of saturated action components, the share of episodes that lose the handle)."""
 
@@ -52,8 +54,10 @@ def target_lines(results: dict) -> list[str]:
     by = summary["pica"].get("deterministic", {}).get("by_damping", {})
     lines = []
     if results.get("training") != REFERENCE_BUDGET or len(results.get("objects", [])) != 7:
-        lines.append("- This run's objects or learning budget are not the study's (seven objects, 64 worlds x "
-                     "32 steps x 150 iterations): the comparison is for orientation only.")
+        lines.append(
+            "- This run's objects or learning budget are not the study's (seven objects, 64 worlds x "
+            "32 steps x 150 iterations): the comparison is for orientation only."
+        )
     state_only = summary.get("state_only", {}).get("deterministic", {}).get("by_damping", {})
     ceiling = summary.get("adaptive", {}).get("deterministic", {}).get("by_damping", {})
     for level, target in STUDY_TARGETS.items():
@@ -62,8 +66,10 @@ def target_lines(results: dict) -> list[str]:
             verdict = "met" if est["mean"] >= target else "**not met**"
             line = f"- x{level:g}: PICA {_fmt(est)} against the study's {target:.2f}: {verdict}"
             if str(level) in state_only:
-                line += (f"; state-only {_fmt(state_only[str(level)]['success_demo'])} against the study's "
-                         f"{STUDY_STATE_ONLY[level]:.2f}")
+                line += (
+                    f"; state-only {_fmt(state_only[str(level)]['success_demo'])} against the study's "
+                    f"{STUDY_STATE_ONLY[level]:.2f}"
+                )
             if str(level) in ceiling:
                 top = ceiling[str(level)]["success_demo"]["mean"]
                 line += f"; the adaptive scripted controller's ceiling {top:.2f}"
@@ -74,8 +80,10 @@ def target_lines(results: dict) -> list[str]:
         mine, theirs = by[top]["success_demo"], other["success_demo"]
         verdict = "met" if mine["mean"] > theirs["mean"] else "**not met**"
         overlap = mine["ci95"][0] <= theirs["ci95"][1] and theirs["ci95"][0] <= mine["ci95"][1]
-        lines.append(f"- PICA above state-only PPO at x{float(top):g}: {_fmt(mine)} against {_fmt(theirs)}: "
-                     f"{verdict}" + (" (the CIs overlap)." if overlap else "."))
+        lines.append(
+            f"- PICA above state-only PPO at x{float(top):g}: {_fmt(mine)} against {_fmt(theirs)}: "
+            f"{verdict}" + (" (the CIs overlap)." if overlap else ".")
+        )
     return lines
 
 
@@ -84,21 +92,29 @@ def robustness_table(results: dict) -> str:
     success over the dampings, clip0.99, detachment), the range reading and the mean handle force
     (over objects), beside the study's figures where it gives them."""
     top = str(max(float(d) for d in results["damping_levels"]))
-    head = (f"| method | worst-case success | clip0.99 at x{float(top):g} | detached at x{float(top):g} | "
-            f"success (range) at x{float(top):g} | handle force (N) | the study: worst / clip0.99 / detached |")
+    head = (
+        f"| method | worst-case success | clip0.99 at x{float(top):g} | detached at x{float(top):g} | "
+        f"success (range) at x{float(top):g} | handle force (N) | the study: worst / clip0.99 / detached |"
+    )
     rows = [head, "|---|---:|---:|---:|---:|---:|---|"]
     for method, modes in results["summary"].items():
         det = modes.get("deterministic")
         if det is None or top not in det["by_damping"]:
             continue
         cell = det["by_damping"][top]
-        forces = [r["metrics"]["handle_force"]["mean"] for r in results["results"]
-                  if r["method"] == method and r["mode"] == "deterministic" and str(float(r["damping"])) == top]
+        forces = [
+            r["metrics"]["handle_force"]["mean"]
+            for r in results["results"]
+            if r["method"] == method and r["mode"] == "deterministic" and str(float(r["damping"])) == top
+        ]
         study = STUDY_ROBUSTNESS.get(method)
-        rows.append(f"| {method} | {det['worst_case_success_demo']:.2f} | {_fmt(cell['saturation'], 3)} | "
-                    f"{_fmt(cell['detached'])} | {_fmt(cell['success_range'])} | "
-                    f"{sum(forces) / max(len(forces), 1):.0f} | "
-                    + (f"{study['worst']:.2f} / {study['clip']} / {study['detached']}" if study else "-") + " |")
+        rows.append(
+            f"| {method} | {det['worst_case_success_demo']:.2f} | {_fmt(cell['saturation'], 3)} | "
+            f"{_fmt(cell['detached'])} | {_fmt(cell['success_range'])} | "
+            f"{sum(forces) / max(len(forces), 1):.0f} | "
+            + (f"{study['worst']:.2f} / {study['clip']} / {study['detached']}" if study else "-")
+            + " |"
+        )
     return "\n".join(rows)
 
 
@@ -110,20 +126,26 @@ ROBUSTNESS_NOTES = (
     "there for free: its clip0.99 counts that, ours counts force at the limit.",
     "- **Handle force**: the learned policies hold and pull the handle with the force in the table "
     "(squeeze and pull together). An adult opens a drawer or a door with tens of newtons and pulls "
-    "with a few hundred at most; nothing in the reward asks for a human's force.")
+    "with a few hundred at most; nothing in the reward asks for a human's force.",
+)
 
 
 def curve_table(results: dict) -> str:
     """Success by checkpoint per method, and how often the last checkpoint's outcome was the first's."""
     summary = results["curve"]["summary"]
     its = sorted({int(it) for m in summary.values() for it in m["success_by_iteration"]})
-    rows = ["| method | " + " | ".join(f"it {it}" for it in its) + " | decided at start | learned | lost |",
-            "|---|" + "---:|" * (len(its) + 3)]
+    rows = [
+        "| method | " + " | ".join(f"it {it}" for it in its) + " | decided at start | learned | lost |",
+        "|---|" + "---:|" * (len(its) + 3),
+    ]
     for method, m in summary.items():
-        cells = [f"{m['success_by_iteration'][str(it)]:.2f}" if str(it) in m["success_by_iteration"] else "-"
-                 for it in its]
-        rows.append(f"| {method} | " + " | ".join(cells) + f" | {m['decided_at_start']:.2f} | "
-                    f"{m['learned']:.2f} | {m['lost']:.2f} |")
+        cells = [
+            f"{m['success_by_iteration'][str(it)]:.2f}" if str(it) in m["success_by_iteration"] else "-" for it in its
+        ]
+        rows.append(
+            f"| {method} | " + " | ".join(cells) + f" | {m['decided_at_start']:.2f} | "
+            f"{m['learned']:.2f} | {m['lost']:.2f} |"
+        )
     return "\n".join(rows)
 
 
@@ -131,17 +153,21 @@ def object_tables(results: dict) -> str:
     out = []
     for obj in results["objects"]:
         out.append(f"### {obj}\n")
-        out.append("| method | mode | damping | success (demo) | success (range) | detached | final opening | "
-                   "handle force (N) | clip0.99 | length |")
+        out.append(
+            "| method | mode | damping | success (demo) | success (range) | detached | final opening | "
+            "handle force (N) | clip0.99 | length |"
+        )
         out.append("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")
         for r in results["results"]:
             if r["object"] != obj:
                 continue
             m = r["metrics"]
-            out.append(f"| {r['method']} | {r['mode'][:3]} | x{r['damping']:g} | {_fmt(m['success_demo'])} | "
-                       f"{_fmt(m['success_range'])} | {_fmt(m['detached'])} | {m['final_opening']['mean']:.2f} | "
-                       f"{m['handle_force']['mean']:.1f} | {m['saturation']['mean']:.3f} | "
-                       f"{m['length']['mean']:.0f} |")
+            out.append(
+                f"| {r['method']} | {r['mode'][:3]} | x{r['damping']:g} | {_fmt(m['success_demo'])} | "
+                f"{_fmt(m['success_range'])} | {_fmt(m['detached'])} | {m['final_opening']['mean']:.2f} | "
+                f"{m['handle_force']['mean']:.1f} | {m['saturation']['mean']:.3f} | "
+                f"{m['length']['mean']:.0f} |"
+            )
         out.append("")
     return "\n".join(out)
 
@@ -170,8 +196,16 @@ def plot(results: dict, out_dir: Path) -> list[Path]:
         # methods that tie (the scripted ceilings at 1.00) would hide each other: each gets its own
         # small shift along the (log) damping axis, marker and line style
         shift = 2 ** (0.06 * (k - (len(methods) - 1) / 2))
-        ax.errorbar([x * shift for x in xs], means, yerr=[lows, highs], marker=MARKERS[k % len(MARKERS)],
-                    linestyle=LINESTYLES[k % len(LINESTYLES)], capsize=3, label=method, alpha=0.9)
+        ax.errorbar(
+            [x * shift for x in xs],
+            means,
+            yerr=[lows, highs],
+            marker=MARKERS[k % len(MARKERS)],
+            linestyle=LINESTYLES[k % len(LINESTYLES)],
+            capsize=3,
+            label=method,
+            alpha=0.9,
+        )
     ax.set_xscale("log", base=2)
     ax.set_xticks(levels, [f"x{d:g}" for d in levels])
     ax.set_ylim(-0.05, 1.05)
@@ -185,15 +219,29 @@ def plot(results: dict, out_dir: Path) -> list[Path]:
     plt.close(fig)
 
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.5))
-    for ax, metric, title in ((axes[0], "saturation", "action saturation (clip0.99)"),
-                              (axes[1], "detached", "detachment rate")):
+    for ax, metric, title in (
+        (axes[0], "saturation", "action saturation (clip0.99)"),
+        (axes[1], "detached", "detachment rate"),
+    ):
         width = 0.8 / max(len(levels), 1)
         for j, d in enumerate(levels):
-            vals = [results["summary"][m].get("deterministic", {}).get("by_damping", {}).get(str(d), {})
-                    .get(metric, {}).get("mean", 0.0) for m in methods]
+            vals = [
+                results["summary"][m]
+                .get("deterministic", {})
+                .get("by_damping", {})
+                .get(str(d), {})
+                .get(metric, {})
+                .get("mean", 0.0)
+                for m in methods
+            ]
             ax.bar([i + j * width for i in range(len(methods))], vals, width, label=f"x{d:g}")
-        ax.set_xticks([i + width * (len(levels) - 1) / 2 for i in range(len(methods))], methods, rotation=30,
-                      ha="right", fontsize=8)
+        ax.set_xticks(
+            [i + width * (len(levels) - 1) / 2 for i in range(len(methods))],
+            methods,
+            rotation=30,
+            ha="right",
+            fontsize=8,
+        )
         ax.set_title(title)
         if metric == "detached":
             ax.set_ylim(0.0, 1.0)
@@ -207,8 +255,14 @@ def plot(results: dict, out_dir: Path) -> list[Path]:
         fig, ax = plt.subplots(figsize=(6, 4))
         for k, (method, m) in enumerate(results["curve"]["summary"].items()):
             its = sorted(int(it) for it in m["success_by_iteration"])
-            ax.plot(its, [m["success_by_iteration"][str(it)] for it in its], marker=MARKERS[k % len(MARKERS)],
-                    linestyle=LINESTYLES[k % len(LINESTYLES)], label=method, alpha=0.9)
+            ax.plot(
+                its,
+                [m["success_by_iteration"][str(it)] for it in its],
+                marker=MARKERS[k % len(MARKERS)],
+                linestyle=LINESTYLES[k % len(LINESTYLES)],
+                label=method,
+                alpha=0.9,
+            )
         ax.set_ylim(-0.05, 1.05)
         ax.set_xlabel("training iteration of the checkpoint")
         ax.set_ylabel("success (half the demo's opening)")
@@ -221,8 +275,14 @@ def plot(results: dict, out_dir: Path) -> list[Path]:
     return pngs
 
 
-def write_report(results_path: str | Path, out: str | Path | None = None, *, video: str | None = None,
-                 command: str | None = None, wall_s: float | None = None) -> Path:
+def write_report(
+    results_path: str | Path,
+    out: str | Path | None = None,
+    *,
+    video: str | None = None,
+    command: str | None = None,
+    wall_s: float | None = None,
+) -> Path:
     """Write ``report.md`` (and its plots) next to the results JSON, or to ``out``."""
     results_path = Path(results_path)
     results = load_results(results_path)
@@ -231,34 +291,59 @@ def write_report(results_path: str | Path, out: str | Path | None = None, *, vid
     lines = ["# DragMesh-2 benchmark report", ""]
     if command:
         lines += [f"Command: `{command}`", ""]
-    lines += [f"Date {results['date']}, MuJoCo {results['mujoco_version']}, torch {results['torch_version']}, "
-              f"backend {results['backend']}, solver {results['solver']}.",
-              f"Objects: {', '.join(results['objects'])}. Episodes per cell: {results['episodes']}. "
-              f"Seeds: {results['seeds']}.",
-              f"Success definitions: demo = {results['success_definitions']['demo']}; "
-              f"range = {results['success_definitions']['range']}.",
-              "Means with 95 % hierarchical bootstrap CIs over seeds and episodes." + (
-                  f" Wall time of the command that wrote this report: {wall_s / 60:.1f} min (a continued run counts "
-                  "only its last part)." if wall_s else ""), "",
-              "## Success (demo definition), averaged over objects", "", study_table(results), "",
-              *[f"![{p.stem}]({p.name})" for p in pngs[:2]], ""]
+    lines += [
+        f"Date {results['date']}, MuJoCo {results['mujoco_version']}, torch {results['torch_version']}, "
+        f"backend {results['backend']}, solver {results['solver']}.",
+        f"Objects: {', '.join(results['objects'])}. Episodes per cell: {results['episodes']}. "
+        f"Seeds: {results['seeds']}.",
+        f"Success definitions: demo = {results['success_definitions']['demo']}; "
+        f"range = {results['success_definitions']['range']}.",
+        "Means with 95 % hierarchical bootstrap CIs over seeds and episodes."
+        + (
+            f" Wall time of the command that wrote this report: {wall_s / 60:.1f} min (a continued run counts "
+            "only its last part)."
+            if wall_s
+            else ""
+        ),
+        "",
+        "## Success (demo definition), averaged over objects",
+        "",
+        study_table(results),
+        "",
+        *[f"![{p.stem}]({p.name})" for p in pngs[:2]],
+        "",
+    ]
     targets = target_lines(results)
     if targets:
         lines += ["## Against the study's targets", "", *targets, ""]
     lines += ["## Robustness (deterministic)", "", robustness_table(results), "", *ROBUSTNESS_NOTES, ""]
     if "coverage" in results:
-        lines += ["## Coverage", "", "Finished units (one training evaluated, or one baseline) behind each "
-                  "method's figures; a method short of its units is averaged over fewer objects or seeds.", "",
-                  "| method | units done | of |", "|---|---:|---:|",
-                  *[f"| {m} | {c['done']} | {c['of']} |" for m, c in results["coverage"].items()], ""]
+        lines += [
+            "## Coverage",
+            "",
+            "Finished units (one training evaluated, or one baseline) behind each "
+            "method's figures; a method short of its units is averaged over fewer objects or seeds.",
+            "",
+            "| method | units done | of |",
+            "|---|---:|---:|",
+            *[f"| {m} | {c['done']} | {c['of']} |" for m, c in results["coverage"].items()],
+            "",
+        ]
     if "curve" in results:
-        lines += ["## Learning curves", "",
-                  f"Every saved checkpoint, one deterministic episode per object at damping "
-                  f"x{results['curve']['damping']:g} (episodes from the reference grasp are identical), success "
-                  "averaged over seeds and objects. *Decided at start*: the fraction of (seed, object) pairs "
-                  "whose last checkpoint succeeds exactly when the first did; *learned* / *lost*: failed first "
-                  "and succeeded last / the reverse.", "", curve_table(results), "",
-                  *[f"![{p.stem}]({p.name})" for p in pngs[2:]], ""]
+        lines += [
+            "## Learning curves",
+            "",
+            f"Every saved checkpoint, one deterministic episode per object at damping "
+            f"x{results['curve']['damping']:g} (episodes from the reference grasp are identical), success "
+            "averaged over seeds and objects. *Decided at start*: the fraction of (seed, object) pairs "
+            "whose last checkpoint succeeds exactly when the first did; *learned* / *lost*: failed first "
+            "and succeeded last / the reverse.",
+            "",
+            curve_table(results),
+            "",
+            *[f"![{p.stem}]({p.name})" for p in pngs[2:]],
+            "",
+        ]
     if video:
         lines += [f"Video: [{Path(video).name}]({Path(video).name})", ""]
     lines += ["## Per object", "", object_tables(results)]

@@ -101,8 +101,14 @@ def load_policy(onnx_path: str | Path) -> tuple[dict, object]:
     return meta, ort.InferenceSession(str(onnx_path), providers=["CPUExecutionProvider"])
 
 
-def run_trial(onnx_path: str | Path, clip: MotionClip, setting: str, cfg: TrialCfg, index: int,
-              loaded: tuple[dict, object] | None = None) -> dict:
+def run_trial(
+    onnx_path: str | Path,
+    clip: MotionClip,
+    setting: str,
+    cfg: TrialCfg,
+    index: int,
+    loaded: tuple[dict, object] | None = None,
+) -> dict:
     """One trial (``index`` picks its seed); returns its record. ``loaded``: ``load_policy``'s result,
     so many trials read the file once."""
     from contactmimic.contact.sensor import ContactSensor
@@ -154,10 +160,20 @@ def run_trial(onnx_path: str | Path, clip: MotionClip, setting: str, cfg: TrialC
     share = float(np.mean(touched)) if touched else 0.0
     glob, rel = mpjpe(np.array(body_pos), np.array(reference_pos), TRACKED_BODIES.index("pelvis"))
     contact_ok = share >= MADE_SHARE * clip_share if setting == "on" else share <= AVOIDED_SHARE
-    return {"setting": setting, "trial": index, "fell": fell_at is not None, "fell_at_step": fell_at,
-            "steps": len(touched), "motion_pair_share": round(share, 4), "clip_share": round(clip_share, 4),
-            "mpjpe_root_mm": round(rel, 1), "mpjpe_global_mm": round(glob, 1),
-            "contact_ok": bool(contact_ok), "success": bool(fell_at is None and contact_ok), "drawn": drawn}
+    return {
+        "setting": setting,
+        "trial": index,
+        "fell": fell_at is not None,
+        "fell_at_step": fell_at,
+        "steps": len(touched),
+        "motion_pair_share": round(share, 4),
+        "clip_share": round(clip_share, 4),
+        "mpjpe_root_mm": round(rel, 1),
+        "mpjpe_global_mm": round(glob, 1),
+        "contact_ok": bool(contact_ok),
+        "success": bool(fell_at is None and contact_ok),
+        "drawn": drawn,
+    }
 
 
 def run_trials(onnx_path: str | Path, clip: MotionClip, cfg: TrialCfg = TrialCfg()) -> dict:
@@ -169,12 +185,16 @@ def run_trials(onnx_path: str | Path, clip: MotionClip, cfg: TrialCfg = TrialCfg
     summary = {}
     for s in SETTINGS:
         rows = [t for t in trials if t["setting"] == s]
-        summary[s] = {"success": sum(t["success"] for t in rows) / len(rows),
-                      "fell": sum(t["fell"] for t in rows) / len(rows),
-                      "contact_ok": sum(t["contact_ok"] for t in rows) / len(rows),
-                      **{k: round(float(np.mean([t[k] for t in rows])), 4)
-                         for k in ("motion_pair_share", "mpjpe_root_mm", "mpjpe_global_mm")},
-                      "runs": len(rows)}
+        summary[s] = {
+            "success": sum(t["success"] for t in rows) / len(rows),
+            "fell": sum(t["fell"] for t in rows) / len(rows),
+            "contact_ok": sum(t["contact_ok"] for t in rows) / len(rows),
+            **{
+                k: round(float(np.mean([t[k] for t in rows])), 4)
+                for k in ("motion_pair_share", "mpjpe_root_mm", "mpjpe_global_mm")
+            },
+            "runs": len(rows),
+        }
     return {"policy": str(onnx_path), "cfg": asdict(cfg), "summary": summary, "trials": trials}
 
 

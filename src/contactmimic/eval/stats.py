@@ -29,8 +29,9 @@ class Estimate:
         return {"mean": self.mean, "ci95": [self.low, self.high], "n": self.n}
 
 
-def bootstrap_mean(groups: Sequence[Sequence[float]], *, replicates: int = 2000, seed: int = 0,
-                   level: float = 0.95) -> Estimate:
+def bootstrap_mean(
+    groups: Sequence[Sequence[float]], *, replicates: int = 2000, seed: int = 0, level: float = 0.95
+) -> Estimate:
     """Mean of all values (each group weighted by its episodes) and its percentile bootstrap CI."""
     groups = [np.asarray(g, dtype=float) for g in groups if len(g)]
     check(len(groups) > 0, "bootstrap_mean needs at least one non-empty group of outcomes.")

@@ -43,7 +43,7 @@ def steady(active_ts: np.ndarray, half_window: int) -> np.ndarray:
     count = len(active_ts)
     out = np.empty_like(active_ts)
     for t in range(count):
-        out[t] = active_ts[max(0, t - half_window):min(count, t + half_window + 1)].all(axis=0)
+        out[t] = active_ts[max(0, t - half_window) : min(count, t + half_window + 1)].all(axis=0)
     return out
 
 
@@ -53,15 +53,22 @@ def bell_smooth(x_t: np.ndarray, width: int) -> np.ndarray:
     if width < 2:
         return x_t.copy()
     s = (np.arange(width) + 0.5) / width
-    kernel = s ** 2 * (1.0 - s) ** 2
+    kernel = s**2 * (1.0 - s) ** 2
     kernel /= kernel.sum()
     half = width // 2
     pad = np.concatenate([np.repeat(x_t[:1], half, axis=0), x_t, np.repeat(x_t[-1:], width - half - 1, axis=0)])
-    return sum(kernel[k] * pad[k:k + len(x_t)] for k in range(width))
+    return sum(kernel[k] * pad[k : k + len(x_t)] for k in range(width))
 
 
-def anticipated_com_path(spec: MotionSpec, base: MotionClip, lead_s: float, *, model: mujoco.MjModel,
-                         body_geoms: dict[str, list[int]], margin: float) -> np.ndarray:
+def anticipated_com_path(
+    spec: MotionSpec,
+    base: MotionClip,
+    lead_s: float,
+    *,
+    model: mujoco.MjModel,
+    body_geoms: dict[str, list[int]],
+    margin: float,
+) -> np.ndarray:
     """(T, 3) the CoM path for ``spec``'s solve, planned on ``base`` (its clip solved without balance)
     with the CoM ``margin`` m inside the held support: NaN in the frames where the CoM may stay free
     (see the module docstring). ``model`` is the authoring IK's robot (``authoring.ik_model``) and
@@ -71,8 +78,10 @@ def anticipated_com_path(spec: MotionSpec, base: MotionClip, lead_s: float, *, m
     soles = {side: [model.geom(f"{side}_{g}").id for g in SOLE_GEOMS] for side in SIDES}
     bodies = sorted({w.body for w in spec.contacts})
     times = spec.times()
-    check(len(times) == base.num_frames, f"anticipated_com_path: the base clip has {base.num_frames} frames, "
-          f"the spec {len(times)}.")
+    check(
+        len(times) == base.num_frames,
+        f"anticipated_com_path: the base clip has {base.num_frames} frames, the spec {len(times)}.",
+    )
     com_t3 = np.zeros((base.num_frames, 3))
     active_ts = np.zeros((base.num_frames, len(SIDES) + len(bodies)), dtype=bool)
     points: list[list[np.ndarray]] = []  # per frame, per source: (k, 2) floor-plane support points

@@ -100,14 +100,23 @@ def split_condition(condition: str) -> tuple[str, str, str | None]:
     ``KEYPOINTS-off:PART`` (``PART_OFF``); anything else is a ``ConfigError`` naming the forms."""
     base, sep, part = condition.partition(PART_OFF)
     if base not in CONDITIONS or (sep and (not part or not base.endswith("-off"))):
-        raise ConfigError(f"AugmentCfg.condition must be one of {CONDITIONS} or original-off:PART / "
-                          f"inflated-off:PART (one part's contacts off), got {condition!r}.")
+        raise ConfigError(
+            f"AugmentCfg.condition must be one of {CONDITIONS} or original-off:PART / "
+            f"inflated-off:PART (one part's contacts off), got {condition!r}."
+        )
     keypoints, cmd = base.split("-")
     return keypoints, cmd, part or None
 
 
-def draw(cfg: AugmentCfg, n: int, active_pairs: torch.Tensor, *, has_paired: bool,
-         generator: torch.Generator, part_names: tuple[str, ...] = ()) -> AugmentDraw:
+def draw(
+    cfg: AugmentCfg,
+    n: int,
+    active_pairs: torch.Tensor,
+    *,
+    has_paired: bool,
+    generator: torch.Generator,
+    part_names: tuple[str, ...] = (),
+) -> AugmentDraw:
     """Augmentations of ``n`` worlds; ``active_pairs`` (B, P) bool marks the pairs the clip ever
     puts in contact (flips choose among them; among all pairs if there are none). ``part_names``
     (P,) name the parts, for a condition that switches one part off."""
@@ -118,8 +127,10 @@ def draw(cfg: AugmentCfg, n: int, active_pairs: torch.Tensor, *, has_paired: boo
 
     # one draw for the six coins, kind after kind: the same numbers as a draw per kind (the CPU
     # generator fills a tensor in order), in 2 operations instead of 12 (resets run every step)
-    probabilities = torch.tensor([0.0 if kind in ("paired", "swap") and not has_paired else cfg.probability(kind)
-                                  for kind in KINDS], device=device)
+    probabilities = torch.tensor(
+        [0.0 if kind in ("paired", "swap") and not has_paired else cfg.probability(kind) for kind in KINDS],
+        device=device,
+    )
     coins = torch.rand((len(KINDS), n), generator=generator, device=device) < probabilities[:, None]
     kinds = dict(zip(KINDS, coins.unbind(0), strict=True))
     flip = torch.zeros(n, b, p, dtype=torch.bool, device=device)
@@ -142,12 +153,20 @@ def draw(cfg: AugmentCfg, n: int, active_pairs: torch.Tensor, *, has_paired: boo
     off[kinds["remove"]] = True
     segment = kinds["paired"].long()
     label_segment = torch.where(kinds["swap"], 1 - segment, segment)
-    return AugmentDraw(flip=flip, off=off, removed=kinds["remove"].clone(), stand_still=kinds["stand_still"].clone(),
-                       segment=segment, label_segment=label_segment, kinds=kinds)
+    return AugmentDraw(
+        flip=flip,
+        off=off,
+        removed=kinds["remove"].clone(),
+        stand_still=kinds["stand_still"].clone(),
+        segment=segment,
+        label_segment=label_segment,
+        kinds=kinds,
+    )
 
 
-def _condition_draw(condition: str, n: int, b: int, p: int, has_paired: bool, device: torch.device,
-                    part_names: tuple[str, ...] = ()) -> AugmentDraw:
+def _condition_draw(
+    condition: str, n: int, b: int, p: int, has_paired: bool, device: torch.device, part_names: tuple[str, ...] = ()
+) -> AugmentDraw:
     keypoints, cmd, part = split_condition(condition)
     if keypoints == "inflated" and not has_paired:
         raise ConfigError(f"condition {condition!r} needs the motion's paired (inflated) clip; this task has none.")
@@ -155,14 +174,20 @@ def _condition_draw(condition: str, n: int, b: int, p: int, has_paired: bool, de
     off = torch.full((n, b, p), cmd == "off" and part is None, dtype=torch.bool, device=device)
     if part is not None:
         if part not in part_names:
-            raise ConfigError(f"condition {condition!r}: no part {part!r} in this motion; its parts: "
-                              f"{list(part_names)}.")
+            raise ConfigError(
+                f"condition {condition!r}: no part {part!r} in this motion; its parts: {list(part_names)}."
+            )
         off[:, :, part_names.index(part)] = True
     none = torch.zeros(n, dtype=torch.bool, device=device)
-    return AugmentDraw(flip=torch.zeros(n, b, p, dtype=torch.bool, device=device), off=off, removed=none,
-                       stand_still=none.clone(), segment=segment,
-                       label_segment=torch.zeros(n, dtype=torch.long, device=device),
-                       kinds={kind: none.clone() for kind in KINDS})
+    return AugmentDraw(
+        flip=torch.zeros(n, b, p, dtype=torch.bool, device=device),
+        off=off,
+        removed=none,
+        stand_still=none.clone(),
+        segment=segment,
+        label_segment=torch.zeros(n, dtype=torch.long, device=device),
+        kinds={kind: none.clone() for kind in KINDS},
+    )
 
 
 def command(labels: torch.Tensor, frame: torch.Tensor, flip: torch.Tensor, off: torch.Tensor) -> torch.Tensor:

@@ -64,6 +64,7 @@ IK_DT = 1.0
 is gain x (d - d_min) / dt, so only dt = 1 makes that bound a displacement bound (with dt = 0.02 it
 lets a body approach 50x faster than the gap allows; found when inflated-geometry clips touched)."""
 
+
 def ik_model(props: Sequence[PropCfg], inflate: float = 0.0) -> mujoco.MjModel:
     """The G1 with its IK sites and the props as mocap bodies (posed per frame), geoms of the props
     grown by ``inflate`` m (the inflated-geometry variant)."""
@@ -126,10 +127,16 @@ def push_out_of_props(points_w: np.ndarray, props: Sequence[PropCfg], prop_poses
     return out
 
 
-def solve_ik(spec: MotionSpec, *, inflate: float = 0.0, clearance: float = CLEARANCE,
-             iterations: int = IK_ITERATIONS, com_path: np.ndarray | None = None,
-             max_joint_speed: float | None = MAX_JOINT_SPEED,
-             site_offsets: dict[str, np.ndarray] | None = None) -> IkResult:
+def solve_ik(
+    spec: MotionSpec,
+    *,
+    inflate: float = 0.0,
+    clearance: float = CLEARANCE,
+    iterations: int = IK_ITERATIONS,
+    com_path: np.ndarray | None = None,
+    max_joint_speed: float | None = MAX_JOINT_SPEED,
+    site_offsets: dict[str, np.ndarray] | None = None,
+) -> IkResult:
     """Solve ``spec`` frame by frame (see the module docstring); ``inflate`` grows the props' geometry
     (and moves every tracked site's targets out of it, by the site's radius plus ``clearance``),
     ``clearance`` is the distance kept from parts a body must not touch, ``max_joint_speed`` (rad/s,
@@ -141,8 +148,9 @@ def solve_ik(spec: MotionSpec, *, inflate: float = 0.0, clearance: float = CLEAR
     model = ik_model(props, inflate)
     for track in spec.tracks:
         if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, track.site) < 0:
-            raise ConfigError(f"motion {spec.name!r}: no site {track.site!r}; sites: "
-                              f"{sorted(list(GEOM_SITES) + list(EXTRA_SITES))}.")
+            raise ConfigError(
+                f"motion {spec.name!r}: no site {track.site!r}; sites: {sorted(list(GEOM_SITES) + list(EXTRA_SITES))}."
+            )
     t = spec.times()
     targets = {tr.site: tr.at(t) for tr in spec.tracks if tr.start is None}
     pending = {tr.site: tr for tr in spec.tracks if tr.start is not None}
@@ -167,11 +175,17 @@ def solve_ik(spec: MotionSpec, *, inflate: float = 0.0, clearance: float = CLEAR
     q0 = home_qpos(model)
     if first_pos is not None:  # start near the first pelvis target (the root sits above the pelvis geom)
         root = model.jnt_qposadr[model.joint(ROOT_JOINT).id]
-        q0[root:root + 2] += first_pos[0, :2] - _home_site(model, "pelvis")[:2]
+        q0[root : root + 2] += first_pos[0, :2] - _home_site(model, "pelvis")[:2]
     configuration.update(q0)
-    tasks = {tr.site: mink.FrameTask(tr.site, "site", position_cost=tr.position_cost,
-                                     orientation_cost=tr.orientation_cost if tr.oriented else 0.0)
-             for tr in spec.tracks}
+    tasks = {
+        tr.site: mink.FrameTask(
+            tr.site,
+            "site",
+            position_cost=tr.position_cost,
+            orientation_cost=tr.orientation_cost if tr.oriented else 0.0,
+        )
+        for tr in spec.tracks
+    }
     limits_cache: dict[frozenset, list] = {}
     com = mink.ComTask(cost=0.0)
     com.set_target(np.zeros(3))
@@ -209,8 +223,10 @@ def solve_ik(spec: MotionSpec, *, inflate: float = 0.0, clearance: float = CLEAR
             task.set_target(mink.SE3.from_rotation_and_translation(rot, at))
         commanded = spec.commanded(float(ti))
         if commanded not in limits_cache:
-            limits_cache[commanded] = [mink.ConfigurationLimit(model),
-                                       *_avoidance(mink, model, body_geoms, part_ids, commanded, clearance)]
+            limits_cache[commanded] = [
+                mink.ConfigurationLimit(model),
+                *_avoidance(mink, model, body_geoms, part_ids, commanded, clearance),
+            ]
         com.set_cost(0.0)
         if com_path is not None and np.isfinite(com_path[i]).all():  # follow a given CoM path (NaN: free)
             com.set_target(com_path[i])
@@ -223,12 +239,12 @@ def solve_ik(spec: MotionSpec, *, inflate: float = 0.0, clearance: float = CLEAR
                 vel = _solve_bounded(mink, configuration, step_tasks, limits_cache[commanded], speed if i else [])
                 if vel is None:  # the speed bound conflicts with collision avoidance: solve without it
                     unbounded += 1
-                    vel = mink.solve_ik(configuration, step_tasks, IK_DT, "daqp", damping=1e-3,
-                                        limits=limits_cache[commanded])
+                    vel = mink.solve_ik(
+                        configuration, step_tasks, IK_DT, "daqp", damping=1e-3, limits=limits_cache[commanded]
+                    )
                 configuration.integrate_inplace(vel, IK_DT)
             configuration.update()
-            target = None if not rounds else balanced_com(model, configuration.data, commanded, body_geoms,
-                                                           part_ids)
+            target = None if not rounds else balanced_com(model, configuration.data, commanded, body_geoms, part_ids)
             if target is None:  # the CoM is over the support, BALANCE_MARGIN inside
                 break
             com.set_target(target)  # pull the CoM inside: the body leans before it leaves its feet
@@ -238,8 +254,9 @@ def solve_ik(spec: MotionSpec, *, inflate: float = 0.0, clearance: float = CLEAR
             if site in targets:
                 error[site][i] = float(np.linalg.norm(configuration.data.site(site).xpos - targets[site][0][i]))
     if unbounded:
-        log.info("motion %r: %d IK solves could not keep the joint-speed bound and ran without it", spec.name,
-                 unbounded)
+        log.info(
+            "motion %r: %d IK solves could not keep the joint-speed bound and ran without it", spec.name, unbounded
+        )
     return IkResult(qpos=out, site_error=error)
 
 
@@ -251,8 +268,7 @@ balance wins over where a keyframe put the pelvis."""
 BALANCE_ROUNDS = 3
 
 
-def balanced_com(model: mujoco.MjModel, data: mujoco.MjData, commanded, body_geoms, part_ids
-                 ) -> np.ndarray | None:
+def balanced_com(model: mujoco.MjModel, data: mujoco.MjData, commanded, body_geoms, part_ids) -> np.ndarray | None:
     """A CoM target BALANCE_MARGIN inside the support polygon (feet on the floor, plus the geoms of
     the bodies commanded onto a part), or None when the CoM is already there."""
     from contactmimic.motion.balance import FOOT_CONTACT_HEIGHT, _geom_bottoms, pulled_inside
@@ -342,8 +358,14 @@ def _avoidance(mink, model, body_geoms, part_ids, commanded, clearance: float) -
             pairs.append((robot, pg))
     if not pairs:
         return []
-    return [mink.CollisionAvoidanceLimit(model, geom_pairs=pairs, minimum_distance_from_collisions=clearance,
-                                         collision_detection_distance=clearance + DETECTION_RANGE)]
+    return [
+        mink.CollisionAvoidanceLimit(
+            model,
+            geom_pairs=pairs,
+            minimum_distance_from_collisions=clearance,
+            collision_detection_distance=clearance + DETECTION_RANGE,
+        )
+    ]
 
 
 def smooth(x: np.ndarray) -> np.ndarray:
@@ -352,7 +374,7 @@ def smooth(x: np.ndarray) -> np.ndarray:
         return x.copy()
     pad = np.concatenate([x[:1], x[:1], x, x[-1:], x[-1:]])
     w = np.array([1, 4, 6, 4, 1], dtype=float) / 16.0
-    return sum(w[k] * pad[k:k + len(x)] for k in range(5))
+    return sum(w[k] * pad[k : k + len(x)] for k in range(5))
 
 
 INFLATE_MARGIN = 0.02
@@ -385,8 +407,10 @@ def planned_solve(spec: MotionSpec, lead_s: float, *, follow: np.ndarray | None 
     IK's speed bound (docs/results/single_support/)."""
     from contactmimic.motion.anticipation import anticipated_com_path, bell_smooth
 
-    check(any(track.site == "pelvis" for track in spec.tracks),
-          f"motion {spec.name!r}: a planned balance moves the pelvis target, and the spec has no pelvis track.")
+    check(
+        any(track.site == "pelvis" for track in spec.tracks),
+        f"motion {spec.name!r}: a planned balance moves the pelvis target, and the spec has no pelvis track.",
+    )
     free_spec = dataclasses.replace(spec, balance=False)
     result = solve_ik(free_spec, **solve)
     free = _clip_from_ik(spec, result, "")
@@ -404,9 +428,16 @@ def planned_solve(spec: MotionSpec, lead_s: float, *, follow: np.ndarray | None 
     return result
 
 
-def author_inflated(spec: MotionSpec, *, margin: float = INFLATE_MARGIN, clearance: float = INFLATED_CLEARANCE,
-                    iterations: int = IK_ITERATIONS, original: MotionClip | None = None,
-                    on_feet: bool = False, lead_s: float = 0.0) -> MotionClip:
+def author_inflated(
+    spec: MotionSpec,
+    *,
+    margin: float = INFLATE_MARGIN,
+    clearance: float = INFLATED_CLEARANCE,
+    iterations: int = IK_ITERATIONS,
+    original: MotionClip | None = None,
+    on_feet: bool = False,
+    lead_s: float = 0.0,
+) -> MotionClip:
     """The inflated-geometry variant of ``spec``: the same targets solved with every prop grown by
     ``margin`` and no contact commanded, so the keypoints stay close to the original's while every
     body stays clear of the real props; labels from the real geometry (all off). With ``spec``
@@ -432,8 +463,9 @@ def author_inflated(spec: MotionSpec, *, margin: float = INFLATE_MARGIN, clearan
         com_path[~_needs_prop_support(original)] = np.nan
     note = f" (inflated geometry +{margin:g} m, contacts off{', balanced on the feet' if on_feet else ''})"
     if lead_s > 0:
-        result = planned_solve(plain, lead_s, follow=com_path, inflate=margin, clearance=clearance,
-                               iterations=iterations)
+        result = planned_solve(
+            plain, lead_s, follow=com_path, inflate=margin, clearance=clearance, iterations=iterations
+        )
         return _clip_from_ik(spec, result, note + f" (CoM planned {lead_s:g} s ahead)")
     result = solve_ik(plain, inflate=margin, clearance=clearance, iterations=iterations, com_path=com_path)
     return _clip_from_ik(spec, result, note)
@@ -471,15 +503,26 @@ def _clip_from_ik(spec: MotionSpec, result: IkResult, note: str) -> MotionClip:
     root = model.jnt_qposadr[model.joint(ROOT_JOINT).id]
     adr = np.array([model.jnt_qposadr[model.joint(n).id] for n in robot.joint_names])
     joints = smooth(result.qpos[:, adr])
-    root_pos = smooth(result.qpos[:, root:root + 3])
-    root_quat = smooth(result.qpos[:, root + 3:root + 7])
+    root_pos = smooth(result.qpos[:, root : root + 3])
+    root_quat = smooth(result.qpos[:, root + 3 : root + 7])
     root_quat /= np.linalg.norm(root_quat, axis=1, keepdims=True)
     t = spec.times()
     poses = [p.track().at(t) for p in spec.props]
-    objects = {"object_names": tuple(p.cfg.body_name for p in spec.props),
-               "object_pos_w": np.stack([pos for pos, _ in poses], axis=1) if poses else np.zeros((len(t), 0, 3)),
-               "object_quat_w": np.stack([q for _, q in poses], axis=1) if poses else np.zeros((len(t), 0, 4))}
+    objects = {
+        "object_names": tuple(p.cfg.body_name for p in spec.props),
+        "object_pos_w": np.stack([pos for pos, _ in poses], axis=1) if poses else np.zeros((len(t), 0, 3)),
+        "object_quat_w": np.stack([q for _, q in poses], axis=1) if poses else np.zeros((len(t), 0, 4)),
+    }
     source = f"contactmimic authored motion {spec.name!r}{note}"
-    clip = clip_from_joints(robot, fps=FPS, root_pos=root_pos, root_quat=root_quat, joint_pos=joints,
-                            joint_names=robot.joint_names, source=source, license="Apache-2.0", objects=objects)
+    clip = clip_from_joints(
+        robot,
+        fps=FPS,
+        root_pos=root_pos,
+        root_quat=root_quat,
+        joint_pos=joints,
+        joint_names=robot.joint_names,
+        source=source,
+        license="Apache-2.0",
+        objects=objects,
+    )
     return label_clip(clip, [p.cfg for p in spec.props])

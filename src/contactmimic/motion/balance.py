@@ -45,8 +45,11 @@ class BalanceCheck:
     passed: bool
 
     def as_dict(self) -> dict:
-        return {"com_max_outside_m": self.max_outside_m, "com_longest_outside_s": self.longest_outside_s,
-                "balance_passed": self.passed}
+        return {
+            "com_max_outside_m": self.max_outside_m,
+            "com_longest_outside_s": self.longest_outside_s,
+            "balance_passed": self.passed,
+        }
 
 
 def _geom_bottoms(model: mujoco.MjModel, data: mujoco.MjData, gid: int) -> np.ndarray:
@@ -142,13 +145,15 @@ def longest_run(flags: np.ndarray) -> int:
     return longest
 
 
-def check_balance(clip: MotionClip, *, tolerance: float = TOLERANCE, max_outside_s: float = MAX_OUTSIDE_S
-                  ) -> BalanceCheck:
+def check_balance(
+    clip: MotionClip, *, tolerance: float = TOLERANCE, max_outside_s: float = MAX_OUTSIDE_S
+) -> BalanceCheck:
     """Whether the clip keeps its CoM over its support (see the module docstring)."""
     margin = com_margin(clip)
     longest_s = longest_run(margin > tolerance) / clip.fps
-    return BalanceCheck(max_outside_m=float(margin.max()), longest_outside_s=float(longest_s),
-                        passed=bool(longest_s <= max_outside_s))
+    return BalanceCheck(
+        max_outside_m=float(margin.max()), longest_outside_s=float(longest_s), passed=bool(longest_s <= max_outside_s)
+    )
 
 
 def required_cop(clip: MotionClip, model: mujoco.MjModel | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -176,7 +181,7 @@ def _required_cop(clip: MotionClip, model: mujoco.MjModel) -> tuple[np.ndarray, 
     adr = [int(model.jnt_qposadr[model.joint(n).id]) for n in clip.joint_names]
     dt = 1.0 / clip.fps
     qpos = np.tile(model.qpos0, (clip.num_frames, 1))
-    qpos[:, root_q:root_q + 3], qpos[:, root_q + 3:root_q + 7] = clip.root_pos, clip.root_quat
+    qpos[:, root_q : root_q + 3], qpos[:, root_q + 3 : root_q + 7] = clip.root_pos, clip.root_quat
     qpos[:, adr] = clip.joint_pos
     forward = np.zeros((clip.num_frames, model.nv))  # velocity from frame t to t + 1
     for t in range(clip.num_frames - 1):
@@ -190,8 +195,8 @@ def _required_cop(clip: MotionClip, model: mujoco.MjModel) -> tuple[np.ndarray, 
     for t in range(clip.num_frames):
         data.qpos[:], data.qvel[:], data.qacc[:] = qpos[t], qvel[t], qacc[t]
         mujoco.mj_inverse(model, data)
-        force_w = data.qfrc_inverse[root_v:root_v + 3]  # the free joint: force in the world frame ...
-        torque_w = data.xmat[root_body].reshape(3, 3) @ data.qfrc_inverse[root_v + 3:root_v + 6]  # ... torque local
+        force_w = data.qfrc_inverse[root_v : root_v + 3]  # the free joint: force in the world frame ...
+        torque_w = data.xmat[root_body].reshape(3, 3) @ data.qfrc_inverse[root_v + 3 : root_v + 6]  # ... torque local
         moment_o = torque_w + np.cross(data.xpos[root_body], force_w)  # about the world origin
         fz[t] = force_w[2]
         cop[t] = (-moment_o[1] / force_w[2], moment_o[0] / force_w[2])

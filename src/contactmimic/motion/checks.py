@@ -42,16 +42,21 @@ class ClipCheck:
     """Fastest joint (rad/s) between two frames: an IK that jumps between solutions shows here."""
 
     def as_dict(self) -> dict:
-        return {"label_agreement": self.label_agreement, "max_foot_slide_m": self.max_foot_slide,
-                "max_uncommanded_penetration_m": self.max_uncommanded_penetration, **self.balance.as_dict(),
-                "max_joint_speed_rad_s": self.max_joint_speed}
+        return {
+            "label_agreement": self.label_agreement,
+            "max_foot_slide_m": self.max_foot_slide,
+            "max_uncommanded_penetration_m": self.max_uncommanded_penetration,
+            **self.balance.as_dict(),
+            "max_joint_speed_rad_s": self.max_joint_speed,
+        }
 
 
 def clip_scene(clip: MotionClip):
     """(model, contact spec, (T, nq) states) of the clip's own scene."""
     props = clip_props(clip)
-    spec, contact = tracking_scene_spec(props, [(clip.object_pos_w[0, o], clip.object_quat_w[0, o])
-                                                for o in range(len(props))])
+    spec, contact = tracking_scene_spec(
+        props, [(clip.object_pos_w[0, o], clip.object_quat_w[0, o]) for o in range(len(props))]
+    )
     model = spec.compile()
     return model, contact, clip_qpos(model, clip, props)
 
@@ -106,7 +111,7 @@ def foot_slide(clip: MotionClip, spec) -> float:
     for side in ("left", "right"):
         sole = sole_positions(clip, side)
         for a, b in planted_phases(spec, side):
-            drift = np.linalg.norm(sole[a:b + 1, :2] - sole[a, :2], axis=1).max()
+            drift = np.linalg.norm(sole[a : b + 1, :2] - sole[a, :2], axis=1).max()
             worst = max(worst, float(drift))
     return worst
 
@@ -132,6 +137,10 @@ def max_joint_speed(clip: MotionClip) -> float:
 
 
 def check_clip(clip: MotionClip, spec) -> ClipCheck:
-    return ClipCheck(label_agreement=label_agreement(clip), max_foot_slide=foot_slide(clip, spec),
-                     max_uncommanded_penetration=uncommanded_penetration(clip, spec), balance=check_balance(clip),
-                     max_joint_speed=max_joint_speed(clip))
+    return ClipCheck(
+        label_agreement=label_agreement(clip),
+        max_foot_slide=foot_slide(clip, spec),
+        max_uncommanded_penetration=uncommanded_penetration(clip, spec),
+        balance=check_balance(clip),
+        max_joint_speed=max_joint_speed(clip),
+    )

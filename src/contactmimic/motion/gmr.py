@@ -20,21 +20,51 @@ from contactmimic.motion.clip import MotionClip
 from contactmimic.motion.kinematics import ImportReport, Robot, resampled_clip
 
 FPS_OUT = 50.0
-_ALLOWED = {
-    ("builtins", name) for name in ("dict", "list", "tuple", "set", "frozenset", "int", "float", "str", "bytes",
-                                    "bool", "complex", "NoneType", "bytearray")
-} | {(module, name) for module in ("numpy.core.multiarray", "numpy._core.multiarray")
-     for name in ("_reconstruct", "scalar")} | {("numpy", "ndarray"), ("numpy", "dtype"),
-                                                 ("numpy.core.numeric", "_frombuffer"),
-                                                 ("numpy._core.numeric", "_frombuffer"), ("_codecs", "encode")}
+_ALLOWED = (
+    {
+        ("builtins", name)
+        for name in (
+            "dict",
+            "list",
+            "tuple",
+            "set",
+            "frozenset",
+            "int",
+            "float",
+            "str",
+            "bytes",
+            "bool",
+            "complex",
+            "NoneType",
+            "bytearray",
+        )
+    }
+    | {
+        (module, name)
+        for module in ("numpy.core.multiarray", "numpy._core.multiarray")
+        for name in ("_reconstruct", "scalar")
+    }
+    | {
+        ("numpy", "ndarray"),
+        ("numpy", "dtype"),
+        ("numpy.core.numeric", "_frombuffer"),
+        ("numpy._core.numeric", "_frombuffer"),
+        ("_codecs", "encode"),
+    }
+)
 
 
 class _SafeUnpickler(pickle.Unpickler):
     def find_class(self, module: str, name: str):
-        if (module, name) not in _ALLOWED and not (module == "numpy" and name.endswith("DType")) \
-                and not module.startswith("numpy.dtypes"):
-            raise ConfigError(f"motion import: the pickle refers to {module}.{name}; a motion file holds only "
-                              "numbers, strings, lists, dicts and numpy arrays, so it is not loaded.")
+        if (
+            (module, name) not in _ALLOWED
+            and not (module == "numpy" and name.endswith("DType"))
+            and not module.startswith("numpy.dtypes")
+        ):
+            raise ConfigError(
+                f"motion import: the pickle refers to {module}.{name}; a motion file holds only "
+                "numbers, strings, lists, dicts and numpy arrays, so it is not loaded."
+            )
         return super().find_class(module, name)
 
 
@@ -58,8 +88,10 @@ def load_gmr_dict(path: str | Path) -> dict:
     data = load_data_pickle(path, "GMR")
     missing = [k for k in ("fps", "root_pos", "root_rot", "dof_pos") if k not in data]
     if missing:
-        raise ConfigError(f"motion import: {path.name} lacks {missing}; a GMR motion has fps, root_pos, root_rot "
-                          f"(xyzw), dof_pos (it has {sorted(data)}).")
+        raise ConfigError(
+            f"motion import: {path.name} lacks {missing}; a GMR motion has fps, root_pos, root_rot "
+            f"(xyzw), dof_pos (it has {sorted(data)})."
+        )
     return data
 
 
@@ -72,8 +104,10 @@ def import_gmr_pkl(path: str | Path, robot: Robot, *, fps_out: float = FPS_OUT) 
     if not fps > 0:
         raise ConfigError(f"motion import: {path.name} has fps {fps}; it must be > 0.")
     if root_pos.shape != (t, 3) or quat_xyzw.shape != (t, 4) or dof.shape != (t, n):
-        raise ConfigError(f"motion import: {path.name} has root_pos {root_pos.shape}, root_rot {quat_xyzw.shape}, "
-                          f"dof_pos {dof.shape}; expected ({t}, 3), ({t}, 4), ({t}, {n}) for this robot's {n} joints.")
+        raise ConfigError(
+            f"motion import: {path.name} has root_pos {root_pos.shape}, root_rot {quat_xyzw.shape}, "
+            f"dof_pos {dof.shape}; expected ({t}, 3), ({t}, 4), ({t}, {n}) for this robot's {n} joints."
+        )
     if t < 2:
         raise ConfigError(f"motion import: {path.name} has {t} frame(s); a motion needs at least 2.")
     if not (np.isfinite(root_pos).all() and np.isfinite(quat_xyzw).all() and np.isfinite(dof).all()):
@@ -81,13 +115,19 @@ def import_gmr_pkl(path: str | Path, robot: Robot, *, fps_out: float = FPS_OUT) 
     root_quat = quat_xyzw[:, [3, 0, 1, 2]]
     norms = np.linalg.norm(root_quat, axis=1)
     if np.abs(norms - 1).max() > 1e-3:
-        raise ConfigError(f"motion import: {path.name} root_rot quaternions are not unit (norms {norms.min():.3f}.."
-                          f"{norms.max():.3f}).")
+        raise ConfigError(
+            f"motion import: {path.name} root_rot quaternions are not unit (norms {norms.min():.3f}.."
+            f"{norms.max():.3f})."
+        )
     clip = resampled_clip(robot, root_pos, root_quat, dof, fps_in=fps, fps_out=fps_out, source=f"gmr-pkl:{path.name}")
     ignored = [k for k in ("local_body_pos", "link_body_list") if data.get(k) is not None]
-    derived = [f"resampled {fps:g} -> {fps_out:g} fps (slerp for the root)", "root_rot read as xyzw",
-               f"joint order assumed to be the robot's ({robot.joint_names[0]}, ...): GMR files carry no names",
-               "body poses by forward kinematics", "velocities by finite differences"]
+    derived = [
+        f"resampled {fps:g} -> {fps_out:g} fps (slerp for the root)",
+        "root_rot read as xyzw",
+        f"joint order assumed to be the robot's ({robot.joint_names[0]}, ...): GMR files carry no names",
+        "body poses by forward kinematics",
+        "velocities by finite differences",
+    ]
     if ignored:
         derived.append(f"ignored {ignored} (forward kinematics of this model instead)")
     return clip, ImportReport("gmr-pkl", clip.num_frames, fps_out, n, derived=derived)

@@ -46,10 +46,18 @@ BONES: dict[str, tuple[str, str | None, float]] = {
     "Hips": ("pelvis", "pelvis", 4.0),
     "Spine2": ("torso", "torso", 1.0),
     "Head": ("head", None, 0.5),
-    **{f"{side.title()}{bone}": (f"{side}_{site}", body and f"{side}_{body}", cost) for side in ("left", "right")
-       for bone, site, body, cost in (("UpLeg", "hip_pt", "hip", 2.0), ("Leg", "knee_pt", "knee", 2.0),
-                                      ("Foot", "ankle_pt", "ankle", 4.0), ("Arm", "shoulder_pt", "shoulder", 1.0),
-                                      ("ForeArm", "elbow_pt", None, 1.0), ("Hand", "wrist_pt", "wrist", 2.0))}
+    **{
+        f"{side.title()}{bone}": (f"{side}_{site}", body and f"{side}_{body}", cost)
+        for side in ("left", "right")
+        for bone, site, body, cost in (
+            ("UpLeg", "hip_pt", "hip", 2.0),
+            ("Leg", "knee_pt", "knee", 2.0),
+            ("Foot", "ankle_pt", "ankle", 4.0),
+            ("Arm", "shoulder_pt", "shoulder", 1.0),
+            ("ForeArm", "elbow_pt", None, 1.0),
+            ("Hand", "wrist_pt", "wrist", 2.0),
+        )
+    },
 }
 """Mixamo bone (without the ``mixamorig:`` prefix) -> (G1 IK site, contact body it stands for or
 None, IK position cost)."""
@@ -77,11 +85,15 @@ def load_humoto(path: str | Path) -> dict:
     data = load_data_pickle(path, "HUMOTO")
     for key in ("armature", "objects"):
         if key not in data:
-            raise ConfigError(f"motion import: {path.name} lacks {key!r}; a HUMOTO sequence has 'armature' (frames "
-                              f"of bone -> [qw, qx, qy, qz, x, y, z]) and 'objects' (it has {sorted(data)}).")
+            raise ConfigError(
+                f"motion import: {path.name} lacks {key!r}; a HUMOTO sequence has 'armature' (frames "
+                f"of bone -> [qw, qx, qy, qz, x, y, z]) and 'objects' (it has {sorted(data)})."
+            )
     frames = data["armature"]
-    check(isinstance(frames, list) and len(frames) >= 2 and all(isinstance(f, dict) for f in frames),
-          f"motion import: {path.name}: 'armature' must be a list of at least 2 frames of bone dicts.")
+    check(
+        isinstance(frames, list) and len(frames) >= 2 and all(isinstance(f, dict) for f in frames),
+        f"motion import: {path.name}: 'armature' must be a list of at least 2 frames of bone dicts.",
+    )
     needed = [PREFIX + b for b in BONES]
     missing = [b for b in needed if b not in frames[0]]
     if missing:
@@ -93,16 +105,20 @@ def _bone_positions(data: dict) -> dict[str, np.ndarray]:
     out = {}
     for bone in BONES:
         arr = np.asarray([f[PREFIX + bone] for f in data["armature"]], dtype=float)
-        check(arr.ndim == 2 and arr.shape[1] == 7 and np.isfinite(arr).all(),
-              f"motion import: bone {bone!r} must be finite [qw, qx, qy, qz, x, y, z] per frame.")
+        check(
+            arr.ndim == 2 and arr.shape[1] == 7 and np.isfinite(arr).all(),
+            f"motion import: bone {bone!r} must be finite [qw, qx, qy, qz, x, y, z] per frame.",
+        )
         out[bone] = arr[:, 4:7]
     return out
 
 
 def _object_poses(data: dict, name: str, frames: int) -> tuple[np.ndarray, np.ndarray]:
     arr = np.asarray(data["objects"][name], dtype=float)
-    check(arr.shape == (frames, 7) and np.isfinite(arr).all(),
-          f"motion import: object {name!r} must have one finite [qw, qx, qy, qz, x, y, z] per frame ({frames}).")
+    check(
+        arr.shape == (frames, 7) and np.isfinite(arr).all(),
+        f"motion import: object {name!r} must have one finite [qw, qx, qy, qz, x, y, z] per frame ({frames}).",
+    )
     quat = arr[:, :4] / np.linalg.norm(arr[:, :4], axis=1, keepdims=True)
     return arr[:, 4:7], quat
 
@@ -134,8 +150,9 @@ def _heading_quat(left: np.ndarray, right: np.ndarray, up_from: np.ndarray, up_t
     return out
 
 
-def _contact_windows(bones: dict[str, np.ndarray], props: Sequence[PropCfg], poses, near: float,
-                     times: np.ndarray) -> list[ContactWindow]:
+def _contact_windows(
+    bones: dict[str, np.ndarray], props: Sequence[PropCfg], poses, near: float, times: np.ndarray
+) -> list[ContactWindow]:
     """Windows where a contact body's bone lies within ``near`` of a part (boxes of the scaled props)."""
     from contactmimic.motion.authoring import _part_geoms
 
@@ -176,8 +193,10 @@ def retarget(data: dict, props: Mapping[str, PropCfg], *, near: float = 0.12, na
     frames = len(data["armature"])
     unknown = sorted(set(data["objects"]) - set(props))
     if unknown:
-        raise ConfigError(f"motion import: give a prop for every HUMOTO object; missing {unknown} "
-                          f"(objects: {sorted(data['objects'])}).")
+        raise ConfigError(
+            f"motion import: give a prop for every HUMOTO object; missing {unknown} "
+            f"(objects: {sorted(data['objects'])})."
+        )
     human_leg = float(np.linalg.norm(bones["LeftUpLeg"][0] - bones["LeftFoot"][0]))
     check(human_leg > 0.1, f"motion import: the performer's leg is {human_leg:.3f} m long; is the file in metres?")
     scale = g1_leg_length() / human_leg
@@ -190,8 +209,11 @@ def retarget(data: dict, props: Mapping[str, PropCfg], *, near: float = 0.12, na
         cfg = scaled_prop(dataclasses.replace(props[obj], name=obj), scale)
         moving = float(np.ptp(pos, axis=0).max()) > 1e-3
         cfg = dataclasses.replace(cfg, free=cfg.free or moving)
-        keys = tuple(Key(float(t), tuple(pos[i]), tuple(quat[i]), ease=False) for i, t in enumerate(times)) \
-            if moving else (Key(0.0, tuple(pos[0]), tuple(quat[0])),)
+        keys = (
+            tuple(Key(float(t), tuple(pos[i]), tuple(quat[i]), ease=False) for i, t in enumerate(times))
+            if moving
+            else (Key(0.0, tuple(pos[0]), tuple(quat[0])),)
+        )
         placed.append(PlacedProp(cfg, keys))
         poses.append((pos, quat))
         cfgs.append(cfg)
@@ -199,12 +221,21 @@ def retarget(data: dict, props: Mapping[str, PropCfg], *, near: float = 0.12, na
     tracks = []
     for bone, (site, _, cost) in BONES.items():
         oriented = bone == "Hips"
-        keys = tuple(Key(float(t), tuple(bones[bone][i]), tuple(pelvis_quat[i]) if oriented else None, ease=False)
-                     for i, t in enumerate(times))
+        keys = tuple(
+            Key(float(t), tuple(bones[bone][i]), tuple(pelvis_quat[i]) if oriented else None, ease=False)
+            for i, t in enumerate(times)
+        )
         tracks.append(Track(site, keys, position_cost=cost, orientation_cost=1.0 if oriented else 0.0))
     windows = _contact_windows(bones, cfgs, poses, near * scale, times)
-    return MotionSpec(name, f"HUMOTO sequence retargeted to the G1 (scale {scale:.3f})", float(times[-1]),
-                      tuple(placed), tuple(tracks), contacts=tuple(windows), posture_cost=0.02)
+    return MotionSpec(
+        name,
+        f"HUMOTO sequence retargeted to the G1 (scale {scale:.3f})",
+        float(times[-1]),
+        tuple(placed),
+        tuple(tracks),
+        contacts=tuple(windows),
+        posture_cost=0.02,
+    )
 
 
 def import_humoto(path: str | Path, props: Mapping[str, PropCfg], *, near: float = 0.12) -> MotionClip:
@@ -212,5 +243,7 @@ def import_humoto(path: str | Path, props: Mapping[str, PropCfg], *, near: float
     data = load_humoto(path)
     spec = retarget(data, props, near=near, name=Path(path).stem)
     clip = author(spec)
-    return clip.with_(source=f"HUMOTO sequence {Path(path).name}, retargeted by contactmimic",
-                      license="HUMOTO license (non-commercial research); see the dataset's terms")
+    return clip.with_(
+        source=f"HUMOTO sequence {Path(path).name}, retargeted by contactmimic",
+        license="HUMOTO license (non-commercial research); see the dataset's terms",
+    )

@@ -45,6 +45,8 @@ def _import(path: Path, robot: Robot) -> tuple[MotionClip, ImportReport]:
             clip = MotionClip.load(path).validate(joint_names=robot.joint_names)
             return clip, ImportReport("contactmimic-clip", clip.num_frames, clip.fps, len(clip.joint_names))
         return import_beyondmimic(path, robot)
-    raise ConfigError(f"motion import: {path} has an unsupported file type {path.suffix!r}; supported: "
-                      ".npz (BeyondMimic/mjlab), "
-                      ".csv (LAFAN-style G1), .pkl (GMR).")
+    raise ConfigError(
+        f"motion import: {path} has an unsupported file type {path.suffix!r}; supported: "
+        ".npz (BeyondMimic/mjlab), "
+        ".csv (LAFAN-style G1), .pkl (GMR)."
+    )

@@ -57,8 +57,10 @@ class Track:
         else:
             check(self.start <= self.keys[0].t, f"track {self.site!r}: start must not follow the first key.")
         times = [k.t for k in self.keys]
-        check(all(b > a for a, b in itertools.pairwise(times)),
-              f"track {self.site!r}: key times must increase, got {times}.")
+        check(
+            all(b > a for a, b in itertools.pairwise(times)),
+            f"track {self.site!r}: key times must increase, got {times}.",
+        )
         oriented = [k.quat is not None for k in self.keys]
         check(all(oriented) or not any(oriented), f"track {self.site!r}: give every key a quat, or none.")
 
@@ -119,8 +121,7 @@ class PlacedProp:
     keys: tuple[Key, ...]
 
     def track(self) -> Track:
-        keys = tuple(k if k.quat is not None else dataclasses.replace(k, quat=(1.0, 0.0, 0.0, 0.0))
-                     for k in self.keys)
+        keys = tuple(k if k.quat is not None else dataclasses.replace(k, quat=(1.0, 0.0, 0.0, 0.0)) for k in self.keys)
         return Track(site=self.cfg.body_name, keys=keys)
 
 
@@ -143,8 +144,9 @@ class MotionSpec:
         parts = set(scene_part_names([p.cfg for p in self.props]))
         for w in self.contacts:
             if w.part not in parts:
-                raise ConfigError(f"motion {self.name!r}: contact window part {w.part!r} is not a scene part; "
-                                  f"parts: {sorted(parts)}.")
+                raise ConfigError(
+                    f"motion {self.name!r}: contact window part {w.part!r} is not a scene part; parts: {sorted(parts)}."
+                )
 
     @property
     def num_frames(self) -> int:

@@ -31,8 +31,10 @@ class LabelCfg:
     """Distances are computed up to this (farther pairs read as this value)."""
 
     def __post_init__(self) -> None:
-        check(0 < self.on_distance <= self.off_distance < self.search_distance,
-              "LabelCfg needs 0 < on_distance <= off_distance < search_distance.")
+        check(
+            0 < self.on_distance <= self.off_distance < self.search_distance,
+            "LabelCfg needs 0 < on_distance <= off_distance < search_distance.",
+        )
         check(self.min_frames >= 1, f"LabelCfg.min_frames must be >= 1, got {self.min_frames}.")
 
 
@@ -100,8 +102,10 @@ class ContactGeometry:
 
     def body_points_in(self, model: mujoco.MjModel, qpos_frames: np.ndarray, frame_links: Sequence[str]) -> np.ndarray:
         """(T, B, P, 3) ``body_points_w`` in the frame of each body's ``frame_links`` link."""
-        check(len(frame_links) == self.distances.shape[1],
-              f"body_points_in: {len(frame_links)} frame links for {self.distances.shape[1]} bodies.")
+        check(
+            len(frame_links) == self.distances.shape[1],
+            f"body_points_in: {len(frame_links)} frame links for {self.distances.shape[1]} bodies.",
+        )
         ids = []
         for link in frame_links:
             b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, link)
@@ -119,8 +123,13 @@ class ContactGeometry:
         return out
 
 
-def contact_geometry(model: mujoco.MjModel, qpos_frames: np.ndarray, bodies: Mapping[str, Sequence[str]],
-                     parts: Mapping[str, Sequence[str]], search_distance: float = 0.3) -> ContactGeometry:
+def contact_geometry(
+    model: mujoco.MjModel,
+    qpos_frames: np.ndarray,
+    bodies: Mapping[str, Sequence[str]],
+    parts: Mapping[str, Sequence[str]],
+    search_distance: float = 0.3,
+) -> ContactGeometry:
     """Distances and nearest points of every logical body (its links' geoms) to every part (its
     geoms), for each frame's full ``qpos`` (robot and objects)."""
     data = mujoco.MjData(model)
@@ -145,9 +154,13 @@ def contact_geometry(model: mujoco.MjModel, qpos_frames: np.ndarray, bodies: Map
     return ContactGeometry(distances=dist, part_points_w=part_points, body_points_w=body_points)
 
 
-def contact_distances(model: mujoco.MjModel, qpos_frames: np.ndarray, bodies: Mapping[str, Sequence[str]],
-                      parts: Mapping[str, Sequence[str]], search_distance: float = 0.3
-                      ) -> tuple[np.ndarray, np.ndarray]:
+def contact_distances(
+    model: mujoco.MjModel,
+    qpos_frames: np.ndarray,
+    bodies: Mapping[str, Sequence[str]],
+    parts: Mapping[str, Sequence[str]],
+    search_distance: float = 0.3,
+) -> tuple[np.ndarray, np.ndarray]:
     """(T, B, P) smallest signed distances and (T, B, P, 3) nearest points on the part (world)."""
     geometry = contact_geometry(model, qpos_frames, bodies, parts, search_distance)
     return geometry.distances, geometry.part_points_w

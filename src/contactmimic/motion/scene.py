@@ -37,8 +37,10 @@ def clip_props(clip: MotionClip) -> list[PropCfg]:
     for name in clip.object_names:
         params = clip.object_geometry.get(name)
         if params is None:
-            raise ConfigError(f"motion clip object {name!r} has no geometry (object_geometry); import the clip with "
-                              "`contactmimic motion import --prop ...` to describe it.")
+            raise ConfigError(
+                f"motion clip object {name!r} has no geometry (object_geometry); import the clip with "
+                "`contactmimic motion import --prop ...` to describe it."
+            )
         valid = {f.name for f in dataclasses.fields(PropCfg)}
         unknown = sorted(set(params) - valid)
         if unknown:
@@ -56,8 +58,9 @@ def scene_parts(props: Sequence[PropCfg]) -> dict[str, tuple[str, ...]]:
     return parts
 
 
-def tracking_scene_spec(props: Sequence[PropCfg], poses: Sequence[tuple[np.ndarray, np.ndarray]] = ()
-                        ) -> tuple[mujoco.MjSpec, ContactSpec | None]:
+def tracking_scene_spec(
+    props: Sequence[PropCfg], poses: Sequence[tuple[np.ndarray, np.ndarray]] = ()
+) -> tuple[mujoco.MjSpec, ContactSpec | None]:
     """The G1 and ``props`` (each at its (pos, wxyz quat) in ``poses``, default the origin), with the
     contact sensors of the 12 contact bodies x the props' parts (no contact spec without props)."""
     spec = scene_spec(timestep=0.005, name="g1_" + "_".join(p.body_name for p in props) if props else "g1")
@@ -78,18 +81,22 @@ def clip_qpos(model: mujoco.MjModel, clip: MotionClip, props: Sequence[PropCfg])
     """(T, nq) full model states of the clip: robot root and joints, free props at their poses."""
     qpos = np.tile(model.qpos0, (clip.num_frames, 1))
     root = model.jnt_qposadr[model.joint(ROOT_JOINT).id]
-    qpos[:, root:root + 3], qpos[:, root + 3:root + 7] = clip.root_pos, clip.root_quat
+    qpos[:, root : root + 3], qpos[:, root + 3 : root + 7] = clip.root_pos, clip.root_quat
     for j, name in enumerate(clip.joint_names):
         qpos[:, model.jnt_qposadr[model.joint(name).id]] = clip.joint_pos[:, j]
     for o, prop in enumerate(props):
         if prop.free:
             adr = model.jnt_qposadr[model.joint(free_joint_name(prop.body_name)).id]
-            qpos[:, adr:adr + 3], qpos[:, adr + 3:adr + 7] = clip.object_pos_w[:, o], clip.object_quat_w[:, o]
+            qpos[:, adr : adr + 3], qpos[:, adr + 3 : adr + 7] = clip.object_pos_w[:, o], clip.object_quat_w[:, o]
     return qpos
 
 
-def label_clip(clip: MotionClip, props: Sequence[PropCfg], placements: Mapping[str, Sequence[float]] | None = None,
-               cfg: LabelCfg | None = None) -> MotionClip:
+def label_clip(
+    clip: MotionClip,
+    props: Sequence[PropCfg],
+    placements: Mapping[str, Sequence[float]] | None = None,
+    cfg: LabelCfg | None = None,
+) -> MotionClip:
     """``clip`` with ``props`` as its objects and contact labels and points derived from the geometry.
 
     A prop the clip already has (same name) follows the clip's poses; any other needs a fixed
@@ -106,24 +113,32 @@ def label_clip(clip: MotionClip, props: Sequence[PropCfg], placements: Mapping[s
             continue
         place = placements.get(name)
         if place is None or len(place) not in (3, 7):
-            raise ConfigError(f"prop {name!r} is not among the clip's objects {list(clip.object_names)}; give its "
-                              "placement as x,y,z (or x,y,z,qw,qx,qy,qz).")
+            raise ConfigError(
+                f"prop {name!r} is not among the clip's objects {list(clip.object_names)}; give its "
+                "placement as x,y,z (or x,y,z,qw,qx,qy,qz)."
+            )
         place = np.asarray(place, dtype=float)
         q = place[3:] / np.linalg.norm(place[3:]) if len(place) == 7 else np.array([1.0, 0.0, 0.0, 0.0])
         pos.append(np.tile(place[:3], (t, 1))), quat.append(np.tile(q, (t, 1)))
-    clip = clip.with_(object_names=tuple(p.body_name for p in props), object_pos_w=np.stack(pos, axis=1),
-                      object_quat_w=np.stack(quat, axis=1),
-                      object_geometry={p.body_name: {k: v for k, v in dataclasses.asdict(p).items() if k != "name"}
-                                       for p in props})
+    clip = clip.with_(
+        object_names=tuple(p.body_name for p in props),
+        object_pos_w=np.stack(pos, axis=1),
+        object_quat_w=np.stack(quat, axis=1),
+        object_geometry={p.body_name: {k: v for k, v in dataclasses.asdict(p).items() if k != "name"} for p in props},
+    )
     spec, contact = tracking_scene_spec(props, [(p[0], q[0]) for p, q in zip(pos, quat, strict=True)])
     model = spec.compile()
     qpos = clip_qpos(model, clip, props)
     geometry = contact_geometry(model, qpos, contact.bodies, contact.parts)
     frame_links = tuple(CONTACT_FRAME_LINKS[b] for b in contact.bodies)
-    return clip.with_(contact_body_names=tuple(contact.bodies), part_names=tuple(contact.parts),
-                      contact_labels=derive_labels(geometry.distances, cfg), contact_frame_links=frame_links,
-                      contact_points_w=geometry.part_points_w,
-                      contact_points_b=geometry.body_points_in(model, qpos, frame_links)).validate()
+    return clip.with_(
+        contact_body_names=tuple(contact.bodies),
+        part_names=tuple(contact.parts),
+        contact_labels=derive_labels(geometry.distances, cfg),
+        contact_frame_links=frame_links,
+        contact_points_w=geometry.part_points_w,
+        contact_points_b=geometry.body_points_in(model, qpos, frame_links),
+    ).validate()
 
 
 def parse_prop(text: str) -> tuple[PropCfg, tuple[float, ...] | None]:
@@ -135,11 +150,18 @@ def parse_prop(text: str) -> tuple[PropCfg, tuple[float, ...] | None]:
     for item in filter(None, fields.split(",")):
         key, eq, value = item.partition("=")
         if not eq or key not in types or key == "kind":
-            raise ConfigError(f"prop {text!r}: {item!r} is not field=value of a PropCfg field; fields: "
-                              f"{sorted(k for k in types if k != 'kind')}.")
+            raise ConfigError(
+                f"prop {text!r}: {item!r} is not field=value of a PropCfg field; fields: "
+                f"{sorted(k for k in types if k != 'kind')}."
+            )
         try:
-            params[key] = (value.lower() in ("1", "true", "yes") if types[key] in (bool, "bool")
-                           else value if types[key] in (str, "str") else float(value))
+            params[key] = (
+                value.lower() in ("1", "true", "yes")
+                if types[key] in (bool, "bool")
+                else value
+                if types[key] in (str, "str")
+                else float(value)
+            )
         except ValueError as err:
             raise ConfigError(f"prop {text!r}: {key}={value!r} is not a number.") from err
     placement = None
@@ -157,6 +179,8 @@ def label_summary(clip: MotionClip) -> str:
     """One line on a clip's derived labels: which parts, how many frames in contact, which bodies."""
     frames = clip.contact_labels.any(axis=2)  # (T, C)
     bodies = [clip.contact_body_names[b] for b in np.flatnonzero(frames.any(axis=0))]
-    return (f"contact labels of {len(clip.contact_body_names)} bodies x {len(clip.part_names)} parts "
-            f"{list(clip.part_names)}: contact in {int(frames.any(axis=1).sum())} of {clip.num_frames} frames, "
-            f"by {bodies}")
+    return (
+        f"contact labels of {len(clip.contact_body_names)} bodies x {len(clip.part_names)} parts "
+        f"{list(clip.part_names)}: contact in {int(frames.any(axis=1).sum())} of {clip.num_frames} frames, "
+        f"by {bodies}"
+    )

@@ -30,8 +30,10 @@ def render_clip(clip: MotionClip, out: str | Path, *, width: int = 640, height: 
     out = Path(out)
     if out.suffix != ".mp4":
         raise ConfigError(f"motion view: the output must be an .mp4 file, got {out}.")
-    check(width % 2 == 0 and height % 2 == 0 and width >= 64 and height >= 64,
-          f"render size must be even and >= 64, got {width}x{height}.")
+    check(
+        width % 2 == 0 and height % 2 == 0 and width >= 64 and height >= 64,
+        f"render size must be even and >= 64, got {width}x{height}.",
+    )
     model, contact, frames = clip_scene(clip)
     data = mujoco.MjData(model)
     robot_geoms = [body_geoms(model, CONTACT_BODIES[b]) for b in clip.contact_body_names]

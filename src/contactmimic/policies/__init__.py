@@ -33,11 +33,14 @@ def resolve_policy(source: str) -> Path:
     path = Path(source)
     if path.suffix in (".pt", ".onnx"):
         if not path.is_file():
-            raise ConfigError(f"no policy file {path}; give a checkpoint (.pt), an exported .onnx or a shipped "
-                              f"policy name: {sorted(shipped_policies())}.")
+            raise ConfigError(
+                f"no policy file {path}; give a checkpoint (.pt), an exported .onnx or a shipped "
+                f"policy name: {sorted(shipped_policies())}."
+            )
         return path
     shipped = shipped_policies()
     if source not in shipped:
-        raise ConfigError(f"unknown policy {source!r}: not a .pt or .onnx file, nor a shipped policy; shipped: "
-                          f"{sorted(shipped)}.")
+        raise ConfigError(
+            f"unknown policy {source!r}: not a .pt or .onnx file, nor a shipped policy; shipped: {sorted(shipped)}."
+        )
     return shipped[source]

@@ -94,16 +94,24 @@ class TrainCfg:
         check(self.save_interval >= 1, f"save_interval must be >= 1, got {self.save_interval}.")
         check(self.fixed_std is None or self.fixed_std > 0, f"fixed_std must be > 0, got {self.fixed_std}.")
         check(self.init_std > 0, f"init_std must be > 0, got {self.init_std}.")
-        check(self.max_std is None or self.max_std >= self.init_std,
-              f"max_std must be >= init_std ({self.init_std}), got {self.max_std}.")
+        check(
+            self.max_std is None or self.max_std >= self.init_std,
+            f"max_std must be >= init_std ({self.init_std}), got {self.max_std}.",
+        )
         check(self.schedule in SCHEDULES, f"schedule must be one of {SCHEDULES}, got {self.schedule!r}.")
         check(self.desired_kl > 0, f"desired_kl must be > 0, got {self.desired_kl}.")
-        check(self.num_mini_batches >= 1 and self.num_learning_epochs >= 1,
-              "num_mini_batches and num_learning_epochs must be >= 1.")
-        check(self.critic_encoder in ("none", "shared"), f"critic_encoder must be 'none' or 'shared', got "
-              f"{self.critic_encoder!r}.")
-        check(self.output_init_scale is None or self.output_init_scale > 0,
-              f"output_init_scale must be > 0, got {self.output_init_scale}.")
+        check(
+            self.num_mini_batches >= 1 and self.num_learning_epochs >= 1,
+            "num_mini_batches and num_learning_epochs must be >= 1.",
+        )
+        check(
+            self.critic_encoder in ("none", "shared"),
+            f"critic_encoder must be 'none' or 'shared', got {self.critic_encoder!r}.",
+        )
+        check(
+            self.output_init_scale is None or self.output_init_scale > 0,
+            f"output_init_scale must be > 0, got {self.output_init_scale}.",
+        )
 
 
 def runner_cfg(cfg: TrainCfg, *, obs_groups: dict[str, list[str]] | None = None) -> dict:
@@ -115,31 +123,57 @@ def runner_cfg(cfg: TrainCfg, *, obs_groups: dict[str, list[str]] | None = None)
             distribution["std_range"] = (1e-6, cfg.max_std)
     else:
         distribution = {"class_name": "GaussianDistribution", "init_std": cfg.fixed_std, "learn_std": False}
-    dims = {"hidden_dims": list(cfg.hidden_dims), "state_dims": list(cfg.state_dims),
-            "state_feature_dim": cfg.state_feature_dim}
-    actor = {"class_name": MODEL, **dims, "activation": "elu",
-             "obs_normalization": True, "encoder": encoder, "distribution_cfg": distribution,
-             "aux_outputs": 4 if use_pica else 0, "output_init_scale": cfg.output_init_scale}
+    dims = {
+        "hidden_dims": list(cfg.hidden_dims),
+        "state_dims": list(cfg.state_dims),
+        "state_feature_dim": cfg.state_feature_dim,
+    }
+    actor = {
+        "class_name": MODEL,
+        **dims,
+        "activation": "elu",
+        "obs_normalization": True,
+        "encoder": encoder,
+        "distribution_cfg": distribution,
+        "aux_outputs": 4 if use_pica else 0,
+        "output_init_scale": cfg.output_init_scale,
+    }
     shared = cfg.critic_encoder == "shared" and encoder != "none"
-    critic = {"class_name": MODEL, **dims, "activation": "elu",
-              "obs_normalization": True, "encoder": encoder if shared else "none"}
-    algorithm = {"class_name": "contactmimic.rl.pica:PicaPPO" if use_pica else "contactmimic.rl.ppo:ContactPPO",
-                 "share_history_encoder": shared,
-                 "learning_rate": cfg.learning_rate,
-                 "schedule": cfg.schedule, "desired_kl": cfg.desired_kl, "num_learning_epochs": cfg.num_learning_epochs,
-                 "num_mini_batches": cfg.num_mini_batches, "clip_param": 0.2, "gamma": 0.99, "lam": 0.95,
-                 "value_loss_coef": 1.0, "entropy_coef": cfg.entropy_coef, "max_grad_norm": 1.0}
+    critic = {
+        "class_name": MODEL,
+        **dims,
+        "activation": "elu",
+        "obs_normalization": True,
+        "encoder": encoder if shared else "none",
+    }
+    algorithm = {
+        "class_name": "contactmimic.rl.pica:PicaPPO" if use_pica else "contactmimic.rl.ppo:ContactPPO",
+        "share_history_encoder": shared,
+        "learning_rate": cfg.learning_rate,
+        "schedule": cfg.schedule,
+        "desired_kl": cfg.desired_kl,
+        "num_learning_epochs": cfg.num_learning_epochs,
+        "num_mini_batches": cfg.num_mini_batches,
+        "clip_param": 0.2,
+        "gamma": 0.99,
+        "lam": 0.95,
+        "value_loss_coef": 1.0,
+        "entropy_coef": cfg.entropy_coef,
+        "max_grad_norm": 1.0,
+    }
     if use_pica:
         algorithm["pica_cfg"] = dict(cfg.pica)
-    return copy.deepcopy({
-        "num_steps_per_env": cfg.num_steps_per_env,
-        "save_interval": cfg.save_interval,
-        "obs_groups": obs_groups or {"actor": ["actor", "history"], "critic": ["critic", "history"]},
-        "actor": actor,
-        "critic": critic,
-        "algorithm": algorithm,
-        "logger": "tensorboard",
-        "check_for_nan": True,
-        "seed": cfg.seed,
-        "method": cfg.method,
-    })
+    return copy.deepcopy(
+        {
+            "num_steps_per_env": cfg.num_steps_per_env,
+            "save_interval": cfg.save_interval,
+            "obs_groups": obs_groups or {"actor": ["actor", "history"], "critic": ["critic", "history"]},
+            "actor": actor,
+            "critic": critic,
+            "algorithm": algorithm,
+            "logger": "tensorboard",
+            "check_for_nan": True,
+            "seed": cfg.seed,
+            "method": cfg.method,
+        }
+    )

@@ -63,8 +63,16 @@ def current_rank(environ: dict | None = None) -> Rank:
 
 def torchrun_command(argv: list[str], gpus: int) -> list[str]:
     """The command that runs ``contactmimic <argv>`` as ``gpus`` processes on this node."""
-    return [sys.executable, "-m", "torch.distributed.run", "--standalone", f"--nproc_per_node={gpus}",
-            "-m", "contactmimic.cli", *argv]
+    return [
+        sys.executable,
+        "-m",
+        "torch.distributed.run",
+        "--standalone",
+        f"--nproc_per_node={gpus}",
+        "-m",
+        "contactmimic.cli",
+        *argv,
+    ]
 
 
 def check_gpus(gpus: int) -> None:
@@ -73,8 +81,10 @@ def check_gpus(gpus: int) -> None:
 
     found = torch.cuda.device_count() if torch.cuda.is_available() else 0
     if found < gpus:
-        raise ConfigError(f"--gpus {gpus} needs {gpus} CUDA devices; torch sees {found} "
-                          f"(torch {torch.__version__}). Train on the CPU backend without --gpus, or on a GPU machine.")
+        raise ConfigError(
+            f"--gpus {gpus} needs {gpus} CUDA devices; torch sees {found} "
+            f"(torch {torch.__version__}). Train on the CPU backend without --gpus, or on a GPU machine."
+        )
 
 
 def launch(argv: list[str], gpus: int) -> int:

@@ -49,11 +49,13 @@ class TransformerHistory(nn.Module):
         self.embed = nn.Linear(input_dim, d_model)
         self.position = nn.Parameter(torch.zeros(1, steps, d_model))
         nn.init.normal_(self.position, std=0.02)
-        self.layer = nn.TransformerEncoderLayer(d_model, num_heads, ff, dropout=0.0, activation="gelu",
-                                                batch_first=True, norm_first=True)
+        self.layer = nn.TransformerEncoderLayer(
+            d_model, num_heads, ff, dropout=0.0, activation="gelu", batch_first=True, norm_first=True
+        )
         self.norm = nn.LayerNorm(d_model)
-        self.register_buffer("mask", torch.triu(torch.full((steps, steps), float("-inf")), diagonal=1),
-                             persistent=False)
+        self.register_buffer(
+            "mask", torch.triu(torch.full((steps, steps), float("-inf")), diagonal=1), persistent=False
+        )
         self.output_dim = d_model
 
     def per_step(self, history: torch.Tensor) -> torch.Tensor:
@@ -67,8 +69,15 @@ class TransformerHistory(nn.Module):
 
 
 class GLAHistory(nn.Module):
-    def __init__(self, steps: int, input_dim: int, d_model: int = 64, num_heads: int = 4, gate_rank: int = 16,
-                 chunk_size: int | None = 16) -> None:
+    def __init__(
+        self,
+        steps: int,
+        input_dim: int,
+        d_model: int = 64,
+        num_heads: int = 4,
+        gate_rank: int = 16,
+        chunk_size: int | None = 16,
+    ) -> None:
         super().__init__()
         self.embed = nn.Linear(input_dim, d_model)
         self.norm1 = nn.LayerNorm(d_model)

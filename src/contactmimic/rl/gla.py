@@ -28,8 +28,9 @@ GATE_LOGIT_NORMALIZER = 16.0
 """log alpha = logsigmoid(gate logits) / 16, as in the GLA paper: gates stay close to 1 at init."""
 
 
-def gla_recurrent(q: torch.Tensor, k: torch.Tensor, v: torch.Tensor, log_alpha: torch.Tensor,
-                  state: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+def gla_recurrent(
+    q: torch.Tensor, k: torch.Tensor, v: torch.Tensor, log_alpha: torch.Tensor, state: torch.Tensor | None = None
+) -> tuple[torch.Tensor, torch.Tensor]:
     """Reference recurrence. q, k, log_alpha: (B, H, T, d_k); v: (B, H, T, d_v).
     Returns (o (B, H, T, d_v), final state (B, H, d_k, d_v))."""
     b, h, t, dk = q.shape
@@ -41,8 +42,9 @@ def gla_recurrent(q: torch.Tensor, k: torch.Tensor, v: torch.Tensor, log_alpha: 
     return torch.stack(outs, dim=2), s
 
 
-def gla_chunked(q: torch.Tensor, k: torch.Tensor, v: torch.Tensor, log_alpha: torch.Tensor,
-                chunk_size: int | None = None) -> torch.Tensor:
+def gla_chunked(
+    q: torch.Tensor, k: torch.Tensor, v: torch.Tensor, log_alpha: torch.Tensor, chunk_size: int | None = None
+) -> torch.Tensor:
     """All outputs o (B, H, T, d_v) of the recurrence from a zero state, ``chunk_size`` steps at a
     time (None: the whole sequence as one chunk)."""
     b, h, t, dk = q.shape
@@ -51,8 +53,8 @@ def gla_chunked(q: torch.Tensor, k: torch.Tensor, v: torch.Tensor, log_alpha: to
     state = q.new_zeros(b, h, dk, v.shape[-1])
     outs = []
     for start in range(0, t, chunk):
-        qc, kc, vc = q[:, :, start:start + chunk], k[:, :, start:start + chunk], v[:, :, start:start + chunk]
-        cum = torch.cumsum(log_alpha[:, :, start:start + chunk], dim=2)  # b_t, (B, H, C, d_k)
+        qc, kc, vc = q[:, :, start : start + chunk], k[:, :, start : start + chunk], v[:, :, start : start + chunk]
+        cum = torch.cumsum(log_alpha[:, :, start : start + chunk], dim=2)  # b_t, (B, H, C, d_k)
         c = qc.shape[2]
         causal = torch.ones(c, c, dtype=torch.bool, device=q.device).tril()
         diff = cum.unsqueeze(3) - cum.unsqueeze(2)  # (B, H, C_t, C_s, d_k): b_t - b_s
@@ -63,7 +65,8 @@ def gla_chunked(q: torch.Tensor, k: torch.Tensor, v: torch.Tensor, log_alpha: to
         outs.append((intra + inter) * scale)
         last = cum[:, :, -1:]  # b_C
         state = torch.exp(last[:, :, 0]).unsqueeze(-1) * state + torch.einsum(
-            "bhsd,bhse->bhde", kc * torch.exp(last - cum), vc)
+            "bhsd,bhse->bhde", kc * torch.exp(last - cum), vc
+        )
     return torch.cat(outs, dim=2)
 
 
@@ -93,8 +96,14 @@ class GatedLinearAttention(nn.Module):
     Input and output (B, T, d_model); causal: o_t depends on x_1..x_t only.
     """
 
-    def __init__(self, d_model: int = 64, num_heads: int = 4, gate_rank: int = 16, chunk_size: int | None = 16,
-                 use_fla: bool = True) -> None:
+    def __init__(
+        self,
+        d_model: int = 64,
+        num_heads: int = 4,
+        gate_rank: int = 16,
+        chunk_size: int | None = 16,
+        use_fla: bool = True,
+    ) -> None:
         super().__init__()
         if d_model % num_heads:
             raise ValueError(f"d_model ({d_model}) must be divisible by num_heads ({num_heads}).")
@@ -118,8 +127,14 @@ class GatedLinearAttention(nn.Module):
         if self.use_fla and _fla_available(q):
             from fla.ops.gla import chunk_gla
 
-            o, _ = chunk_gla(q.transpose(1, 2), k.transpose(1, 2), v.transpose(1, 2), log_alpha.transpose(1, 2),
-                             scale=1.0 / math.sqrt(self.d_head), head_first=False)
+            o, _ = chunk_gla(
+                q.transpose(1, 2),
+                k.transpose(1, 2),
+                v.transpose(1, 2),
+                log_alpha.transpose(1, 2),
+                scale=1.0 / math.sqrt(self.d_head),
+                head_first=False,
+            )
             return o.transpose(1, 2)
         return gla_chunked(q, k, v, log_alpha, self.chunk_size)
 

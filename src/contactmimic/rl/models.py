@@ -27,22 +27,38 @@ from contactmimic.rl.encoders import build_encoder
 
 
 class HistoryModel(MLPModel):
-    def __init__(self, obs: TensorDict, obs_groups: dict[str, list[str]], obs_set: str, output_dim: int,
-                 hidden_dims: tuple[int, ...] | list[int] = (256, 128), activation: str = "elu",
-                 obs_normalization: bool = True, distribution_cfg: dict | None = None,
-                 history_group: str = "history", encoder: str = "none", encoder_cfg: dict | None = None,
-                 state_dims: tuple[int, ...] | list[int] = (256,), state_feature_dim: int = 128,
-                 aux_outputs: int = 0, aux_hidden: int = 64, aux_target_group: str = "pica",
-                 output_init_scale: float | None = None) -> None:
+    def __init__(
+        self,
+        obs: TensorDict,
+        obs_groups: dict[str, list[str]],
+        obs_set: str,
+        output_dim: int,
+        hidden_dims: tuple[int, ...] | list[int] = (256, 128),
+        activation: str = "elu",
+        obs_normalization: bool = True,
+        distribution_cfg: dict | None = None,
+        history_group: str = "history",
+        encoder: str = "none",
+        encoder_cfg: dict | None = None,
+        state_dims: tuple[int, ...] | list[int] = (256,),
+        state_feature_dim: int = 128,
+        aux_outputs: int = 0,
+        aux_hidden: int = 64,
+        aux_target_group: str = "pica",
+        output_init_scale: float | None = None,
+    ) -> None:
         groups = obs_groups[obs_set]
         self._history_group = history_group if encoder != "none" else None
         if self._history_group is not None:
             if history_group not in obs:
-                raise ConfigError(f"encoder {encoder!r} needs the observation group {history_group!r}; "
-                                  f"the env has {sorted(obs.keys())}.")
+                raise ConfigError(
+                    f"encoder {encoder!r} needs the observation group {history_group!r}; "
+                    f"the env has {sorted(obs.keys())}."
+                )
             if obs[history_group].dim() != 3:
-                raise ConfigError(f"observation group {history_group!r} must be (N, K, D), got "
-                                  f"{tuple(obs[history_group].shape)}.")
+                raise ConfigError(
+                    f"observation group {history_group!r} must be (N, K, D), got {tuple(obs[history_group].shape)}."
+                )
             steps, feat = obs[history_group].shape[1:]
             encoder_module = build_encoder(encoder, int(steps), int(feat), **(encoder_cfg or {}))
             self._history_dim = int(encoder_module.output_dim)
@@ -50,12 +66,21 @@ class HistoryModel(MLPModel):
             encoder_module, steps, feat, self._history_dim = None, 0, 0, 0
         self._state_feature_dim = state_feature_dim
         self._state_groups = [g for g in groups if g != history_group]
-        super().__init__(obs, {obs_set: self._state_groups}, obs_set, output_dim, hidden_dims, activation,
-                         obs_normalization, distribution_cfg)
+        super().__init__(
+            obs,
+            {obs_set: self._state_groups},
+            obs_set,
+            output_dim,
+            hidden_dims,
+            activation,
+            obs_normalization,
+            distribution_cfg,
+        )
         self.obs_groups = self._state_groups
         self.encoder_kind = encoder
-        self.state_encoder = MLP(self.obs_dim, state_feature_dim, list(state_dims), activation,
-                                 last_activation=activation)
+        self.state_encoder = MLP(
+            self.obs_dim, state_feature_dim, list(state_dims), activation, last_activation=activation
+        )
         self.history_encoder = encoder_module
         if self._history_group is not None:
             self.history_shape = (int(steps), int(feat))
@@ -106,8 +131,9 @@ class HistoryModel(MLPModel):
         normalizer = self._encoder_and_normalizer()[1]
         return normalizer(history.reshape(-1, history.shape[-1])).reshape(history.shape)
 
-    def get_latent(self, obs: TensorDict, masks: torch.Tensor | None = None,
-                   hidden_state: HiddenState = None) -> torch.Tensor:
+    def get_latent(
+        self, obs: TensorDict, masks: torch.Tensor | None = None, hidden_state: HiddenState = None
+    ) -> torch.Tensor:
         state = torch.cat([obs[g] for g in self.obs_groups], dim=-1)
         features = [self.state_encoder(self.obs_normalizer(state))]
         if self._history_group is not None:
@@ -149,8 +175,9 @@ class OnnxHistoryModel(nn.Module):
         self.history_encoder = copy.deepcopy(model.history_encoder)
         self.history_normalizer = copy.deepcopy(model.history_normalizer) if model.history_encoder else None
         self.mlp = copy.deepcopy(model.mlp)
-        self.deterministic_output = (model.distribution.as_deterministic_output_module()
-                                     if model.distribution is not None else nn.Identity())
+        self.deterministic_output = (
+            model.distribution.as_deterministic_output_module() if model.distribution is not None else nn.Identity()
+        )
         self.state_dim = model.obs_dim
         self.history_shape = getattr(model, "history_shape", None) if model.history_encoder else None
 

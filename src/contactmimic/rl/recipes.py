@@ -30,7 +30,20 @@ def hand_recipe() -> TrainCfg:
 
 def tracking_recipe() -> TrainCfg:
     """mjlab's G1 tracking PPO (state-only MLP policy), with the two deviations above."""
-    return TrainCfg(method="state_only", iterations=2000, num_steps_per_env=24, learning_rate=3e-4, fixed_std=None,
-                    init_std=0.3, entropy_coef=0.005, state_dims=(512,), state_feature_dim=256, hidden_dims=(128,),
-                    num_learning_epochs=5, num_mini_batches=4, schedule="fixed", desired_kl=0.01,
-                    save_interval=50)
+    return TrainCfg(
+        method="state_only",
+        iterations=2000,
+        num_steps_per_env=24,
+        learning_rate=3e-4,
+        fixed_std=None,
+        init_std=0.3,
+        entropy_coef=0.005,
+        state_dims=(512,),
+        state_feature_dim=256,
+        hidden_dims=(128,),
+        num_learning_epochs=5,
+        num_mini_batches=4,
+        schedule="fixed",
+        desired_kl=0.01,
+        save_interval=50,
+    )

@@ -59,8 +59,10 @@ def load_checkpoint(path: str | Path) -> dict:
     try:
         data = torch.load(path, weights_only=False, map_location="cpu")
     except Exception as err:  # torch raises EOFError, RuntimeError, UnpicklingError... on damaged files
-        raise ConfigError(f"checkpoint {path} is corrupt or partial ({type(err).__name__}: {err}); "
-                          "use an earlier model_*.pt of the run.") from err
+        raise ConfigError(
+            f"checkpoint {path} is corrupt or partial ({type(err).__name__}: {err}); "
+            "use an earlier model_*.pt of the run."
+        ) from err
     if not isinstance(data, dict) or data.get("format") != CHECKPOINT_FORMAT:
         raise ConfigError(f"checkpoint {path} is not a {CHECKPOINT_FORMAT} checkpoint.")
     missing = [k for k in REQUIRED_KEYS if k not in data]
@@ -113,22 +115,29 @@ def finished(run_dir: str | Path, iterations: int) -> bool:
 class ContactRunner(OnPolicyRunner):
     """rsl_rl's runner with atomic, validated checkpoints and resume that continues the count."""
 
-    def __init__(self, env, train_cfg: dict, log_dir: str | None = None, device: str = "cpu",
-                 run_info: dict | None = None) -> None:
+    def __init__(
+        self, env, train_cfg: dict, log_dir: str | None = None, device: str = "cpu", run_info: dict | None = None
+    ) -> None:
         super().__init__(env, train_cfg, log_dir=log_dir, device=device)
         self.run_info = run_info or {}
 
     def save(self, path: str, infos: dict | None = None) -> None:
         data = self.alg.save()
-        data |= {"iter": self.current_learning_iteration, "infos": infos, "format": CHECKPOINT_FORMAT,
-                 "run": self.run_info, "pica_iteration": getattr(self.alg, "iteration", None)}
+        data |= {
+            "iter": self.current_learning_iteration,
+            "infos": infos,
+            "format": CHECKPOINT_FORMAT,
+            "run": self.run_info,
+            "pica_iteration": getattr(self.alg, "iteration", None),
+        }
         if hasattr(self.env, "state_dict"):  # e.g. the tracking task's start sampler, so a resume continues it
             data["env_state"] = self.env.state_dict()
         with replacing(path) as tmp:
             torch.save(data, tmp)
 
-    def load(self, path: str, load_cfg: dict | None = None, strict: bool = True,
-             map_location: str | None = None) -> dict:
+    def load(
+        self, path: str, load_cfg: dict | None = None, strict: bool = True, map_location: str | None = None
+    ) -> dict:
         data = load_checkpoint(path)
         try:
             self.alg.load(data, load_cfg, strict)

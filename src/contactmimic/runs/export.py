@@ -42,8 +42,9 @@ def env_metadata(env, groups: list[str]) -> dict:
         "default_joint_pos": [float(v) for v in first.default_ctrl[first.actuator_ids]],
         "kp": [float(model.actuator_gainprm[i, 0]) for i in ids],
         "kd": [float(-model.actuator_biasprm[i, 2]) for i in ids],
-        "effort_limit": [float(model.actuator_forcerange[i, 1]) if model.actuator_forcelimited[i] else float("inf")
-                         for i in ids],
+        "effort_limit": [
+            float(model.actuator_forcerange[i, 1]) if model.actuator_forcelimited[i] else float("inf") for i in ids
+        ],
         "ctrl_range": [[float(v) for v in model.actuator_ctrlrange[i]] for i in ids],
     }
 
@@ -79,9 +80,17 @@ def export_onnx(checkpoint: str | Path, out: str | Path | None = None) -> Path:
     module.eval()
     try:
         with replacing(out) as tmp:
-            torch.onnx.export(module, module.get_dummy_inputs(), tmp, export_params=True, opset_version=18,
-                              input_names=module.input_names, output_names=module.output_names, dynamo=False,
-                              dynamic_axes={n: {0: "batch"} for n in (*module.input_names, *module.output_names)})
+            torch.onnx.export(
+                module,
+                module.get_dummy_inputs(),
+                tmp,
+                export_params=True,
+                opset_version=18,
+                input_names=module.input_names,
+                output_names=module.output_names,
+                dynamo=False,
+                dynamic_axes={n: {0: "batch"} for n in (*module.input_names, *module.output_names)},
+            )
             model = onnx.load(tmp)
             for key, value in _metadata(env, runner, data).items():
                 entry = model.metadata_props.add()

@@ -15,8 +15,15 @@ import torch
 from contactmimic.errors import ConfigError, reading
 
 SUFFIXES = (".pt", ".onnx")
-REPLAY_SETS = ("randomize", "augment", "observation_noise", "command_noise", "adaptive", "push_scale",
-               "support_termination")
+REPLAY_SETS = (
+    "randomize",
+    "augment",
+    "observation_noise",
+    "command_noise",
+    "adaptive",
+    "push_scale",
+    "support_termination",
+)
 """Task overrides that an evaluation or a viewer sets itself (or that only shape training): a run's
 own values of these are not carried into the env its policy is replayed in. ``support_termination``
 is a training device: the protocol ends every policy's episodes by the same falls."""
@@ -94,7 +101,8 @@ class OnnxActor:
             if first is None or not activations:
                 raise ConfigError(f"{path}: no linear layer or no activation in the graph; nothing to probe.")
             self.layer_tensors = {"input": first.input[0]} | {
-                f"hidden_{i}": n.output[0] for i, n in enumerate(activations)}
+                f"hidden_{i}": n.output[0] for i, n in enumerate(activations)
+            }
             outputs = {o.name for o in model.graph.output}
             for tensor in self.layer_tensors.values():
                 if tensor not in outputs:
@@ -109,8 +117,10 @@ class OnnxActor:
 
     def _run(self, inputs: dict[str, np.ndarray]) -> list[np.ndarray]:
         if self.fixed_batch and len(inputs["state"]) > 1:  # one world at a time
-            rows = [self.session.run(None, {k: v[i:i + 1] for k, v in inputs.items()})
-                    for i in range(len(inputs["state"]))]
+            rows = [
+                self.session.run(None, {k: v[i : i + 1] for k, v in inputs.items()})
+                for i in range(len(inputs["state"]))
+            ]
             return [np.concatenate([r[j] for r in rows]) for j in range(len(self.output_names))]
         return self.session.run(None, inputs)
 

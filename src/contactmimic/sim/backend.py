@@ -91,13 +91,19 @@ class SimCfg:
         check(self.num_envs >= 1, f"sim.num_envs must be >= 1, got {self.num_envs}.")
         check(self.decimation >= 1, f"sim.decimation must be >= 1, got {self.decimation}.")
         check(self.num_threads >= 1, f"sim.num_threads must be >= 1, got {self.num_threads}.")
-        check(self.backend in BACKENDS, f"sim.backend must be one of {', '.join(map(repr, BACKENDS))}, "
-                                        f"got {self.backend!r}.")
-        check(self.device == "cpu" or self.backend != "cpu",
-              f"sim.device must be 'cpu' for the cpu backend, got {self.device!r}.")
+        check(
+            self.backend in BACKENDS,
+            f"sim.backend must be one of {', '.join(map(repr, BACKENDS))}, got {self.backend!r}.",
+        )
+        check(
+            self.device == "cpu" or self.backend != "cpu",
+            f"sim.device must be 'cpu' for the cpu backend, got {self.device!r}.",
+        )
         check(self.timestep is None or self.timestep > 0, f"sim.timestep must be > 0, got {self.timestep}.")
-        check(self.torch_threads is None or self.torch_threads >= 1,
-              f"sim.torch_threads must be >= 1 or None, got {self.torch_threads}.")
+        check(
+            self.torch_threads is None or self.torch_threads >= 1,
+            f"sim.torch_threads must be >= 1 or None, got {self.torch_threads}.",
+        )
         check(self.max_abs_qvel > 0, f"sim.max_abs_qvel must be > 0, got {self.max_abs_qvel}.")
         for name in ("nconmax", "njmax"):
             value = getattr(self, name)
@@ -152,8 +158,9 @@ class PhysicsBackend(ABC):
         """
 
     @abstractmethod
-    def reset(self, env_ids: torch.Tensor, *, qpos: torch.Tensor, qvel: torch.Tensor,
-              ctrl: torch.Tensor | None = None) -> None:
+    def reset(
+        self, env_ids: torch.Tensor, *, qpos: torch.Tensor, qvel: torch.Tensor, ctrl: torch.Tensor | None = None
+    ) -> None:
         """Put worlds ``env_ids`` (sorted, unique) in the state ``qpos (n, nq)``, ``qvel (n, nv)``
         with controls ``ctrl (n, nu)`` (zero when None), and recompute their sensors."""
 
@@ -168,8 +175,9 @@ class PhysicsBackend(ABC):
         """(num_envs, *field_shape) a copy of every world's value of ``param``."""
 
     @abstractmethod
-    def set_param(self, param: WorldParam, values: torch.Tensor, *, env_ids: torch.Tensor,
-                  index: torch.Tensor | None = None) -> None:
+    def set_param(
+        self, param: WorldParam, values: torch.Tensor, *, env_ids: torch.Tensor, index: torch.Tensor | None = None
+    ) -> None:
         """Write ``values`` into ``param`` of worlds ``env_ids``, at elements ``index`` of the
         field's first axis (all when None). ``values`` broadcasts to ``(n, len(index), ...)``."""
 

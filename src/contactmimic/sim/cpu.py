@@ -125,16 +125,21 @@ class CpuBackend(PhysicsBackend):
 
     # -- resets -----------------------------------------------------------------------------------
 
-    def reset(self, env_ids: torch.Tensor, *, qpos: torch.Tensor, qvel: torch.Tensor,
-              ctrl: torch.Tensor | None = None) -> None:
+    def reset(
+        self, env_ids: torch.Tensor, *, qpos: torch.Tensor, qvel: torch.Tensor, ctrl: torch.Tensor | None = None
+    ) -> None:
         ids = _as_ids(env_ids, self.num_envs)
         if ids.size == 0:
             return
         n = len(ids)
-        check(tuple(qpos.shape) == (n, self.model.nq),
-              f"reset: qpos must have shape ({n}, {self.model.nq}), got {tuple(qpos.shape)}.")
-        check(tuple(qvel.shape) == (n, self.model.nv),
-              f"reset: qvel must have shape ({n}, {self.model.nv}), got {tuple(qvel.shape)}.")
+        check(
+            tuple(qpos.shape) == (n, self.model.nq),
+            f"reset: qpos must have shape ({n}, {self.model.nq}), got {tuple(qpos.shape)}.",
+        )
+        check(
+            tuple(qvel.shape) == (n, self.model.nv),
+            f"reset: qvel must have shape ({n}, {self.model.nv}), got {tuple(qvel.shape)}.",
+        )
         qpos_np, qvel_np = qpos.detach().cpu().double().numpy(), qvel.detach().cpu().double().numpy()
         check(bool(np.isfinite(qpos_np).all() and np.isfinite(qvel_np).all()), "reset: qpos and qvel must be finite.")
         if self._default_row is not None:
@@ -153,8 +158,10 @@ class CpuBackend(PhysicsBackend):
         if ids.size == 0:
             return
         delta = delta_qvel.detach().cpu().double().numpy()
-        check(delta.shape == (len(ids), self.model.nv),
-              f"add_velocity: delta_qvel must have shape ({len(ids)}, {self.model.nv}), got {delta.shape}.")
+        check(
+            delta.shape == (len(ids), self.model.nv),
+            f"add_velocity: delta_qvel must have shape ({len(ids)}, {self.model.nv}), got {delta.shape}.",
+        )
         check(bool(np.isfinite(delta).all()), "add_velocity: delta_qvel must be finite.")
         # a batch that is not persistent starts every step from the state rows alone (mj_step's own
         # forward pass), so the new velocities act from the next step with no forward call here; one
@@ -172,8 +179,9 @@ class CpuBackend(PhysicsBackend):
             values = np.broadcast_to(template, (self.num_envs, *template.shape))
         return torch.from_numpy(np.array(values))
 
-    def set_param(self, param: WorldParam, values: torch.Tensor, *, env_ids: torch.Tensor,
-                  index: torch.Tensor | None = None) -> None:
+    def set_param(
+        self, param: WorldParam, values: torch.Tensor, *, env_ids: torch.Tensor, index: torch.Tensor | None = None
+    ) -> None:
         param = as_param(param)
         ids = _as_ids(env_ids, self.num_envs)
         if ids.size == 0:
@@ -185,8 +193,10 @@ class CpuBackend(PhysicsBackend):
             field[ids] = values_np
         else:
             idx = torch.as_tensor(index).cpu().numpy().astype(np.int64)
-            check(idx.ndim == 1 and bool(((idx >= 0) & (idx < field.shape[1])).all()),
-                  f"set_param({param.name}): index must be 1-D in [0, {field.shape[1]}).")
+            check(
+                idx.ndim == 1 and bool(((idx >= 0) & (idx < field.shape[1])).all()),
+                f"set_param({param.name}): index must be 1-D in [0, {field.shape[1]}).",
+            )
             field[ids[:, None], idx[None, :]] = values_np
         if param.needs_set_const:
             self._batch.set_const(ids)
@@ -206,6 +216,8 @@ def _as_ids(env_ids: torch.Tensor | np.ndarray, num_envs: int) -> np.ndarray:
         check(tuple(ids.shape) == (num_envs,), f"an env mask must have shape ({num_envs},).")
         ids = torch.nonzero(ids).flatten()
     ids_np = np.unique(ids.numpy().astype(np.int64))
-    check(ids_np.size == 0 or (ids_np[0] >= 0 and ids_np[-1] < num_envs),
-          f"env ids must be in [0, {num_envs}), got {ids_np.tolist()[:8]}.")
+    check(
+        ids_np.size == 0 or (ids_np[0] >= 0 and ids_np[-1] < num_envs),
+        f"env ids must be in [0, {num_envs}), got {ids_np.tolist()[:8]}.",
+    )
     return ids_np.astype(np.int32)

@@ -31,8 +31,9 @@ def scene_spec(*, timestep: float = 0.005, name: str = "scene", floor: bool = Tr
     spec.option.timestep = timestep
     spec.worldbody.add_light(pos=[0.0, 0.0, 3.0], dir=[0.0, 0.0, -1.0], diffuse=[0.8, 0.8, 0.8])
     if floor:
-        spec.worldbody.add_geom(name=FLOOR_GEOM, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 0.05],
-                                rgba=[0.8, 0.8, 0.8, 1.0])
+        spec.worldbody.add_geom(
+            name=FLOOR_GEOM, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 0.05], rgba=[0.8, 0.8, 0.8, 1.0]
+        )
     return spec
 
 
@@ -43,8 +44,14 @@ def rotation_to_quat(rot) -> list[float]:
     return quat.tolist()
 
 
-def attach(scene: mujoco.MjSpec, child: mujoco.MjSpec, *, prefix: str, pos: Sequence[float] = (0, 0, 0),
-           quat: Sequence[float] = (1, 0, 0, 0)) -> mujoco.MjsBody:
+def attach(
+    scene: mujoco.MjSpec,
+    child: mujoco.MjSpec,
+    *,
+    prefix: str,
+    pos: Sequence[float] = (0, 0, 0),
+    quat: Sequence[float] = (1, 0, 0, 0),
+) -> mujoco.MjsBody:
     """Attach the bodies of ``child``'s worldbody to ``scene`` at ``pos``/``quat`` (wxyz), names
     prefixed with ``prefix`` (joints, actuators and sensors of the child come along, prefixed too).
     Returns the attached root body in ``scene``."""
@@ -74,8 +81,9 @@ _FRAME_SENSORS = {
 }
 
 
-def add_frame_sensors(spec: mujoco.MjSpec, objects: Sequence[str], *, of: str = "body",
-                      kinds: Sequence[str] = ("pos", "quat")) -> None:
+def add_frame_sensors(
+    spec: mujoco.MjSpec, objects: Sequence[str], *, of: str = "body", kinds: Sequence[str] = ("pos", "quat")
+) -> None:
     """World-frame sensors per body (``of='body'``) or site (``of='site'``): ``kinds`` among ``pos``
     (``framepos:<name>``, 3), ``quat`` (``framequat:<name>``, wxyz, 4), ``linvel`` and ``angvel`` (3)."""
     check(of in ("body", "site"), f"add_frame_sensors: of must be 'body' or 'site', got {of!r}.")
@@ -90,34 +98,62 @@ def add_frame_sensors(spec: mujoco.MjSpec, objects: Sequence[str], *, of: str = 
             spec.add_sensor(name=name(obj), type=stype, objtype=objtype, objname=obj)
 
 
-def add_pd_actuator(spec: mujoco.MjSpec, *, joint: str, kp: float, kd: float = 0.0, name: str | None = None,
-                    ctrlrange: Sequence[float] | None = None, force: float | None = None) -> None:
+def add_pd_actuator(
+    spec: mujoco.MjSpec,
+    *,
+    joint: str,
+    kp: float,
+    kd: float = 0.0,
+    name: str | None = None,
+    ctrlrange: Sequence[float] | None = None,
+    force: float | None = None,
+) -> None:
     """A joint-space PD servo on ``joint``: force = kp (ctrl - q) - kd qdot, the control a position
     target (clamped to ``ctrlrange`` when given), the force clamped to +-``force`` when given.
     (MuJoCo's ``position`` shortcut writes the same gain and bias parameters.)"""
-    spec.add_actuator(name=name or joint, target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT,
-                      gaintype=mujoco.mjtGain.mjGAIN_FIXED, biastype=mujoco.mjtBias.mjBIAS_AFFINE,
-                      gainprm=[kp] + [0] * 9, biasprm=[0, -kp, -kd] + [0] * 7,
-                      ctrllimited=ctrlrange is not None, ctrlrange=list(ctrlrange or (0.0, 0.0)),
-                      forcelimited=force is not None, forcerange=[-(force or 0.0), force or 0.0])
+    spec.add_actuator(
+        name=name or joint,
+        target=joint,
+        trntype=mujoco.mjtTrn.mjTRN_JOINT,
+        gaintype=mujoco.mjtGain.mjGAIN_FIXED,
+        biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+        gainprm=[kp] + [0] * 9,
+        biasprm=[0, -kp, -kd] + [0] * 7,
+        ctrllimited=ctrlrange is not None,
+        ctrlrange=list(ctrlrange or (0.0, 0.0)),
+        forcelimited=force is not None,
+        forcerange=[-(force or 0.0), force or 0.0],
+    )
 
 
 def add_joint_sensors(spec: mujoco.MjSpec, joints: Sequence[str]) -> None:
     """``jointpos:<joint>`` and ``jointvel:<joint>`` per hinge or slide joint."""
     _require("joint", joints, _names(spec.joints))
     for joint in joints:
-        spec.add_sensor(name=sensor_names.jointpos(joint), type=mujoco.mjtSensor.mjSENS_JOINTPOS,
-                        objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=joint)
-        spec.add_sensor(name=sensor_names.jointvel(joint), type=mujoco.mjtSensor.mjSENS_JOINTVEL,
-                        objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=joint)
+        spec.add_sensor(
+            name=sensor_names.jointpos(joint),
+            type=mujoco.mjtSensor.mjSENS_JOINTPOS,
+            objtype=mujoco.mjtObj.mjOBJ_JOINT,
+            objname=joint,
+        )
+        spec.add_sensor(
+            name=sensor_names.jointvel(joint),
+            type=mujoco.mjtSensor.mjSENS_JOINTVEL,
+            objtype=mujoco.mjtObj.mjOBJ_JOINT,
+            objname=joint,
+        )
 
 
 def add_actuator_force_sensors(spec: mujoco.MjSpec, actuators: Sequence[str]) -> None:
     """``actuatorfrc:<actuator>``: the force each actuator applied, in joint space."""
     _require("actuator", actuators, _names(spec.actuators))
     for act in actuators:
-        spec.add_sensor(name=sensor_names.actuatorfrc(act), type=mujoco.mjtSensor.mjSENS_ACTUATORFRC,
-                        objtype=mujoco.mjtObj.mjOBJ_ACTUATOR, objname=act)
+        spec.add_sensor(
+            name=sensor_names.actuatorfrc(act),
+            type=mujoco.mjtSensor.mjSENS_ACTUATORFRC,
+            objtype=mujoco.mjtObj.mjOBJ_ACTUATOR,
+            objname=act,
+        )
 
 
 class SensorIndex:

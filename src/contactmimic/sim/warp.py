@@ -43,8 +43,7 @@ log = logging.getLogger(__name__)
 
 INSTALL_HINT = "install the GPU extra: pip install 'contactmimic[gpu]' (mujoco-warp, warp-lang)"
 
-_DERIVED_FROM_INERTIA = ("body_subtreemass", "body_invweight0", "dof_invweight0", "tendon_invweight0",
-                         "actuator_acc0")
+_DERIVED_FROM_INERTIA = ("body_subtreemass", "body_invweight0", "dof_invweight0", "tendon_invweight0", "actuator_acc0")
 """Model fields ``set_const`` recomputes from masses, inertias and armature (expanded with them)."""
 
 _HEADROOM = 4
@@ -63,8 +62,9 @@ def import_warp():
         warp.config.log_level = max(warp.config.log_level, warp.LOG_WARNING)
         import mujoco_warp
     except ImportError as err:
-        raise ConfigError(f"sim.backend='warp' needs MuJoCo Warp, which is not installed ({err}); "
-                          f"{INSTALL_HINT}.") from err
+        raise ConfigError(
+            f"sim.backend='warp' needs MuJoCo Warp, which is not installed ({err}); {INSTALL_HINT}."
+        ) from err
     return warp, mujoco_warp
 
 
@@ -72,15 +72,22 @@ def warp_device(device: str) -> str:
     """The Warp device for ``sim.device`` ('cpu', 'cuda' or 'cuda:N'), checked to exist."""
     wp, _ = import_warp()
     wp.init()
-    check(device == "cpu" or device == "cuda" or device.startswith("cuda:"),
-          f"sim.device must be 'cpu', 'cuda' or 'cuda:N' for the warp backend, got {device!r}.")
+    check(
+        device == "cpu" or device == "cuda" or device.startswith("cuda:"),
+        f"sim.device must be 'cpu', 'cuda' or 'cuda:N' for the warp backend, got {device!r}.",
+    )
     if device.startswith("cuda"):
         count = wp.get_cuda_device_count()
-        check(count > 0, f"sim.device={device!r} but Warp sees no CUDA device; use sim.device='cpu' "
-                         "(Warp's CPU device, slow) or the cpu backend.")
+        check(
+            count > 0,
+            f"sim.device={device!r} but Warp sees no CUDA device; use sim.device='cpu' "
+            "(Warp's CPU device, slow) or the cpu backend.",
+        )
         suffix = device.partition(":")[2] or "0"
-        check(suffix.isdigit() and int(suffix) < count,
-              f"sim.device={device!r} but Warp sees {count} CUDA device(s): cuda:0..cuda:{count - 1}.")
+        check(
+            suffix.isdigit() and int(suffix) < count,
+            f"sim.device={device!r} but Warp sees {count} CUDA device(s): cuda:0..cuda:{count - 1}.",
+        )
         index = int(suffix)
         return f"cuda:{index}"
     return "cpu"
@@ -92,8 +99,10 @@ def put_model(model: mujoco.MjModel):
     try:
         return mjw.put_model(model)
     except NotImplementedError as err:
-        raise ConfigError(f"MuJoCo Warp does not support a feature of this model: {err} "
-                          "Use sim.backend='cpu' for this task, or change the model.") from err
+        raise ConfigError(
+            f"MuJoCo Warp does not support a feature of this model: {err} "
+            "Use sim.backend='cpu' for this task, or change the model."
+        ) from err
     except ValueError as err:
         raise ConfigError(f"MuJoCo Warp cannot take this model: {err} Use sim.backend='cpu'.") from err
 
@@ -122,12 +131,15 @@ class WarpBackend(PhysicsBackend):
         self.ctrl = wp.to_torch(self._d.ctrl)
         self.sensordata = wp.to_torch(self._d.sensordata)
         self._overflow = wp.to_torch(self._d.overflow)
-        self._key_qpos = torch.as_tensor(model.key_qpos[0] if model.nkey else model.qpos0, dtype=torch.float32,
-                                         device=self.device)
-        self._key_qvel = torch.as_tensor(model.key_qvel[0] if model.nkey else np.zeros(model.nv),
-                                         dtype=torch.float32, device=self.device)
-        self._key_ctrl = torch.as_tensor(model.key_ctrl[0] if model.nkey else np.zeros(model.nu),
-                                         dtype=torch.float32, device=self.device)
+        self._key_qpos = torch.as_tensor(
+            model.key_qpos[0] if model.nkey else model.qpos0, dtype=torch.float32, device=self.device
+        )
+        self._key_qvel = torch.as_tensor(
+            model.key_qvel[0] if model.nkey else np.zeros(model.nv), dtype=torch.float32, device=self.device
+        )
+        self._key_ctrl = torch.as_tensor(
+            model.key_ctrl[0] if model.nkey else np.zeros(model.nu), dtype=torch.float32, device=self.device
+        )
         self._static_geoms = _static_geoms(model)
         self._moved_static = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
         self._num_diverged = 0
@@ -135,8 +147,12 @@ class WarpBackend(PhysicsBackend):
         self.physics_seconds = 0.0
         """Wall time spent in MuJoCo Warp's substeps so far (synchronized; benchmarks split env time with it)."""
         all_worlds = torch.ones(self.num_envs, dtype=torch.bool, device=self.device)
-        self._put_state(all_worlds, self._key_qpos.expand(self.num_envs, -1), self._key_qvel.expand(self.num_envs, -1),
-                        self._key_ctrl.expand(self.num_envs, -1))
+        self._put_state(
+            all_worlds,
+            self._key_qpos.expand(self.num_envs, -1),
+            self._key_qvel.expand(self.num_envs, -1),
+            self._key_ctrl.expand(self.num_envs, -1),
+        )
 
     # -- stepping ---------------------------------------------------------------------------------
 
@@ -159,8 +175,9 @@ class WarpBackend(PhysicsBackend):
             n = int(diverged.sum())
             self._num_diverged += n
             log.info("resetting %d diverged world(s): %s", n, torch.nonzero(diverged).flatten()[:8].tolist())
-            self._put_state(diverged, self._key_qpos.expand(n, -1), self._key_qvel.expand(n, -1),
-                            self._key_ctrl.expand(n, -1))
+            self._put_state(
+                diverged, self._key_qpos.expand(n, -1), self._key_qvel.expand(n, -1), self._key_ctrl.expand(n, -1)
+            )
         return diverged
 
     def _substeps(self) -> None:
@@ -179,22 +196,29 @@ class WarpBackend(PhysicsBackend):
             return
         bits = int(np.bitwise_or.reduce(self._overflow.cpu().numpy()))
         kinds = [t.name for t in self._mjw.OverflowType if t.value and t.name != "ALL" and bits & int(t.value)]
-        raise ConfigError(f"MuJoCo Warp ran out of buffer space ({', '.join(kinds) or bits}): contacts or constraints "
-                          f"were dropped. Raise sim.nconmax (now {self.nconmax} per world) or sim.njmax "
-                          f"(now {self.njmax} per world).")
+        raise ConfigError(
+            f"MuJoCo Warp ran out of buffer space ({', '.join(kinds) or bits}): contacts or constraints "
+            f"were dropped. Raise sim.nconmax (now {self.nconmax} per world) or sim.njmax "
+            f"(now {self.njmax} per world)."
+        )
 
     # -- resets -----------------------------------------------------------------------------------
 
-    def reset(self, env_ids: torch.Tensor, *, qpos: torch.Tensor, qvel: torch.Tensor,
-              ctrl: torch.Tensor | None = None) -> None:
+    def reset(
+        self, env_ids: torch.Tensor, *, qpos: torch.Tensor, qvel: torch.Tensor, ctrl: torch.Tensor | None = None
+    ) -> None:
         mask = self._as_mask(env_ids)
         n = int(mask.sum())
         if n == 0:
             return
-        check(tuple(qpos.shape) == (n, self.model.nq),
-              f"reset: qpos must have shape ({n}, {self.model.nq}), got {tuple(qpos.shape)}.")
-        check(tuple(qvel.shape) == (n, self.model.nv),
-              f"reset: qvel must have shape ({n}, {self.model.nv}), got {tuple(qvel.shape)}.")
+        check(
+            tuple(qpos.shape) == (n, self.model.nq),
+            f"reset: qpos must have shape ({n}, {self.model.nq}), got {tuple(qpos.shape)}.",
+        )
+        check(
+            tuple(qvel.shape) == (n, self.model.nv),
+            f"reset: qvel must have shape ({n}, {self.model.nv}), got {tuple(qvel.shape)}.",
+        )
         check(bool(torch.isfinite(qpos).all() and torch.isfinite(qvel).all()), "reset: qpos and qvel must be finite.")
         ctrl = torch.zeros(n, self.model.nu) if ctrl is None else ctrl
         self._put_state(mask, qpos, qvel, ctrl)
@@ -242,8 +266,10 @@ class WarpBackend(PhysicsBackend):
         n = int(mask.sum())
         if n == 0:
             return
-        check(tuple(delta_qvel.shape) == (n, self.model.nv),
-              f"add_velocity: delta_qvel must have shape ({n}, {self.model.nv}), got {tuple(delta_qvel.shape)}.")
+        check(
+            tuple(delta_qvel.shape) == (n, self.model.nv),
+            f"add_velocity: delta_qvel must have shape ({n}, {self.model.nv}), got {tuple(delta_qvel.shape)}.",
+        )
         check(bool(torch.isfinite(delta_qvel).all()), "add_velocity: delta_qvel must be finite.")
         # every substep begins with a full forward pass, so the new velocities act from the next step
         self.qvel[mask] += delta_qvel.to(self.device, torch.float32)
@@ -255,8 +281,9 @@ class WarpBackend(PhysicsBackend):
         field = self._wp.to_torch(getattr(self._m, param.value))  # (1 or N, *field_shape)
         return field.expand(self.num_envs, *field.shape[1:]).to(torch.float64).clone()
 
-    def set_param(self, param: WorldParam, values: torch.Tensor, *, env_ids: torch.Tensor,
-                  index: torch.Tensor | None = None) -> None:
+    def set_param(
+        self, param: WorldParam, values: torch.Tensor, *, env_ids: torch.Tensor, index: torch.Tensor | None = None
+    ) -> None:
         param = as_param(param)
         mask = self._as_mask(env_ids)
         if not bool(mask.any()):
@@ -274,8 +301,10 @@ class WarpBackend(PhysicsBackend):
             field[ids] = values
         else:
             idx = torch.as_tensor(index).to(self.device, torch.long)
-            check(idx.ndim == 1 and bool(((idx >= 0) & (idx < field.shape[1])).all()),
-                  f"set_param({param.name}): index must be 1-D in [0, {field.shape[1]}).")
+            check(
+                idx.ndim == 1 and bool(((idx >= 0) & (idx < field.shape[1])).all()),
+                f"set_param({param.name}): index must be 1-D in [0, {field.shape[1]}).",
+            )
             field[ids[:, None], idx[None, :]] = values
         if param.needs_set_const:
             self._set_const(mask)
@@ -312,8 +341,10 @@ class WarpBackend(PhysicsBackend):
             check(tuple(ids.shape) == (self.num_envs,), f"an env mask must have shape ({self.num_envs},).")
             return ids.clone()
         ids = ids.long().flatten()
-        check(ids.numel() == 0 or (int(ids.min()) >= 0 and int(ids.max()) < self.num_envs),
-              f"env ids must be in [0, {self.num_envs}), got {ids.tolist()[:8]}.")
+        check(
+            ids.numel() == 0 or (int(ids.min()) >= 0 and int(ids.max()) < self.num_envs),
+            f"env ids must be in [0, {self.num_envs}), got {ids.tolist()[:8]}.",
+        )
         mask = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
         mask[ids] = True
         return mask
@@ -347,8 +378,13 @@ def _buffer_sizes(model: mujoco.MjModel, key: int, cfg: SimCfg, device: str) -> 
         found_contacts, found_rows = int(probe.nacon.numpy()[0]), int(probe.nefc.numpy()[0])
     nconmax = cfg.nconmax or max(64, _HEADROOM * found_contacts)
     njmax = cfg.njmax or max(128, _HEADROOM * found_rows)
-    log.debug("warp buffers: %d contacts, %d constraint rows per world (found %d, %d at the default state)",
-              nconmax, njmax, found_contacts, found_rows)
+    log.debug(
+        "warp buffers: %d contacts, %d constraint rows per world (found %d, %d at the default state)",
+        nconmax,
+        njmax,
+        found_contacts,
+        found_rows,
+    )
     return int(nconmax), int(njmax)
 
 

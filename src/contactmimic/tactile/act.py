@@ -62,14 +62,18 @@ class ACTConfig:
         check(self.chunk_size >= 1, f"ACTConfig.chunk_size must be >= 1, got {self.chunk_size}.")
         check(self.d_model % self.n_heads == 0, f"d_model {self.d_model} must divide by n_heads {self.n_heads}.")
         check(self.image_size[0] >= 32 and self.image_size[1] >= 32, "ACTConfig.image_size must be at least 32 x 32.")
-        check(self.num_cameras >= 0 and (self.num_cameras > 0 or self.tactile == "image"),
-              "ACT needs at least one image view (a camera or the tactile image).")
+        check(
+            self.num_cameras >= 0 and (self.num_cameras > 0 or self.tactile == "image"),
+            "ACT needs at least one image view (a camera or the tactile image).",
+        )
 
     def check_episode_length(self, length: int) -> None:
         """A chunk longer than the shortest episode leaves nothing to learn from some episodes."""
         if self.chunk_size > length:
-            raise ConfigError(f"ACT chunk_size {self.chunk_size} is longer than the shortest episode ({length} "
-                              "frames); choose chunk_size <= episode length.")
+            raise ConfigError(
+                f"ACT chunk_size {self.chunk_size} is longer than the shortest episode ({length} "
+                "frames); choose chunk_size <= episode length."
+            )
 
 
 def _sinusoid(n: int, d: int) -> torch.Tensor:
@@ -101,15 +105,17 @@ class ACTPolicy(nn.Module):
         self.view_embed = nn.Parameter(torch.zeros(views, 1, d))
         self.state_proj = nn.Linear(cfg.state_dim, d)
         self.latent_proj = nn.Linear(cfg.latent_dim, d)
-        tactile_dim = (self.tactile_image.num_sparse if cfg.sparse else 2 * layout.num_taxels) if self.tactile_image \
-            else 0
+        tactile_dim = (
+            (self.tactile_image.num_sparse if cfg.sparse else 2 * layout.num_taxels) if self.tactile_image else 0
+        )
         self.tactile_proj = nn.Linear(tactile_dim, d) if cfg.tactile == "token" else None
         n_extra = 2 + (1 if cfg.tactile == "token" else 0)
         self.extra_pos = nn.Parameter(torch.zeros(n_extra, d))
         layer = lambda: nn.TransformerEncoderLayer(d, cfg.n_heads, 4 * d, cfg.dropout, batch_first=True)  # noqa: E731
         self.encoder = nn.TransformerEncoder(layer(), cfg.n_encoder_layers, enable_nested_tensor=False)
         self.decoder = nn.TransformerDecoder(
-            nn.TransformerDecoderLayer(d, cfg.n_heads, 4 * d, cfg.dropout, batch_first=True), cfg.n_decoder_layers)
+            nn.TransformerDecoderLayer(d, cfg.n_heads, 4 * d, cfg.dropout, batch_first=True), cfg.n_decoder_layers
+        )
         self.queries = nn.Parameter(torch.randn(cfg.chunk_size, d) * 0.02)
         self.action_head = nn.Linear(d, cfg.action_dim)
         # CVAE encoder over [CLS, state, actions]
@@ -130,14 +136,23 @@ class ACTPolicy(nn.Module):
     def encode_latent(self, state: torch.Tensor, actions: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """mu, logvar (B, latent) of q(z | state, action chunk)."""
         b = state.shape[0]
-        tokens = torch.cat([self.vae_cls.expand(b, -1, -1), self.vae_state(state).unsqueeze(1),
-                            self.vae_action(actions)], dim=1) + self.vae_pos
+        tokens = (
+            torch.cat(
+                [self.vae_cls.expand(b, -1, -1), self.vae_state(state).unsqueeze(1), self.vae_action(actions)], dim=1
+            )
+            + self.vae_pos
+        )
         out = self.vae_encoder(tokens)[:, 0]
         mu, logvar = self.vae_out(out).chunk(2, dim=-1)
         return mu, logvar
 
-    def forward(self, state: torch.Tensor, images: torch.Tensor | None = None, tactile: torch.Tensor | None = None,
-                actions: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor | None, torch.Tensor | None]:
+    def forward(
+        self,
+        state: torch.Tensor,
+        images: torch.Tensor | None = None,
+        tactile: torch.Tensor | None = None,
+        actions: torch.Tensor | None = None,
+    ) -> tuple[torch.Tensor, torch.Tensor | None, torch.Tensor | None]:
         """Predicted chunk (B, K, action_dim), and mu, logvar when ``actions`` (B, K, action_dim) are given
         (training); without them z is the prior mean (inference).
 
@@ -148,8 +163,10 @@ class ACTPolicy(nn.Module):
         if cfg.tactile != "none" and tactile is None:
             raise ConfigError(f"ACT with tactile={cfg.tactile!r} needs the tactile readings.")
         if cfg.num_cameras and (images is None or tuple(images.shape[1:3]) != (cfg.num_cameras, 3)):
-            raise ConfigError(f"ACT needs images (B, {cfg.num_cameras}, 3, H, W), got "
-                              f"{None if images is None else tuple(images.shape)}.")
+            raise ConfigError(
+                f"ACT needs images (B, {cfg.num_cameras}, 3, H, W), got "
+                f"{None if images is None else tuple(images.shape)}."
+            )
         if actions is not None:
             mu, logvar = self.encode_latent(state, actions)
             z = mu + torch.randn_like(mu) * torch.exp(0.5 * logvar)
@@ -170,8 +187,14 @@ class ACTPolicy(nn.Module):
         out = self.decoder(self.queries.unsqueeze(0).expand(b, -1, -1), memory)
         return self.action_head(out), mu, logvar
 
-    def loss(self, state: torch.Tensor, actions: torch.Tensor, images: torch.Tensor | None = None,
-             tactile: torch.Tensor | None = None, valid: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+    def loss(
+        self,
+        state: torch.Tensor,
+        actions: torch.Tensor,
+        images: torch.Tensor | None = None,
+        tactile: torch.Tensor | None = None,
+        valid: torch.Tensor | None = None,
+    ) -> dict[str, torch.Tensor]:
         """L1 over the valid steps of the chunk (``valid`` (B, K) bool; padding past an episode's end
         excluded) plus kl_weight x KL."""
         pred, mu, logvar = self(state, images, tactile, actions)
@@ -196,8 +219,10 @@ class TemporalEnsembler:
 
     def __call__(self, chunk: torch.Tensor) -> torch.Tensor:
         """Add the chunk predicted at this step ((K, A)); return the ensembled action (A,) for this step."""
-        check(chunk.dim() == 2 and chunk.shape[0] == self.chunk_size,
-              f"TemporalEnsembler expects a ({self.chunk_size}, A) chunk, got {tuple(chunk.shape)}.")
+        check(
+            chunk.dim() == 2 and chunk.shape[0] == self.chunk_size,
+            f"TemporalEnsembler expects a ({self.chunk_size}, A) chunk, got {tuple(chunk.shape)}.",
+        )
         t = self._step
         self._chunks = [(s, c) for s, c in self._chunks if t - s < self.chunk_size] + [(t, chunk)]
         preds = torch.stack([c[t - s] for s, c in self._chunks])  # oldest first

@@ -59,8 +59,15 @@ class Normalizer:
 class ChunkData:
     """Frames of ``episodes`` of ``dataset`` as tensors, for chunk size ``chunk``."""
 
-    def __init__(self, dataset, episodes: list[int], cfg: ACTConfig, *, state_norm: Normalizer | None = None,
-                 action_norm: Normalizer | None = None) -> None:
+    def __init__(
+        self,
+        dataset,
+        episodes: list[int],
+        cfg: ACTConfig,
+        *,
+        state_norm: Normalizer | None = None,
+        action_norm: Normalizer | None = None,
+    ) -> None:
         check(len(episodes) > 0, "ChunkData needs at least one episode.")
         features = dataset.info["features"]
         cams = [k for k, f in features.items() if f["dtype"] == "video"]
@@ -106,8 +113,12 @@ class ChunkData:
         steps = index[:, None] + torch.arange(k)[None, :]
         valid = steps < end[:, None]
         steps = torch.minimum(steps, end[:, None] - 1)  # pad with the episode's last action
-        out = {"state": self.state[index], "actions": self.action[steps], "valid": valid, "raw_actions":
-               self.raw_action[steps]}
+        out = {
+            "state": self.state[index],
+            "actions": self.action[steps],
+            "valid": valid,
+            "raw_actions": self.raw_action[steps],
+        }
         if self.tactile is not None:
             out["tactile"] = self.tactile[index]
         if self.images is not None:
@@ -139,12 +150,25 @@ def evaluate_mae(policy: ACTPolicy, data: ChunkData, batch_size: int = 64) -> di
         base_norm += float((batch["actions"].abs() * valid).sum())  # the mean action is 0 in normalized units
         count += float(n)
     policy.train()
-    return {"mae": raw_err / count, "mae_normalized": norm_err / count, "mean_action_mae": base_raw / count,
-            "mean_action_mae_normalized": base_norm / count}
+    return {
+        "mae": raw_err / count,
+        "mae_normalized": norm_err / count,
+        "mean_action_mae": base_raw / count,
+        "mean_action_mae_normalized": base_norm / count,
+    }
 
 
-def train_act(cfg: ACTConfig, train: ChunkData, test: ChunkData, *, steps: int, batch_size: int = 16,
-              lr: float = 1e-4, eval_every: int | None = None, seed: int = 0) -> tuple[ACTPolicy, list[dict]]:
+def train_act(
+    cfg: ACTConfig,
+    train: ChunkData,
+    test: ChunkData,
+    *,
+    steps: int,
+    batch_size: int = 16,
+    lr: float = 1e-4,
+    eval_every: int | None = None,
+    seed: int = 0,
+) -> tuple[ACTPolicy, list[dict]]:
     """AdamW on the ACT loss; returns the policy and the curve (train loss, test MAE at each evaluation)."""
     check(steps >= 1 and batch_size >= 1, "train_act needs steps >= 1 and batch_size >= 1.")
     torch.manual_seed(seed)
@@ -162,8 +186,11 @@ def train_act(cfg: ACTConfig, train: ChunkData, test: ChunkData, *, steps: int, 
         opt.step()
         losses.append(float(out["l1"].detach()))
         if step % eval_every == 0 or step == steps:
-            point = {"step": step, "train_l1": float(np.mean(losses[-eval_every:])),
-                     "steps_per_s": step / (time.perf_counter() - start)} | evaluate_mae(policy, test)
+            point = {
+                "step": step,
+                "train_l1": float(np.mean(losses[-eval_every:])),
+                "steps_per_s": step / (time.perf_counter() - start),
+            } | evaluate_mae(policy, test)
             curve.append(point)
             log.info("ACT step %d: %s", step, point)
     return policy, curve

@@ -56,20 +56,31 @@ class ActBenchCfg:
     def __post_init__(self) -> None:
         check(self.steps >= 1 and 1 <= self.eval_every <= self.steps, "ActBenchCfg needs 1 <= eval_every <= steps.")
         check(len(self.seeds) >= 1, "ActBenchCfg needs at least one seed.")
-        check(len(self.fusions) >= 1 and all(f in FUSIONS for f in self.fusions),
-              f"ActBenchCfg.fusions must name some of {FUSIONS}, got {self.fusions!r}.")
+        check(
+            len(self.fusions) >= 1 and all(f in FUSIONS for f in self.fusions),
+            f"ActBenchCfg.fusions must name some of {FUSIONS}, got {self.fusions!r}.",
+        )
 
     @property
     def variants(self) -> list[tuple[str, str, str]]:
         """(variant name, input, fusion): ``dense``/``sparse`` for image fusion, ``*_token`` for token."""
-        return [(name if fusion == "image" else f"{name}_token", name, fusion)
-                for fusion in self.fusions for name in INPUTS]
+        return [
+            (name if fusion == "image" else f"{name}_token", name, fusion) for fusion in self.fusions for name in INPUTS
+        ]
 
 
 CPU_CONFIG = ActBenchCfg()
 """Small images, a narrow model, a thousand steps: minutes on 2 CPU cores."""
-STUDY_CONFIG = ActBenchCfg(steps=100_000, eval_every=20_000, batch_size=8, lr=1e-5, image_size=(480, 848),
-                           chunk_size=100, d_model=512, backbone_width=64)
+STUDY_CONFIG = ActBenchCfg(
+    steps=100_000,
+    eval_every=20_000,
+    batch_size=8,
+    lr=1e-5,
+    image_size=(480, 848),
+    chunk_size=100,
+    d_model=512,
+    backbone_width=64,
+)
 """The study's configuration (848 x 480 inputs, chunk 100, 100K steps, evaluation every 20K): a GPU run."""
 
 
@@ -150,9 +161,11 @@ def run_act_bench(dataset_root: str | Path, out: str | Path, cfg: ActBenchCfg = 
     features = ds.info["features"]
     cams = [k for k, f in features.items() if f["dtype"] == "video"]
     state_dim, action_dim = features["observation.state"]["shape"][0], features["action"]["shape"][0]
-    check(cams or "token" not in cfg.fusions,
-          f"bench act: token fusion needs a camera view and {dataset_root} has no video features; use fusions "
-          "('image',) or a dataset synthesized with rendering.")
+    check(
+        cams or "token" not in cfg.fusions,
+        f"bench act: token fusion needs a camera view and {dataset_root} has no video features; use fusions "
+        "('image',) or a dataset synthesized with rendering.",
+    )
     runs = []
     for seed in cfg.seeds:
         train_ids, test_ids = split_episodes(ds, cfg.train_fraction, seed=seed)
@@ -161,34 +174,68 @@ def run_act_bench(dataset_root: str | Path, out: str | Path, cfg: ActBenchCfg = 
             if done.is_file() and (out / f"tsne_{variant}_s{seed}.npz").is_file():
                 runs.append(json.loads(done.read_text()))  # finished by an earlier, interrupted call
                 continue
-            act_cfg = ACTConfig(state_dim=state_dim, action_dim=action_dim, num_cameras=len(cams),
-                                image_size=cfg.image_size, chunk_size=cfg.chunk_size, d_model=cfg.d_model,
-                                n_heads=4, backbone_width=cfg.backbone_width, tactile=fusion,
-                                sparse=name == "sparse")
+            act_cfg = ACTConfig(
+                state_dim=state_dim,
+                action_dim=action_dim,
+                num_cameras=len(cams),
+                image_size=cfg.image_size,
+                chunk_size=cfg.chunk_size,
+                d_model=cfg.d_model,
+                n_heads=4,
+                backbone_width=cfg.backbone_width,
+                tactile=fusion,
+                sparse=name == "sparse",
+            )
             train = ChunkData(ds, train_ids, act_cfg)
             test = ChunkData(ds, test_ids, act_cfg, state_norm=train.state_norm, action_norm=train.action_norm)
-            policy, curve = train_act(act_cfg, train, test, steps=cfg.steps, batch_size=cfg.batch_size, lr=cfg.lr,
-                                      eval_every=cfg.eval_every, seed=seed)
+            policy, curve = train_act(
+                act_cfg,
+                train,
+                test,
+                steps=cfg.steps,
+                batch_size=cfg.batch_size,
+                lr=cfg.lr,
+                eval_every=cfg.eval_every,
+                seed=seed,
+            )
             emb, train_emb = tactile_embeddings(policy, test), tactile_embeddings(policy, train)
-            xy = TSNE(n_components=2, perplexity=min(30.0, (len(emb) - 1) / 3), random_state=seed,
-                      init="pca").fit_transform(emb)
+            xy = TSNE(
+                n_components=2, perplexity=min(30.0, (len(emb) - 1) / 3), random_state=seed, init="pca"
+            ).fit_transform(emb)
             tasks, train_tasks = np.asarray(test.tasks), np.asarray(train.tasks)
             pressure = np.asarray([t.split()[-1] for t in test.tasks])
             train_pressure = np.asarray([t.split()[-1] for t in train.tasks])
-            run = {"variant": variant, "input": name, "fusion": fusion, "seed": seed, "train_episodes": train_ids,
-                   "test_episodes": test_ids, "curve": curve, "final": curve[-1],
-                   "mae_by_task": _per_task_mae(policy, test),
-                   "silhouette_task": float(silhouette_score(xy, tasks)),
-                   "silhouette_pressure": float(silhouette_score(xy, pressure)),
-                   "probe_pressure": linear_probe(train_emb, train_pressure, emb, pressure),
-                   "probe_task": linear_probe(train_emb, train_tasks, emb, tasks)}
+            run = {
+                "variant": variant,
+                "input": name,
+                "fusion": fusion,
+                "seed": seed,
+                "train_episodes": train_ids,
+                "test_episodes": test_ids,
+                "curve": curve,
+                "final": curve[-1],
+                "mae_by_task": _per_task_mae(policy, test),
+                "silhouette_task": float(silhouette_score(xy, tasks)),
+                "silhouette_pressure": float(silhouette_score(xy, pressure)),
+                "probe_pressure": linear_probe(train_emb, train_pressure, emb, pressure),
+                "probe_task": linear_probe(train_emb, train_tasks, emb, tasks),
+            }
             with replacing(out / f"tsne_{variant}_s{seed}.npz") as tmp, open(tmp, "wb") as f:
                 np.savez(f, xy=xy, tasks=tasks, pressure=pressure)
             write_json(run, done)  # atomic: a rerun of the same command skips this run
             runs.append(run)
-            log.info("ACT %s seed %d: mae %.4f (mean action %.4f), silhouette task %.3f pressure %.3f, probe "
-                     "pressure %.3f task %.3f", variant, seed, run["final"]["mae"], run["final"]["mean_action_mae"],
-                     run["silhouette_task"], run["silhouette_pressure"], run["probe_pressure"], run["probe_task"])
+            log.info(
+                "ACT %s seed %d: mae %.4f (mean action %.4f), silhouette task %.3f pressure %.3f, probe "
+                "pressure %.3f task %.3f",
+                variant,
+                seed,
+                run["final"]["mae"],
+                run["final"]["mean_action_mae"],
+                run["silhouette_task"],
+                run["silhouette_pressure"],
+                run["probe_pressure"],
+                run["probe_task"],
+            )
     summary = {}
     for variant, _, _ in cfg.variants:
         mine = [r for r in runs if r["variant"] == variant]
@@ -196,9 +243,16 @@ def run_act_bench(dataset_root: str | Path, out: str | Path, cfg: ActBenchCfg = 
         summary[variant] |= {key: _ci95([r[key] for r in mine]) for key in PROBE_KEYS}
         tasks = sorted(mine[0]["mae_by_task"])
         summary[variant]["mae_by_task"] = {t: _ci95([r["mae_by_task"][t] for r in mine]) for t in tasks}
-    result = {"benchmark": "act", "dataset": str(dataset_root), "episodes": len(ds.episodes),
-              "frames": ds.info["total_frames"], "cameras": cams, "config": asdict(cfg), "summary": summary,
-              "runs": runs}
+    result = {
+        "benchmark": "act",
+        "dataset": str(dataset_root),
+        "episodes": len(ds.episodes),
+        "frames": ds.info["total_frames"],
+        "cameras": cams,
+        "config": asdict(cfg),
+        "summary": summary,
+        "runs": runs,
+    }
     write_json(result, out / "results.json")
     _plots(result, out)
     with replacing(out / "report.md") as tmp:
@@ -216,8 +270,13 @@ def _plots(result: dict, out: Path) -> None:
     variants = list(result["summary"])
     for run in result["runs"]:
         steps = [p["step"] for p in run["curve"]]
-        ax.plot(steps, [p["mae"] for p in run["curve"]], color=f"C{variants.index(run['variant'])}",
-                alpha=0.8, label=f"{run['variant']} (seed {run['seed']})")
+        ax.plot(
+            steps,
+            [p["mae"] for p in run["curve"]],
+            color=f"C{variants.index(run['variant'])}",
+            alpha=0.8,
+            label=f"{run['variant']} (seed {run['seed']})",
+        )
     base = np.mean([r["final"]["mean_action_mae"] for r in result["runs"]])
     ax.axhline(base, color="grey", linestyle="--", label="mean action")
     ax.set_xlabel("training step")
@@ -251,25 +310,43 @@ def render_report(result: dict) -> str:
 
     s = result["summary"]
     seeds = result["config"]["seeds"]
-    lines = [f"# ACT benchmark: dense versus sparse touch ({result['episodes']} episodes, {result['frames']} frames, "
-             f"seeds {seeds})", "",
-             "Means over seeds with 95 % CIs (t distribution). MAE: held-out action mean absolute error over every "
-             "frame's full chunk (raw action units); silhouette of the t-SNE map of the held-out frames' tactile "
-             "embeddings, by task and by pressure level (higher = clearer clusters); probe: held-out accuracy of a "
-             "logistic regression on the tactile embedding, fitted on the training episodes (chance: 0.5 for "
-             "pressure, 0.25 for task). Variants: `dense`/`sparse` fuse touch as an image view, `*_token` as one "
-             "token.", "",
-             "| variant | MAE | MAE (normalized) | mean-action MAE | silhouette by task | silhouette by pressure | "
-             "probe pressure | probe task | train steps/s |", "|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"# ACT benchmark: dense versus sparse touch ({result['episodes']} episodes, {result['frames']} frames, "
+        f"seeds {seeds})",
+        "",
+        "Means over seeds with 95 % CIs (t distribution). MAE: held-out action mean absolute error over every "
+        "frame's full chunk (raw action units); silhouette of the t-SNE map of the held-out frames' tactile "
+        "embeddings, by task and by pressure level (higher = clearer clusters); probe: held-out accuracy of a "
+        "logistic regression on the tactile embedding, fitted on the training episodes (chance: 0.5 for "
+        "pressure, 0.25 for task). Variants: `dense`/`sparse` fuse touch as an image view, `*_token` as one "
+        "token.",
+        "",
+        "| variant | MAE | MAE (normalized) | mean-action MAE | silhouette by task | silhouette by pressure | "
+        "probe pressure | probe task | train steps/s |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for name, r in s.items():
-        lines.append(f"| ACT-{name} | {fmt(r['mae'])} | {fmt(r['mae_normalized'])} | "
-                     f"{fmt(r['mean_action_mae'])} | {fmt(r['silhouette_task'])} | {fmt(r['silhouette_pressure'])} | "
-                     f"{fmt(r['probe_pressure'])} | {fmt(r['probe_task'])} | {r['steps_per_s']['mean']:.1f} |")
+        lines.append(
+            f"| ACT-{name} | {fmt(r['mae'])} | {fmt(r['mae_normalized'])} | "
+            f"{fmt(r['mean_action_mae'])} | {fmt(r['silhouette_task'])} | {fmt(r['silhouette_pressure'])} | "
+            f"{fmt(r['probe_pressure'])} | {fmt(r['probe_task'])} | {r['steps_per_s']['mean']:.1f} |"
+        )
     names = list(s)
-    lines += ["", "MAE by task:", "", "| task | " + " | ".join(f"ACT-{n}" for n in names) + " |",
-              "|---|" + "---|" * len(names)]
+    lines += [
+        "",
+        "MAE by task:",
+        "",
+        "| task | " + " | ".join(f"ACT-{n}" for n in names) + " |",
+        "|---|" + "---|" * len(names),
+    ]
     for task in s[names[0]]["mae_by_task"]:
         lines.append(f"| {task} | " + " | ".join(fmt(s[n]["mae_by_task"][task]) for n in names) + " |")
-    lines += ["", "![held-out MAE during training](curves.png)", "", "![t-SNE of tactile embeddings](tsne.png)", "",
-              f"Configuration: `{json.dumps(result['config'])}`."]
+    lines += [
+        "",
+        "![held-out MAE during training](curves.png)",
+        "",
+        "![t-SNE of tactile embeddings](tsne.png)",
+        "",
+        f"Configuration: `{json.dumps(result['config'])}`.",
+    ]
     return "\n".join(lines) + "\n"

@@ -51,19 +51,45 @@ INDEX_FEATURES = {
     "task_index": {"dtype": "int64", "shape": [1], "names": None},
 }
 TACTILE_KEYS = ("observation.tactile.left", "observation.tactile.right", "observation.tactile_carpet")
-_ARROW = {"float32": pa.float32(), "float64": pa.float64(), "int64": pa.int64(), "int32": pa.int32(),
-          "uint16": pa.uint16(), "uint8": pa.uint8(), "bool": pa.bool_()}
+_ARROW = {
+    "float32": pa.float32(),
+    "float64": pa.float64(),
+    "int64": pa.int64(),
+    "int32": pa.int32(),
+    "uint16": pa.uint16(),
+    "uint8": pa.uint8(),
+    "bool": pa.bool_(),
+}
 
 
-def tactile_features(*, state_names: list[str], action_names: list[str], image_shape: tuple[int, int] = (480, 848),
-                     carpet_shape: tuple[int, int] = (32, 32), taxels: int = 1062, fps: int = 30) -> dict:
+def tactile_features(
+    *,
+    state_names: list[str],
+    action_names: list[str],
+    image_shape: tuple[int, int] = (480, 848),
+    carpet_shape: tuple[int, int] = (32, 32),
+    taxels: int = 1062,
+    fps: int = 30,
+) -> dict:
     """The features of the CONTACTMIMIC visual-tactile-action dataset (LeRobot feature dicts)."""
     h, w = image_shape
 
     def video() -> dict:
-        return {"dtype": "video", "shape": [h, w, 3], "names": ["height", "width", "channels"],
-                "info": {"video.height": h, "video.width": w, "video.codec": "h264", "video.pix_fmt": "yuv420p",
-                         "video.is_depth_map": False, "video.fps": fps, "video.channels": 3, "has_audio": False}}
+        return {
+            "dtype": "video",
+            "shape": [h, w, 3],
+            "names": ["height", "width", "channels"],
+            "info": {
+                "video.height": h,
+                "video.width": w,
+                "video.codec": "h264",
+                "video.pix_fmt": "yuv420p",
+                "video.is_depth_map": False,
+                "video.fps": fps,
+                "video.channels": 3,
+                "has_audio": False,
+            },
+        }
 
     return {
         "observation.images.egocentric": video(),
@@ -100,16 +126,20 @@ def _write_json(path: Path, data: dict) -> None:
 def _stats(values: np.ndarray) -> dict:
     """min, max, mean, std over frames (axis 0), per element; count = frames."""
     v = values.astype(np.float64)
-    return {"min": v.min(axis=0).tolist(), "max": v.max(axis=0).tolist(), "mean": v.mean(axis=0).tolist(),
-            "std": v.std(axis=0).tolist(), "count": [len(v)]}
+    return {
+        "min": v.min(axis=0).tolist(),
+        "max": v.max(axis=0).tolist(),
+        "mean": v.mean(axis=0).tolist(),
+        "std": v.std(axis=0).tolist(),
+        "count": [len(v)],
+    }
 
 
 def _image_stats(frames: np.ndarray) -> dict:
     """Per-channel stats of [0, 1] images, shaped (3, 1, 1) as lerobot stores them (every 4th frame)."""
     v = frames[::4].astype(np.float64) / 255.0  # (T, H, W, 3)
     per = lambda f: [[[float(x)]] for x in f(v, axis=(0, 1, 2))]  # noqa: E731
-    return {"min": per(np.min), "max": per(np.max), "mean": per(np.mean), "std": per(np.std),
-            "count": [len(v)]}
+    return {"min": per(np.min), "max": per(np.max), "mean": per(np.mean), "std": per(np.std), "count": [len(v)]}
 
 
 def _merge_stats(a: dict, b: dict) -> dict:
@@ -119,8 +149,13 @@ def _merge_stats(a: dict, b: dict) -> dict:
     n = na + nb
     mean = (na * ma + nb * mb) / n
     var = (na * (sa**2 + (ma - mean) ** 2) + nb * (sb**2 + (mb - mean) ** 2)) / n
-    return {"min": np.minimum(a["min"], b["min"]).tolist(), "max": np.maximum(a["max"], b["max"]).tolist(),
-            "mean": mean.tolist(), "std": np.sqrt(var).tolist(), "count": [int(n)]}
+    return {
+        "min": np.minimum(a["min"], b["min"]).tolist(),
+        "max": np.maximum(a["max"], b["max"]).tolist(),
+        "mean": mean.tolist(),
+        "std": np.sqrt(var).tolist(),
+        "count": [int(n)],
+    }
 
 
 @dataclass
@@ -141,15 +176,26 @@ class DatasetWriter:
             self._info = json.loads((self.root / INFO_PATH).read_text())
             existing = {k: v for k, v in self._info["features"].items() if k not in INDEX_FEATURES}
             if existing != self.features or self._info["fps"] != self.fps:
-                raise ConfigError(f"dataset {self.root} exists with other features or fps; append with the same "
-                                  "ones or write a new dataset.")
+                raise ConfigError(
+                    f"dataset {self.root} exists with other features or fps; append with the same "
+                    "ones or write a new dataset."
+                )
         else:
-            self._info = {"codebase_version": CODEBASE_VERSION, "robot_type": self.robot_type, "total_episodes": 0,
-                          "total_frames": 0, "total_tasks": 0, "chunks_size": CHUNKS_SIZE,
-                          "data_files_size_in_mb": 100, "video_files_size_in_mb": 200, "fps": self.fps,
-                          "splits": {}, "data_path": DATA_PATH,
-                          "video_path": VIDEO_PATH if self.video_keys else None,
-                          "features": self.features | INDEX_FEATURES}
+            self._info = {
+                "codebase_version": CODEBASE_VERSION,
+                "robot_type": self.robot_type,
+                "total_episodes": 0,
+                "total_frames": 0,
+                "total_tasks": 0,
+                "chunks_size": CHUNKS_SIZE,
+                "data_files_size_in_mb": 100,
+                "video_files_size_in_mb": 200,
+                "fps": self.fps,
+                "splits": {},
+                "data_path": DATA_PATH,
+                "video_path": VIDEO_PATH if self.video_keys else None,
+                "features": self.features | INDEX_FEATURES,
+            }
 
     @property
     def video_keys(self) -> list[str]:
@@ -185,21 +231,29 @@ class DatasetWriter:
         check(not missing, f"add_episode: frames lack features {missing}.")
         lengths = {k: len(frames[k]) for k in self.features}
         t = lengths[next(iter(lengths))]
-        check(t > 0 and len(set(lengths.values())) == 1, f"add_episode: every feature needs the same T > 0 frames, "
-              f"got {lengths}.")
+        check(
+            t > 0 and len(set(lengths.values())) == 1,
+            f"add_episode: every feature needs the same T > 0 frames, got {lengths}.",
+        )
         for key, feature in self.features.items():
             value = np.asarray(frames[key])
             if feature["dtype"] == "video":
-                check(value.dtype == np.uint8 and list(value.shape[1:]) == list(feature["shape"]),
-                      f"add_episode: {key} must be (T, {', '.join(map(str, feature['shape']))}) uint8, got "
-                      f"{value.shape} {value.dtype}.")
+                check(
+                    value.dtype == np.uint8 and list(value.shape[1:]) == list(feature["shape"]),
+                    f"add_episode: {key} must be (T, {', '.join(map(str, feature['shape']))}) uint8, got "
+                    f"{value.shape} {value.dtype}.",
+                )
             else:
                 shape, expected = list(value.shape[1:]), list(feature["shape"])
-                check(shape == expected or (expected == [1] and shape == []),
-                      f"add_episode: {key} frames have shape {value.shape[1:]}, the feature says {feature['shape']}.")
+                check(
+                    shape == expected or (expected == [1] and shape == []),
+                    f"add_episode: {key} frames have shape {value.shape[1:]}, the feature says {feature['shape']}.",
+                )
             if key in TACTILE_KEYS:
-                check(value.min() >= 0 and value.max() <= RAW_MAX,
-                      f"add_episode: {key} has values {value.min()}..{value.max()}; raw taxels are 0-{RAW_MAX}.")
+                check(
+                    value.min() >= 0 and value.max() <= RAW_MAX,
+                    f"add_episode: {key} has values {value.min()}..{value.max()}; raw taxels are 0-{RAW_MAX}.",
+                )
         episodes, tasks = self._episodes(), self._tasks()
         episode = len(episodes)
         if task not in tasks:
@@ -216,43 +270,89 @@ class DatasetWriter:
             if list(feature["shape"]) == [1]:
                 value = value.reshape(t)
             columns[key] = pa.array(value.tolist(), type=_arrow_type(feature))
-        columns |= {"timestamp": pa.array(np.arange(t, dtype=np.float32) / self.fps, pa.float32()),
-                    "frame_index": pa.array(np.arange(t), pa.int64()),
-                    "episode_index": pa.array(np.full(t, episode), pa.int64()),
-                    "index": pa.array(np.arange(start, start + t), pa.int64()),
-                    "task_index": pa.array(np.full(t, task_index), pa.int64())}
+        columns |= {
+            "timestamp": pa.array(np.arange(t, dtype=np.float32) / self.fps, pa.float32()),
+            "frame_index": pa.array(np.arange(t), pa.int64()),
+            "episode_index": pa.array(np.full(t, episode), pa.int64()),
+            "index": pa.array(np.arange(start, start + t), pa.int64()),
+            "task_index": pa.array(np.full(t, task_index), pa.int64()),
+        }
         data_path = self.root / DATA_PATH.format(chunk_index=chunk, file_index=file)
         _atomic_write(data_path, lambda tmp: pq.write_table(pa.table(columns), tmp))
-        row = {"episode_index": episode, "tasks": [task], "length": t, "data/chunk_index": chunk,
-               "data/file_index": file, "dataset_from_index": start, "dataset_to_index": start + t}
+        row = {
+            "episode_index": episode,
+            "tasks": [task],
+            "length": t,
+            "data/chunk_index": chunk,
+            "data/file_index": file,
+            "dataset_from_index": start,
+            "dataset_to_index": start + t,
+        }
         for key in self.video_keys:
-            write_mp4(list(frames[key]), self.root / VIDEO_PATH.format(video_key=key, chunk_index=chunk,
-                                                                          file_index=file), self.fps)
-            row |= {f"videos/{key}/chunk_index": chunk, f"videos/{key}/file_index": file,
-                    f"videos/{key}/from_timestamp": 0.0, f"videos/{key}/to_timestamp": t / self.fps}
+            write_mp4(
+                list(frames[key]),
+                self.root / VIDEO_PATH.format(video_key=key, chunk_index=chunk, file_index=file),
+                self.fps,
+            )
+            row |= {
+                f"videos/{key}/chunk_index": chunk,
+                f"videos/{key}/file_index": file,
+                f"videos/{key}/from_timestamp": 0.0,
+                f"videos/{key}/to_timestamp": t / self.fps,
+            }
         row |= {"meta/episodes/chunk_index": 0, "meta/episodes/file_index": 0}
         # 2. the metadata, each file atomically, episodes last but one and info last
         stats_path = self.root / STATS_PATH
         old = json.loads(stats_path.read_text()) if stats_path.is_file() else {}
         stats = {}
         for key, feature in self.features.items():
-            new = (_image_stats(np.asarray(frames[key])) if feature["dtype"] == "video"
-                   else _stats(np.asarray(frames[key]).reshape(t, -1) if list(feature["shape"]) == [1]
-                               else np.asarray(frames[key])))
+            new = (
+                _image_stats(np.asarray(frames[key]))
+                if feature["dtype"] == "video"
+                else _stats(
+                    np.asarray(frames[key]).reshape(t, -1) if list(feature["shape"]) == [1] else np.asarray(frames[key])
+                )
+            )
             stats[key] = _merge_stats(old[key], new) if key in old else new
         _write_json(stats_path, stats)
         task_table = pa.table({"task_index": pa.array(range(len(tasks)), pa.int64()), "task": pa.array(tasks)})
-        task_table = task_table.replace_schema_metadata({"pandas": json.dumps(
-            {"index_columns": ["task"], "column_indexes": [], "columns": [
-                {"name": "task_index", "field_name": "task_index", "pandas_type": "int64", "numpy_type": "int64",
-                 "metadata": None},
-                {"name": "task", "field_name": "task", "pandas_type": "unicode", "numpy_type": "object",
-                 "metadata": None}], "pandas_version": "2.2.0"})})
+        task_table = task_table.replace_schema_metadata(
+            {
+                "pandas": json.dumps(
+                    {
+                        "index_columns": ["task"],
+                        "column_indexes": [],
+                        "columns": [
+                            {
+                                "name": "task_index",
+                                "field_name": "task_index",
+                                "pandas_type": "int64",
+                                "numpy_type": "int64",
+                                "metadata": None,
+                            },
+                            {
+                                "name": "task",
+                                "field_name": "task",
+                                "pandas_type": "unicode",
+                                "numpy_type": "object",
+                                "metadata": None,
+                            },
+                        ],
+                        "pandas_version": "2.2.0",
+                    }
+                )
+            }
+        )
         _atomic_write(self.root / TASKS_PATH, lambda tmp: pq.write_table(task_table, tmp))
-        _atomic_write(self.root / EPISODES_PATH, lambda tmp: pq.write_table(pa.Table.from_pylist([*episodes, row]),
-                                                                            tmp))
-        self._info |= {"total_episodes": episode + 1, "total_frames": start + t, "total_tasks": len(tasks),
-                       "splits": {"train": f"0:{episode + 1}"}}
+        _atomic_write(
+            self.root / EPISODES_PATH, lambda tmp: pq.write_table(pa.Table.from_pylist([*episodes, row]), tmp)
+        )
+        self._info |= {
+            "total_episodes": episode + 1,
+            "total_frames": start + t,
+            "total_tasks": len(tasks),
+            "splits": {"train": f"0:{episode + 1}"},
+        }
         _write_json(self.root / INFO_PATH, self._info)
         return episode
 
@@ -281,8 +381,9 @@ class Dataset:
         if not isinstance(info, dict):
             raise ConfigError(f"{root / INFO_PATH} is not a JSON object.")
         if info.get("codebase_version") != CODEBASE_VERSION:
-            raise ConfigError(f"{root}: codebase_version {info.get('codebase_version')!r}, "
-                              f"expected {CODEBASE_VERSION}.")
+            raise ConfigError(
+                f"{root}: codebase_version {info.get('codebase_version')!r}, expected {CODEBASE_VERSION}."
+            )
         stats = json.loads((root / STATS_PATH).read_text()) if (root / STATS_PATH).is_file() else {}
         tasks = pq.read_table(root / TASKS_PATH).to_pydict() if (root / TASKS_PATH).is_file() else {"task": []}
         order = np.argsort(tasks.get("task_index", []))
@@ -295,17 +396,23 @@ class Dataset:
 
         check(0 <= index < len(self.episodes), f"episode {index} out of range [0, {len(self.episodes)}).")
         row = self.episodes[index]
-        path = self.root / self.info["data_path"].format(chunk_index=row["data/chunk_index"],
-                                                          file_index=row["data/file_index"])
+        path = self.root / self.info["data_path"].format(
+            chunk_index=row["data/chunk_index"], file_index=row["data/file_index"]
+        )
         table = pq.read_table(path)
         table = table.filter(pc.equal(table.column("episode_index"), index))
         out = {}
         for key, feature in self.info["features"].items():
             if feature["dtype"] == "video":
                 if videos:
-                    out[key] = read_mp4(self.root / self.info["video_path"].format(
-                        video_key=key, chunk_index=row[f"videos/{key}/chunk_index"],
-                        file_index=row[f"videos/{key}/file_index"]))
+                    out[key] = read_mp4(
+                        self.root
+                        / self.info["video_path"].format(
+                            video_key=key,
+                            chunk_index=row[f"videos/{key}/chunk_index"],
+                            file_index=row[f"videos/{key}/file_index"],
+                        )
+                    )
                 continue
             column = table.column(key)
             out[key] = np.asarray(column.to_pylist(), dtype=feature["dtype"])

@@ -66,8 +66,9 @@ class Region:
 
     def positions(self) -> np.ndarray:
         """(rows * cols, 3) taxel positions, row-major: rows along y (toward the fingertip), columns along x."""
-        r, c = np.meshgrid(np.arange(self.rows) - (self.rows - 1) / 2, np.arange(self.cols) - (self.cols - 1) / 2,
-                           indexing="ij")
+        r, c = np.meshgrid(
+            np.arange(self.rows) - (self.rows - 1) / 2, np.arange(self.cols) - (self.cols - 1) / 2, indexing="ij"
+        )
         grid = np.stack([c.ravel() * self.pitch, r.ravel() * self.pitch, np.zeros(self.size)], axis=1)
         return grid + np.asarray(self.center)
 
@@ -76,13 +77,18 @@ def _vendor_regions() -> list[tuple[str, str, int, int, tuple[float, float, floa
     out = []
     for i, finger in enumerate(FINGERS):  # fingers 20 mm apart across the palm, segments along y
         x = -0.03 + 0.02 * i
-        out += [(finger, "tip", 3, 3, (x, 0.175, 0.0), 0.0015), (finger, "nail", 12, 8, (x, 0.150, 0.0), 0.0025),
-                (finger, "pad", 10, 8, (x, 0.115, 0.0), 0.0025)]
-    out += [("thumb", "tip", 3, 3, (-0.065, 0.125, 0.0), 0.0015),
-            ("thumb", "nail", 12, 8, (-0.065, 0.100, 0.0), 0.0025),
-            ("thumb", "middle", 3, 3, (-0.060, 0.075, 0.0), 0.0015),
-            ("thumb", "pad", 12, 8, (-0.055, 0.050, 0.0), 0.0025),
-            ("palm", "palm", 8, 14, (0.0, 0.045, 0.0), 0.005)]
+        out += [
+            (finger, "tip", 3, 3, (x, 0.175, 0.0), 0.0015),
+            (finger, "nail", 12, 8, (x, 0.150, 0.0), 0.0025),
+            (finger, "pad", 10, 8, (x, 0.115, 0.0), 0.0025),
+        ]
+    out += [
+        ("thumb", "tip", 3, 3, (-0.065, 0.125, 0.0), 0.0015),
+        ("thumb", "nail", 12, 8, (-0.065, 0.100, 0.0), 0.0025),
+        ("thumb", "middle", 3, 3, (-0.060, 0.075, 0.0), 0.0015),
+        ("thumb", "pad", 12, 8, (-0.055, 0.050, 0.0), 0.0025),
+        ("palm", "palm", 8, 14, (0.0, 0.045, 0.0), 0.005),
+    ]
     return out
 
 
@@ -97,8 +103,11 @@ class TaxelLayout:
         at = 0
         for region in self.regions:
             check(region.rows > 0 and region.cols > 0, f"region {region.name}: rows and cols must be > 0.")
-            check(region.start == at, f"region {region.name} starts at {region.start}, expected {at}: regions must "
-                  "cover the indices in order without gaps or overlaps.")
+            check(
+                region.start == at,
+                f"region {region.name} starts at {region.start}, expected {at}: regions must "
+                "cover the indices in order without gaps or overlaps.",
+            )
             at = region.stop
         names = [r.name for r in self.regions]
         check(len(set(names)) == len(names), f"TaxelLayout region names repeat: {names}.")
@@ -123,8 +132,18 @@ class TaxelLayout:
 
     def table(self) -> list[dict]:
         """One row per region: name, grid shape, index range (what docs and viewers show)."""
-        return [{"region": r.name, "finger": r.finger, "part": r.part, "grid": [r.rows, r.cols],
-                 "start": r.start, "stop": r.stop, "taxels": r.size} for r in self.regions]
+        return [
+            {
+                "region": r.name,
+                "finger": r.finger,
+                "part": r.part,
+                "grid": [r.rows, r.cols],
+                "start": r.start,
+                "stop": r.stop,
+                "taxels": r.size,
+            }
+            for r in self.regions
+        ]
 
     def positions(self, hand: str = "right") -> np.ndarray:
         """(num_taxels, 3) every taxel's position on the nominal hand model; the left hand mirrors x."""
@@ -152,13 +171,16 @@ class TaxelLayout:
     def sparse(self, frames: np.ndarray, pool: str = "mean") -> np.ndarray:
         """(..., num_sparse) pooled values of (..., num_taxels) readings (raw or normalized)."""
         frames = np.asarray(frames)
-        check(frames.shape[-1] == self.num_taxels,
-              f"sparse: readings must end in {self.num_taxels} taxels, got shape {frames.shape}.")
+        check(
+            frames.shape[-1] == self.num_taxels,
+            f"sparse: readings must end in {self.num_taxels} taxels, got shape {frames.shape}.",
+        )
         reduce = {"mean": np.mean, "max": np.max}.get(pool)
         if reduce is None:
             raise ConfigError(f"sparse: pool must be 'mean' or 'max', got {pool!r}.")
-        return np.stack([reduce(frames[..., idx].astype(np.float64), axis=-1) for _, idx in self.sparse_groups()],
-                        axis=-1)
+        return np.stack(
+            [reduce(frames[..., idx].astype(np.float64), axis=-1) for _, idx in self.sparse_groups()], axis=-1
+        )
 
     # -- files -------------------------------------------------------------------------------------
 
@@ -174,8 +196,10 @@ class TaxelLayout:
             rows = json.loads(path.read_text())["regions"]
             return cls(tuple(Region(**(r | {"center": tuple(r["center"])})) for r in rows))
         except (json.JSONDecodeError, KeyError, TypeError) as err:
-            raise ConfigError(f"taxel layout {path}: expected {{'regions': [{{finger, part, rows, cols, start, "
-                              f"center, pitch}}, ...]}} ({err}).") from err
+            raise ConfigError(
+                f"taxel layout {path}: expected {{'regions': [{{finger, part, rows, cols, start, "
+                f"center, pitch}}, ...]}} ({err})."
+            ) from err
 
 
 def normalize(raw: np.ndarray) -> np.ndarray:

@@ -32,10 +32,19 @@ from contactmimic.tactile.layout import RAW_MAX
 class ContactPatchModel:
     """Raw taxel readings of one or more hands from the contacts of a MuJoCo state."""
 
-    def __init__(self, model: mujoco.MjModel, taxel_sites: dict[str, list[int]], *, sigma: float = 0.003,
-                 pressure_scale: float = 5e4, noise: float = 6.0) -> None:
-        check(sigma > 0 and pressure_scale > 0 and noise >= 0,
-              f"contact patch: need sigma > 0, pressure_scale > 0, noise >= 0; got {sigma}, {pressure_scale}, {noise}.")
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        taxel_sites: dict[str, list[int]],
+        *,
+        sigma: float = 0.003,
+        pressure_scale: float = 5e4,
+        noise: float = 6.0,
+    ) -> None:
+        check(
+            sigma > 0 and pressure_scale > 0 and noise >= 0,
+            f"contact patch: need sigma > 0, pressure_scale > 0, noise >= 0; got {sigma}, {pressure_scale}, {noise}.",
+        )
         self.model = model
         self.sigma, self.pressure_scale, self.noise = sigma, pressure_scale, noise
         self.hands = tuple(taxel_sites)

@@ -89,21 +89,27 @@ class SynthCfg:
 
 def _object_xml(kind: str) -> str:
     if kind == "towel":
-        return ('<flexcomp name="towel" type="grid" count="14 14 1" spacing="0.016 0.016 0.016" pos="0 0 0.006" '
-                'radius="0.003" dim="2" mass="0.08" rgba="0.3 0.5 0.9 1"><contact condim="3" selfcollide="none" '
-                'solref="0.005 1"/><edge equality="true" damping="0.01"/></flexcomp>')
-    return ('<flexcomp name="sponge" type="grid" count="7 7 3" spacing="0.02 0.02 0.02" pos="0 0 0.023" '
-            'radius="0.003" dim="3" mass="0.05" dof="trilinear" rgba="0.95 0.85 0.2 1"><contact condim="3" '
-            'selfcollide="none" solref="0.005 1"/><elasticity young="1.5e4" poisson="0.2" damping="0.002"/></flexcomp>')
+        return (
+            '<flexcomp name="towel" type="grid" count="14 14 1" spacing="0.016 0.016 0.016" pos="0 0 0.006" '
+            'radius="0.003" dim="2" mass="0.08" rgba="0.3 0.5 0.9 1"><contact condim="3" selfcollide="none" '
+            'solref="0.005 1"/><edge equality="true" damping="0.01"/></flexcomp>'
+        )
+    return (
+        '<flexcomp name="sponge" type="grid" count="7 7 3" spacing="0.02 0.02 0.02" pos="0 0 0.023" '
+        'radius="0.003" dim="3" mass="0.05" dof="trilinear" rgba="0.95 0.85 0.2 1"><contact condim="3" '
+        'selfcollide="none" solref="0.005 1"/><elasticity young="1.5e4" poisson="0.2" damping="0.002"/></flexcomp>'
+    )
 
 
 def _taxel_site(body: mujoco.MjsBody, name: str, pos, pitch: float) -> None:
-    body.add_site(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, pos=list(pos), size=[pitch, pitch, 0.004],
-                  rgba=[1, 0, 0, 0])
+    body.add_site(
+        name=name, type=mujoco.mjtGeom.mjGEOM_BOX, pos=list(pos), size=[pitch, pitch, 0.004], rgba=[1, 0, 0, 0]
+    )
 
 
-def _region_sites(body: mujoco.MjsBody, region: Region, hand: str, center_y: float, face_z: float,
-                  pitch: float) -> list[str]:
+def _region_sites(
+    body: mujoco.MjsBody, region: Region, hand: str, center_y: float, face_z: float, pitch: float
+) -> list[str]:
     """Sites of one region on a segment's palmar face (+z of the segment), rows along the segment (y)."""
     names = []
     for i in range(region.rows):
@@ -121,48 +127,119 @@ def _add_hand(spec: mujoco.MjSpec, hand: str, layout: TaxelLayout, y0: float, to
     side = 1.0 if hand == "left" else -1.0
     base = spec.worldbody.add_body(name=f"{hand}_arm", pos=[-0.02, y0, 0.16], mass=1.0, inertia=[0.01, 0.01, 0.01])
     for axis, vec in zip("xyz", ([1, 0, 0], [0, 1, 0], [0, 0, 1]), strict=True):
-        base.add_joint(name=f"{hand}_{axis}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=vec, damping=20.0,
-                       armature=0.5, range=[-0.2, 0.2])
+        base.add_joint(
+            name=f"{hand}_{axis}",
+            type=mujoco.mjtJoint.mjJNT_SLIDE,
+            axis=vec,
+            damping=20.0,
+            armature=0.5,
+            range=[-0.2, 0.2],
+        )
     # hand frame: x across the palm, y along the fingers, z out of the palm; world: fingers +x, palm down
     palm = base.add_body(name=f"{hand}_palm", quat=[0.0, 0.7071068, 0.7071068, 0.0])  # R = [[0,1,0],[1,0,0],[0,0,-1]]
-    palm.add_geom(name=f"{hand}_palm", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.042, 0.048, 0.01], mass=0.4,
-                  rgba=[0.75, 0.75, 0.78, 1])
+    palm.add_geom(
+        name=f"{hand}_palm",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[0.042, 0.048, 0.01],
+        mass=0.4,
+        rgba=[0.75, 0.75, 0.78, 1],
+    )
     sites: dict[str, list[str]] = {}
     pal = layout.region("palm")
     sites["palm"] = _region_sites(palm, pal, hand, 0.0, 0.01, 0.005)
     for k, finger in enumerate(FINGERS):
         x = (-0.027 + 0.018 * k) * side
         prox = palm.add_body(name=f"{hand}_{finger}_proximal", pos=[x, 0.048, 0.0])
-        prox.add_joint(name=f"{hand}_{finger}_flex", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[1, 0, 0],
-                       range=[0.0, 1.6], damping=0.05, armature=0.001)
-        prox.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, pos=[0, 0.022, 0], size=[0.0085, 0.022, 0.006], mass=0.02,
-                      rgba=[0.75, 0.75, 0.78, 1])
+        prox.add_joint(
+            name=f"{hand}_{finger}_flex",
+            type=mujoco.mjtJoint.mjJNT_HINGE,
+            axis=[1, 0, 0],
+            range=[0.0, 1.6],
+            damping=0.05,
+            armature=0.001,
+        )
+        prox.add_geom(
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            pos=[0, 0.022, 0],
+            size=[0.0085, 0.022, 0.006],
+            mass=0.02,
+            rgba=[0.75, 0.75, 0.78, 1],
+        )
         dist = prox.add_body(name=f"{hand}_{finger}_distal", pos=[0, 0.044, 0.0])
-        dist.add_joint(name=f"{hand}_{finger}_distal", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[1, 0, 0],
-                       range=[0.0, 1.6], damping=0.05, armature=0.001)
-        dist.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, pos=[0, 0.017, 0], size=[0.0085, 0.017, 0.006], mass=0.01,
-                      rgba=[0.75, 0.75, 0.78, 1])
-        spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, name1=f"{hand}_{finger}_distal", name2=f"{hand}_{finger}_flex",
-                          objtype=mujoco.mjtObj.mjOBJ_JOINT, data=[0, 1] + [0] * 10)
+        dist.add_joint(
+            name=f"{hand}_{finger}_distal",
+            type=mujoco.mjtJoint.mjJNT_HINGE,
+            axis=[1, 0, 0],
+            range=[0.0, 1.6],
+            damping=0.05,
+            armature=0.001,
+        )
+        dist.add_geom(
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            pos=[0, 0.017, 0],
+            size=[0.0085, 0.017, 0.006],
+            mass=0.01,
+            rgba=[0.75, 0.75, 0.78, 1],
+        )
+        spec.add_equality(
+            type=mujoco.mjtEq.mjEQ_JOINT,
+            name1=f"{hand}_{finger}_distal",
+            name2=f"{hand}_{finger}_flex",
+            objtype=mujoco.mjtObj.mjOBJ_JOINT,
+            data=[0, 1] + [0] * 10,
+        )
         sites[f"{finger}_pad"] = _region_sites(prox, layout.region(f"{finger}_pad"), hand, 0.022, 0.006, 0.002)
         sites[f"{finger}_nail"] = _region_sites(dist, layout.region(f"{finger}_nail"), hand, 0.014, 0.006, 0.002)
         sites[f"{finger}_tip"] = _region_sites(dist, layout.region(f"{finger}_tip"), hand, 0.031, 0.006, 0.002)
     thumb = palm.add_body(name=f"{hand}_thumb_base", pos=[-0.05 * side, -0.01, 0.0])
-    thumb.add_joint(name=f"{hand}_thumb_yaw", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0], range=[-0.3, 1.2],
-                    damping=0.05, armature=0.001)
+    thumb.add_joint(
+        name=f"{hand}_thumb_yaw",
+        type=mujoco.mjtJoint.mjJNT_HINGE,
+        axis=[0, 1, 0],
+        range=[-0.3, 1.2],
+        damping=0.05,
+        armature=0.001,
+    )
     thumb.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.008, 0, 0], mass=0.01, rgba=[0.75, 0.75, 0.78, 1])
     tprox = thumb.add_body(name=f"{hand}_thumb_proximal", quat=[0.924, 0, 0, 0.383 * side])
-    tprox.add_joint(name=f"{hand}_thumb_flex", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[1, 0, 0], range=[0.0, 1.2],
-                    damping=0.05, armature=0.001)
-    tprox.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, pos=[0, 0.02, 0], size=[0.009, 0.02, 0.007], mass=0.02,
-                   rgba=[0.75, 0.75, 0.78, 1])
+    tprox.add_joint(
+        name=f"{hand}_thumb_flex",
+        type=mujoco.mjtJoint.mjJNT_HINGE,
+        axis=[1, 0, 0],
+        range=[0.0, 1.2],
+        damping=0.05,
+        armature=0.001,
+    )
+    tprox.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        pos=[0, 0.02, 0],
+        size=[0.009, 0.02, 0.007],
+        mass=0.02,
+        rgba=[0.75, 0.75, 0.78, 1],
+    )
     tdist = tprox.add_body(name=f"{hand}_thumb_distal", pos=[0, 0.04, 0])
-    tdist.add_joint(name=f"{hand}_thumb_distal", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[1, 0, 0], range=[0.0, 1.2],
-                    damping=0.05, armature=0.001)
-    tdist.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, pos=[0, 0.017, 0], size=[0.009, 0.017, 0.007], mass=0.01,
-                   rgba=[0.75, 0.75, 0.78, 1])
-    spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, name1=f"{hand}_thumb_distal", name2=f"{hand}_thumb_flex",
-                      objtype=mujoco.mjtObj.mjOBJ_JOINT, data=[0, 1] + [0] * 10)
+    tdist.add_joint(
+        name=f"{hand}_thumb_distal",
+        type=mujoco.mjtJoint.mjJNT_HINGE,
+        axis=[1, 0, 0],
+        range=[0.0, 1.2],
+        damping=0.05,
+        armature=0.001,
+    )
+    tdist.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        pos=[0, 0.017, 0],
+        size=[0.009, 0.017, 0.007],
+        mass=0.01,
+        rgba=[0.75, 0.75, 0.78, 1],
+    )
+    spec.add_equality(
+        type=mujoco.mjtEq.mjEQ_JOINT,
+        name1=f"{hand}_thumb_distal",
+        name2=f"{hand}_thumb_flex",
+        objtype=mujoco.mjtObj.mjOBJ_JOINT,
+        data=[0, 1] + [0] * 10,
+    )
     sites["thumb_middle"] = _region_sites(tprox, layout.region("thumb_middle"), hand, 0.005, 0.007, 0.002)
     sites["thumb_pad"] = _region_sites(tprox, layout.region("thumb_pad"), hand, 0.024, 0.007, 0.002)
     sites["thumb_nail"] = _region_sites(tdist, layout.region("thumb_nail"), hand, 0.014, 0.007, 0.002)
@@ -189,17 +266,23 @@ def synth_spec(kind: str, layout: TaxelLayout | None = None, touch_sensors: bool
         '<visual><global offwidth="1280" offheight="720"/></visual>'
         '<worldbody><light pos="0 0 1.5" dir="0 0 -1" diffuse="0.8 0.8 0.8"/>'
         '<geom name="table" type="plane" size="0.6 0.6 0.05" rgba="0.55 0.45 0.35 1"/>'
-        f'{_object_xml(kind)}</worldbody></mujoco>')
+        f"{_object_xml(kind)}</worldbody></mujoco>"
+    )
     rows, cols = CARPET
     cell = CARPET_SIZE / cols
     for r in range(rows):
         for c in range(cols):
             name = f"carpet:{r * cols + c}"
-            spec.worldbody.add_site(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=[cell / 2, cell / 2, 0.003],
-                                    pos=[(c - (cols - 1) / 2) * cell, (r - (rows - 1) / 2) * cell, 0.0],
-                                    rgba=[0, 0, 0, 0])
-            spec.add_sensor(name=name, type=mujoco.mjtSensor.mjSENS_TOUCH, objtype=mujoco.mjtObj.mjOBJ_SITE,
-                            objname=name)
+            spec.worldbody.add_site(
+                name=name,
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=[cell / 2, cell / 2, 0.003],
+                pos=[(c - (cols - 1) / 2) * cell, (r - (rows - 1) / 2) * cell, 0.0],
+                rgba=[0, 0, 0, 0],
+            )
+            spec.add_sensor(
+                name=name, type=mujoco.mjtSensor.mjSENS_TOUCH, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=name
+            )
     for hand, y0 in (("left", 0.11), ("right", -0.11)):
         _add_hand(spec, hand, layout, y0, touch_sensors)
     for body in spec.bodies:  # the arms carry the hands' weight: only the PD targets press
@@ -249,10 +332,13 @@ class Generator:
         taxel_names = {h: [f"taxel:{h}:{i}" for i in range(self.layout.num_taxels)] for h in HANDS}
         if cfg.touch == "sites":
             self._taxels = {h: np.array([sensor(n) for n in names]) for h, names in taxel_names.items()}
-        self.patch = ContactPatchModel(self.model, {h: [self.model.site(n).id for n in names]
-                                                    for h, names in taxel_names.items()},
-                                       sigma=cfg.patch_sigma, pressure_scale=cfg.patch_pressure_scale,
-                                       noise=cfg.taxel_noise)
+        self.patch = ContactPatchModel(
+            self.model,
+            {h: [self.model.site(n).id for n in names] for h, names in taxel_names.items()},
+            sigma=cfg.patch_sigma,
+            pressure_scale=cfg.patch_pressure_scale,
+            noise=cfg.taxel_noise,
+        )
         self._carpet = np.array([sensor(f"carpet:{i}") for i in range(CARPET[0] * CARPET[1])])
         self._act = {h: [self.model.actuator(f"{h}_{n}").id for n in ACTUATED] for h in HANDS}
         self._qpos = {h: [self.model.jnt_qposadr[self.model.actuator_trnid[a, 0]] for a in self._act[h]] for h in HANDS}
@@ -272,8 +358,10 @@ class Generator:
 
     def _cameras(self) -> tuple[np.ndarray, np.ndarray]:
         cams = []
-        for lookat, distance, azimuth, elevation in (((0.05, 0.0, 0.0), 0.55, 180.0, -55.0),
-                                                     ((0.0, 0.0, 0.05), 1.0, -90.0, -20.0)):
+        for lookat, distance, azimuth, elevation in (
+            ((0.05, 0.0, 0.0), 0.55, 180.0, -55.0),
+            ((0.0, 0.0, 0.05), 1.0, -90.0, -20.0),
+        ):
             cam = mujoco.MjvCamera()
             cam.type = mujoco.mjtCamera.mjCAMERA_FREE
             cam.lookat[:], cam.distance, cam.azimuth, cam.elevation = lookat, distance, azimuth, elevation
@@ -296,8 +384,16 @@ class Generator:
         wipe = rng.uniform(0.0, 0.012)
         frames_n = round(cfg.seconds * cfg.fps)
         substeps = round(1.0 / (cfg.fps * m.opt.timestep))
-        out = {k: [] for k in ("observation.tactile.left", "observation.tactile.right", "observation.tactile_carpet",
-                               "observation.state", "action")}
+        out = {
+            k: []
+            for k in (
+                "observation.tactile.left",
+                "observation.tactile.right",
+                "observation.tactile_carpet",
+                "observation.state",
+                "action",
+            )
+        }
         if self._renderer is not None:
             out |= {"observation.images.egocentric": [], "observation.images.third_person": []}
         top = OBJECT_TOP[self.kind]
@@ -306,7 +402,7 @@ class Generator:
             action = np.concatenate([_targets(phase, top, depth, grip, offsets[h], wipe) for h in HANDS])
             action = action + rng.normal(0.0, 0.002, action.shape)  # teleoperator jitter
             for i, h in enumerate(HANDS):
-                d.ctrl[self._act[h]] = action[9 * i:9 * (i + 1)]
+                d.ctrl[self._act[h]] = action[9 * i : 9 * (i + 1)]
             # sensors (the carpet's, and the taxels' in the ``sites`` model) only on the recorded substep
             m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
             for _ in range(substeps - 1):
@@ -322,7 +418,8 @@ class Generator:
             out["observation.tactile.left"].append(raw["left"])
             out["observation.tactile.right"].append(raw["right"])
             out["observation.tactile_carpet"].append(
-                _saturate(d.sensordata[self._carpet], cfg.carpet_force_scale).reshape(CARPET))
+                _saturate(d.sensordata[self._carpet], cfg.carpet_force_scale).reshape(CARPET)
+            )
             out["observation.state"].append(np.concatenate([d.qpos[self._qpos[h]] for h in HANDS]).astype(np.float32))
             out["action"].append(action.astype(np.float32))
             if self._renderer is not None:
@@ -352,8 +449,13 @@ def synth_dataset(out: str | Path, episodes_per_task: int, cfg: SynthCfg = Synth
     from contactmimic.tactile.dataset import DatasetWriter, tactile_features
 
     check(episodes_per_task >= 1, f"episodes_per_task must be >= 1, got {episodes_per_task}.")
-    features = tactile_features(state_names=state_names(), action_names=state_names(),
-                                image_shape=(cfg.height, cfg.width), carpet_shape=CARPET, fps=cfg.fps)
+    features = tactile_features(
+        state_names=state_names(),
+        action_names=state_names(),
+        image_shape=(cfg.height, cfg.width),
+        carpet_shape=CARPET,
+        fps=cfg.fps,
+    )
     if not cfg.render:
         features = {k: v for k, v in features.items() if v["dtype"] != "video"}
     writer = DatasetWriter(Path(out), features, cfg.fps, robot_type="cartesian_arms_two_inspire_like_hands")
@@ -361,9 +463,11 @@ def synth_dataset(out: str | Path, episodes_per_task: int, cfg: SynthCfg = Synth
     have = writer.num_episodes
     check(have <= len(plan), f"dataset {out} already holds {have} episodes, more than the {len(plan)} asked for.")
     for k, (kind, level) in enumerate(plan[:have]):
-        check(writer.episode_task(k) == TASKS[(kind, level)],
-              f"dataset {out} was written with other settings (episode {k} is not {TASKS[(kind, level)]!r}); "
-              "continue it with the same command or write a new dataset.")
+        check(
+            writer.episode_task(k) == TASKS[(kind, level)],
+            f"dataset {out} was written with other settings (episode {k} is not {TASKS[(kind, level)]!r}); "
+            "continue it with the same command or write a new dataset.",
+        )
     written = have
     for kind in OBJECTS:
         todo = [k for k in range(have, len(plan)) if plan[k][0] == kind]
@@ -378,5 +482,10 @@ def synth_dataset(out: str | Path, episodes_per_task: int, cfg: SynthCfg = Synth
                 log.info("synth: %s episode %d written", episode.task, written)
         finally:
             gen.close()
-    return {"out": str(out), "episodes": written, "frames": written * round(cfg.seconds * cfg.fps),
-            "render": cfg.render, "continued_from": have}
+    return {
+        "out": str(out),
+        "episodes": written,
+        "frames": written * round(cfg.seconds * cfg.fps),
+        "render": cfg.render,
+        "continued_from": have,
+    }

@@ -68,8 +68,14 @@ def hold_frames(dataset_root: str | Path, layout: TaxelLayout | None = None) -> 
         task.append(np.full(count, name, dtype=object))
     check(len(dense) > 0, f"touch probe: {dataset_root} has no episodes.")
     cat = np.concatenate
-    return TouchFrames(dense=cat(dense), sparse=cat(sparse), pressure=cat(pressure), object=cat(obj),
-                       episode=cat(episode), task=cat(task))
+    return TouchFrames(
+        dense=cat(dense),
+        sparse=cat(sparse),
+        pressure=cat(pressure),
+        object=cat(obj),
+        episode=cat(episode),
+        task=cat(task),
+    )
 
 
 def held_out_split(frames: TouchFrames, test_fraction: float = 0.34, seed: int = 0) -> np.ndarray:
@@ -86,8 +92,7 @@ def held_out_split(frames: TouchFrames, test_fraction: float = 0.34, seed: int =
     return test
 
 
-def probe_accuracy(frames: TouchFrames, target: str, view: str, test: np.ndarray | None = None,
-                   seed: int = 0) -> float:
+def probe_accuracy(frames: TouchFrames, target: str, view: str, test: np.ndarray | None = None, seed: int = 0) -> float:
     """Held-out accuracy of a logistic regression reading ``target`` from one frame's ``view``."""
     from sklearn.linear_model import LogisticRegression
     from sklearn.pipeline import make_pipeline

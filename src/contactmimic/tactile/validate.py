@@ -31,8 +31,16 @@ from contactmimic.tactile.dataset import (
 )
 from contactmimic.tactile.layout import RAW_MAX
 
-REQUIRED_INFO = ("codebase_version", "fps", "features", "data_path", "total_episodes", "total_frames", "total_tasks",
-                 "chunks_size")
+REQUIRED_INFO = (
+    "codebase_version",
+    "fps",
+    "features",
+    "data_path",
+    "total_episodes",
+    "total_frames",
+    "total_tasks",
+    "chunks_size",
+)
 
 
 def validate(root: str | Path) -> dict:
@@ -67,15 +75,18 @@ def validate(root: str | Path) -> dict:
     if info["total_frames"] != total:
         problems.append(f"{INFO_PATH}: total_frames {info['total_frames']} but the episodes hold {total}")
     if info["total_tasks"] != len(tasks.get("task", [])):
-        problems.append(f"{INFO_PATH}: total_tasks {info['total_tasks']} but {TASKS_PATH} has "
-                        f"{len(tasks.get('task', []))}")
+        problems.append(
+            f"{INFO_PATH}: total_tasks {info['total_tasks']} but {TASKS_PATH} has {len(tasks.get('task', []))}"
+        )
     referenced, expected_from = set(), 0
     for e in episodes:
         ep, t = e["episode_index"], e["length"]
         where = f"episode {ep}"
         if e["dataset_from_index"] != expected_from or e["dataset_to_index"] != expected_from + t:
-            problems.append(f"{where}: dataset_from/to_index {e['dataset_from_index']}..{e['dataset_to_index']}, "
-                            f"expected {expected_from}..{expected_from + t}")
+            problems.append(
+                f"{where}: dataset_from/to_index {e['dataset_from_index']}..{e['dataset_to_index']}, "
+                f"expected {expected_from}..{expected_from + t}"
+            )
         expected_from += t
         path = root / info["data_path"].format(chunk_index=e["data/chunk_index"], file_index=e["data/file_index"])
         referenced.add(path)
@@ -94,10 +105,12 @@ def validate(root: str | Path) -> dict:
         stamps = table.column("timestamp").to_numpy()
         if not np.allclose(stamps, frame_index / fps, atol=1e-4):
             bad = int(np.argmax(~np.isclose(stamps, frame_index / fps, atol=1e-4)))
-            problems.append(f"{where}: timestamp {stamps[bad]:.4f} at frame {bad}, expected {bad / fps:.4f} "
-                            f"(fps {fps})")
-        if not np.array_equal(table.column("index").to_numpy(), np.arange(e["dataset_from_index"],
-                                                                           e["dataset_from_index"] + t)):
+            problems.append(
+                f"{where}: timestamp {stamps[bad]:.4f} at frame {bad}, expected {bad / fps:.4f} (fps {fps})"
+            )
+        if not np.array_equal(
+            table.column("index").to_numpy(), np.arange(e["dataset_from_index"], e["dataset_from_index"] + t)
+        ):
             problems.append(f"{where}: index column does not run dataset_from_index..dataset_to_index")
         for key, feature in features.items():
             if feature["dtype"] == "video":
@@ -107,8 +120,10 @@ def validate(root: str | Path) -> dict:
                 continue
             expected_type = _arrow_type(feature)
             if table.schema.field(key).type != expected_type:
-                problems.append(f"{where}: {key} is stored as {table.schema.field(key).type}, the feature says "
-                                f"{feature['dtype']} {feature['shape']} ({expected_type})")
+                problems.append(
+                    f"{where}: {key} is stored as {table.schema.field(key).type}, the feature says "
+                    f"{feature['dtype']} {feature['shape']} ({expected_type})"
+                )
                 continue
             if key in TACTILE_KEYS:
                 values = np.asarray(table.column(key).to_pylist())
@@ -117,8 +132,9 @@ def validate(root: str | Path) -> dict:
         for key, feature in features.items():
             if feature["dtype"] != "video":
                 continue
-            video = root / info["video_path"].format(video_key=key, chunk_index=e[f"videos/{key}/chunk_index"],
-                                                     file_index=e[f"videos/{key}/file_index"])
+            video = root / info["video_path"].format(
+                video_key=key, chunk_index=e[f"videos/{key}/chunk_index"], file_index=e[f"videos/{key}/file_index"]
+            )
             referenced.add(video)
             if not video.is_file():
                 problems.append(f"{where}: video {video.relative_to(root)} is missing")
@@ -132,8 +148,10 @@ def validate(root: str | Path) -> dict:
                 problems.append(f"{where}: video {video.relative_to(root)} has {frames} frames, the episode {t}")
     problems += _check_stats(root, features, total)
     on_disk = set((root / "data").glob("*/*.parquet")) | set((root / "videos").glob("*/*/*.mp4"))
-    notes += [f"{p.relative_to(root)} is not referenced by any episode (an interrupted write?)"
-              for p in sorted(on_disk - referenced)]
+    notes += [
+        f"{p.relative_to(root)} is not referenced by any episode (an interrupted write?)"
+        for p in sorted(on_disk - referenced)
+    ]
     return {"ok": not problems, "problems": problems, "notes": notes}
 
 

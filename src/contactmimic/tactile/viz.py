@@ -38,14 +38,14 @@ def unfold(layout: TaxelLayout, values: np.ndarray, hand: str = "right") -> np.n
     for column, w in zip(columns, widths, strict=True):
         y = 0
         for r in column:
-            grid = values[r.start:r.stop].reshape(r.rows, r.cols)[::-1]  # fingertip at the top
-            canvas[y:y + r.rows, x + (w - r.cols) // 2:x + (w - r.cols) // 2 + r.cols] = grid
+            grid = values[r.start : r.stop].reshape(r.rows, r.cols)[::-1]  # fingertip at the top
+            canvas[y : y + r.rows, x + (w - r.cols) // 2 : x + (w - r.cols) // 2 + r.cols] = grid
             y += r.rows + 1
         x += w + 1
     y = max(heights) + 1
     for r in palms:
         off = (width - r.cols) // 2
-        canvas[y:y + r.rows, off:off + r.cols] = values[r.start:r.stop].reshape(r.rows, r.cols)
+        canvas[y : y + r.rows, off : off + r.cols] = values[r.start : r.stop].reshape(r.rows, r.cols)
         y += r.rows + 1
     return canvas[:, ::-1] if hand == "left" else canvas  # the left hand is the mirror image
 
@@ -65,8 +65,14 @@ def _pad_to(image: np.ndarray, height: int) -> np.ndarray:
     return np.pad(image, ((0, max(extra, 0)), (0, 0), (0, 0)), constant_values=255)[:height]
 
 
-def compose_frame(layout: TaxelLayout, left: np.ndarray, right: np.ndarray, carpet: np.ndarray | None = None,
-                  cameras: tuple[np.ndarray, ...] = (), scale: int = 6) -> np.ndarray:
+def compose_frame(
+    layout: TaxelLayout,
+    left: np.ndarray,
+    right: np.ndarray,
+    carpet: np.ndarray | None = None,
+    cameras: tuple[np.ndarray, ...] = (),
+    scale: int = 6,
+) -> np.ndarray:
     """One RGB frame: cameras side by side on top (if any), under them the left hand, the right hand
     and the carpet heatmaps. Dimensions are rounded to even numbers (for H.264)."""
     tiles = [colorize(unfold(layout, left, "left"), scale=scale), colorize(unfold(layout, right, "right"), scale=scale)]
@@ -86,8 +92,9 @@ def compose_frame(layout: TaxelLayout, left: np.ndarray, right: np.ndarray, carp
     return np.ascontiguousarray(row[:h, :w])
 
 
-def save_frame_heatmap(layout: TaxelLayout, left: np.ndarray, right: np.ndarray, carpet: np.ndarray | None,
-                       path: str | Path) -> Path:
+def save_frame_heatmap(
+    layout: TaxelLayout, left: np.ndarray, right: np.ndarray, carpet: np.ndarray | None, path: str | Path
+) -> Path:
     """A PNG of one frame's tactile readings (both hands unfolded, the carpet), with titles and a colour bar."""
     import matplotlib
 
@@ -110,8 +117,9 @@ def save_frame_heatmap(layout: TaxelLayout, left: np.ndarray, right: np.ndarray,
     return path
 
 
-def episode_video(dataset, episode: int, path: str | Path, *, layout: TaxelLayout | None = None,
-                  scale: int = 4) -> Path:
+def episode_video(
+    dataset, episode: int, path: str | Path, *, layout: TaxelLayout | None = None, scale: int = 4
+) -> Path:
     """An mp4 of one episode: its cameras side by side with the tactile heatmaps."""
     from contactmimic.video import write_mp4
 
@@ -119,9 +127,17 @@ def episode_video(dataset, episode: int, path: str | Path, *, layout: TaxelLayou
     data = dataset.episode(episode)
     cams = [k for k, f in dataset.info["features"].items() if f["dtype"] == "video"]
     carpet = data.get("observation.tactile_carpet")
-    frames = [compose_frame(layout, data["observation.tactile.left"][t], data["observation.tactile.right"][t],
-                            None if carpet is None else carpet[t], tuple(data[k][t] for k in cams), scale=scale)
-              for t in range(len(data["observation.tactile.left"]))]
+    frames = [
+        compose_frame(
+            layout,
+            data["observation.tactile.left"][t],
+            data["observation.tactile.right"][t],
+            None if carpet is None else carpet[t],
+            tuple(data[k][t] for k in cams),
+            scale=scale,
+        )
+        for t in range(len(data["observation.tactile.left"]))
+    ]
     write_mp4(frames, Path(path), int(dataset.info["fps"]))
     return Path(path)
 
@@ -145,7 +161,7 @@ def summary_plot(dataset, path: str | Path) -> dict[str, list[float]]:
         data = dataset.episode(i, videos=False)
         both = intensity(np.concatenate([data["observation.tactile.left"], data["observation.tactile.right"]], axis=1))
         edges = np.linspace(0, len(both), bins + 1).astype(int)
-        curve = np.array([both[a:max(b, a + 1)].mean() for a, b in itertools.pairwise(edges)])
+        curve = np.array([both[a : max(b, a + 1)].mean() for a, b in itertools.pairwise(edges)])
         curves.setdefault(row["tasks"][0], []).append(curve)
     fig, ax = plt.subplots(figsize=(6, 4))
     out = {}
@@ -164,8 +180,14 @@ def summary_plot(dataset, path: str | Path) -> dict[str, list[float]]:
     return out
 
 
-def press_patterns(dataset, path: str | Path, *, hand: str = "right", layout: TaxelLayout | None = None,
-                   hold: tuple[float, float] = (0.40, 0.75)) -> dict[str, float]:
+def press_patterns(
+    dataset,
+    path: str | Path,
+    *,
+    hand: str = "right",
+    layout: TaxelLayout | None = None,
+    hold: tuple[float, float] = (0.40, 0.75),
+) -> dict[str, float]:
     """A PNG of each task's mean steady-press frame of one hand (unfolded, log color scale) and the
     share of that hand's taxels active in it (above 18 counts: three sigmas of the contact-patch
     model's default read noise); returns the shares by task."""
@@ -180,15 +202,18 @@ def press_patterns(dataset, path: str | Path, *, hand: str = "right", layout: Ta
     for i, row in enumerate(dataset.episodes):
         frames = dataset.episode(i, videos=False)[f"observation.tactile.{hand}"].astype(np.float64)
         n = len(frames)
-        by_task.setdefault(row["tasks"][0], []).append(frames[int(hold[0] * (n - 1)):int(hold[1] * (n - 1)) + 1])
+        by_task.setdefault(row["tasks"][0], []).append(frames[int(hold[0] * (n - 1)) : int(hold[1] * (n - 1)) + 1])
     tasks = sorted(by_task)
     fig, axes = plt.subplots(1, len(tasks), figsize=(3.2 * len(tasks), 4.2), squeeze=False)
     active = {}
     for ax, task in zip(axes[0], tasks, strict=True):
         frames = np.concatenate(by_task[task])
         active[task] = float((frames > 18).mean())
-        image = ax.imshow(np.clip(unfold(layout, frames.mean(axis=0), hand), 1.0, None), cmap="inferno",
-                          norm=LogNorm(vmin=1.0, vmax=RAW_MAX))
+        image = ax.imshow(
+            np.clip(unfold(layout, frames.mean(axis=0), hand), 1.0, None),
+            cmap="inferno",
+            norm=LogNorm(vmin=1.0, vmax=RAW_MAX),
+        )
         ax.set_title(f"{task}\n{100 * active[task]:.1f} % of taxels active", fontsize=9)
         ax.set_xticks([])
         ax.set_yticks([])

@@ -13,8 +13,15 @@ from contactmimic.video import make_renderer, write_mp4
 from contactmimic.viewer.session import HandSession, HumanoidSession, PlaySession
 
 
-def record_episode(session: PlaySession, out: str | Path, *, width: int = 640, height: int = 360, fps: int = 25,
-                   max_seconds: float = 30.0) -> int:
+def record_episode(
+    session: PlaySession,
+    out: str | Path,
+    *,
+    width: int = 640,
+    height: int = 360,
+    fps: int = 25,
+    max_seconds: float = 30.0,
+) -> int:
     """Run ``session`` until its episode ends (at most ``max_seconds``) and write the mp4; returns frames."""
     from PIL import Image, ImageDraw
 
@@ -52,6 +59,8 @@ def _caption(session: PlaySession) -> str:
         return f"frame {session.frame}  contact command: {', '.join(on) or 'none'}"
     if isinstance(session, HandSession):
         m = session.measure()
-        return (f"{session.object_name}  damping x{session.damping:g}  opening {m['opening']:5.2f} of demo  "
-                f"handle force {m['handle_force']:6.1f} N")
+        return (
+            f"{session.object_name}  damping x{session.damping:g}  opening {m['opening']:5.2f} of demo  "
+            f"handle force {m['handle_force']:6.1f} N"
+        )
     return ""

@@ -119,9 +119,16 @@ class HumanoidSession(PlaySession):
         from contactmimic.registry import make_env_cfg
         from contactmimic.tasks.humanoid.commands import motion_command
 
-        cfg = make_env_cfg(policy.task, num_envs=1, num_threads=num_threads, **policy.task_overrides,
-                           randomize=False, observation_noise=False, command_noise=0.0,
-                           augment=AugmentCfg(condition="original-on"))
+        cfg = make_env_cfg(
+            policy.task,
+            num_envs=1,
+            num_threads=num_threads,
+            **policy.task_overrides,
+            randomize=False,
+            observation_noise=False,
+            command_noise=0.0,
+            augment=AugmentCfg(condition="original-on"),
+        )
         env = ContactEnv(cfg)
         self.command = motion_command(env)
         self.bodies = list(env.contact_sensor.spec.bodies) if env.contact_sensor is not None else []
@@ -202,8 +209,10 @@ class HandSession(PlaySession):
 
         if object_name not in DEFAULT_OBJECTS:
             raise unknown_name("object", object_name, DEFAULT_OBJECTS)
-        check(DAMPING_RANGE[0] <= self.damping <= DAMPING_RANGE[1],
-              f"damping must be in [{DAMPING_RANGE[0]:g}, {DAMPING_RANGE[1]:g}] x nominal, got {self.damping}.")
+        check(
+            DAMPING_RANGE[0] <= self.damping <= DAMPING_RANGE[1],
+            f"damping must be in [{DAMPING_RANGE[0]:g}, {DAMPING_RANGE[1]:g}] x nominal, got {self.damping}.",
+        )
         self.object_name = object_name
         info = resolve_object(object_name)[2]
         overrides = {k: v for k, v in self.policy.task_overrides.items() if k != "object"}
@@ -226,8 +235,9 @@ class HandSession(PlaySession):
     def set_damping(self, scale: float) -> None:
         """The part's damping at ``scale`` x nominal from now on (and after every reset)."""
         if not DAMPING_RANGE[0] <= scale <= DAMPING_RANGE[1]:
-            raise ConfigError(f"damping must be in [{DAMPING_RANGE[0]:g}, {DAMPING_RANGE[1]:g}] x nominal, "
-                              f"got {scale}.")
+            raise ConfigError(
+                f"damping must be in [{DAMPING_RANGE[0]:g}, {DAMPING_RANGE[1]:g}] x nominal, got {scale}."
+            )
         self.damping = float(scale)
         self._apply_damping()
 
@@ -238,8 +248,10 @@ class HandSession(PlaySession):
         return float(self.env.sim.get_param(WorldParam.JOINT_DAMPING)[0, self._dof[0]])
 
     def measure(self) -> dict[str, float]:
-        return {"opening": float(self.env.sensordata[0, self._joint_col]) / self._demo_opening,
-                "handle_force": float(self.env.contact.forces[0, :, self._handle].sum())}
+        return {
+            "opening": float(self.env.sensordata[0, self._joint_col]) / self._demo_opening,
+            "handle_force": float(self.env.contact.forces[0, :, self._handle].sum()),
+        }
 
     def _apply_damping(self) -> None:
         from contactmimic.sim.backend import WorldParam
@@ -252,8 +264,9 @@ class HandSession(PlaySession):
         self._apply_damping()
 
 
-def make_session(policy: PlayPolicy, *, object_name: str | None = None, damping: float = 1.0,
-                 num_threads: int = 1) -> PlaySession:
+def make_session(
+    policy: PlayPolicy, *, object_name: str | None = None, damping: float = 1.0, num_threads: int = 1
+) -> PlaySession:
     """The session of ``policy``'s system: the humanoid on its clip, or the hand on ``object_name``
     (default: the object the policy was trained on)."""
     if policy.is_humanoid:

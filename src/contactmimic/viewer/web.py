@@ -39,15 +39,18 @@ def check_port_free(host: str, port: int) -> None:
         try:
             sock.bind((host, port))
         except OSError as err:
-            raise ConfigError(f"play: cannot serve on {host}:{port} ({err.strerror}); pass another --port "
-                              "(or --port 0 for any free one).") from None
+            raise ConfigError(
+                f"play: cannot serve on {host}:{port} ({err.strerror}); pass another --port "
+                "(or --port 0 for any free one)."
+            ) from None
 
 
 class WebViewer:
     """The viser server of one ``PlaySession``; ``run`` loops until ``stop`` (or Ctrl-C)."""
 
-    def __init__(self, session: PlaySession, *, host: str = "127.0.0.1", port: int = 8080,
-                 paused: bool = False) -> None:
+    def __init__(
+        self, session: PlaySession, *, host: str = "127.0.0.1", port: int = 8080, paused: bool = False
+    ) -> None:
         import viser
         from mjviser import ViserMujocoScene
 
@@ -82,8 +85,9 @@ class WebViewer:
         self.ghost = None
         if isinstance(self.session, HumanoidSession):
             points = self.session.reference_body_pos()
-            self.ghost = self.server.scene.add_point_cloud("/ghost", points, colors=GHOST_RGB, point_size=0.06,
-                                                           point_shape="circle")
+            self.ghost = self.server.scene.add_point_cloud(
+                "/ghost", points, colors=GHOST_RGB, point_size=0.06, point_shape="circle"
+            )
         self.render()
         self._aim_camera()
 
@@ -147,8 +151,9 @@ class WebViewer:
 
         with gui.add_folder("Object"):
             self.object = gui.add_dropdown("Object", options=tuple(DEFAULT_OBJECTS), initial_value=s.object_name)
-            self.damping = gui.add_slider("Damping x", min=DAMPING_RANGE[0], max=DAMPING_RANGE[1], step=0.5,
-                                          initial_value=s.damping)
+            self.damping = gui.add_slider(
+                "Damping x", min=DAMPING_RANGE[0], max=DAMPING_RANGE[1], step=0.5, initial_value=s.damping
+            )
             self.object.on_update(lambda _: self._locked(self._switch_object, str(self.object.value)))
             self.damping.on_update(lambda _: self._locked(s.set_damping, float(self.damping.value)))
 
@@ -167,9 +172,13 @@ class WebViewer:
 
     def _make_plot(self, gui):
         keys = self._plot_keys()
-        series = ({"label": "t (s)"}, *({"label": k, "stroke": c, "width": 2}
-                                        for k, c in zip(keys, ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e"),
-                                                        strict=False)))
+        series = (
+            {"label": "t (s)"},
+            *(
+                {"label": k, "stroke": c, "width": 2}
+                for k, c in zip(keys, ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e"), strict=False)
+            ),
+        )
         empty = tuple(np.zeros(1) for _ in range(len(keys) + 1))
         return gui.add_uplot(empty, series, title="commanded vs measured" if len(keys) else None, aspect=1.6)
 

@@ -10,8 +10,9 @@ from contactmimic.assets.articulated.urdf import import_partnet
 from contactmimic.errors import ConfigError
 
 
-def import_object(path: str | Path, *, joint: str | None, handle: str, out: str | Path,
-                  cache: str | None = None) -> dict:
+def import_object(
+    path: str | Path, *, joint: str | None, handle: str, out: str | Path, cache: str | None = None
+) -> dict:
     """Import an MJCF file or a GAPartNet / PartNet-Mobility folder (picked by what ``path`` is)."""
     path = Path(path)
     if path.is_dir():

@@ -23,8 +23,10 @@ def info_to_json(info: ObjectInfo) -> dict:
 
 def info_from_json(data: dict, path: Path) -> ObjectInfo:
     if data.get("format_version") != FORMAT_VERSION:
-        raise ConfigError(f"{path}: object format_version {data.get('format_version')!r} is not {FORMAT_VERSION}; "
-                          "re-import the object.")
+        raise ConfigError(
+            f"{path}: object format_version {data.get('format_version')!r} is not {FORMAT_VERSION}; "
+            "re-import the object."
+        )
     data = {k: v for k, v in data.items() if k != "format_version"}
     box = data.pop("handle_box", None)
     for key in ("part_geoms", "handle_geoms", "body_geoms", "range"):
@@ -38,8 +40,9 @@ def load_object_dir(path: str | Path) -> tuple[mujoco.MjSpec, ObjectInfo]:
     xml, meta = path / OBJECT_XML, path / OBJECT_JSON
     for f in (xml, meta):
         if not f.is_file():
-            raise ConfigError(f"{path} is not an imported object: {f.name} is missing "
-                              "(write one with `contactmimic object import`).")
+            raise ConfigError(
+                f"{path} is not an imported object: {f.name} is missing (write one with `contactmimic object import`)."
+            )
     info = info_from_json(json.loads(meta.read_text()), meta)
     return mujoco.MjSpec.from_file(str(xml)), info
 

@@ -40,8 +40,7 @@ def _file_assets(spec: mujoco.MjSpec, source_dir: Path) -> tuple[dict[str, bytes
             src = Path(element.file) if Path(element.file).is_absolute() else base / element.file
             src = src.resolve()
             if not src.is_file():
-                raise ConfigError(f"object import: {kind[:-1]} file {src} (referenced by {element.name!r}) is "
-                                  "missing.")
+                raise ConfigError(f"object import: {kind[:-1]} file {src} (referenced by {element.name!r}) is missing.")
             if str(src) not in places:
                 name, k = src.name, 1
                 while f"{kind}/{name}" in assets:  # two files of one name from different folders

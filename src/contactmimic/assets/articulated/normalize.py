@@ -68,8 +68,10 @@ def _normalize_root(spec: mujoco.MjSpec) -> tuple[mujoco.MjSpec, list[str]]:
             spec.delete(geom)
             notes.append("dropped a floor plane")
         else:
-            raise ConfigError(f"object import: geom {geom.name or '(unnamed)'!r} sits directly in the worldbody; "
-                              "put the object's base geoms in a body.")
+            raise ConfigError(
+                f"object import: geom {geom.name or '(unnamed)'!r} sits directly in the worldbody; "
+                "put the object's base geoms in a body."
+            )
     tops = list(spec.worldbody.bodies)
     if not tops:
         raise ConfigError("object import: the MJCF has no bodies.")
@@ -93,8 +95,11 @@ def _normalize_root(spec: mujoco.MjSpec) -> tuple[mujoco.MjSpec, list[str]]:
 
 
 def _joint_names(model: mujoco.MjModel, types=MOVABLE) -> list[str]:
-    return [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(model.njnt)
-            if int(model.jnt_type[j]) in types]
+    return [
+        mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)
+        for j in range(model.njnt)
+        if int(model.jnt_type[j]) in types
+    ]
 
 
 def _subtree_bodies(model: mujoco.MjModel, root: int) -> set[int]:
@@ -139,17 +144,26 @@ def _resolve_handle(model: mujoco.MjModel, data: mujoco.MjData, handle: str) -> 
             if small and close:
                 near.append(g)
         if not near:
-            raise ConfigError(f"object import: no small colliding geom lies within {SITE_MARGIN} m of handle site "
-                              f"{handle!r}; name the handle's geom or body instead.")
+            raise ConfigError(
+                f"object import: no small colliding geom lies within {SITE_MARGIN} m of handle site "
+                f"{handle!r}; name the handle's geom or body instead."
+            )
         return near, np.concatenate([geom_corners(model, data, g) for g in near]), bid
-    names = [mujoco.mj_id2name(model, t, i) for t, n in ((mujoco.mjtObj.mjOBJ_GEOM, model.ngeom),
-                                                         (mujoco.mjtObj.mjOBJ_BODY, model.nbody),
-                                                         (mujoco.mjtObj.mjOBJ_SITE, model.nsite)) for i in range(n)]
+    names = [
+        mujoco.mj_id2name(model, t, i)
+        for t, n in (
+            (mujoco.mjtObj.mjOBJ_GEOM, model.ngeom),
+            (mujoco.mjtObj.mjOBJ_BODY, model.nbody),
+            (mujoco.mjtObj.mjOBJ_SITE, model.nsite),
+        )
+        for i in range(n)
+    ]
     raise unknown_name("handle (geom, body or site)", handle, [n for n in names if n and n != "world"])
 
 
-def _handle_frame(points: np.ndarray, opening_dir: np.ndarray, joint_axis: np.ndarray,
-                  revolute: bool) -> tuple[np.ndarray, np.ndarray, float]:
+def _handle_frame(
+    points: np.ndarray, opening_dir: np.ndarray, joint_axis: np.ndarray, revolute: bool
+) -> tuple[np.ndarray, np.ndarray, float]:
     """(centre, rotation [outward, long axis, third], radius) of the handle."""
     center = 0.5 * (points.min(axis=0) + points.max(axis=0))
     cov = np.cov((points - center).T)
@@ -162,8 +176,10 @@ def _handle_frame(points: np.ndarray, opening_dir: np.ndarray, joint_axis: np.nd
     long_axis = long_axis / np.linalg.norm(long_axis)
     outward = opening_dir - (opening_dir @ long_axis) * long_axis
     if np.linalg.norm(outward) < 1e-6:
-        raise ConfigError("object import: the handle moves along its own long axis when the part opens; "
-                          "cannot tell which way the handle faces.")
+        raise ConfigError(
+            "object import: the handle moves along its own long axis when the part opens; "
+            "cannot tell which way the handle faces."
+        )
     outward /= np.linalg.norm(outward)
     third = np.cross(outward, long_axis)
     rot = np.column_stack([outward, long_axis, third])
@@ -191,8 +207,11 @@ def largest_motion_joint(model: mujoco.MjModel) -> str:
         if int(model.jnt_type[j]) == int(mujoco.mjtJoint.mjJNT_HINGE):
             moved = _subtree_bodies(model, int(model.jnt_bodyid[j]))
             axis, anchor = data.xaxis[j], data.xanchor[j]
-            reach = [np.linalg.norm(np.cross(axis, data.geom_xpos[g] - anchor)) for g in range(model.ngeom)
-                     if model.geom_bodyid[g] in moved]
+            reach = [
+                np.linalg.norm(np.cross(axis, data.geom_xpos[g] - anchor))
+                for g in range(model.ngeom)
+                if model.geom_bodyid[g] in moved
+            ]
             span *= max(reach, default=0.0)
         if span > best_travel:
             best, best_travel = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j), span
@@ -201,9 +220,15 @@ def largest_motion_joint(model: mujoco.MjModel) -> str:
     return best
 
 
-def prepare_object(spec: mujoco.MjSpec, *, name: str, joint: str | None, handle: str,
-                   damping: float = NOMINAL_DAMPING,
-                   frictionloss: float = NOMINAL_FRICTIONLOSS) -> tuple[mujoco.MjSpec, ObjectInfo, dict]:
+def prepare_object(
+    spec: mujoco.MjSpec,
+    *,
+    name: str,
+    joint: str | None,
+    handle: str,
+    damping: float = NOMINAL_DAMPING,
+    frictionloss: float = NOMINAL_FRICTIONLOSS,
+) -> tuple[mujoco.MjSpec, ObjectInfo, dict]:
     """Normalize ``spec`` (see the module docstring) and annotate it; raises ConfigError on bad input.
     ``joint=None`` picks the part with the largest motion range (``largest_motion_joint``)."""
     spec, notes = _normalize_root(spec)
@@ -235,19 +260,25 @@ def prepare_object(spec: mujoco.MjSpec, *, name: str, joint: str | None, handle:
             warnings.simplefilter("ignore")
             model = spec.compile()
         jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint)
-        notes.append(f"joint {joint!r} opens toward negative values; its axis was reversed so the opening reads "
-                     f"as a positive value in [{lo:.3g}, {hi:.3g}] (the same motion)")
+        notes.append(
+            f"joint {joint!r} opens toward negative values; its axis was reversed so the opening reads "
+            f"as a positive value in [{lo:.3g}, {hi:.3g}] (the same motion)"
+        )
     if not lo <= 0.0 < hi:
-        raise ConfigError(f"object import: joint {joint!r} range [{lo:.3g}, {hi:.3g}] must contain 0 (the closed "
-                          "pose) at one of its ends or inside.")
+        raise ConfigError(
+            f"object import: joint {joint!r} range [{lo:.3g}, {hi:.3g}] must contain 0 (the closed "
+            "pose) at one of its ends or inside."
+        )
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
     handle_geoms, points, handle_body = _resolve_handle(model, data, handle)
     part_body = int(model.jnt_bodyid[jid])
     moving = _subtree_bodies(model, part_body)
     if handle_body not in moving:
-        raise ConfigError(f"object import: handle {handle!r} is not moved by joint {joint!r} (it belongs to body "
-                          f"{mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, handle_body)!r}).")
+        raise ConfigError(
+            f"object import: handle {handle!r} is not moved by joint {joint!r} (it belongs to body "
+            f"{mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, handle_body)!r})."
+        )
     axis, anchor = data.xaxis[jid].copy(), data.xanchor[jid].copy()
     center0 = 0.5 * (points.min(axis=0) + points.max(axis=0))
     opening_dir = np.cross(axis, center0 - anchor) if revolute else axis
@@ -277,8 +308,12 @@ def prepare_object(spec: mujoco.MjSpec, *, name: str, joint: str | None, handle:
     body_name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, handle_body)
     body_pos, body_rot = data.xpos[handle_body], data.xmat[handle_body].reshape(3, 3)
     site_name = HANDLE_SITE if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, HANDLE_SITE) < 0 else "cm_handle"
-    _body_spec(spec, body_name).add_site(name=site_name, pos=(body_rot.T @ (center - body_pos)).tolist(),
-                                         quat=rotation_to_quat(body_rot.T @ rot), size=[0.01, 0, 0])
+    _body_spec(spec, body_name).add_site(
+        name=site_name,
+        pos=(body_rot.T @ (center - body_pos)).tolist(),
+        quat=rotation_to_quat(body_rot.T @ rot),
+        size=[0.01, 0, 0],
+    )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         model = spec.compile()
@@ -289,31 +324,65 @@ def prepare_object(spec: mujoco.MjSpec, *, name: str, joint: str | None, handle:
         raise ConfigError(f"object import: handle {handle!r} has no colliding geom; the hand could not touch it.")
     part_names = tuple(geom_names[g] for g in colliding if model.geom_bodyid[g] in moving and g not in handle_set)
     if not part_names:
-        raise ConfigError(f"object import: joint {joint!r} moves no colliding geom besides the handle; "
-                          "the part needs a body the hand can also touch.")
+        raise ConfigError(
+            f"object import: joint {joint!r} moves no colliding geom besides the handle; "
+            "the part needs a body the hand can also touch."
+        )
     body_names = tuple(geom_names[g] for g in colliding if model.geom_bodyid[g] not in moving)
     span = hi - lo
     opening = min(REVOLUTE_DEMO_OPENING if revolute else PRISMATIC_DEMO_OPENING, 0.9 * span)
     extent = (points - center) @ rot
-    box = HandleBox(center=tuple(center.tolist()), half_size=tuple((0.5 * np.ptp(extent, axis=0)).tolist()),
-                    quat=tuple(rotation_to_quat(rot)))
-    info = ObjectInfo(name=name, kind="revolute" if revolute else "prismatic", joint=joint, prismatic=not revolute,
-                      range=(lo, hi), demo_opening=opening, damping=damping, frictionloss=frictionloss,
-                      part_geoms=part_names, handle_geoms=handle_names, body_geoms=body_names,
-                      handle_site=site_name, handle_radius=radius, handle_box=box)
+    box = HandleBox(
+        center=tuple(center.tolist()),
+        half_size=tuple((0.5 * np.ptp(extent, axis=0)).tolist()),
+        quat=tuple(rotation_to_quat(rot)),
+    )
+    info = ObjectInfo(
+        name=name,
+        kind="revolute" if revolute else "prismatic",
+        joint=joint,
+        prismatic=not revolute,
+        range=(lo, hi),
+        demo_opening=opening,
+        damping=damping,
+        frictionloss=frictionloss,
+        part_geoms=part_names,
+        handle_geoms=handle_names,
+        body_geoms=body_names,
+        handle_site=site_name,
+        handle_radius=radius,
+        handle_box=box,
+    )
     report = settle_check(spec, joint, (0.0, opening))
     if not report.passed:
         raise ConfigError(f"object import: the object fails the settle check: {report.reason}")
     part_mass = float(sum(model.body_mass[b] for b in moving))
-    summary = {"name": name, "joint": joint, "joint_type": info.kind, "range": [lo, hi], "demo_opening": opening,
-               "handle": handle, "handle_geoms": list(handle_names), "handle_radius": radius,
-               "part_mass_kg": part_mass, "total_mass_kg": float(model.body_mass.sum()),
-               "damping": damping, "frictionloss": frictionloss, "settle_drift": report.max_drift, "notes": notes}
+    summary = {
+        "name": name,
+        "joint": joint,
+        "joint_type": info.kind,
+        "range": [lo, hi],
+        "demo_opening": opening,
+        "handle": handle,
+        "handle_geoms": list(handle_names),
+        "handle_radius": radius,
+        "part_mass_kg": part_mass,
+        "total_mass_kg": float(model.body_mass.sum()),
+        "damping": damping,
+        "frictionloss": frictionloss,
+        "settle_drift": report.max_drift,
+        "notes": notes,
+    }
     return spec, info, summary
 
 
-def write_object(spec: mujoco.MjSpec, info: ObjectInfo, out: str | Path,
-                 assets: dict[str, bytes] | None = None, places: dict[str, str] | None = None) -> Path:
+def write_object(
+    spec: mujoco.MjSpec,
+    info: ObjectInfo,
+    out: str | Path,
+    assets: dict[str, bytes] | None = None,
+    places: dict[str, str] | None = None,
+) -> Path:
     """Write ``object.xml``, ``object.json`` and the asset files to ``out``, atomically. ``places``:
     the spec's absolute asset paths -> their paths in ``out`` (written into the XML)."""
     out = Path(out)

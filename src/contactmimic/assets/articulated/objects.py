@@ -116,8 +116,10 @@ class ObjectCfg:
         check(self.damping >= 0 and self.frictionloss >= 0, "damping and frictionloss must be >= 0.")
         check(self.hinge_side in ("left", "right"), f"hinge_side must be 'left' or 'right', got {self.hinge_side!r}.")
         if self.joint_range is not None:
-            check(self.joint_range[0] <= 0.0 < self.joint_range[1],
-                  f"object {self.name!r}: joint_range must contain 0 (closed) and open to > 0.")
+            check(
+                self.joint_range[0] <= 0.0 < self.joint_range[1],
+                f"object {self.name!r}: joint_range must contain 0 (closed) and open to > 0.",
+            )
 
     @property
     def prismatic(self) -> bool:
@@ -171,15 +173,25 @@ class ObjectInfo:
 
     def __post_init__(self) -> None:
         check(self.range[1] > self.range[0], f"object {self.name!r}: empty joint range {self.range}.")
-        check(0 < self.demo_opening <= self.range[1] - self.range[0] + 1e-9,
-              f"object {self.name!r}: demo opening {self.demo_opening} exceeds the joint range {self.range}.")
+        check(
+            0 < self.demo_opening <= self.range[1] - self.range[0] + 1e-9,
+            f"object {self.name!r}: demo opening {self.demo_opening} exceeds the joint range {self.range}.",
+        )
 
 
 def _box(body: mujoco.MjsBody, name: str, center, half, *, density: float | None = None, rgba=None) -> str:
     kwargs = {"density": density} if density is not None else {}
-    body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, pos=list(center), size=list(half),
-                  contype=OBJECT_CONTYPE, conaffinity=OBJECT_CONAFFINITY, condim=4,
-                  rgba=rgba or [0.72, 0.6, 0.45, 1.0], **kwargs)
+    body.add_geom(
+        name=name,
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        pos=list(center),
+        size=list(half),
+        contype=OBJECT_CONTYPE,
+        conaffinity=OBJECT_CONAFFINITY,
+        condim=4,
+        rgba=rgba or [0.72, 0.6, 0.45, 1.0],
+        **kwargs,
+    )
     return name
 
 
@@ -197,8 +209,14 @@ def _shell(body: mujoco.MjsBody, size, z0: float) -> list[str]:
     ]
 
 
-def _handle(part: mujoco.MjsBody, cfg: HandleCfg, face_center: np.ndarray, width_axis: np.ndarray,
-            height_axis: np.ndarray, density: float) -> tuple[list[str], np.ndarray, np.ndarray]:
+def _handle(
+    part: mujoco.MjsBody,
+    cfg: HandleCfg,
+    face_center: np.ndarray,
+    width_axis: np.ndarray,
+    height_axis: np.ndarray,
+    density: float,
+) -> tuple[list[str], np.ndarray, np.ndarray]:
     """Handle geoms on a face whose outward normal is -x in the part frame. Returns the geom names,
     the handle centre and the handle's rotation (columns: outward normal, handle axis, third)."""
     normal = np.array([-1.0, 0.0, 0.0])
@@ -206,26 +224,52 @@ def _handle(part: mujoco.MjsBody, cfg: HandleCfg, face_center: np.ndarray, width
     axis = height_axis if cfg.vertical else width_axis
     rot = np.column_stack([normal, axis, np.cross(normal, axis)])
     rgba = [0.75, 0.75, 0.78, 1.0]
-    common = {"contype": OBJECT_CONTYPE, "conaffinity": OBJECT_CONAFFINITY, "condim": 4, "rgba": rgba,
-              "density": density * 10}
+    common = {
+        "contype": OBJECT_CONTYPE,
+        "conaffinity": OBJECT_CONAFFINITY,
+        "condim": 4,
+        "rgba": rgba,
+        "density": density * 10,
+    }
     names = []
     if cfg.kind == "bar":
         half = cfg.length / 2 - cfg.radius
         ends = [center - half * axis, center + half * axis]
-        part.add_geom(name="handle", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[cfg.radius, 0, 0],
-                      fromto=[*ends[0], *ends[1]], **common)
+        part.add_geom(
+            name="handle",
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+            size=[cfg.radius, 0, 0],
+            fromto=[*ends[0], *ends[1]],
+            **common,
+        )
         names.append("handle")
         for i, end in enumerate(ends):
             post_from = end - (cfg.standoff - WALL / 2) * normal
-            part.add_geom(name=f"handle_post{i}", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[0.6 * cfg.radius, 0, 0],
-                          fromto=[*post_from, *end], **common)
+            part.add_geom(
+                name=f"handle_post{i}",
+                type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+                size=[0.6 * cfg.radius, 0, 0],
+                fromto=[*post_from, *end],
+                **common,
+            )
             names.append(f"handle_post{i}")
     else:
         stem_from = center - (cfg.standoff - WALL / 2) * normal
-        part.add_geom(name="handle_stem", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[cfg.radius, 0, 0],
-                      fromto=[*stem_from, *center], **common)
-        part.add_geom(name="handle", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[cfg.length / 2, 0.008, 0],
-                      pos=list(center), zaxis=list(normal), **common)
+        part.add_geom(
+            name="handle_stem",
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+            size=[cfg.radius, 0, 0],
+            fromto=[*stem_from, *center],
+            **common,
+        )
+        part.add_geom(
+            name="handle",
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            size=[cfg.length / 2, 0.008, 0],
+            pos=list(center),
+            zaxis=list(normal),
+            **common,
+        )
         names += ["handle", "handle_stem"]
     return names, center, rot
 
@@ -245,8 +289,13 @@ def object_spec(cfg: ObjectCfg) -> tuple[mujoco.MjSpec, ObjectInfo]:
 
     _ex, ey, ez = np.eye(3)
     lo, hi = cfg.range
-    joint_kwargs = {"range": [lo, hi], "damping": cfg.damping, "frictionloss": cfg.frictionloss,
-                    "armature": 0.01, "limited": True}
+    joint_kwargs = {
+        "range": [lo, hi],
+        "damping": cfg.damping,
+        "frictionloss": cfg.frictionloss,
+        "armature": 0.01,
+        "limited": True,
+    }
     density = cfg.part_density
     if cfg.kind == "drawer":
         hd = cfg.part_height or (h - 2 * t)
@@ -269,8 +318,9 @@ def object_spec(cfg: ObjectCfg) -> tuple[mujoco.MjSpec, ObjectInfo]:
         part = root.add_body(name=PART_BODY, pos=[-t, hinge_y, z0 + h / 2])
         # the free edge points toward -sign*y; opening swings it toward -x: axis -sign*z
         part.add_joint(name=JOINT, type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, -sign], **joint_kwargs)
-        part_geoms = [_box(part, "part_panel", (t / 2, -sign * w / 2, 0), (t / 2, w / 2 - 0.002, h / 2 - 0.002),
-                           density=density)]
+        part_geoms = [
+            _box(part, "part_panel", (t / 2, -sign * w / 2, 0), (t / 2, w / 2 - 0.002, h / 2 - 0.002), density=density)
+        ]
         face_center = np.array([0.0, -sign * w / 2, 0.0])
         width_axis, height_axis = ey, ez
     else:  # dishwasher: hinge along the bottom edge, the panel points up; opening tips it toward -x
@@ -278,8 +328,9 @@ def object_spec(cfg: ObjectCfg) -> tuple[mujoco.MjSpec, ObjectInfo]:
         # the ideal one, so the door stays where it is left (the settle check tests this)
         part = root.add_body(name=PART_BODY, pos=[-t, 0, z0], gravcomp=1.0)
         part.add_joint(name=JOINT, type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, -1, 0], **joint_kwargs)
-        part_geoms = [_box(part, "part_panel", (t / 2, 0, h / 2), (t / 2, w / 2 - 0.002, h / 2 - 0.002),
-                           density=density)]
+        part_geoms = [
+            _box(part, "part_panel", (t / 2, 0, h / 2), (t / 2, w / 2 - 0.002, h / 2 - 0.002), density=density)
+        ]
         face_center = np.array([0.0, 0.0, h / 2])
         width_axis, height_axis = ey, ez
     handle_geoms, center, rot = _handle(part, cfg.handle, face_center, width_axis, height_axis, density)
@@ -287,31 +338,77 @@ def object_spec(cfg: ObjectCfg) -> tuple[mujoco.MjSpec, ObjectInfo]:
 
     part_origin = np.asarray(part.pos, dtype=float)
     half_along = cfg.handle.length / 2
-    box = HandleBox(center=tuple((part_origin + center).tolist()),
-                    half_size=(cfg.handle.standoff / 2 + cfg.handle.radius, half_along, cfg.handle.radius),
-                    quat=tuple(rotation_to_quat(rot)))
-    info = ObjectInfo(name=cfg.name, kind=cfg.kind, joint=JOINT, prismatic=cfg.prismatic, range=cfg.range,
-                      demo_opening=cfg.demo_opening, damping=cfg.damping, frictionloss=cfg.frictionloss,
-                      part_geoms=tuple(part_geoms), handle_geoms=tuple(handle_geoms), body_geoms=tuple(body_geoms),
-                      handle_site=HANDLE_SITE, handle_radius=cfg.handle.radius, handle_box=box)
+    box = HandleBox(
+        center=tuple((part_origin + center).tolist()),
+        half_size=(cfg.handle.standoff / 2 + cfg.handle.radius, half_along, cfg.handle.radius),
+        quat=tuple(rotation_to_quat(rot)),
+    )
+    info = ObjectInfo(
+        name=cfg.name,
+        kind=cfg.kind,
+        joint=JOINT,
+        prismatic=cfg.prismatic,
+        range=cfg.range,
+        demo_opening=cfg.demo_opening,
+        damping=cfg.damping,
+        frictionloss=cfg.frictionloss,
+        part_geoms=tuple(part_geoms),
+        handle_geoms=tuple(handle_geoms),
+        body_geoms=tuple(body_geoms),
+        handle_site=HANDLE_SITE,
+        handle_radius=cfg.handle.radius,
+        handle_box=box,
+    )
     return spec, info
 
 
-DEFAULT_OBJECTS: dict[str, ObjectCfg] = {cfg.name: cfg for cfg in (
-    ObjectCfg("drawer_wide", "drawer", size=(0.7, 0.35, 0.6), handle=HandleCfg(length=0.18)),
-    ObjectCfg("drawer_tall", "drawer", size=(0.5, 0.8, 0.5), part_height=0.25, part_z=1.0,
-              handle=HandleCfg(length=0.14, radius=0.010, standoff=0.05)),
-    ObjectCfg("door_left", "door", size=(0.45, 0.7, 0.45), hinge_side="left",
-              handle=HandleCfg(length=0.16, vertical=True, u=-0.17)),
-    ObjectCfg("door_right", "door", size=(0.5, 0.9, 0.5), elevation=0.0, hinge_side="right",
-              handle=HandleCfg(length=0.2, radius=0.013, vertical=True, u=0.19, v=0.1)),
-    ObjectCfg("door_wide", "door", size=(0.65, 0.6, 0.5), hinge_side="left",
-              handle=HandleCfg(length=0.14, vertical=True, u=-0.26, v=-0.05)),
-    ObjectCfg("dishwasher", "dishwasher", size=(0.6, 0.65, 0.55),
-              handle=HandleCfg(length=0.3, radius=0.011, v=0.26)),
-    ObjectCfg("microwave", "microwave", size=(0.5, 0.3, 0.38), elevation=0.5, hinge_side="left",
-              handle=HandleCfg(length=0.15, radius=0.011, vertical=True, u=-0.2, standoff=0.05)),
-)}
+DEFAULT_OBJECTS: dict[str, ObjectCfg] = {
+    cfg.name: cfg
+    for cfg in (
+        ObjectCfg("drawer_wide", "drawer", size=(0.7, 0.35, 0.6), handle=HandleCfg(length=0.18)),
+        ObjectCfg(
+            "drawer_tall",
+            "drawer",
+            size=(0.5, 0.8, 0.5),
+            part_height=0.25,
+            part_z=1.0,
+            handle=HandleCfg(length=0.14, radius=0.010, standoff=0.05),
+        ),
+        ObjectCfg(
+            "door_left",
+            "door",
+            size=(0.45, 0.7, 0.45),
+            hinge_side="left",
+            handle=HandleCfg(length=0.16, vertical=True, u=-0.17),
+        ),
+        ObjectCfg(
+            "door_right",
+            "door",
+            size=(0.5, 0.9, 0.5),
+            elevation=0.0,
+            hinge_side="right",
+            handle=HandleCfg(length=0.2, radius=0.013, vertical=True, u=0.19, v=0.1),
+        ),
+        ObjectCfg(
+            "door_wide",
+            "door",
+            size=(0.65, 0.6, 0.5),
+            hinge_side="left",
+            handle=HandleCfg(length=0.14, vertical=True, u=-0.26, v=-0.05),
+        ),
+        ObjectCfg(
+            "dishwasher", "dishwasher", size=(0.6, 0.65, 0.55), handle=HandleCfg(length=0.3, radius=0.011, v=0.26)
+        ),
+        ObjectCfg(
+            "microwave",
+            "microwave",
+            size=(0.5, 0.3, 0.38),
+            elevation=0.5,
+            hinge_side="left",
+            handle=HandleCfg(length=0.15, radius=0.011, vertical=True, u=-0.2, standoff=0.05),
+        ),
+    )
+}
 """Seven default instances, as in the reference study: 2 drawers, 3 doors, 1 dishwasher, 1 microwave."""
 
 
@@ -323,5 +420,8 @@ def get_object(name: str) -> ObjectCfg:
 
 def with_dynamics(cfg: ObjectCfg, *, damping: float | None = None, frictionloss: float | None = None) -> ObjectCfg:
     """A copy of ``cfg`` with other joint dynamics."""
-    return replace(cfg, damping=cfg.damping if damping is None else damping,
-                   frictionloss=cfg.frictionloss if frictionloss is None else frictionloss)
+    return replace(
+        cfg,
+        damping=cfg.damping if damping is None else damping,
+        frictionloss=cfg.frictionloss if frictionloss is None else frictionloss,
+    )

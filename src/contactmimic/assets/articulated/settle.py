@@ -31,9 +31,15 @@ class SettleReport:
     reason: str = ""
 
 
-def settle_check(object_spec: mujoco.MjSpec, joint: str, start_positions: tuple[float, ...] = (0.0,),
-                 *, seconds: float = SETTLE_SECONDS, tolerance: float = SETTLE_TOLERANCE,
-                 timestep: float = 0.002) -> SettleReport:
+def settle_check(
+    object_spec: mujoco.MjSpec,
+    joint: str,
+    start_positions: tuple[float, ...] = (0.0,),
+    *,
+    seconds: float = SETTLE_SECONDS,
+    tolerance: float = SETTLE_TOLERANCE,
+    timestep: float = 0.002,
+) -> SettleReport:
     """Simulate the object alone from each of ``start_positions`` of ``joint`` and report drift."""
     scene = scene_spec(timestep=timestep, name="settle")
     attach(scene, object_spec.copy(), prefix="obj/")
@@ -60,10 +66,18 @@ def settle_check(object_spec: mujoco.MjSpec, joint: str, start_positions: tuple[
             max_drift = max(max_drift, abs(float(data.qpos[adr]) - q0))
         max_free = max(max_free, float(np.abs(data.xpos - xpos0).max()) if model.njnt > 1 else 0.0)
     if max_drift > tolerance:
-        return SettleReport(False, max_drift, max_free,
-                            f"the part joint {joint!r} moved {max_drift:.4g} (> {tolerance}) in {seconds} s with "
-                            "no hand: raise its damping or friction loss, or check its limits and gravity.")
+        return SettleReport(
+            False,
+            max_drift,
+            max_free,
+            f"the part joint {joint!r} moved {max_drift:.4g} (> {tolerance}) in {seconds} s with "
+            "no hand: raise its damping or friction loss, or check its limits and gravity.",
+        )
     if model.njnt > 1 and max_free > 1e-2:
-        return SettleReport(False, max_drift, max_free,
-                            f"a body moved {max_free:.3g} m in {seconds} s: the object has other unfixed joints.")
+        return SettleReport(
+            False,
+            max_drift,
+            max_free,
+            f"a body moved {max_free:.3g} m in {seconds} s: the object has other unfixed joints.",
+        )
     return SettleReport(True, max_drift, max_free)

@@ -81,9 +81,13 @@ def _rpy_to_matrix(rpy: np.ndarray) -> np.ndarray:
     """URDF roll-pitch-yaw (fixed axes x, y, z): R = Rz(yaw) Ry(pitch) Rx(roll)."""
     r, p, y = rpy
     cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
 
 
 def find_urdf(folder: Path) -> Path:
@@ -116,14 +120,19 @@ def parse_urdf(path: Path) -> tuple[dict[str, UrdfLink], list[UrdfJoint]]:
     joints = []
     for joint in root.findall("joint"):
         origin, axis, limit = joint.find("origin"), joint.find("axis"), joint.find("limit")
-        joints.append(UrdfJoint(
-            name=joint.get("name", ""), type=joint.get("type", "fixed"),
-            parent=joint.find("parent").get("link"), child=joint.find("child").get("link"),
-            xyz=_floats(origin.get("xyz") if origin is not None else None, (0, 0, 0)),
-            rpy=_floats(origin.get("rpy") if origin is not None else None, (0, 0, 0)),
-            axis=_floats(axis.get("xyz") if axis is not None else None, (1, 0, 0)),
-            lower=float(limit.get("lower")) if limit is not None and limit.get("lower") else None,
-            upper=float(limit.get("upper")) if limit is not None and limit.get("upper") else None))
+        joints.append(
+            UrdfJoint(
+                name=joint.get("name", ""),
+                type=joint.get("type", "fixed"),
+                parent=joint.find("parent").get("link"),
+                child=joint.find("child").get("link"),
+                xyz=_floats(origin.get("xyz") if origin is not None else None, (0, 0, 0)),
+                rpy=_floats(origin.get("rpy") if origin is not None else None, (0, 0, 0)),
+                axis=_floats(axis.get("xyz") if axis is not None else None, (1, 0, 0)),
+                lower=float(limit.get("lower")) if limit is not None and limit.get("lower") else None,
+                upper=float(limit.get("upper")) if limit is not None and limit.get("upper") else None,
+            )
+        )
     return links, joints
 
 
@@ -154,16 +163,20 @@ def merged_link_mesh(link: UrdfLink, scale: float) -> tuple[np.ndarray, np.ndarr
 def _check_decomposable(vertices: np.ndarray, faces: np.ndarray, what: str) -> None:
     """CoACD aborts the process on empty input and returns empty hulls on flat input: refuse both."""
     if len(vertices) < 4 or len(faces) < 4:
-        raise ConfigError(f"object import: the mesh of {what} has {len(vertices)} vertices and {len(faces)} faces; "
-                          "CoACD needs a closed surface (at least a tetrahedron).")
+        raise ConfigError(
+            f"object import: the mesh of {what} has {len(vertices)} vertices and {len(faces)} faces; "
+            "CoACD needs a closed surface (at least a tetrahedron)."
+        )
     if not np.isfinite(vertices).all():
         raise ConfigError(f"object import: the mesh of {what} has non-finite vertices.")
     if faces.min() < 0 or faces.max() >= len(vertices):
         raise ConfigError(f"object import: the mesh of {what} has faces that index missing vertices.")
     extent = np.ptp(vertices, axis=0)
     if extent.min() < 1e-6:
-        raise ConfigError(f"object import: the mesh of {what} is flat (extent {extent.round(6).tolist()} m); "
-                          "it has no volume to decompose.")
+        raise ConfigError(
+            f"object import: the mesh of {what} is flat (extent {extent.round(6).tolist()} m); "
+            "it has no volume to decompose."
+        )
 
 
 def _cache_key(vertices: np.ndarray, faces: np.ndarray, cfg: DecompositionCfg) -> str:
@@ -199,8 +212,9 @@ def _import_onnxruntime_first() -> None:
         import onnxruntime  # noqa: F401
 
 
-def decompose(vertices: np.ndarray, faces: np.ndarray, *, what: str, cache: Path | None,
-              cfg: DecompositionCfg | None = None) -> list[tuple[np.ndarray, np.ndarray]]:
+def decompose(
+    vertices: np.ndarray, faces: np.ndarray, *, what: str, cache: Path | None, cfg: DecompositionCfg | None = None
+) -> list[tuple[np.ndarray, np.ndarray]]:
     """Convex pieces (vertices, faces) of a mesh, from the cache when it has them."""
     cfg = cfg or DecompositionCfg()
     _check_decomposable(vertices, faces, what)
@@ -216,9 +230,14 @@ def decompose(vertices: np.ndarray, faces: np.ndarray, *, what: str, cache: Path
 
     coacd.set_log_level("error")
     try:
-        parts = coacd.run_coacd(coacd.Mesh(vertices, faces), threshold=cfg.threshold,
-                                max_convex_hull=cfg.max_convex_hull, preprocess_mode=cfg.preprocess_mode,
-                                preprocess_resolution=cfg.preprocess_resolution, seed=cfg.seed)
+        parts = coacd.run_coacd(
+            coacd.Mesh(vertices, faces),
+            threshold=cfg.threshold,
+            max_convex_hull=cfg.max_convex_hull,
+            preprocess_mode=cfg.preprocess_mode,
+            preprocess_resolution=cfg.preprocess_resolution,
+            seed=cfg.seed,
+        )
     except Exception as err:  # CoACD raises RuntimeError (and others) on meshes it cannot handle
         raise ConfigError(f"object import: CoACD could not decompose the mesh of {what}: {err}") from err
     hulls = [(np.asarray(v, dtype=float), np.asarray(f, dtype=np.int64)) for v, f in parts]
@@ -230,8 +249,14 @@ def decompose(vertices: np.ndarray, faces: np.ndarray, *, what: str, cache: Path
     return hulls
 
 
-def build_spec(folder: Path, *, up: str = "y", scale: float = 1.0, cache: Path | None = DEFAULT_CACHE,
-               cfg: DecompositionCfg | None = None) -> tuple[mujoco.MjSpec, list[UrdfJoint], dict[str, str]]:
+def build_spec(
+    folder: Path,
+    *,
+    up: str = "y",
+    scale: float = 1.0,
+    cache: Path | None = DEFAULT_CACHE,
+    cfg: DecompositionCfg | None = None,
+) -> tuple[mujoco.MjSpec, list[UrdfJoint], dict[str, str]]:
     """The object as an MjSpec (bodies named by link), its URDF joints and each link's annotation."""
     if up not in ("y", "z"):
         raise ConfigError(f"object import: up must be 'y' (PartNet-Mobility) or 'z', got {up!r}.")
@@ -258,8 +283,9 @@ def build_spec(folder: Path, *, up: str = "y", scale: float = 1.0, cache: Path |
         for joint in list(pending):
             if joint.parent not in bodies:
                 continue
-            body = bodies[joint.parent].add_body(name=joint.child, pos=(joint.xyz * scale).tolist(),
-                                                 quat=rotation_to_quat(_rpy_to_matrix(joint.rpy)))
+            body = bodies[joint.parent].add_body(
+                name=joint.child, pos=(joint.xyz * scale).tolist(), quat=rotation_to_quat(_rpy_to_matrix(joint.rpy))
+            )
             axis = joint.axis / max(np.linalg.norm(joint.axis), 1e-12)
             if joint.type in ("revolute", "continuous", "prismatic"):
                 kind = mujoco.mjtJoint.mjJNT_SLIDE if joint.type == "prismatic" else mujoco.mjtJoint.mjJNT_HINGE
@@ -274,8 +300,9 @@ def build_spec(folder: Path, *, up: str = "y", scale: float = 1.0, cache: Path |
             pending.remove(joint)
             progressed = True
         if not progressed:
-            raise ConfigError(f"object import: joints {[j.name for j in pending]} hang from links that are not "
-                              "connected to the root.")
+            raise ConfigError(
+                f"object import: joints {[j.name for j in pending]} hang from links that are not connected to the root."
+            )
     for name, link in links.items():
         merged = merged_link_mesh(link, scale)
         if merged is None:
@@ -284,8 +311,13 @@ def build_spec(folder: Path, *, up: str = "y", scale: float = 1.0, cache: Path |
         for i, (v, f) in enumerate(hulls):
             mesh_name = f"{name}_hull{i}"
             spec.add_mesh(name=mesh_name, uservert=v.flatten().tolist(), userface=f.flatten().tolist())
-            bodies[name].add_geom(name=mesh_name, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=mesh_name,
-                                  density=DENSITY, rgba=[0.7, 0.6, 0.5, 1.0])
+            bodies[name].add_geom(
+                name=mesh_name,
+                type=mujoco.mjtGeom.mjGEOM_MESH,
+                meshname=mesh_name,
+                density=DENSITY,
+                rgba=[0.7, 0.6, 0.5, 1.0],
+            )
     # stand the object on the floor
     model = spec.compile()
     data = mujoco.MjData(model)
@@ -296,8 +328,17 @@ def build_spec(folder: Path, *, up: str = "y", scale: float = 1.0, cache: Path |
     return spec, joints, annotations
 
 
-def import_partnet(folder: str | Path, *, joint: str | None, handle: str, out: str | Path, cache: str | None = None,
-                   up: str = "y", scale: float = 1.0, cfg: DecompositionCfg | None = None) -> dict:
+def import_partnet(
+    folder: str | Path,
+    *,
+    joint: str | None,
+    handle: str,
+    out: str | Path,
+    cache: str | None = None,
+    up: str = "y",
+    scale: float = 1.0,
+    cfg: DecompositionCfg | None = None,
+) -> dict:
     """Import a GAPartNet / PartNet-Mobility folder; ``handle`` is a link name. Returns the summary."""
     folder = Path(folder)
     urdf = find_urdf(folder)
@@ -307,8 +348,9 @@ def import_partnet(folder: str | Path, *, joint: str | None, handle: str, out: s
         raise unknown_name(f"movable joint in {urdf.name}", joint, movable)
     if handle not in links:
         raise unknown_name(f"handle link in {urdf.name}", handle, list(links))
-    spec, _, annotations = build_spec(folder, up=up, scale=scale, cache=Path(cache) if cache else DEFAULT_CACHE,
-                                      cfg=cfg)
+    spec, _, annotations = build_spec(
+        folder, up=up, scale=scale, cache=Path(cache) if cache else DEFAULT_CACHE, cfg=cfg
+    )
     spec, info, summary = prepare_object(spec, name=Path(out).name, joint=joint, handle=handle)
     summary["out"] = str(write_object(spec, info, out))
     summary["source"] = urdf.name

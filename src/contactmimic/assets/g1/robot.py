@@ -29,8 +29,12 @@ TIMESTEP = 0.005
 DECIMATION = 4
 ROBOT_CONTYPE, ROBOT_CONAFFINITY = 1, 2
 ROOT_JOINT = "floating_base_joint"
-_GEOM_TYPES = {"sphere": mujoco.mjtGeom.mjGEOM_SPHERE, "capsule": mujoco.mjtGeom.mjGEOM_CAPSULE,
-               "box": mujoco.mjtGeom.mjGEOM_BOX, "cylinder": mujoco.mjtGeom.mjGEOM_CYLINDER}
+_GEOM_TYPES = {
+    "sphere": mujoco.mjtGeom.mjGEOM_SPHERE,
+    "capsule": mujoco.mjtGeom.mjGEOM_CAPSULE,
+    "box": mujoco.mjtGeom.mjGEOM_BOX,
+    "cylinder": mujoco.mjtGeom.mjGEOM_CYLINDER,
+}
 
 
 @functools.cache
@@ -66,27 +70,50 @@ def add_g1(spec: mujoco.MjSpec, parent: mujoco.MjsBody | None = None, *, facts: 
         if up is None:
             raise ConfigError(f"G1 facts: body {body['name']!r} comes before its parent {body['parent']!r}.")
         inertial = body["inertial"]
-        b = up.add_body(name=body["name"], pos=body["pos"], quat=body["quat"], mass=inertial["mass"],
-                        ipos=inertial["pos"], iquat=inertial["quat"], inertia=inertial["diaginertia"],
-                        explicitinertial=True)
+        b = up.add_body(
+            name=body["name"],
+            pos=body["pos"],
+            quat=body["quat"],
+            mass=inertial["mass"],
+            ipos=inertial["pos"],
+            iquat=inertial["quat"],
+            inertia=inertial["diaginertia"],
+            explicitinertial=True,
+        )
         built[body["name"]] = b
         for joint in body["joints"]:
             if joint["type"] == "free":
                 b.add_freejoint(name=joint["name"])
                 continue
             motor = joint.get("actuator", {})
-            b.add_joint(name=joint["name"], type=mujoco.mjtJoint.mjJNT_HINGE, axis=joint["axis"], pos=joint["pos"],
-                        range=joint["range"], limited=bool(joint.get("limited", True)),
-                        frictionloss=joint.get("frictionloss", 0.0), damping=joint.get("damping", 0.0),
-                        armature=motor.get("armature", 0.0))
+            b.add_joint(
+                name=joint["name"],
+                type=mujoco.mjtJoint.mjJNT_HINGE,
+                axis=joint["axis"],
+                pos=joint["pos"],
+                range=joint["range"],
+                limited=bool(joint.get("limited", True)),
+                frictionloss=joint.get("frictionloss", 0.0),
+                damping=joint.get("damping", 0.0),
+                armature=motor.get("armature", 0.0),
+            )
             if motor:
                 actuated[joint["name"]] = (motor, joint["range"])
         for geom in body.get("collision_geoms", []):
             if geom["type"] not in _GEOM_TYPES:
                 raise ConfigError(f"G1 facts: geom {geom['name']!r} has unsupported type {geom['type']!r}.")
-            b.add_geom(name=geom["name"], type=_GEOM_TYPES[geom["type"]], size=geom["size"], pos=geom["pos"],
-                       quat=geom["quat"], friction=geom["friction"], contype=ROBOT_CONTYPE,
-                       conaffinity=ROBOT_CONAFFINITY, condim=3, rgba=[0.7, 0.7, 0.75, 1.0])
+            b.add_geom(
+                name=geom["name"],
+                type=_GEOM_TYPES[geom["type"]],
+                size=geom["size"],
+                pos=geom["pos"],
+                quat=geom["quat"],
+                friction=geom["friction"],
+                contype=ROBOT_CONTYPE,
+                conaffinity=ROBOT_CONAFFINITY,
+                condim=3,
+                rgba=[0.7, 0.7, 0.75, 1.0],
+            )
         for site in body.get("sites", []):
             b.add_site(name=site["name"], pos=site["pos"], quat=site["quat"], size=[0.01, 0, 0])
     for name in facts["joint_order"]:
@@ -103,8 +130,8 @@ def home_qpos(model: mujoco.MjModel) -> np.ndarray:
     facts = g1_facts()
     qpos = model.qpos0.copy()
     root = model.jnt_qposadr[model.joint(ROOT_JOINT).id]
-    qpos[root:root + 3] = facts["home_keyframe"]["root_pos"]
-    qpos[root + 3:root + 7] = [1.0, 0.0, 0.0, 0.0]
+    qpos[root : root + 3] = facts["home_keyframe"]["root_pos"]
+    qpos[root + 3 : root + 7] = [1.0, 0.0, 0.0, 0.0]
     for name, value in facts["home_keyframe"]["joint_pos"].items():
         qpos[model.jnt_qposadr[model.joint(name).id]] = value
     return qpos
@@ -116,10 +143,20 @@ def home_ctrl(model: mujoco.MjModel) -> np.ndarray:
     return np.array([qpos[model.jnt_qposadr[model.actuator_trnid[i, 0]]] for i in range(model.nu)])
 
 
-KNEES_BENT = {"left_hip_pitch_joint": -0.312, "right_hip_pitch_joint": -0.312, "left_knee_joint": 0.669,
-              "right_knee_joint": 0.669, "left_ankle_pitch_joint": -0.363, "right_ankle_pitch_joint": -0.363,
-              "left_elbow_joint": 0.6, "right_elbow_joint": 0.6, "left_shoulder_roll_joint": 0.2,
-              "right_shoulder_roll_joint": -0.2, "left_shoulder_pitch_joint": 0.2, "right_shoulder_pitch_joint": 0.2}
+KNEES_BENT = {
+    "left_hip_pitch_joint": -0.312,
+    "right_hip_pitch_joint": -0.312,
+    "left_knee_joint": 0.669,
+    "right_knee_joint": 0.669,
+    "left_ankle_pitch_joint": -0.363,
+    "right_ankle_pitch_joint": -0.363,
+    "left_elbow_joint": 0.6,
+    "right_elbow_joint": 0.6,
+    "left_shoulder_roll_joint": 0.2,
+    "right_shoulder_roll_joint": -0.2,
+    "left_shoulder_pitch_joint": 0.2,
+    "right_shoulder_pitch_joint": 0.2,
+}
 """mjlab's knees-bent G1 pose (joints not listed at 0): the offset tracking actions are taken around."""
 ACTION_SCALE_FACTOR = 0.25
 """mjlab's per-joint action scale is this times the joint's effort limit over its stiffness."""
@@ -134,8 +171,9 @@ def action_scale(joints: list[str] | None = None) -> tuple[float, ...]:
     0.25 x effort limit / stiffness, as mjlab scales G1 actions, so a unit action asks for a quarter of
     the joint's torque limit (hip pitch 0.548, knee 0.351, ankles 0.439, wrist pitch 0.075)."""
     facts = _actuator_facts()
-    return tuple(ACTION_SCALE_FACTOR * facts[j]["effort_limit"] / facts[j]["stiffness"]
-                 for j in joints or joint_order())
+    return tuple(
+        ACTION_SCALE_FACTOR * facts[j]["effort_limit"] / facts[j]["stiffness"] for j in joints or joint_order()
+    )
 
 
 def knees_bent_ctrl() -> np.ndarray:

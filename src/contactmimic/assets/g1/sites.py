@@ -18,18 +18,43 @@ import numpy as np
 from contactmimic.errors import ConfigError
 
 GEOM_SITES = {
-    "pelvis": "pelvis_collision", "torso": "torso_collision", "head": "head_collision",
-    **{f"{s}_{name}": f"{s}_{geom}_collision" for s in ("left", "right")
-       for name, geom in (("hip", "hip"), ("thigh", "thigh"), ("shin", "shin"), ("upper_arm", "shoulder_yaw"),
-                          ("forearm", "elbow_yaw"), ("hand", "hand"))},
+    "pelvis": "pelvis_collision",
+    "torso": "torso_collision",
+    "head": "head_collision",
+    **{
+        f"{s}_{name}": f"{s}_{geom}_collision"
+        for s in ("left", "right")
+        for name, geom in (
+            ("hip", "hip"),
+            ("thigh", "thigh"),
+            ("shin", "shin"),
+            ("upper_arm", "shoulder_yaw"),
+            ("forearm", "elbow_yaw"),
+            ("hand", "hand"),
+        )
+    },
 }
 """Site name -> the G1 collision geom whose centre it marks."""
 SOLE_GEOMS = tuple(f"foot{i}_collision" for i in range(1, 8))
-JOINT_SITES = {"hip_pt": "hip_pitch_link", "knee_pt": "knee_link", "ankle_pt": "ankle_pitch_link",
-               "shoulder_pt": "shoulder_pitch_link", "elbow_pt": "elbow_link", "wrist_pt": "wrist_roll_link"}
+JOINT_SITES = {
+    "hip_pt": "hip_pitch_link",
+    "knee_pt": "knee_link",
+    "ankle_pt": "ankle_pitch_link",
+    "shoulder_pt": "shoulder_pitch_link",
+    "elbow_pt": "elbow_link",
+    "wrist_pt": "wrist_roll_link",
+}
 """Joint-centre sites ``<side>_<name>`` at the origin of the link ``<side>_<link>``."""
-EXTRA_SITES = ("left_sole", "right_sole", "left_toe", "right_toe", "left_hand_tip", "right_hand_tip", "back",
-               *(f"{side}_{site}" for side in ("left", "right") for site in JOINT_SITES))
+EXTRA_SITES = (
+    "left_sole",
+    "right_sole",
+    "left_toe",
+    "right_toe",
+    "left_hand_tip",
+    "right_hand_tip",
+    "back",
+    *(f"{side}_{site}" for side in ("left", "right") for site in JOINT_SITES),
+)
 
 
 def site_radius(model: mujoco.MjModel, site: str) -> float:
@@ -50,12 +75,14 @@ def add_ik_sites(spec: mujoco.MjSpec) -> None:
         geoms = [model.geom(f"{side}_{g}") for g in SOLE_GEOMS]
         centre = np.mean([g.pos for g in geoms], axis=0)
         bottom = min(float(g.pos[2] - g.size[0]) for g in geoms)
-        spec.body(f"{side}_ankle_roll_link").add_site(name=f"{side}_sole", pos=[centre[0], centre[1], bottom],
-                                                      size=[0.01, 0, 0])
+        spec.body(f"{side}_ankle_roll_link").add_site(
+            name=f"{side}_sole", pos=[centre[0], centre[1], bottom], size=[0.01, 0, 0]
+        )
         ends = [_capsule_ends(g) for g in geoms]
         front = max((e for pair in ends for e in pair), key=lambda e: float(e[0]))
-        spec.body(f"{side}_ankle_roll_link").add_site(name=f"{side}_toe", pos=[front[0], centre[1], front[2]],
-                                                      size=[0.01, 0, 0])
+        spec.body(f"{side}_ankle_roll_link").add_site(
+            name=f"{side}_toe", pos=[front[0], centre[1], front[2]], size=[0.01, 0, 0]
+        )
     for side in ("left", "right"):  # the hand capsule's far end: where a reaching hand touches
         tip = max(_capsule_ends(model.geom(f"{side}_hand_collision")), key=lambda e: float(np.linalg.norm(e)))
         spec.body(f"{side}_wrist_yaw_link").add_site(name=f"{side}_hand_tip", pos=tip.tolist(), size=[0.01, 0, 0])

@@ -61,8 +61,9 @@ class RandomizeParam:
     parameters the names are joints (all their DoFs change); for geoms and bodies, their names.
     """
 
-    def __init__(self, env: Any, param: str, names: Sequence[str], low: float, high: float,
-                 operation: str = "scale") -> None:
+    def __init__(
+        self, env: Any, param: str, names: Sequence[str], low: float, high: float, operation: str = "scale"
+    ) -> None:
         by_name = {p.name.lower(): p for p in WorldParam}
         if param not in by_name:
             raise unknown_name("world parameter", param, by_name)
@@ -89,8 +90,11 @@ class RandomizeParam:
         n = env_ids.numel()
         scale_shape = (n, len(self._index)) + (1,) * (self._nominal.dim() - 1)
         draw = _uniform(env, scale_shape, self._low, self._high)
-        values = self._nominal.unsqueeze(0) * draw if self._operation == "scale" else draw.expand(
-            n, *self._nominal.shape).clone()
+        values = (
+            self._nominal.unsqueeze(0) * draw
+            if self._operation == "scale"
+            else draw.expand(n, *self._nominal.shape).clone()
+        )
         env.sim.set_param(self._param, values, env_ids=env_ids, index=self._index)
 
 
@@ -100,8 +104,13 @@ class PushRoot:
     U(-angular, angular) per axis, through ``sim.add_velocity``: positions, controls and this
     step's sensor readings stay, the push acts from the next step on."""
 
-    def __init__(self, env: Any, joint: str, linear: Sequence[float] = (0.5, 0.5, 0.2),
-                 angular: Sequence[float] = (0.52, 0.52, 0.78)) -> None:
+    def __init__(
+        self,
+        env: Any,
+        joint: str,
+        linear: Sequence[float] = (0.5, 0.5, 0.2),
+        angular: Sequence[float] = (0.52, 0.52, 0.78),
+    ) -> None:
         jid = _ids(env.model, mujoco.mjtObj.mjOBJ_JOINT, env.model.njnt, [joint], "joint")[0]
         if env.model.jnt_type[jid] != mujoco.mjtJoint.mjJNT_FREE:
             raise ConfigError(f"PushRoot: joint {joint!r} is not a free joint.")
@@ -112,9 +121,10 @@ class PushRoot:
 
     def __call__(self, env: Any, env_ids: torch.Tensor) -> None:
         delta = torch.zeros(env_ids.numel(), env.model.nv, dtype=torch.float64, device=env.device)
-        push = (torch.rand(env_ids.numel(), 6, generator=env.generator, dtype=torch.float64, device=env.device) * 2
-                - 1) * self._range
-        delta[:, self._dof:self._dof + 6] = push
+        push = (
+            torch.rand(env_ids.numel(), 6, generator=env.generator, dtype=torch.float64, device=env.device) * 2 - 1
+        ) * self._range
+        delta[:, self._dof : self._dof + 6] = push
         env.sim.add_velocity(env_ids, delta)
 
 

@@ -78,11 +78,13 @@ def author_library(names: list[str], out: str | Path, *, inflated: bool = True) 
             dist = np.linalg.norm(variant.body_pos_w - clip.body_pos_w, axis=-1)
             # can the feet alone hold it (the posture a command of "off" asks for)?
             outside_feet = float((com_margin(variant, props=False) > TOLERANCE).mean())
-            entry["inflated"] = {"mean_keypoint_distance_m": float(dist.mean()),
-                                 "frames_without_contact": float(1.0 - sensor_labels(variant).any(axis=(1, 2)).mean()),
-                                 "labels_on_frames": float(variant.contact_labels.any(axis=(1, 2)).mean()),
-                                 "max_joint_speed_rad_s": max_joint_speed(variant),
-                                 "com_outside_feet_frames": outside_feet}
+            entry["inflated"] = {
+                "mean_keypoint_distance_m": float(dist.mean()),
+                "frames_without_contact": float(1.0 - sensor_labels(variant).any(axis=(1, 2)).mean()),
+                "labels_on_frames": float(variant.contact_labels.any(axis=(1, 2)).mean()),
+                "max_joint_speed_rad_s": max_joint_speed(variant),
+                "com_outside_feet_frames": outside_feet,
+            }
             variant.save(out / f"{name}_inflated.npz")
         entry["seconds"] = round(time.perf_counter() - start, 2)
         log.info("authored %s: %s", name, entry)

@@ -48,8 +48,9 @@ def planted_feet(x: float = 0.0, y: float = 0.0) -> tuple[Track, Track]:
 
 def pelvis(*keys: tuple, orientation_cost: float = 1.0) -> Track:
     """The pelvis from (t, x, y, z[, pitch[, yaw]]) tuples; pitch > 0 leans forward."""
-    out = [Key(k[0], tuple(k[1:4]), q(pitch=k[4] if len(k) > 4 else 0.0, yaw=k[5] if len(k) > 5 else 0.0))
-           for k in keys]
+    out = [
+        Key(k[0], tuple(k[1:4]), q(pitch=k[4] if len(k) > 4 else 0.0, yaw=k[5] if len(k) > 5 else 0.0)) for k in keys
+    ]
     return Track("pelvis", tuple(out), position_cost=4.0, orientation_cost=orientation_cost)
 
 

@@ -42,8 +42,9 @@ def _sole_centre(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     return 0.5 * (data.body("left_ankle_roll_link").xpos + data.body("right_ankle_roll_link").xpos)
 
 
-def _pose(model: mujoco.MjModel, base: np.ndarray, joints: dict[str, float], lean: float,
-          feet: np.ndarray | None) -> tuple[np.ndarray, mujoco.MjData]:
+def _pose(
+    model: mujoco.MjModel, base: np.ndarray, joints: dict[str, float], lean: float, feet: np.ndarray | None
+) -> tuple[np.ndarray, mujoco.MjData]:
     """``base`` with the sagittal joints of both legs and arms set, the pelvis pitched forward by
     ``lean`` (rad), and, with ``feet`` given, the root moved so the feet stay at ``feet``."""
     qpos = base.copy()
@@ -121,7 +122,14 @@ def sitting_clip() -> MotionClip:
     qpos = sitting_qpos(model)
     robot = Robot.from_model(model)
     adr = np.array([model.jnt_qposadr[model.joint(n).id] for n in robot.joint_names])
-    clip = clip_from_joints(robot, fps=FPS, root_pos=qpos[:, :3], root_quat=qpos[:, 3:7], joint_pos=qpos[:, adr],
-                            joint_names=robot.joint_names, source="contactmimic built-in synthetic sitting clip",
-                            license="Apache-2.0")
+    clip = clip_from_joints(
+        robot,
+        fps=FPS,
+        root_pos=qpos[:, :3],
+        root_quat=qpos[:, 3:7],
+        joint_pos=qpos[:, adr],
+        joint_names=robot.joint_names,
+        source="contactmimic built-in synthetic sitting clip",
+        license="Apache-2.0",
+    )
     return label_clip(clip, [CHAIR], {CHAIR.body_name: CHAIR_POS})

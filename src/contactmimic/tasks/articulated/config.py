@@ -75,14 +75,23 @@ def build_articulated_scene(object_name: str, hand: HandCfg | None = None) -> tu
     return Scene(model=model, contact=hand_contact_spec(info), actuators=JOINT_NAMES), info
 
 
-def articulated_env_cfg(*, object: str = "drawer_wide", seed: int = 0,
-                        damping_range: tuple[float, float] = DAMPING_TRAIN,
-                        history_length: int = HISTORY_LENGTH, success: str = "demo",
-                        privileged_critic: bool = True, terminate_on_success: bool = True,
-                        hand: HandCfg | None = None, grasp_noise: float = GRASP_NOISE) -> EnvCfg:
+def articulated_env_cfg(
+    *,
+    object: str = "drawer_wide",
+    seed: int = 0,
+    damping_range: tuple[float, float] = DAMPING_TRAIN,
+    history_length: int = HISTORY_LENGTH,
+    success: str = "demo",
+    privileged_critic: bool = True,
+    terminate_on_success: bool = True,
+    hand: HandCfg | None = None,
+    grasp_noise: float = GRASP_NOISE,
+) -> EnvCfg:
     """A fresh config of the opening task on ``object`` (a default name or an imported directory)."""
-    check(len(damping_range) == 2 and 0 < damping_range[0] <= damping_range[1],
-          f"damping_range must be (low, high) with 0 < low <= high, got {damping_range}.")
+    check(
+        len(damping_range) == 2 and 0 < damping_range[0] <= damping_range[1],
+        f"damping_range must be (low, high) with 0 < low <= high, got {damping_range}.",
+    )
     check(grasp_noise >= 0, f"grasp_noise must be >= 0, got {grasp_noise}.")
     _, info = build_articulated_scene(object, hand)
     success_q = success_threshold(info, success)
@@ -101,40 +110,69 @@ def articulated_env_cfg(*, object: str = "drawer_wide", seed: int = 0,
     }
     critic = dict(actor)
     if privileged_critic:
-        critic |= {"damping_scale": ObsTermCfg(task_mdp.JointDampingScale, {"joint": joint}),
-                   "contact_force": ObsTermCfg(mdp.contact_forces, {"scale": 0.05})}
-    history = {"tracking_error": ObsTermCfg(task_mdp.TrackingError, {"joints": JOINT_NAMES}),
-               "last_action": ObsTermCfg(mdp.last_action)}
-    pica = {"targets": ObsTermCfg(task_mdp.PicaTargets, {"joint": joint, "opening": info.demo_opening,
-                                                         "joints": JOINT_NAMES, **palm})}
+        critic |= {
+            "damping_scale": ObsTermCfg(task_mdp.JointDampingScale, {"joint": joint}),
+            "contact_force": ObsTermCfg(mdp.contact_forces, {"scale": 0.05}),
+        }
+    history = {
+        "tracking_error": ObsTermCfg(task_mdp.TrackingError, {"joints": JOINT_NAMES}),
+        "last_action": ObsTermCfg(mdp.last_action),
+    }
+    pica = {
+        "targets": ObsTermCfg(
+            task_mdp.PicaTargets, {"joint": joint, "opening": info.demo_opening, "joints": JOINT_NAMES, **palm}
+        )
+    }
     return EnvCfg(
         scene=lambda: build_articulated_scene(object, hand)[0],
         sim=sim,
         episode_length_s=EPISODE_STEPS * step_dt,
         actions=ActionCfg(scale=ACTION_STEP, clip=1.0, mode="relative"),
-        observations={"actor": ObsGroupCfg(actor), "critic": ObsGroupCfg(critic),
-                      "history": ObsGroupCfg(history, history_length=history_length),
-                      "pica": ObsGroupCfg(pica)},
+        observations={
+            "actor": ObsGroupCfg(actor),
+            "critic": ObsGroupCfg(critic),
+            "history": ObsGroupCfg(history, history_length=history_length),
+            "pica": ObsGroupCfg(pica),
+        },
         rewards={
             "approach": RewardTermCfg(task_mdp.HandleApproach, palm, weight=1.0),
-            "progress": RewardTermCfg(task_mdp.OpeningProgress, {"joint": joint, "opening": info.demo_opening},
-                                      weight=250.0),
+            "progress": RewardTermCfg(
+                task_mdp.OpeningProgress, {"joint": joint, "opening": info.demo_opening}, weight=250.0
+            ),
             "action": RewardTermCfg(mdp.action_mean_square, weight=-0.002),
             "handle_distance": RewardTermCfg(task_mdp.HandleDistancePenalty, palm, weight=-0.5),
             "time": RewardTermCfg(mdp.alive, weight=-0.05),
             "detachment": RewardTermCfg(task_mdp.termination_flag, {"name": "detached"}, weight=-50.0),
-        } | ({"success": RewardTermCfg(task_mdp.termination_flag, {"name": "success"}, weight=100.0)}
-             if terminate_on_success else {}),
+        }
+        | (
+            {"success": RewardTermCfg(task_mdp.termination_flag, {"name": "success"}, weight=100.0)}
+            if terminate_on_success
+            else {}
+        ),
         terminations={
             "time_out": TerminationTermCfg(mdp.time_out, time_out=True),
             "detached": TerminationTermCfg(task_mdp.Detached, palm | {"threshold": 0.10}),
-        } | ({"success": TerminationTermCfg(task_mdp.OpeningReached, {"joint": joint, "threshold": success_q})}
-             if terminate_on_success else {}),
+        }
+        | (
+            {"success": TerminationTermCfg(task_mdp.OpeningReached, {"joint": joint, "threshold": success_q})}
+            if terminate_on_success
+            else {}
+        ),
         events={
-            "damping": EventTermCfg(mdp.RandomizeParam, {"param": "joint_damping", "names": (joint,),
-                                                         "low": damping_range[0], "high": damping_range[1]}),
-        } | ({"grasp_noise": EventTermCfg(mdp.ResetJointsUniform, {"joints": WRIST_JOINTS, "low": -grasp_noise,
-                                                                    "high": grasp_noise})} if grasp_noise else {}),
+            "damping": EventTermCfg(
+                mdp.RandomizeParam,
+                {"param": "joint_damping", "names": (joint,), "low": damping_range[0], "high": damping_range[1]},
+            ),
+        }
+        | (
+            {
+                "grasp_noise": EventTermCfg(
+                    mdp.ResetJointsUniform, {"joints": WRIST_JOINTS, "low": -grasp_noise, "high": grasp_noise}
+                )
+            }
+            if grasp_noise
+            else {}
+        ),
         seed=seed,
         reward_per_second=False,
     )

@@ -37,8 +37,11 @@ from contactmimic.tasks.articulated.scene import (
 )
 
 CLOSE_TARGETS: dict[str, float] = {
-    **{f"{hand_mod.SIDE}_{f}{i}_flex": v for f in ("index", "middle", "ring", "pinky")
-       for i, v in ((1, 0.7), (2, 1.75), (3, 1.4))},
+    **{
+        f"{hand_mod.SIDE}_{f}{i}_flex": v
+        for f in ("index", "middle", "ring", "pinky")
+        for i, v in ((1, 0.7), (2, 1.75), (3, 1.4))
+    },
     f"{hand_mod.SIDE}_thumb1_abd": 0.4,
     f"{hand_mod.SIDE}_thumb1_flex": 0.7,
     f"{hand_mod.SIDE}_thumb2_flex": 0.9,
@@ -85,17 +88,35 @@ class DemoTrajectory:
     def save(self, path: str | Path) -> None:
         """Write the trajectory as one ``.npz`` (atomically: a temporary file, then a rename)."""
         with replacing(path) as tmp, open(tmp, "wb") as f:
-            np.savez(f, hand_qpos=self.hand_qpos, part_q=self.part_q, handle_pos=self.handle_pos,
-                     handle_quat=self.handle_quat, meta=json.dumps({"object": self.object_name, "dt": self.dt,
-                                                                    "opening": self.opening,
-                                                                    "joints": list(hand_mod.JOINT_NAMES)}))
+            np.savez(
+                f,
+                hand_qpos=self.hand_qpos,
+                part_q=self.part_q,
+                handle_pos=self.handle_pos,
+                handle_quat=self.handle_quat,
+                meta=json.dumps(
+                    {
+                        "object": self.object_name,
+                        "dt": self.dt,
+                        "opening": self.opening,
+                        "joints": list(hand_mod.JOINT_NAMES),
+                    }
+                ),
+            )
 
     @classmethod
     def load(cls, path: str | Path) -> DemoTrajectory:
         with np.load(path) as data:
             meta = json.loads(str(data["meta"]))
-            return cls(object_name=meta["object"], dt=meta["dt"], hand_qpos=data["hand_qpos"], part_q=data["part_q"],
-                       handle_pos=data["handle_pos"], handle_quat=data["handle_quat"], opening=meta["opening"])
+            return cls(
+                object_name=meta["object"],
+                dt=meta["dt"],
+                hand_qpos=data["hand_qpos"],
+                part_q=data["part_q"],
+                handle_pos=data["handle_pos"],
+                handle_quat=data["handle_quat"],
+                opening=meta["opening"],
+            )
 
 
 def _dof_ids(model: mujoco.MjModel, joints) -> np.ndarray:
@@ -163,13 +184,22 @@ def min_jerk(s: np.ndarray) -> np.ndarray:
     return s**3 * (10 - 15 * s + 6 * s**2)
 
 
-def demo_trajectory(object_spec: mujoco.MjSpec, info: ObjectInfo, grasp: Grasp, *, opening: float | None = None,
-                    seconds: float = DEMO_SECONDS, hold_seconds: float = HOLD_SECONDS,
-                    dt: float = CONTROL_DT) -> DemoTrajectory:
+def demo_trajectory(
+    object_spec: mujoco.MjSpec,
+    info: ObjectInfo,
+    grasp: Grasp,
+    *,
+    opening: float | None = None,
+    seconds: float = DEMO_SECONDS,
+    hold_seconds: float = HOLD_SECONDS,
+    dt: float = CONTROL_DT,
+) -> DemoTrajectory:
     """The hand following the handle while the part opens by ``opening`` (default: the object's)."""
     opening = info.demo_opening if opening is None else opening
-    check(info.range[0] <= opening <= info.range[1],
-          f"demo opening {opening} is outside the joint range {info.range} of {info.name!r}.")
+    check(
+        info.range[0] <= opening <= info.range[1],
+        f"demo opening {opening} is outside the joint range {info.range} of {info.name!r}.",
+    )
     frames = round((seconds + hold_seconds) / dt) + 1
     part_q = opening * min_jerk(np.arange(frames) * dt / seconds)
     model = object_spec.copy().compile()
@@ -189,8 +219,15 @@ def demo_trajectory(object_spec: mujoco.MjSpec, info: ObjectInfo, grasp: Grasp, 
         hand_qpos[t, 6:] = grasp.ctrl[6:]
         handle_pos[t] = site_pos
         mujoco.mju_mat2Quat(handle_quat[t], data.site_xmat[sid])
-    return DemoTrajectory(object_name=info.name, dt=dt, hand_qpos=hand_qpos, part_q=part_q, handle_pos=handle_pos,
-                          handle_quat=handle_quat, opening=opening)
+    return DemoTrajectory(
+        object_name=info.name,
+        dt=dt,
+        hand_qpos=hand_qpos,
+        part_q=part_q,
+        handle_pos=handle_pos,
+        handle_quat=handle_quat,
+        opening=opening,
+    )
 
 
 _CACHE: dict[tuple[str, HandCfg], tuple[Grasp, DemoTrajectory]] = {}
@@ -214,14 +251,26 @@ def export_demos(objects: list[str], out: str | Path) -> dict:
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    index = {"format": "contactmimic-demos", "version": 1, "dt": CONTROL_DT, "joints": list(hand_mod.JOINT_NAMES),
-             "demos": []}
+    index = {
+        "format": "contactmimic-demos",
+        "version": 1,
+        "dt": CONTROL_DT,
+        "joints": list(hand_mod.JOINT_NAMES),
+        "demos": [],
+    }
     for name in objects:
         key, spec, info = resolve_object(name)
         _, demo = grasp_and_demo(key, lambda spec=spec, info=info: (spec, info))
         file = f"{info.name}.npz"
         demo.save(out / file)
-        index["demos"].append({"object": name, "file": file, "frames": len(demo.part_q), "opening": demo.opening,
-                               "prismatic": info.prismatic})
+        index["demos"].append(
+            {
+                "object": name,
+                "file": file,
+                "frames": len(demo.part_q),
+                "opening": demo.opening,
+                "prismatic": info.prismatic,
+            }
+        )
     write_json(index, out / "index.json", indent=2)
     return index

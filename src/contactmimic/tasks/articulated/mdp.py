@@ -105,7 +105,7 @@ class JointDampingScale:
         self._nominal = nominal if nominal > 0 else 1.0
 
     def __call__(self, env: Any) -> torch.Tensor:
-        return (env.sim.get_param(WorldParam.JOINT_DAMPING)[:, self._dof:self._dof + 1] / self._nominal).float()
+        return (env.sim.get_param(WorldParam.JOINT_DAMPING)[:, self._dof : self._dof + 1] / self._nominal).float()
 
 
 class PicaTargets:
@@ -113,8 +113,17 @@ class PicaTargets:
     over the window, the largest palm-handle distance, 1 if that exceeded the detachment threshold
     else 0, and the mean |PD tracking error| of the hand. A target group, never a policy input."""
 
-    def __init__(self, env: Any, joint: str, opening: float, palm_site: str, handle_site: str,
-                 joints: Sequence[str], window: int = 5, detach_threshold: float = 0.10) -> None:
+    def __init__(
+        self,
+        env: Any,
+        joint: str,
+        opening: float,
+        palm_site: str,
+        handle_site: str,
+        joints: Sequence[str],
+        window: int = 5,
+        detach_threshold: float = 0.10,
+    ) -> None:
         from contactmimic.envs.mdp.window import RecentWindow
 
         self._part = PartOpening(env, joint, opening)
@@ -124,12 +133,20 @@ class PicaTargets:
         self._window = RecentWindow(env.num_envs, window, 3, env.device)
 
     def __call__(self, env: Any) -> torch.Tensor:
-        now = torch.stack([self._part.q(env) / self._part.opening, palm_handle_distance(env, self._palm),
-                           self._tracking(env).abs().mean(dim=1)], dim=1)
+        now = torch.stack(
+            [
+                self._part.q(env) / self._part.opening,
+                palm_handle_distance(env, self._palm),
+                self._tracking(env).abs().mean(dim=1),
+            ],
+            dim=1,
+        )
         w = self._window.push(now)  # (N, K, 3)
         max_distance = w[:, :, 1].amax(dim=1)
-        return torch.stack([w[:, -1, 0] - w[:, 0, 0], max_distance, (max_distance > self._threshold).float(),
-                            w[:, :, 2].mean(dim=1)], dim=1)
+        return torch.stack(
+            [w[:, -1, 0] - w[:, 0, 0], max_distance, (max_distance > self._threshold).float(), w[:, :, 2].mean(dim=1)],
+            dim=1,
+        )
 
     def reset(self, env_ids: torch.Tensor) -> None:
         self._window.reset(env_ids)
@@ -142,8 +159,15 @@ class HandleApproach(PalmToHandle):
     """-a d + b exp(-c d) of the palm-handle distance d: pulls the palm to the handle (a = 0.25,
     b = 0.10, c = 5 in the study)."""
 
-    def __init__(self, env: Any, palm_site: str, handle_site: str, linear: float = 0.25, bonus: float = 0.10,
-                 sharpness: float = 5.0) -> None:
+    def __init__(
+        self,
+        env: Any,
+        palm_site: str,
+        handle_site: str,
+        linear: float = 0.25,
+        bonus: float = 0.10,
+        sharpness: float = 5.0,
+    ) -> None:
         super().__init__(env, palm_site, handle_site)
         self._a, self._b, self._c = linear, bonus, sharpness
 

@@ -47,8 +47,9 @@ class Mount:
         return rotation_to_quat(self.rot)
 
 
-def object_frames(object_spec: mujoco.MjSpec, info: ObjectInfo,
-                  q: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def object_frames(
+    object_spec: mujoco.MjSpec, info: ObjectInfo, q: float = 0.0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(handle site position, handle site rotation 3x3, joint axis) in the object frame at joint value q."""
     model = object_spec.copy().compile()
     data = mujoco.MjData(model)
@@ -59,14 +60,16 @@ def object_frames(object_spec: mujoco.MjSpec, info: ObjectInfo,
     return data.site_xpos[sid].copy(), data.site_xmat[sid].reshape(3, 3).copy(), data.xaxis[jid].copy()
 
 
-def nominal_grasp(hand: HandCfg, info: ObjectInfo, site_pos: np.ndarray,
-                  site_rot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def nominal_grasp(
+    hand: HandCfg, info: ObjectInfo, site_pos: np.ndarray, site_rot: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """World wrist (position, rotation) that lays the handle across the proximal phalanges, just
     below them (palm side), centred on the middle finger, with the fingers open."""
     hl = hand.hand_length
     ratios = hand_mod.SEGMENT_RATIOS["middle"]
-    bar_in_hand = np.array([(ratios[0] + 0.5 * ratios[1]) * hl, 0.0,
-                            -(hand_mod.RADIUS_RATIOS[0] * hl + info.handle_radius + GRASP_GAP)])
+    bar_in_hand = np.array(
+        [(ratios[0] + 0.5 * ratios[1]) * hl, 0.0, -(hand_mod.RADIUS_RATIOS[0] * hl + info.handle_radius + GRASP_GAP)]
+    )
     rot = site_rot @ SITE_TO_HAND
     return site_pos - rot @ bar_in_hand, rot
 
@@ -85,8 +88,14 @@ def hand_contact_spec(info: ObjectInfo, prefix: str = OBJECT_PREFIX) -> ContactS
     return ContactSpec(bodies=bodies, parts=parts, distance_parts=("handle",))
 
 
-def articulated_spec(object_spec: mujoco.MjSpec, info: ObjectInfo, mount: Mount, hand: HandCfg | None = None,
-                     *, timestep: float = TIMESTEP) -> mujoco.MjSpec:
+def articulated_spec(
+    object_spec: mujoco.MjSpec,
+    info: ObjectInfo,
+    mount: Mount,
+    hand: HandCfg | None = None,
+    *,
+    timestep: float = TIMESTEP,
+) -> mujoco.MjSpec:
     """The task scene with every sensor the task reads."""
     hand = hand or HandCfg()
     scene = scene_spec(timestep=timestep, name=f"articulated_{info.name}")

@@ -20,12 +20,18 @@ def advance(time: torch.Tensor, offset: torch.Tensor, stand_still: torch.Tensor,
     _advance(time.numpy(), offset.numpy(), stand_still.numpy(), num_frames)
 
 
-def publish(out: torch.Tensor, labels: torch.Tensor, time: torch.Tensor, offset: torch.Tensor,
-            label_offset: torch.Tensor, flip: torch.Tensor, off: torch.Tensor) -> None:
+def publish(
+    out: torch.Tensor,
+    labels: torch.Tensor,
+    time: torch.Tensor,
+    offset: torch.Tensor,
+    label_offset: torch.Tensor,
+    flip: torch.Tensor,
+    off: torch.Tensor,
+) -> None:
     """In place: ``out`` (N, B, P) bool = ``(labels[frame] ^ flip) & ~off`` with labels (F, B, P) and
     each world's label frame ``label_offset + time - offset`` (N,) long."""
-    _publish(out.numpy(), labels.numpy(), time.numpy(), offset.numpy(), label_offset.numpy(), flip.numpy(),
-             off.numpy())
+    _publish(out.numpy(), labels.numpy(), time.numpy(), offset.numpy(), label_offset.numpy(), flip.numpy(), off.numpy())
 
 
 @numba.njit(cache=True)

@@ -48,10 +48,18 @@ class MotionCommand:
     ``velocity_noise`` on its velocity (linear m/s, angular rad/s, world), ``joint_noise`` (rad) on
     the joints; starts drawn from all but the last ``margin_frames``."""
 
-    def __init__(self, env: Any, clip, paired=None, augment: AugmentCfg = NO_AUGMENTATION,
-                 pose_noise: tuple[float, ...] = POSE_NOISE, velocity_noise: tuple[float, ...] = VELOCITY_NOISE,
-                 joint_noise: float = 0.1, margin_frames: int = 10,
-                 adaptive: AdaptiveCfg | None = DEFAULT_ADAPTIVE) -> None:
+    def __init__(
+        self,
+        env: Any,
+        clip,
+        paired=None,
+        augment: AugmentCfg = NO_AUGMENTATION,
+        pose_noise: tuple[float, ...] = POSE_NOISE,
+        velocity_noise: tuple[float, ...] = VELOCITY_NOISE,
+        joint_noise: float = 0.1,
+        margin_frames: int = 10,
+        adaptive: AdaptiveCfg | None = DEFAULT_ADAPTIVE,
+    ) -> None:
         if len(pose_noise) != 6 or len(velocity_noise) != 6:
             raise ConfigError("MotionCommand: pose_noise and velocity_noise take 6 values (x, y, z, roll, pitch, yaw).")
         clip = clip() if callable(clip) else clip
@@ -73,8 +81,10 @@ class MotionCommand:
         if env.contact_sensor is not None:
             shape = (env.num_envs, env.contact_sensor.num_bodies, env.contact_sensor.num_parts)
             if tuple(m.labels.shape[1:]) != shape[1:]:
-                raise ConfigError(f"clip labels {tuple(m.labels.shape[1:])} do not match the scene's contact bodies x "
-                                  f"parts {shape[1:]}.")
+                raise ConfigError(
+                    f"clip labels {tuple(m.labels.shape[1:])} do not match the scene's contact bodies x "
+                    f"parts {shape[1:]}."
+                )
             self._contact = torch.zeros(shape, dtype=torch.bool, device=env.device)
             env.commands["contact"] = self._contact
         self.contact_override: torch.Tensor | None = None
@@ -89,8 +99,11 @@ class MotionCommand:
         self._velocity_noise = torch.tensor(velocity_noise, dtype=torch.float64, device=env.device)
         self._failed_frames = torch.zeros(0, dtype=torch.long)
         self._resolve_reset(env, joint_noise, margin_frames)
-        self.sampler = None if adaptive is None else AdaptiveSampler(
-            m.num_frames, m.fps, max(m.num_frames - margin_frames, 1), adaptive)
+        self.sampler = (
+            None
+            if adaptive is None
+            else AdaptiveSampler(m.num_frames, m.fps, max(m.num_frames - margin_frames, 1), adaptive)
+        )
 
     def _resolve_reset(self, env: Any, joint_noise: float, margin_frames: int) -> None:
         model = env.model
@@ -98,25 +111,35 @@ class MotionCommand:
         root = model.joint(ROOT_JOINT).id
         # free props (``<object>/free``) start at the clip's object pose of the start frame
         names = self.state.object_names
-        props = [(names.index(prop_of_free_joint(model.joint(j).name)), int(model.jnt_qposadr[j]))
-                 for j in free if j != root and prop_of_free_joint(model.joint(j).name) in names]
+        props = [
+            (names.index(prop_of_free_joint(model.joint(j).name)), int(model.jnt_qposadr[j]))
+            for j in free
+            if j != root and prop_of_free_joint(model.joint(j).name) in names
+        ]
         joints = [int(model.actuator_trnid[i, 0]) for i in env.actuator_ids.tolist()]
         long = lambda xs: torch.tensor(xs, dtype=torch.long)  # noqa: E731
         self._start_index = start_state.StartIndex(
-            root_q=int(model.jnt_qposadr[root]), root_v=int(model.jnt_dofadr[root]),
+            root_q=int(model.jnt_qposadr[root]),
+            root_v=int(model.jnt_dofadr[root]),
             joint_q=long([int(model.jnt_qposadr[j]) for j in joints]),
             joint_v=long([int(model.jnt_dofadr[j]) for j in joints]),
-            prop_objects=long([o for o, _ in props]), prop_q=long([adr for _, adr in props]),
-            actuators=env.actuator_ids.to(torch.long).cpu())
+            prop_objects=long([o for o, _ in props]),
+            prop_q=long([adr for _, adr in props]),
+            actuators=env.actuator_ids.to(torch.long).cpu(),
+        )
         self._removed_offset = torch.tensor([REMOVED_OFFSET, 0.0, 0.0], dtype=torch.float64, device=env.device)
         self._joint_noise, self._margin = joint_noise, margin_frames
         # fixed props (no free joint): object removal moves their bodies, per world
-        fixed = [model.body(name).id for name in names
-                 if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, free_joint_name(name)) < 0
-                 and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name) >= 0]
+        fixed = [
+            model.body(name).id
+            for name in names
+            if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, free_joint_name(name)) < 0
+            and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name) >= 0
+        ]
         self._fixed_props = torch.tensor(fixed, dtype=torch.long)
         self._fixed_pos = torch.as_tensor(model.body_pos[fixed], dtype=torch.float64, device=env.device).reshape(
-            len(fixed), 3)
+            len(fixed), 3
+        )
         self._props_away = torch.zeros(env.num_envs, dtype=torch.bool, device=env.device)
         """(N,) whether each world's fixed props are at the removed offset now (written only on change)."""
 
@@ -181,8 +204,9 @@ class MotionCommand:
         env, m = self._env, self.state
         n = env_ids.numel()
         if self.sampler is None:
-            local = torch.randint(0, max(m.num_frames - self._margin, 1), (n,), generator=env.generator,
-                                  device=env.device)
+            local = torch.randint(
+                0, max(m.num_frames - self._margin, 1), (n,), generator=env.generator, device=env.device
+            )
         else:
             failed = env.termination_manager.terminated[env_ids]
             self._failed_frames = torch.cat([self._failed_frames, m.local_time[env_ids][failed].cpu()])
@@ -214,8 +238,14 @@ class MotionCommand:
     def _augment(self, env_ids: torch.Tensor) -> None:
         """Draw the worlds' augmentations (``motion.augment``) and set their clip offsets."""
         m = self.state
-        d = draw_augmentation(m.augment, env_ids.numel(), m.active_pairs, has_paired=m.num_segments > 1,
-                              generator=self._env.generator, part_names=m.part_names)
+        d = draw_augmentation(
+            m.augment,
+            env_ids.numel(),
+            m.active_pairs,
+            has_paired=m.num_segments > 1,
+            generator=self._env.generator,
+            part_names=m.part_names,
+        )
         m.augment_stats.add(d)
         m.flip[env_ids], m.off[env_ids] = d.flip, d.off
         m.removed[env_ids], m.stand_still[env_ids] = d.removed, d.stand_still

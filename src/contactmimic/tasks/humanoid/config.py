@@ -119,14 +119,22 @@ def randomization_events(props, push_scale: float = 1.0) -> dict[str, EventTermC
     rand = lambda **p: EventTermCfg(mdp.RandomizeParam, p, mode="startup")  # noqa: E731
     events = {
         "link_masses": rand(param="body_mass", names=tuple(body_names()), low=0.9, high=1.1),
-        "joint_friction": rand(param="joint_frictionloss", names=tuple(joint_order()), low=0.0, high=0.3,
-                               operation="set"),
+        "joint_friction": rand(
+            param="joint_frictionloss", names=tuple(joint_order()), low=0.0, high=0.3, operation="set"
+        ),
         "floor_friction": rand(param="geom_friction", names=("floor",), low=0.3, high=1.6),
     }
     if push_scale > 0:
-        events["push"] = EventTermCfg(mdp.PushRoot, {
-            "joint": ROOT_JOINT, "linear": tuple(push_scale * v for v in PUSH_LINEAR),
-            "angular": tuple(push_scale * v for v in PUSH_ANGULAR)}, mode="interval", interval_s=(1.0, 3.0))
+        events["push"] = EventTermCfg(
+            mdp.PushRoot,
+            {
+                "joint": ROOT_JOINT,
+                "linear": tuple(push_scale * v for v in PUSH_LINEAR),
+                "angular": tuple(push_scale * v for v in PUSH_ANGULAR),
+            },
+            mode="interval",
+            interval_s=(1.0, 3.0),
+        )
     geoms = tuple(g for prop in props for part in part_geoms(prop).values() for g in part)
     if geoms:
         events["prop_friction"] = rand(param="geom_friction", names=geoms, low=0.5, high=1.5)
@@ -136,8 +144,9 @@ def randomization_events(props, push_scale: float = 1.0) -> dict[str, EventTermC
     return events
 
 
-def sit_env_cfg(*, seed: int = 0, contact: bool = True,
-                randomize: bool = True, augment: AugmentCfg | bool = True, **kwargs) -> EnvCfg:
+def sit_env_cfg(
+    *, seed: int = 0, contact: bool = True, randomize: bool = True, augment: AugmentCfg | bool = True, **kwargs
+) -> EnvCfg:
     """The built-in sitting clip onto the chair (task ``sit-chair``); ``kwargs`` as ``tracking_env_cfg``."""
     return tracking_env_cfg(sitting_clip, seed=seed, contact=contact, randomize=randomize, augment=augment, **kwargs)
 
@@ -150,8 +159,15 @@ def paired_clip_path(clip) -> Path | None:
     return None
 
 
-ACTOR_NOISE = {"anchor_pos_error": 0.25, "anchor_ori_error": 0.05, "base_lin_vel": 0.5, "base_ang_vel": 0.2,
-               "projected_gravity": 0.05, "joint_pos": 0.01, "joint_vel": 0.5 * 0.05}
+ACTOR_NOISE = {
+    "anchor_pos_error": 0.25,
+    "anchor_ori_error": 0.05,
+    "base_lin_vel": 0.5,
+    "base_ang_vel": 0.2,
+    "projected_gravity": 0.05,
+    "joint_pos": 0.01,
+    "joint_vel": 0.5 * 0.05,
+}
 """mjlab's uniform observation noise of the tracking policy (the critic reads clean values); the
 joint velocities' noise is 0.5 rad/s, times their observation scale 0.05."""
 
@@ -161,18 +177,33 @@ START_NOISE = {"kicked": {}, "still": {"pose_noise": (0.0,) * 6, "velocity_noise
 defaults, mjlab's training ranges; ``still``: mjlab's play mode, joint noise only)."""
 
 
-def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bool = True,
-                     episode_length_s: float | None = None,
-                     sparse_lambda: float | None = None, paired=None,
-                     augment: AugmentCfg | bool | dict = True, state_estimation: bool = True,
-                     command_noise: float = 0.1, observation_noise: bool = True,
-                     undesired_contacts_weight: float = -0.1, action_mode: str = "offset",
-                     adaptive: AdaptiveCfg | dict | None = None, start_noise: str = "kicked",
-                     pose_std_scale: float = 1.0, tight_std: float | None = None,
-                     feet_std: float | None = None, torso_std: float | None = None, push_scale: float = 1.0,
-                     object_std: float | None = None,
-                     support_termination: tuple[str, ...] = (), contact_reward_scale: float = 1.0,
-                     action_saturation: bool = False) -> EnvCfg:
+def tracking_env_cfg(
+    clip,
+    *,
+    seed: int = 0,
+    contact: bool = True,
+    randomize: bool = True,
+    episode_length_s: float | None = None,
+    sparse_lambda: float | None = None,
+    paired=None,
+    augment: AugmentCfg | bool | dict = True,
+    state_estimation: bool = True,
+    command_noise: float = 0.1,
+    observation_noise: bool = True,
+    undesired_contacts_weight: float = -0.1,
+    action_mode: str = "offset",
+    adaptive: AdaptiveCfg | dict | None = None,
+    start_noise: str = "kicked",
+    pose_std_scale: float = 1.0,
+    tight_std: float | None = None,
+    feet_std: float | None = None,
+    torso_std: float | None = None,
+    push_scale: float = 1.0,
+    object_std: float | None = None,
+    support_termination: tuple[str, ...] = (),
+    contact_reward_scale: float = 1.0,
+    action_saturation: bool = False,
+) -> EnvCfg:
     """The tracking task of one clip (a MotionClip, a zero-argument factory of one, or a clip file).
 
     ``contact=False`` (or a clip without props) is the keypoint-only baseline: no contact command,
@@ -239,8 +270,10 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
     if not contact and augment.condition is None:  # nothing to augment without a command (an evaluation
         augment, paired = NO_AUGMENTATION, None  # condition still picks the keypoints and the logged command)
     joints = tuple(joint_order())
-    estimated = {"anchor_pos_error": ObsTermCfg(hmdp.anchor_position_error),
-                 "base_lin_vel": ObsTermCfg(hmdp.root_lin_vel_b)}
+    estimated = {
+        "anchor_pos_error": ObsTermCfg(hmdp.anchor_position_error),
+        "base_lin_vel": ObsTermCfg(hmdp.root_lin_vel_b),
+    }
     actor = {
         "reference": ObsTermCfg(hmdp.reference_joints),
         **({"anchor_pos_error": estimated["anchor_pos_error"]} if state_estimation else {}),
@@ -274,21 +307,29 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
         "undesired_contacts": RewardTermCfg(hmdp.UndesiredContacts, weight=undesired_contacts_weight),
     }
     if object_std is not None and contact:
-        check(any(getattr(p, "free", False) for p in clip_props(loaded)),
-              f"object_std: the clip has no free prop to track (its props: {list(loaded.object_names)}).")
+        check(
+            any(getattr(p, "free", False) for p in clip_props(loaded)),
+            f"object_std: the clip has no free prop to track (its props: {list(loaded.object_names)}).",
+        )
         rewards["object_pos"] = RewardTermCfg(hmdp.FreePropPositionReward, {"std": object_std}, weight=1.0)
     if feet_std is not None:
         rewards["feet_pos"] = RewardTermCfg(hmdp.FeetPositionReward, {"std": feet_std}, weight=1.0)
     if torso_std is not None:
-        rewards["torso_pos"] = RewardTermCfg(hmdp.WorldPositionReward, {"std": torso_std, "bodies": ("torso_link",)},
-                                             weight=1.0)
+        rewards["torso_pos"] = RewardTermCfg(
+            hmdp.WorldPositionReward, {"std": torso_std, "bodies": ("torso_link",)}, weight=1.0
+        )
     if tight_std is not None:
-        rewards |= {"anchor_pos_tight": track("anchor_pos", tight_std, 0.5),
-                    "body_pos_tight": track("body_pos", tight_std, 1.0)}
+        rewards |= {
+            "anchor_pos_tight": track("anchor_pos", tight_std, 0.5),
+            "body_pos_tight": track("body_pos", tight_std, 1.0),
+        }
     if contact:
-        rewards |= {"contact_match": RewardTermCfg(hmdp.contact_label_matching, {"sparse_lambda": sparse_lambda},
-                                                   weight=4.0 * contact_reward_scale),
-                    "contact_distance": RewardTermCfg(hmdp.ContactDistanceReward, weight=3.0 * contact_reward_scale)}
+        rewards |= {
+            "contact_match": RewardTermCfg(
+                hmdp.contact_label_matching, {"sparse_lambda": sparse_lambda}, weight=4.0 * contact_reward_scale
+            ),
+            "contact_distance": RewardTermCfg(hmdp.ContactDistanceReward, weight=3.0 * contact_reward_scale),
+        }
     return EnvCfg(
         scene=functools.partial(build_tracking_scene, clip),
         sim=sim,
@@ -300,13 +341,24 @@ def tracking_env_cfg(clip, *, seed: int = 0, contact: bool = True, randomize: bo
             "motion_end": TerminationTermCfg(hmdp.motion_ended, time_out=True),
             "anchor": TerminationTermCfg(hmdp.AnchorTermination, {"height": 0.25, "gravity": 0.8}),
             "end_effector": TerminationTermCfg(hmdp.EndEffectorTermination, {"height": 0.25}),
-            **({"support": TerminationTermCfg(hmdp.UndesiredContactTermination,
-                                              {"links": tuple(support_termination)})} if support_termination else {}),
+            **(
+                {"support": TerminationTermCfg(hmdp.UndesiredContactTermination, {"links": tuple(support_termination)})}
+                if support_termination
+                else {}
+            ),
         },
-        commands={MOTION: CommandTermCfg(MotionCommand, {
-            "clip": functools.partial(_clip_of, clip), "augment": augment,
-            "paired": None if paired is None else functools.partial(_clip_of, paired), **START_NOISE[start_noise],
-            **({} if adaptive is None else {"adaptive": adaptive})})},
+        commands={
+            MOTION: CommandTermCfg(
+                MotionCommand,
+                {
+                    "clip": functools.partial(_clip_of, clip),
+                    "augment": augment,
+                    "paired": None if paired is None else functools.partial(_clip_of, paired),
+                    **START_NOISE[start_noise],
+                    **({} if adaptive is None else {"adaptive": adaptive}),
+                },
+            )
+        },
         events=randomization_events(clip_props(loaded), push_scale) if randomize else {},
         seed=seed,
     )
@@ -321,7 +373,8 @@ def tracking_set_cfg(clips, *, seed: int = 0, contact: bool = True, randomize: b
     longest = max(_clip_of(c).duration for c in clips) + 10 * DECIMATION * TIMESTEP
     names = [Path(c).stem for c in clips]
     check(len(set(names)) == len(names), f"clip names in a motion set must be unique, got {names}.")
-    parts = tuple((name, tracking_env_cfg(c, seed=seed + i, contact=contact, randomize=randomize,
-                                          episode_length_s=longest))
-                  for i, (name, c) in enumerate(zip(names, clips, strict=True)))
+    parts = tuple(
+        (name, tracking_env_cfg(c, seed=seed + i, contact=contact, randomize=randomize, episode_length_s=longest))
+        for i, (name, c) in enumerate(zip(names, clips, strict=True))
+    )
     return with_sim(MixedEnvCfg(parts=parts), num_envs=64)

@@ -51,13 +51,16 @@ class WorldPositionReward:
     braces in a staggered stance (one foot 0.25 m forward, the other 0.19 m back, on the wipe) or
     leans its chest on the board 0.29 m ahead of the reference pays almost nothing for it."""
 
-    def __init__(self, env: Any, std: float = 0.1,
-                 bodies: tuple[str, ...] = ("left_ankle_roll_link", "right_ankle_roll_link")) -> None:
+    def __init__(
+        self, env: Any, std: float = 0.1, bodies: tuple[str, ...] = ("left_ankle_roll_link", "right_ankle_roll_link")
+    ) -> None:
         from contactmimic.tasks.humanoid.tracking import TRACKED_BODIES
 
         bad = [b for b in bodies if b not in TRACKED_BODIES]
-        check(bool(bodies) and not bad, f"WorldPositionReward: {bad or 'no bodies'} not tracked; "
-              f"valid: {list(TRACKED_BODIES)}.")
+        check(
+            bool(bodies) and not bad,
+            f"WorldPositionReward: {bad or 'no bodies'} not tracked; valid: {list(TRACKED_BODIES)}.",
+        )
         self.std = std
         self.bodies = [TRACKED_BODIES.index(b) for b in bodies]
 
@@ -86,8 +89,10 @@ class FreePropPositionReward:
 
     def __init__(self, env: Any, std: float = 0.1) -> None:
         state = motion_command(env).state
-        check(bool(state.free_parts), "FreePropPositionReward needs a free prop whose parts the clip's contacts "
-              "use; this scene has none.")
+        check(
+            bool(state.free_parts),
+            "FreePropPositionReward needs a free prop whose parts the clip's contacts use; this scene has none.",
+        )
         model = env.model
         self.std = std
         self.addresses, self.objects, self.parts = [], [], []
@@ -103,7 +108,7 @@ class FreePropPositionReward:
         total = torch.zeros(env.num_envs, device=contact.device)
         for adr, obj, parts in zip(self.addresses, self.objects, self.parts, strict=True):
             reference = state.object_pos.index_select(0, state.time)[:, obj]  # (N, 3)
-            error = (qpos[:, adr:adr + 3].to(reference.dtype) - reference).square().sum(-1)
+            error = (qpos[:, adr : adr + 3].to(reference.dtype) - reference).square().sum(-1)
             asked = contact[:, :, parts].flatten(1).any(dim=1)
             total += torch.exp(-error / self.std**2) * asked
         return total / len(self.addresses)
@@ -160,8 +165,10 @@ class ContactDistanceReward:
 
     def __init__(self, env: Any, sigma: float = 0.2, margin: float = 0.05) -> None:
         if not motion_command(env).state.has_contact_points:
-            raise ConfigError("the contact-distance reward needs a clip with contact points (contact_points_w/_b, "
-                              "derived at import when the clip has objects); this clip has none.")
+            raise ConfigError(
+                "the contact-distance reward needs a clip with contact points (contact_points_w/_b, "
+                "derived at import when the clip has objects); this clip has none."
+            )
         self.sigma, self.margin = sigma, margin
 
     def __call__(self, env: Any) -> torch.Tensor:
@@ -182,12 +189,14 @@ class UndesiredContacts:
 
     def __init__(self, env: Any, threshold: float = 1.0, links: Sequence[str] | None = None) -> None:
         prefix = "linkcontact:"
-        available = [n[len(prefix):] for n in env.sensors.names if n.startswith(prefix)]
+        available = [n[len(prefix) :] for n in env.sensors.names if n.startswith(prefix)]
         links = list(available if links is None else links)
         missing = [link for link in links if link not in available]
         if missing or not links:
-            raise ConfigError(f"UndesiredContacts needs link contact sensors for {missing or 'some links'}; the scene "
-                              f"has them for {available} (add them with add_link_contact_sensors).")
+            raise ConfigError(
+                f"UndesiredContacts needs link contact sensors for {missing or 'some links'}; the scene "
+                f"has them for {available} (add them with add_link_contact_sensors)."
+            )
         cols = env.sensors.columns([link_contact_sensor_name(link) for link in links]).view(len(links), -1)
         self._force_cols = cols[:, 1:4].flatten()
         self.threshold, self._count = threshold, len(links)
@@ -201,8 +210,9 @@ class UndesiredContacts:
     def __call__(self, env: Any) -> torch.Tensor:
         command = env.commands.get("contact")
         if kernels.usable(env.sensordata):  # one compiled pass on CPU, tested equal to the torch formulas
-            return kernels.undesired_link_contacts(env.sensordata, self._force_cols_np, self._body_of_link_np,
-                                                   command, self.threshold)
+            return kernels.undesired_link_contacts(
+                env.sensordata, self._force_cols_np, self._body_of_link_np, command, self.threshold
+            )
         return self.torch_count(env)
 
     def torch_count(self, env: Any) -> torch.Tensor:
@@ -211,8 +221,9 @@ class UndesiredContacts:
         touching = force > self.threshold  # (N, L)
         command = env.commands.get("contact")
         if command is not None:
-            wanted = torch.cat([command.any(dim=-1), torch.zeros(env.num_envs, 1, dtype=torch.bool, device=env.device)],
-                               dim=1)
+            wanted = torch.cat(
+                [command.any(dim=-1), torch.zeros(env.num_envs, 1, dtype=torch.bool, device=env.device)], dim=1
+            )
             touching &= ~wanted[:, self._body_of_link]
         return touching.sum(dim=1).float()
 
@@ -265,8 +276,9 @@ class FreePropPose:
     def __init__(self, env: Any) -> None:
         self.addresses = sorted(set(motion_command(env).state.free_part_qpos))
         if not self.addresses:
-            raise ConfigError("FreePropPose needs a free prop whose parts the clip's contacts use; "
-                              "this scene has none.")
+            raise ConfigError(
+                "FreePropPose needs a free prop whose parts the clip's contacts use; this scene has none."
+            )
         self.frames = motion_command(env).frames
 
     def __call__(self, env: Any) -> torch.Tensor:
@@ -278,7 +290,7 @@ class FreePropPose:
         qpos = env.sim.qpos
         out = []
         for adr in self.addresses:
-            p, o = qpos[:, adr:adr + 3].to(pos.dtype), qpos[:, adr + 3:adr + 7].to(q.dtype)
+            p, o = qpos[:, adr : adr + 3].to(pos.dtype), qpos[:, adr + 3 : adr + 7].to(q.dtype)
             rel = quat.rotate_inverse(anchor_q, p - anchor_pos)
             rot = quat.to_matrix(quat.mul(quat.conj(anchor_q), o))
             out.append(torch.cat([rel, rot[..., :2].transpose(-1, -2).flatten(-2)], dim=-1))

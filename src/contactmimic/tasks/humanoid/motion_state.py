@@ -26,8 +26,9 @@ class MotionState:
     ``body_pos[time]`` follows whichever clip its world tracks; ``offset`` is the first frame of the
     world's clip, ``label_offset`` that of the clip whose labels it is commanded."""
 
-    def __init__(self, env: Any, clip: MotionClip, paired: MotionClip | None = None,
-                 augment: AugmentCfg = NO_AUGMENTATION) -> None:
+    def __init__(
+        self, env: Any, clip: MotionClip, paired: MotionClip | None = None, augment: AugmentCfg = NO_AUGMENTATION
+    ) -> None:
         if env.contact_sensor is not None and clip.contact_body_names:  # labels by name, in the scene's order
             names = (tuple(env.contact_sensor.spec.bodies), tuple(env.contact_sensor.spec.parts))
             clip = clip.contacts_as(*names)
@@ -36,8 +37,10 @@ class MotionState:
             _check_pair(clip, paired)
             clip = _stacked(clip, paired)
         self.num_segments = 1 if paired is None else 2
-        robot_joints = [mujoco.mj_id2name(env.model, mujoco.mjtObj.mjOBJ_JOINT, int(env.model.actuator_trnid[i, 0]))
-                        for i in env.actuator_ids.tolist()]
+        robot_joints = [
+            mujoco.mj_id2name(env.model, mujoco.mjtObj.mjOBJ_JOINT, int(env.model.actuator_trnid[i, 0]))
+            for i in env.actuator_ids.tolist()
+        ]
         cols = clip.joint_index(robot_joints)
         missing = [b for b in TRACKED_BODIES if b not in clip.body_names]
         if missing:
@@ -64,15 +67,17 @@ class MotionState:
             missing = [link for link in clip.contact_frame_links if link not in TRACKED_BODIES]
             if missing:
                 raise ConfigError(f"the clip's contact frame links {missing} are not tracked bodies {TRACKED_BODIES}.")
-            self.contact_links = torch.tensor([TRACKED_BODIES.index(link) for link in clip.contact_frame_links],
-                                              device=dev)
+            self.contact_links = torch.tensor(
+                [TRACKED_BODIES.index(link) for link in clip.contact_frame_links], device=dev
+            )
             self.contact_points_w, self.contact_points_b = f(clip.contact_points_w), f(clip.contact_points_b)
         else:  # no contact points: the contact-distance reward is unavailable (``contact_distance_reward`` says so)
             self.contact_links = torch.zeros(0, dtype=torch.long, device=dev)
             self.contact_points_w = self.contact_points_b = torch.zeros(self.num_frames, 0, p, 3, device=dev)
         self.has_contact_points = bool(clip.contact_points_w.size) and c > 0
-        self.free_parts, self.free_part_qpos, self.contact_points_o = _free_part_points(env, clip,
-                                                                                        self.contact_points_w)
+        self.free_parts, self.free_part_qpos, self.contact_points_o = _free_part_points(
+            env, clip, self.contact_points_w
+        )
         self.time = torch.zeros(env.num_envs, dtype=torch.long, device=dev)
         """(N,) each world's current frame in the stack."""
         n, shape = env.num_envs, tuple(self.labels.shape[1:])
@@ -84,7 +89,7 @@ class MotionState:
         self.removed = torch.zeros(n, dtype=torch.bool, device=dev)
         self.augment = augment
         self.augment_stats = AugmentStats()
-        self.active_pairs = self.labels[:self.num_frames].any(dim=0)
+        self.active_pairs = self.labels[: self.num_frames].any(dim=0)
         """(B, P) pairs the original clip ever puts in contact (flips choose among them)."""
 
     @property
@@ -93,8 +98,9 @@ class MotionState:
         return self.time - self.offset
 
 
-def _free_part_points(env: Any, clip: MotionClip, points_w: torch.Tensor
-                      ) -> tuple[tuple[int, ...], tuple[int, ...], torch.Tensor]:
+def _free_part_points(
+    env: Any, clip: MotionClip, points_w: torch.Tensor
+) -> tuple[tuple[int, ...], tuple[int, ...], torch.Tensor]:
     """The parts that belong to a free prop (a box, a kicked chair): their indices, the qpos address
     of their prop's free joint, and (F, C, P, 3) the clip's contact points on every part in its
     prop's frame at that frame (the reference's prop pose), zero for parts of fixed props. The
@@ -108,8 +114,11 @@ def _free_part_points(env: Any, clip: MotionClip, points_w: torch.Tensor
     for p, geoms in enumerate(env.contact_sensor.spec.parts.values()):
         root = int(model.body_rootid[model.geom_bodyid[model.geom(geoms[0]).id]])
         name = model.body(root).name
-        if (model.body_jntnum[root] and model.jnt_type[model.body_jntadr[root]] == mujoco.mjtJoint.mjJNT_FREE
-                and name in clip.object_names):
+        if (
+            model.body_jntnum[root]
+            and model.jnt_type[model.body_jntadr[root]] == mujoco.mjtJoint.mjJNT_FREE
+            and name in clip.object_names
+        ):
             parts.append(p), qadr.append(int(model.jnt_qposadr[model.body_jntadr[root]]))
             objects.append(clip.object_names.index(name))
     if not parts:
@@ -127,8 +136,9 @@ def _free_part_points(env: Any, clip: MotionClip, points_w: torch.Tensor
 def _check_pair(clip: MotionClip, paired: MotionClip) -> None:
     for name in ("num_frames", "fps", "joint_names", "body_names", "contact_body_names", "part_names", "object_names"):
         if getattr(clip, name) != getattr(paired, name):
-            raise ConfigError(f"the paired clip must match the clip in {name}: {getattr(paired, name)!r} vs "
-                              f"{getattr(clip, name)!r}.")
+            raise ConfigError(
+                f"the paired clip must match the clip in {name}: {getattr(paired, name)!r} vs {getattr(clip, name)!r}."
+            )
 
 
 def _stacked(clip: MotionClip, paired: MotionClip) -> MotionClip:
@@ -136,9 +146,21 @@ def _stacked(clip: MotionClip, paired: MotionClip) -> MotionClip:
     import numpy as np
 
     arrays = {}
-    for name in ("root_pos", "root_quat", "joint_pos", "joint_vel", "body_pos_w", "body_quat_w", "body_lin_vel_w",
-                 "body_ang_vel_w", "object_pos_w", "object_quat_w", "contact_labels", "contact_points_w",
-                 "contact_points_b"):
+    for name in (
+        "root_pos",
+        "root_quat",
+        "joint_pos",
+        "joint_vel",
+        "body_pos_w",
+        "body_quat_w",
+        "body_lin_vel_w",
+        "body_ang_vel_w",
+        "object_pos_w",
+        "object_quat_w",
+        "contact_labels",
+        "contact_points_w",
+        "contact_points_b",
+    ):
         a, b = getattr(clip, name), getattr(paired, name)
         if a.size == 0 and b.size == 0:
             continue

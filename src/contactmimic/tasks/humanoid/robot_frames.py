@@ -54,13 +54,16 @@ def _torch_state(env: Any, frames: BodyFrames) -> RobotFrameState:
     pelvis = q[:, PELVIS]
     down = torch.zeros_like(lin[:, PELVIS])
     down[:, 2] = -1.0
-    anchor_q = q[:, TORSO:TORSO + 1].expand_as(q)
-    rel = quat.rotate_inverse(anchor_q, pos - pos[:, TORSO:TORSO + 1])  # (N, B, 3)
+    anchor_q = q[:, TORSO : TORSO + 1].expand_as(q)
+    rel = quat.rotate_inverse(anchor_q, pos - pos[:, TORSO : TORSO + 1])  # (N, B, 3)
     rot = quat.to_matrix(quat.mul(quat.conj(anchor_q), q))  # (N, B, 3, 3)
     pose = torch.cat([rel, rot[..., :2].transpose(-1, -2).flatten(-2)], dim=-1).flatten(1)
-    return RobotFrameState(lin_vel_b=quat.rotate_inverse(pelvis, lin[:, PELVIS]),
-                           ang_vel_b=quat.rotate_inverse(pelvis, ang[:, PELVIS]),
-                           gravity_b=quat.rotate_inverse(pelvis, down), body_pose_b=pose)
+    return RobotFrameState(
+        lin_vel_b=quat.rotate_inverse(pelvis, lin[:, PELVIS]),
+        ang_vel_b=quat.rotate_inverse(pelvis, ang[:, PELVIS]),
+        gravity_b=quat.rotate_inverse(pelvis, down),
+        body_pose_b=pose,
+    )
 
 
 @numba.njit(cache=True, inline="always")
@@ -82,10 +85,16 @@ def _robot_frames_kernel(pos, q, lin, ang, pelvis, torso, imu, pose):  # pragma:
         _matrix(q[i, pelvis], r_pelvis)
         _matrix(q[i, torso], r_torso)
         for k in range(3):  # R^T v; R^T (0, 0, -1) is minus the third row of R
-            imu[i, k] = r_pelvis[0, k] * lin[i, pelvis, 0] + r_pelvis[1, k] * lin[i, pelvis, 1] + \
-                r_pelvis[2, k] * lin[i, pelvis, 2]
-            imu[i, 3 + k] = r_pelvis[0, k] * ang[i, pelvis, 0] + r_pelvis[1, k] * ang[i, pelvis, 1] + \
-                r_pelvis[2, k] * ang[i, pelvis, 2]
+            imu[i, k] = (
+                r_pelvis[0, k] * lin[i, pelvis, 0]
+                + r_pelvis[1, k] * lin[i, pelvis, 1]
+                + r_pelvis[2, k] * lin[i, pelvis, 2]
+            )
+            imu[i, 3 + k] = (
+                r_pelvis[0, k] * ang[i, pelvis, 0]
+                + r_pelvis[1, k] * ang[i, pelvis, 1]
+                + r_pelvis[2, k] * ang[i, pelvis, 2]
+            )
             imu[i, 6 + k] = -r_pelvis[2, k]
         for j in range(b):
             _matrix(q[i, j], r_body)
@@ -95,8 +104,9 @@ def _robot_frames_kernel(pos, q, lin, ang, pelvis, torso, imu, pose):  # pragma:
             for k in range(3):
                 pose[i, 9 * j + k] = r_torso[0, k] * dx + r_torso[1, k] * dy + r_torso[2, k] * dz
                 for c in range(2):  # column c of R_torso^T R_body, as row c of the transposed pair
-                    pose[i, 9 * j + 3 + 3 * c + k] = r_torso[0, k] * r_body[0, c] + r_torso[1, k] * r_body[1, c] + \
-                        r_torso[2, k] * r_body[2, c]
+                    pose[i, 9 * j + 3 + 3 * c + k] = (
+                        r_torso[0, k] * r_body[0, c] + r_torso[1, k] * r_body[1, c] + r_torso[2, k] * r_body[2, c]
+                    )
 
 
 def _kernel_state(env: Any, frames: BodyFrames) -> RobotFrameState:
@@ -105,8 +115,9 @@ def _kernel_state(env: Any, frames: BodyFrames) -> RobotFrameState:
     imu, pose = np.empty((n, 9), np.float32), np.empty((n, b * 9), np.float32)
     _robot_frames_kernel(pos, q, lin, ang, PELVIS, TORSO, imu, pose)
     imu_t = torch.from_numpy(imu)
-    return RobotFrameState(lin_vel_b=imu_t[:, 0:3], ang_vel_b=imu_t[:, 3:6], gravity_b=imu_t[:, 6:9],
-                           body_pose_b=torch.from_numpy(pose))
+    return RobotFrameState(
+        lin_vel_b=imu_t[:, 0:3], ang_vel_b=imu_t[:, 3:6], gravity_b=imu_t[:, 6:9], body_pose_b=torch.from_numpy(pose)
+    )
 
 
 def robot_frames(env: Any) -> RobotFrameState:

@@ -46,10 +46,17 @@ class AdaptiveCfg:
     """How many of the most recent failures the failure-focused starts draw from."""
 
     def __post_init__(self) -> None:
-        check(self.bin_s > 0 and 0 < self.alpha <= 1 and self.uniform_ratio > 0 and self.kernel_size >= 0
-              and 0 <= self.kernel_lambda <= 1 and 0 <= self.failure_share <= 1 and self.failure_memory >= 1,
-              "AdaptiveCfg needs bin_s > 0, 0 < alpha <= 1, uniform_ratio > 0, kernel_size >= 0, "
-              f"0 <= kernel_lambda <= 1, 0 <= failure_share <= 1, failure_memory >= 1; got {self}.")
+        check(
+            self.bin_s > 0
+            and 0 < self.alpha <= 1
+            and self.uniform_ratio > 0
+            and self.kernel_size >= 0
+            and 0 <= self.kernel_lambda <= 1
+            and 0 <= self.failure_share <= 1
+            and self.failure_memory >= 1,
+            "AdaptiveCfg needs bin_s > 0, 0 < alpha <= 1, uniform_ratio > 0, kernel_size >= 0, "
+            f"0 <= kernel_lambda <= 1, 0 <= failure_share <= 1, failure_memory >= 1; got {self}.",
+        )
 
 
 class AdaptiveSampler:
@@ -78,13 +85,15 @@ class AdaptiveSampler:
         counts = torch.bincount(bins, minlength=self.num_bins).double()
         self.failures.mul_(1 - self.cfg.alpha).add_(self.cfg.alpha * counts)
         if self.cfg.failure_share > 0:
-            self.recent = torch.cat([self.recent, bins])[-self.cfg.failure_memory:]
+            self.recent = torch.cat([self.recent, bins])[-self.cfg.failure_memory :]
 
     def probabilities(self) -> torch.Tensor:
         """(bins,) the start-bin distribution."""
         p = self.failures + self.cfg.uniform_ratio / self.num_bins
         padded = torch.cat([p, p[-1:].expand(self.cfg.kernel_size)])
-        smoothed = sum(self.cfg.kernel_lambda**k * padded[k:k + self.num_bins] for k in range(self.cfg.kernel_size + 1))
+        smoothed = sum(
+            self.cfg.kernel_lambda**k * padded[k : k + self.num_bins] for k in range(self.cfg.kernel_size + 1)
+        )
         return smoothed / smoothed.sum()
 
     def sample(self, count: int, generator: torch.Generator) -> torch.Tensor:
@@ -105,12 +114,14 @@ class AdaptiveSampler:
 
     def load_state_dict(self, state: dict) -> None:
         failures = torch.as_tensor(state["failures"], dtype=torch.float64)
-        check(failures.shape == self.failures.shape,
-              f"AdaptiveSampler: the saved failure estimate has {tuple(failures.shape)} bins; this clip has "
-              f"{tuple(self.failures.shape)} (a checkpoint of another clip).")
+        check(
+            failures.shape == self.failures.shape,
+            f"AdaptiveSampler: the saved failure estimate has {tuple(failures.shape)} bins; this clip has "
+            f"{tuple(self.failures.shape)} (a checkpoint of another clip).",
+        )
         self.failures.copy_(failures)
         if "recent" in state:  # absent from checkpoints saved before failure-focused starts existed
-            self.recent = torch.as_tensor(state["recent"], dtype=torch.long)[-self.cfg.failure_memory:].clone()
+            self.recent = torch.as_tensor(state["recent"], dtype=torch.long)[-self.cfg.failure_memory :].clone()
 
     def entropy(self) -> float:
         """Normalised entropy of the start distribution (1 = uniform), for logging."""

@@ -26,10 +26,22 @@ import torch
 
 from contactmimic import quat
 
-TRACKED_BODIES = ("pelvis", "left_hip_roll_link", "left_knee_link", "left_ankle_roll_link", "right_hip_roll_link",
-                  "right_knee_link", "right_ankle_roll_link", "torso_link", "left_shoulder_roll_link",
-                  "left_elbow_link", "left_wrist_yaw_link", "right_shoulder_roll_link", "right_elbow_link",
-                  "right_wrist_yaw_link")
+TRACKED_BODIES = (
+    "pelvis",
+    "left_hip_roll_link",
+    "left_knee_link",
+    "left_ankle_roll_link",
+    "right_hip_roll_link",
+    "right_knee_link",
+    "right_ankle_roll_link",
+    "torso_link",
+    "left_shoulder_roll_link",
+    "left_elbow_link",
+    "left_wrist_yaw_link",
+    "right_shoulder_roll_link",
+    "right_elbow_link",
+    "right_wrist_yaw_link",
+)
 END_EFFECTORS = ("left_ankle_roll_link", "right_ankle_roll_link", "left_wrist_yaw_link", "right_wrist_yaw_link")
 ERROR_KINDS = ("anchor_pos", "anchor_ori", "body_pos", "body_ori", "body_lin_vel", "body_ang_vel")
 
@@ -53,8 +65,12 @@ class BodyFrames:
     def get_numpy(self, env: Any) -> tuple[np.ndarray, ...]:
         n, b = env.num_envs, self.count
         flat = env.sensordata.numpy()[:, self._cols_np]
-        return (flat[:, :3 * b].reshape(n, b, 3), flat[:, 3 * b:7 * b].reshape(n, b, 4),
-                flat[:, 7 * b:10 * b].reshape(n, b, 3), flat[:, 10 * b:].reshape(n, b, 3))
+        return (
+            flat[:, : 3 * b].reshape(n, b, 3),
+            flat[:, 3 * b : 7 * b].reshape(n, b, 4),
+            flat[:, 7 * b : 10 * b].reshape(n, b, 3),
+            flat[:, 10 * b :].reshape(n, b, 3),
+        )
 
 
 @dataclass(frozen=True)
@@ -93,7 +109,7 @@ def contact_targets(env: Any, m) -> tuple[torch.Tensor, torch.Tensor]:
     local = m.contact_points_o.index_select(0, t)
     qpos = env.sim.qpos
     for p, adr in zip(m.free_parts, m.free_part_qpos, strict=True):
-        pos, rot = qpos[:, adr:adr + 3].to(targets.dtype), qpos[:, adr + 3:adr + 7].to(targets.dtype)
+        pos, rot = qpos[:, adr : adr + 3].to(targets.dtype), qpos[:, adr + 3 : adr + 7].to(targets.dtype)
         c = targets.shape[1]
         targets[:, :, p] = quat.rotate(rot[:, None].expand(-1, c, 4), local[:, :, p]) + pos[:, None]
     return targets, torch.arange(env.num_envs, device=targets.device)
@@ -127,19 +143,21 @@ def _torch_state(env: Any, frames: BodyFrames) -> TrackingState:
     zero, one = torch.zeros_like(cos), torch.ones_like(cos)
     heading = torch.stack([cos, -sin, zero, sin, cos, zero, zero, zero, one], dim=-1).view(n, 3, 3)
     # body positions relative to the anchor, compared in the robot anchor's heading frame
-    rel, rel_ref = pos - pos[:, a:a + 1], rpos - rpos[:, a:a + 1]
+    rel, rel_ref = pos - pos[:, a : a + 1], rpos - rpos[:, a : a + 1]
     body_pos = (rel - rel_ref @ heading.transpose(1, 2)).square().sum(-1).mean(-1)
     # orientations: the reference turned by the heading difference (a rotation about z by delta)
     half_cos = ((1 + cos) * 0.5).clamp(min=0.0).sqrt()
     half_sin = torch.copysign(((1 - cos) * 0.5).clamp(min=0.0).sqrt(), sin)
     turned = half_cos[:, None, None] * rq + half_sin[:, None, None] * (rq.flip(-1) * _FLIP_SIGN.to(rq.device))
     body_ori = quat.angle_between_chord(q, turned).square().mean(-1)
-    errors = {"anchor_pos": (pos[:, a] - rpos[:, a]).square().sum(-1),
-              "anchor_ori": quat.angle_between_chord(q[:, a], rq[:, a]).square(),
-              "body_pos": body_pos,
-              "body_ori": body_ori,
-              "body_lin_vel": (lin - rlin).square().sum(-1).mean(-1),
-              "body_ang_vel": (ang - rang).square().sum(-1).mean(-1)}
+    errors = {
+        "anchor_pos": (pos[:, a] - rpos[:, a]).square().sum(-1),
+        "anchor_ori": quat.angle_between_chord(q[:, a], rq[:, a]).square(),
+        "body_pos": body_pos,
+        "body_ori": body_ori,
+        "body_lin_vel": (lin - rlin).square().sum(-1).mean(-1),
+        "body_ang_vel": (ang - rang).square().sum(-1).mean(-1),
+    }
     # R^T (0, 0, -1) is minus the third row of R
     gravity_error = (rot_ref[:, 2, 2] - rot[:, 2, 2]).abs()
     local = rot.transpose(1, 2) @ torch.stack([rpos[:, a] - pos[:, a], rot_ref[:, :, 0], rot_ref[:, :, 1]], dim=-1)
@@ -149,17 +167,41 @@ def _torch_state(env: Any, frames: BodyFrames) -> TrackingState:
     points_b, points_w = m.contact_points_b.index_select(0, t), targets.index_select(0, rows)  # (N, C, P, 3)
     link_q = q[:, links].unsqueeze(2).expand(*points_b.shape[:3], 4)
     contact_point_distance = (quat.rotate(link_q, points_b) + pos[:, links].unsqueeze(2) - points_w).norm(dim=-1)
-    return TrackingState(errors=errors, anchor_height_error=(pos[:, a, 2] - rpos[:, a, 2]).abs(),
-                         gravity_error=gravity_error,
-                         end_effector_height_error=(pos[:, ee, 2] - rpos[:, ee, 2]).abs(),
-                         anchor_observation=local.transpose(1, 2).reshape(n, 9),
-                         contact_point_distance=contact_point_distance)
+    return TrackingState(
+        errors=errors,
+        anchor_height_error=(pos[:, a, 2] - rpos[:, a, 2]).abs(),
+        gravity_error=gravity_error,
+        end_effector_height_error=(pos[:, ee, 2] - rpos[:, ee, 2]).abs(),
+        anchor_observation=local.transpose(1, 2).reshape(n, 9),
+        contact_point_distance=contact_point_distance,
+    )
 
 
 @numba.njit(cache=True, fastmath=False)
-def _tracking_kernel(pos, q, lin, ang, clip_pos, clip_quat, clip_lin, clip_ang, clip_anchor_rot, time, a, ee,
-                     links, clip_points_b, points_w, point_rows, errors, height, gravity, ee_height, obs,
-                     point_distance):  # pragma: no cover - compiled; tested via _kernel_state
+def _tracking_kernel(
+    pos,
+    q,
+    lin,
+    ang,
+    clip_pos,
+    clip_quat,
+    clip_lin,
+    clip_ang,
+    clip_anchor_rot,
+    time,
+    a,
+    ee,
+    links,
+    clip_points_b,
+    points_w,
+    point_rows,
+    errors,
+    height,
+    gravity,
+    ee_height,
+    obs,
+    point_distance,
+):  # pragma: no cover - compiled; tested via _kernel_state
     """One pass over worlds and bodies; the reference of world i is frame ``time[i]`` of the clip
     arrays (F, B, .), its contact targets row ``point_rows[i]`` of ``points_w``. Writes (N, 6)
     errors, (N,) anchor height and gravity errors, (N, E) end-effector height errors, (N, 9) anchor
@@ -198,8 +240,7 @@ def _tracking_kernel(pos, q, lin, ang, clip_pos, clip_quat, clip_lin, clip_ang, 
                 body_lin += dl * dl
                 body_ang += da * da
         dx, dy, dz = rpos[a, 0] - pos[i, a, 0], rpos[a, 1] - pos[i, a, 1], rpos[a, 2] - pos[i, a, 2]
-        angle = _chord_angle(q[i, a, 0], q[i, a, 1], q[i, a, 2], q[i, a, 3],
-                             rq[a, 0], rq[a, 1], rq[a, 2], rq[a, 3])
+        angle = _chord_angle(q[i, a, 0], q[i, a, 1], q[i, a, 2], q[i, a, 3], rq[a, 0], rq[a, 1], rq[a, 2], rq[a, 3])
         errors[i, 0], errors[i, 1] = dx * dx + dy * dy + dz * dz, angle * angle
         errors[i, 2], errors[i, 3], errors[i, 4], errors[i, 5] = body_pos / b, body_ori / b, body_lin / b, body_ang / b
         height[i] = abs(dz)
@@ -247,14 +288,39 @@ def _kernel_state(env: Any, frames: BodyFrames) -> TrackingState:
     targets, rows = contact_targets(env, m)
     points_b, points_w = m.contact_points_b.numpy(), targets.numpy()
     point_distance = np.empty((n, points_b.shape[1], points_b.shape[2]), np.float32)
-    _tracking_kernel(pos, q, lin, ang, m.body_pos.numpy(), m.body_quat.numpy(), m.body_lin_vel.numpy(),
-                     m.body_ang_vel.numpy(), m.anchor_rot.numpy(), t, m.anchor, ee, m.contact_links.numpy(),
-                     points_b, points_w, rows.numpy(), errors, height, gravity, ee_height, obs, point_distance)
+    _tracking_kernel(
+        pos,
+        q,
+        lin,
+        ang,
+        m.body_pos.numpy(),
+        m.body_quat.numpy(),
+        m.body_lin_vel.numpy(),
+        m.body_ang_vel.numpy(),
+        m.anchor_rot.numpy(),
+        t,
+        m.anchor,
+        ee,
+        m.contact_links.numpy(),
+        points_b,
+        points_w,
+        rows.numpy(),
+        errors,
+        height,
+        gravity,
+        ee_height,
+        obs,
+        point_distance,
+    )
     f = torch.from_numpy
-    return TrackingState(errors={k: f(errors[:, i].copy()) for i, k in enumerate(ERROR_KINDS)},
-                         anchor_height_error=f(height), gravity_error=f(gravity),
-                         end_effector_height_error=f(ee_height), anchor_observation=f(obs),
-                         contact_point_distance=f(point_distance))
+    return TrackingState(
+        errors={k: f(errors[:, i].copy()) for i, k in enumerate(ERROR_KINDS)},
+        anchor_height_error=f(height),
+        gravity_error=f(gravity),
+        end_effector_height_error=f(ee_height),
+        anchor_observation=f(obs),
+        contact_point_distance=f(point_distance),
+    )
 
 
 def tracking_state(env: Any) -> TrackingState:

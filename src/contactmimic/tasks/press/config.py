@@ -33,8 +33,11 @@ def press_env_cfg(*, history_length: int = 8, seed: int = 0) -> EnvCfg:
         "last_action": ObsTermCfg(mdp.last_action),
     }
     critic = dict(proprio) | {"contact_force": ObsTermCfg(mdp.contact_forces, {"scale": 0.1})}
-    history = {"joint_pos": proprio["joint_pos"], "last_action": proprio["last_action"],
-               "contact": ObsTermCfg(mdp.contact_labels)}
+    history = {
+        "joint_pos": proprio["joint_pos"],
+        "last_action": proprio["last_action"],
+        "contact": ObsTermCfg(mdp.contact_labels),
+    }
     return EnvCfg(
         scene=build_press_scene,
         sim=sim,
@@ -61,8 +64,9 @@ def press_env_cfg(*, history_length: int = 8, seed: int = 0) -> EnvCfg:
             "command": EventTermCfg(mdp.SampleContactCommand, {"p": 0.5}, mode="reset"),
             "resample_command": EventTermCfg(mdp.SampleContactCommand, {"p": 0.5}, mode="interval", interval_s=2.0),
             "joints": EventTermCfg(mdp.ResetJointsUniform, {"joints": JOINTS, "low": -0.1, "high": 0.1}),
-            "damping": EventTermCfg(mdp.RandomizeParam, {"param": "joint_damping", "names": JOINTS,
-                                                         "low": 0.5, "high": 2.0}),
+            "damping": EventTermCfg(
+                mdp.RandomizeParam, {"param": "joint_damping", "names": JOINTS, "low": 0.5, "high": 2.0}
+            ),
         },
         seed=seed,
     )

@@ -26,11 +26,19 @@ class PressPicaTargets:
     def __call__(self, env: Any) -> torch.Tensor:
         contact = env.contact
         error = (env.targets - env.sensordata[:, self._joint_cols].double()).abs().mean(dim=1).float()
-        now = torch.stack([env.sensordata[:, self._tip_z], contact.distances[:, self._b, self._p],
-                           contact.labels[:, self._b, self._p].float(), error], dim=1)
+        now = torch.stack(
+            [
+                env.sensordata[:, self._tip_z],
+                contact.distances[:, self._b, self._p],
+                contact.labels[:, self._b, self._p].float(),
+                error,
+            ],
+            dim=1,
+        )
         w = self._window.push(now)
-        return torch.stack([w[:, -1, 0] - w[:, 0, 0], w[:, :, 1].amax(dim=1), w[:, :, 2].amax(dim=1),
-                            w[:, :, 3].mean(dim=1)], dim=1)
+        return torch.stack(
+            [w[:, -1, 0] - w[:, 0, 0], w[:, :, 1].amax(dim=1), w[:, :, 2].amax(dim=1), w[:, :, 3].mean(dim=1)], dim=1
+        )
 
     def reset(self, env_ids: torch.Tensor) -> None:
         self._window.reset(env_ids)

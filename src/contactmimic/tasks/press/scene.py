@@ -62,15 +62,22 @@ def _arm(spec: mujoco.MjSpec, *, kp: float, damping: float) -> None:
     capsule = mujoco.mjtGeom.mjGEOM_CAPSULE
     upper = spec.worldbody.add_body(name="upper_arm", pos=list(SHOULDER_POS))
     upper.add_joint(name="shoulder", type=hinge, axis=[0, 1, 0], range=[-1.0, 2.0], damping=damping, armature=0.01)
-    upper.add_geom(type=capsule, fromto=[0, 0, 0, LINK_LENGTH, 0, 0], size=[0.025, 0, 0], mass=0.5,
-                   rgba=[0.3, 0.5, 0.8, 1.0])
+    upper.add_geom(
+        type=capsule, fromto=[0, 0, 0, LINK_LENGTH, 0, 0], size=[0.025, 0, 0], mass=0.5, rgba=[0.3, 0.5, 0.8, 1.0]
+    )
     fore = upper.add_body(name="forearm", pos=[LINK_LENGTH, 0, 0])
     fore.add_joint(name="elbow", type=hinge, axis=[0, 1, 0], range=[0.0, 2.6], damping=damping, armature=0.01)
-    fore.add_geom(type=capsule, fromto=[0, 0, 0, LINK_LENGTH - TIP_RADIUS, 0, 0], size=[0.02, 0, 0], mass=0.4,
-                  rgba=[0.3, 0.5, 0.8, 1.0])
+    fore.add_geom(
+        type=capsule,
+        fromto=[0, 0, 0, LINK_LENGTH - TIP_RADIUS, 0, 0],
+        size=[0.02, 0, 0],
+        mass=0.4,
+        rgba=[0.3, 0.5, 0.8, 1.0],
+    )
     tip = fore.add_body(name="tip", pos=[LINK_LENGTH, 0, 0])
-    tip.add_geom(name="tip", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[TIP_RADIUS, 0, 0], mass=0.05,
-                 rgba=[0.9, 0.4, 0.2, 1.0])
+    tip.add_geom(
+        name="tip", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[TIP_RADIUS, 0, 0], mass=0.05, rgba=[0.9, 0.4, 0.2, 1.0]
+    )
     for joint, ctrlrange in zip(JOINTS, ([-1.0, 2.0], [0.0, 2.6]), strict=True):
         add_pd_actuator(spec, joint=joint, kp=kp, ctrlrange=ctrlrange, force=40.0)
 
@@ -79,8 +86,9 @@ def _block(spec: mujoco.MjSpec) -> None:
     block = spec.worldbody.add_body(name="block", pos=list(BLOCK_POS))
     box = mujoco.mjtGeom.mjGEOM_BOX
     block.add_geom(name="base", type=box, size=list(BASE_HALF), pos=[0, 0, BASE_HALF[2]], rgba=[0.6, 0.6, 0.5, 1])
-    block.add_geom(name="pad", type=box, size=list(PAD_HALF), pos=[0, 0, 2 * BASE_HALF[2] + PAD_HALF[2]],
-                   rgba=[0.2, 0.8, 0.3, 1])
+    block.add_geom(
+        name="pad", type=box, size=list(PAD_HALF), pos=[0, 0, 2 * BASE_HALF[2] + PAD_HALF[2]], rgba=[0.2, 0.8, 0.3, 1]
+    )
 
 
 def press_spec(*, kp: float = 60.0, damping: float = 1.0, timestep: float = 0.002) -> mujoco.MjSpec:
