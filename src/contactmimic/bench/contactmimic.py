@@ -207,6 +207,20 @@ def _needs_training(cfg: ContactMimicCfg, variant: str, seed: int) -> bool:
     return not (finished(_run_dir(cfg, variant, seed), cfg.iterations) or policy_path(cfg, variant, seed).is_file())
 
 
+def _copy_missing(source: Path, target: Path) -> bool:
+    """Copy ``source`` to ``target`` atomically unless ``target`` exists; whether it copied."""
+    import shutil
+
+    from contactmimic.atomic import replacing
+
+    if target.is_file():
+        return False
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with replacing(target) as tmp:
+        shutil.copyfile(source, tmp)
+    return True
+
+
 def restore(cfg: ContactMimicCfg, folder: str | Path) -> list[str]:
     """Put a results folder's per-variant evaluations, probes and ONNX policies back under
     ``cfg.out`` where they are missing (what a sweep's own jobs would have written there), and the
@@ -214,10 +228,8 @@ def restore(cfg: ContactMimicCfg, folder: str | Path) -> list[str]:
     seed is then not trained again); returns the variants and ``<variant>_s<seed>`` restored. The
     folder must be of the same motion, iterations and start."""
     import re
-    import shutil
     from dataclasses import replace
 
-    from contactmimic.atomic import replacing
     from contactmimic.errors import ConfigError
     from contactmimic.eval.contact_eval import load_results, save_results
 
@@ -254,10 +266,7 @@ def restore(cfg: ContactMimicCfg, folder: str | Path) -> list[str]:
         for name, target in zip(names, targets, strict=True):
             source = folder / "policies" / name
             check(source.is_file(), f"{folder}: {source} is missing; a results folder keeps the policies it scored.")
-            if not target.is_file():
-                target.parent.mkdir(parents=True, exist_ok=True)
-                with replacing(target) as tmp:
-                    shutil.copyfile(source, tmp)
+            _copy_missing(source, target)
         paths = [str(t) for t in targets]
         part = {k: v for k, v in results.items() if k != "sweep"} | {
             "tasks": {variant: results["tasks"][variant]},
@@ -276,10 +285,7 @@ def restore(cfg: ContactMimicCfg, folder: str | Path) -> list[str]:
         if not named or named[1] not in cfg.variants or int(named[3]) != cfg.iterations:
             continue
         target = policy_path(cfg, named[1], int(named[2]))
-        if not target.is_file():
-            target.parent.mkdir(parents=True, exist_ok=True)
-            with replacing(target) as tmp:
-                shutil.copyfile(source, tmp)
+        if _copy_missing(source, target):
             restored.append(f"{named[1]}_s{named[2]}")
     return restored
 
