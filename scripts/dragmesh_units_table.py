@@ -7,6 +7,13 @@ at the best checkpoint in brackets; a dash is a unit not yet trained. With ``--r
 per-object study's ``results.json.gz``) PICA's and state-only's same seed stand beside them, at the
 best checkpoint.
 
+With ``--summary`` it prints instead one row per method for the seed averaged over the seven
+objects (objects weighted equally, 140 episodes), best first: demo-definition success at x4 at
+the best checkpoint with its 95 % episode-bootstrap CI (``contactmimic.eval.stats``, as the
+study's summary computes it), at the last checkpoint and with EMA actions, the share that lost the
+handle and the range-reading success. Only methods whose seed covers every object are printed, so
+no mean is over fewer objects than its neighbours'.
+
     .venv/bin/python scripts/dragmesh_units_table.py docs/results/dragmesh_per_object/methods/units --seed 0 \
         --results docs/results/dragmesh_per_object/results.json.gz
 """
@@ -40,6 +47,58 @@ def study_cell(results: dict, method: str, obj: str, seed: int) -> str:
     return "-"
 
 
+def _x4_episodes(rows: list[dict], method: str, seed: int) -> list[dict]:
+    """One seed's deterministic x4 episodes of ``method`` over the objects, in OBJECTS order ([] if
+    an object is missing)."""
+    by_object = {
+        r["object"]: r["episodes_by_seed"].get(str(seed), [])
+        for r in rows
+        if (r["method"], r["damping"], r["mode"]) == (method, 4.0, "deterministic")
+    }
+    if any(not by_object.get(obj) for obj in OBJECTS):
+        return []
+    return [e for obj in OBJECTS for e in by_object[obj]]
+
+
+def _share(episodes: list[dict], key: str) -> float:
+    return sum(e[key] for e in episodes) / len(episodes)
+
+
+def summary_table(units_dir: Path, seed: int, results: dict | None = None) -> str:
+    """The seed's x4 row per method over the seven objects (see the module docstring)."""
+    from contactmimic.eval.stats import bootstrap_mean
+
+    unit_rows = []
+    for obj in OBJECTS:
+        for method in METHODS:
+            path = units_dir / obj / f"{method}_s{seed}.json.gz"
+            if path.is_file():
+                unit_rows += json.loads(gzip.decompress(path.read_bytes()))["results"]
+    candidates = [(m, unit_rows) for m in METHODS]
+    if results:
+        candidates += [(m, results["results"]) for m in ("pica", "state_only")]
+    lines = [
+        "| method | best x4 [95 % CI] | last x4 | EMA x4 | detached x4 (best) | success (range) x4 (best) |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    ranked = []
+    for method, rows in candidates:
+        episodes = {suffix: _x4_episodes(rows, method + suffix, seed) for suffix in ("", "_last", "_ema")}
+        if all(episodes.values()):
+            ranked.append((bootstrap_mean([[float(e["success_demo"]) for e in episodes[""]]]), method, episodes))
+    for est, method, episodes in sorted(ranked, key=lambda t: -t[0].mean):
+        best = episodes[""]
+        cells = [
+            f"{est.mean:.2f} [{est.low:.2f}, {est.high:.2f}]",
+            f"{_share(episodes['_last'], 'success_demo'):.2f}",
+            f"{_share(episodes['_ema'], 'success_demo'):.2f}",
+            f"{_share(best, 'detached'):.2f}",
+            f"{_share(best, 'success_range'):.2f}",
+        ]
+        lines.append(f"| {method} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def table(units_dir: Path, seed: int, results: dict | None = None) -> str:
     study = ("pica", "state_only") if results else ()
     lines = ["| object | " + " | ".join(METHODS + study) + " |", "|---|" + "---:|" * (len(METHODS) + len(study))]
@@ -58,13 +117,14 @@ def main() -> int:
     parser.add_argument("units", type=Path)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--results", type=Path, help="the per-object study's results.json.gz")
+    parser.add_argument("--summary", action="store_true", help="one row per method over the seven objects")
     args = parser.parse_args()
     for path in (args.units, args.results):
         if path is not None and not path.exists():
             print(f"dragmesh_units_table.py: no such file or folder: {path}", file=sys.stderr)
             return 2
     results = json.loads(gzip.decompress(args.results.read_bytes())) if args.results else None
-    print(table(args.units, args.seed, results))
+    print((summary_table if args.summary else table)(args.units, args.seed, results))
     return 0
 
 

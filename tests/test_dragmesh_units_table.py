@@ -34,3 +34,30 @@ def test_the_door_left_row_from_the_committed_units():
     missing = subprocess.run([sys.executable, SCRIPT, "nowhere"], capture_output=True, text=True)
     assert missing.returncode == 2
     assert missing.stderr.strip() == "dragmesh_units_table.py: no such file or folder: nowhere"
+
+
+def test_the_seed_0_summary_row_is_the_count_over_the_seven_objects():
+    """gla_no_pica's seed-0 row: its best-checkpoint x4 mean is the count of successes over the seven
+    committed units' 140 deterministic episodes (counted here by hand from the files), its CI holds
+    the mean, and the row is the one the methods README shows."""
+    import gzip
+    import json
+
+    units = REPO / "docs/results/dragmesh_per_object/methods/units"
+    out = subprocess.run(
+        [sys.executable, SCRIPT, str(units), "--summary"], capture_output=True, text=True, check=True
+    ).stdout
+    row = next(line for line in out.splitlines() if line.startswith("| gla_no_pica "))
+    successes, episodes = 0, 0
+    for path in sorted(units.glob("*/gla_no_pica_s0.json.gz")):
+        for r in json.loads(gzip.decompress(path.read_bytes()))["results"]:
+            if (r["method"], r["damping"], r["mode"]) == ("gla_no_pica", 4.0, "deterministic"):
+                successes += sum(e["success_demo"] for e in r["episodes_by_seed"]["0"])
+                episodes += len(r["episodes_by_seed"]["0"])
+    assert episodes == 140
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    mean, ci = cells[1].split(" ", 1)
+    low, high = (float(x) for x in ci.strip("[]").split(","))
+    assert float(mean) == round(successes / episodes, 2)
+    assert low <= float(mean) <= high
+    assert row in (REPO / "docs/results/dragmesh_per_object/methods/README.md").read_text()
