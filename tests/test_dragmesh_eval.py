@@ -21,7 +21,7 @@ from contactmimic.eval.articulated import (
     summarize,
     summarize_episodes,
 )
-from contactmimic.eval.report import robustness_table, study_table, write_report
+from contactmimic.eval.report import _styles, robustness_table, study_table, write_report
 from contactmimic.eval.stats import bootstrap_mean
 
 
@@ -118,6 +118,20 @@ def test_summary_recovers_known_rates_and_report_renders(tmp_path):
     assert study_table(data) in again and "Command:" not in again
     with pytest.raises(ConfigError, match="does not exist"):
         write_report(tmp_path / "missing.json")
+
+
+def test_plot_styles_group_a_methods_variants():
+    """Seven learned methods x three checkpoint variants plus baselines: a method's variants share
+    colour and marker and differ by line style; different methods never share a colour."""
+    learned = ["pica", "gru", "state_only", "flat_history", "transformer", "gla_no_pica", "pica_no_gla"]
+    methods = [m + v for m in learned for v in ("", "_ema", "_last")] + ["adaptive", "parallel_jaw", "tracking"]
+    styles = _styles(methods)
+    for m in learned:
+        assert styles[m]["color"] == styles[m + "_ema"]["color"] == styles[m + "_last"]["color"]
+        assert styles[m]["marker"] == styles[m + "_last"]["marker"]
+        assert len({styles[m + v]["linestyle"] for v in ("", "_ema", "_last")}) == 3
+    bases = [*learned, "adaptive", "parallel_jaw", "tracking"]
+    assert len({styles[b]["color"] for b in bases}) == len(bases)
 
 
 @pytest.mark.parametrize("baseline", ["parallel_jaw", "tracking"])

@@ -174,6 +174,35 @@ def object_tables(results: dict) -> str:
 
 MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*", "h", "<")
 LINESTYLES = ("-", "--", "-.", ":")
+VARIANT_LINESTYLES = {"": "-", "_ema": "--", "_last": ":"}
+"""A method's checkpoint variants (best, EMA actions, last) share its colour and marker and differ by
+line style, so a plot of seven learned methods x three variants plus the baselines reads by method."""
+
+
+def _base_and_variant(method: str) -> tuple[str, str]:
+    for suffix in ("_ema", "_last"):
+        if method.endswith(suffix):
+            return method[: -len(suffix)], suffix
+    return method, ""
+
+
+def _styles(methods: list[str]) -> dict[str, dict]:
+    """matplotlib style per method: colour and marker per base method (tab10, then tab20's light
+    halves past ten), line style per variant."""
+    import matplotlib
+
+    bases = list(dict.fromkeys(_base_and_variant(m)[0] for m in methods))
+    colors = list(matplotlib.colormaps["tab10"].colors) + list(matplotlib.colormaps["tab20"].colors[1::2])
+    styles = {}
+    for method in methods:
+        base, variant = _base_and_variant(method)
+        k = bases.index(base)
+        styles[method] = {
+            "color": colors[k % len(colors)],
+            "marker": MARKERS[k % len(MARKERS)],
+            "linestyle": VARIANT_LINESTYLES[variant],
+        }
+    return styles
 
 
 def plot(results: dict, out_dir: Path) -> list[Path]:
@@ -185,8 +214,9 @@ def plot(results: dict, out_dir: Path) -> list[Path]:
 
     out_dir.mkdir(parents=True, exist_ok=True)
     levels = [float(d) for d in results["damping_levels"]]
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, ax = plt.subplots(figsize=(8, 4.5))
     methods = list(results["summary"])
+    styles = _styles(methods)
     for k, (method, modes) in enumerate(results["summary"].items()):
         by = modes.get("deterministic", {}).get("by_damping", {})
         xs = [d for d in levels if str(d) in by]
@@ -194,17 +224,10 @@ def plot(results: dict, out_dir: Path) -> list[Path]:
         lows = [means[i] - by[str(d)]["success_demo"]["ci95"][0] for i, d in enumerate(xs)]
         highs = [by[str(d)]["success_demo"]["ci95"][1] - means[i] for i, d in enumerate(xs)]
         # methods that tie (the scripted ceilings at 1.00) would hide each other: each gets its own
-        # small shift along the (log) damping axis, marker and line style
+        # small shift along the (log) damping axis
         shift = 2 ** (0.06 * (k - (len(methods) - 1) / 2))
         ax.errorbar(
-            [x * shift for x in xs],
-            means,
-            yerr=[lows, highs],
-            marker=MARKERS[k % len(MARKERS)],
-            linestyle=LINESTYLES[k % len(LINESTYLES)],
-            capsize=3,
-            label=method,
-            alpha=0.9,
+            [x * shift for x in xs], means, yerr=[lows, highs], capsize=3, label=method, alpha=0.9, **styles[method]
         )
     ax.set_xscale("log", base=2)
     ax.set_xticks(levels, [f"x{d:g}" for d in levels])
@@ -212,7 +235,7 @@ def plot(results: dict, out_dir: Path) -> list[Path]:
     ax.set_xlabel("joint damping multiplier")
     ax.set_ylabel("success (half the demo's opening)")
     ax.set_title("Deterministic success vs damping (95 % CI)")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
     fig.tight_layout()
     success_png = out_dir / "success_vs_damping.png"
     fig.savefig(success_png, dpi=120)
@@ -253,16 +276,11 @@ def plot(results: dict, out_dir: Path) -> list[Path]:
     pngs = [success_png, bars_png]
     if "curve" in results:
         fig, ax = plt.subplots(figsize=(6, 4))
+        curve_styles = _styles(list(results["curve"]["summary"]))
         for k, (method, m) in enumerate(results["curve"]["summary"].items()):
             its = sorted(int(it) for it in m["success_by_iteration"])
-            ax.plot(
-                its,
-                [m["success_by_iteration"][str(it)] for it in its],
-                marker=MARKERS[k % len(MARKERS)],
-                linestyle=LINESTYLES[k % len(LINESTYLES)],
-                label=method,
-                alpha=0.9,
-            )
+            style = curve_styles[method] | {"linestyle": LINESTYLES[k % len(LINESTYLES)]}
+            ax.plot(its, [m["success_by_iteration"][str(it)] for it in its], label=method, alpha=0.9, **style)
         ax.set_ylim(-0.05, 1.05)
         ax.set_xlabel("training iteration of the checkpoint")
         ax.set_ylabel("success (half the demo's opening)")
