@@ -29,8 +29,25 @@ def _fmt(est: dict, digits: int = 2) -> str:
     return f"{est['mean']:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
 
 
+def _labels(results: dict) -> dict[str, str]:
+    """Each method's row label: its name, and where the learned methods do not all hold the same
+    seeds (a file joined from a complete study and a sweep part-way) the seeds a learned method's
+    figures are over. The scripted baselines (no stochastic mode) have no training seed and keep
+    their name."""
+    seeds = results.get("seeds", {})
+    learned = [m for m, modes in results["summary"].items() if "stochastic" in modes and m in seeds]
+    most = max((len(seeds[m]) for m in learned), default=0)
+    label = {m: m for m in results["summary"]}
+    for method in learned:
+        own = seeds[method]
+        if len(own) < most:
+            label[method] = f"{method} (seed{'s' if len(own) > 1 else ''} {', '.join(map(str, own))})"
+    return label
+
+
 def study_table(results: dict) -> str:
     """Methods x damping, deterministic and stochastic: success (demo definition), averaged over objects."""
+    labels = _labels(results)
     levels = [str(float(d)) for d in results["damping_levels"]]
     head = "| method | " + " | ".join(f"{m[:3]} x{float(d):g}" for m in MODES for d in levels) + " | worst (det) |"
     sep = "|---|" + "---:|" * (len(levels) * len(MODES) + 1)
@@ -41,7 +58,7 @@ def study_table(results: dict) -> str:
             by = modes.get(mode, {}).get("by_damping", {})
             cells += [_fmt(by[d]["success_demo"]) if d in by else "-" for d in levels]
         worst = modes.get("deterministic", {}).get("worst_case_success_demo")
-        rows.append(f"| {method} | " + " | ".join(cells) + f" | {'-' if worst is None else f'{worst:.2f}'} |")
+        rows.append(f"| {labels[method]} | " + " | ".join(cells) + f" | {'-' if worst is None else f'{worst:.2f}'} |")
     return "\n".join(rows)
 
 
@@ -97,6 +114,7 @@ def robustness_table(results: dict) -> str:
         f"success (range) at x{float(top):g} | handle force (N) | the study: worst / clip0.99 / detached |"
     )
     rows = [head, "|---|---:|---:|---:|---:|---:|---|"]
+    labels = _labels(results)
     for method, modes in results["summary"].items():
         det = modes.get("deterministic")
         if det is None or top not in det["by_damping"]:
@@ -109,7 +127,7 @@ def robustness_table(results: dict) -> str:
         ]
         study = STUDY_ROBUSTNESS.get(method)
         rows.append(
-            f"| {method} | {det['worst_case_success_demo']:.2f} | {_fmt(cell['saturation'], 3)} | "
+            f"| {labels[method]} | {det['worst_case_success_demo']:.2f} | {_fmt(cell['saturation'], 3)} | "
             f"{_fmt(cell['detached'])} | {_fmt(cell['success_range'])} | "
             f"{sum(forces) / max(len(forces), 1):.0f} | "
             + (f"{study['worst']:.2f} / {study['clip']} / {study['detached']}" if study else "-")

@@ -1,0 +1,82 @@
+"""``scripts/dragmesh_combined.py``: the per-object study and the methods' units joined into one
+results file, on a slice of the committed data (one object: the study's PICA rows and the GRU's
+seed-0 unit), checked against the rows it was made from; the seed labels of a joined report; a
+missing input as one line."""
+
+from __future__ import annotations
+
+import gzip
+import importlib.util
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from contactmimic.eval.report import _labels
+
+REPO = Path(__file__).resolve().parents[1]
+SCRIPT = REPO / "scripts/dragmesh_combined.py"
+STUDY = REPO / "docs/results/dragmesh_per_object/results.json.gz"
+UNITS = REPO / "docs/results/dragmesh_per_object/methods/units"
+
+
+def _script():
+    spec = importlib.util.spec_from_file_location("dragmesh_combined", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_joined_file_holds_both_sources_rows_and_their_coverage(tmp_path):
+    study = json.loads(gzip.decompress(STUDY.read_bytes()))
+    study["results"] = [r for r in study["results"] if r["object"] == "door_left" and r["method"].startswith("pica")]
+    study["curve"]["rows"] = [r for r in study["curve"]["rows"] if r["object"] == "door_left" and r["method"] == "pica"]
+    (tmp_path / "units/door_left").mkdir(parents=True)
+    shutil.copy(UNITS / "door_left/gru_s0.json.gz", tmp_path / "units/door_left/")
+
+    data = _script().combined(study, tmp_path)
+
+    methods = {r["method"] for r in data["results"]}
+    assert methods == {"pica", "pica_last", "pica_ema", "gru", "gru_last", "gru_ema"}
+    unit = json.loads(gzip.decompress((UNITS / "door_left/gru_s0.json.gz").read_bytes()))
+    x4 = next(r for r in unit["results"] if (r["method"], r["damping"], r["mode"]) == ("gru", 4.0, "deterministic"))
+    episodes = x4["episodes_by_seed"]["0"]
+    by = data["summary"]["gru"]["deterministic"]["by_damping"]["4.0"]
+    assert by["success_demo"]["mean"] == sum(e["success_demo"] for e in episodes) / len(episodes)
+    assert data["seeds"]["gru"] == [0] and data["seeds"]["pica"] == [0, 1, 2]
+    assert data["coverage"]["gru"] == {"done": 1, "of": 21}
+    assert data["coverage"]["flat_history"] == {"done": 0, "of": 21}
+    assert data["coverage"]["pica"] == {"done": 21, "of": 21}  # the study's own objects x seeds
+    assert {r["method"] for r in data["curve"]["rows"]} == {"pica", "gru"}
+
+
+def test_a_joined_report_labels_the_learned_methods_short_of_seeds():
+    results = {
+        "seeds": {"pica": [0, 1, 2], "gru": [0], "gla_no_pica": [0, 1], "adaptive": [0]},
+        "summary": {
+            "pica": {"deterministic": {}, "stochastic": {}},
+            "gru": {"deterministic": {}, "stochastic": {}},
+            "gla_no_pica": {"deterministic": {}, "stochastic": {}},
+            "adaptive": {"deterministic": {}},
+        },
+    }
+    assert _labels(results) == {
+        "pica": "pica",
+        "gru": "gru (seed 0)",
+        "gla_no_pica": "gla_no_pica (seeds 0, 1)",
+        "adaptive": "adaptive",
+    }
+    results["seeds"] = {m: [0, 1, 2] for m in results["seeds"]}
+    assert set(_labels(results).values()) == set(results["summary"])
+
+
+def test_a_missing_input_is_one_line(tmp_path):
+    out = subprocess.run(
+        [sys.executable, str(SCRIPT), "--units", str(tmp_path / "nowhere"), "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+    )
+    assert out.returncode == 2
+    assert out.stderr.strip() == f"dragmesh_combined.py: no such file or folder: {tmp_path / 'nowhere' / 'units'}"
