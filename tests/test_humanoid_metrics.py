@@ -7,6 +7,7 @@ import pytest
 
 from contactmimic.errors import ConfigError
 from contactmimic.eval.humanoid import (
+    axis_yaw_offset,
     contact_bodies_made,
     contact_impulse,
     contact_precision_recall_f1,
@@ -16,7 +17,10 @@ from contactmimic.eval.humanoid import (
     mpjpe,
     object_displacement,
     object_lift,
+    root_relative_error_by_body,
     termination_rate,
+    yaw_aligned_root_error,
+    yaw_alignment,
 )
 
 
@@ -73,6 +77,29 @@ def test_mpjpe_global_and_root_relative_by_hand():
     bent = ref.copy()
     bent[:, 2] = [1.0, 0.03, 0.0]  # one of three bodies 3 cm off: 10 mm both ways
     assert mpjpe(bent, ref) == pytest.approx((10.0, 10.0))
+
+
+def test_per_body_and_yaw_aligned_errors_by_hand():
+    """A body turned 10 degrees about the pelvis: its root-relative error is the chord of the turn at
+    each body's radius, and the yaw alignment finds the 10 degrees and leaves no error; a bent
+    posture keeps its error after the alignment."""
+    ref = np.zeros((3, 3, 3))
+    ref[:, 1] = [0.5, 0.0, 0.2]  # 0.5 m ahead of the pelvis
+    ref[:, 2] = [0.0, 0.3, -0.4]  # 0.3 m to the side
+    angle = np.deg2rad(10.0)
+    turn = np.array([[np.cos(angle), -np.sin(angle), 0.0], [np.sin(angle), np.cos(angle), 0.0], [0.0, 0.0, 1.0]])
+    turned = ref @ turn.T + np.array([1.0, 2.0, 0.0])  # turned about the pelvis, then moved: global error only
+    chord = 2 * np.sin(angle / 2)
+    assert root_relative_error_by_body(turned, ref) == pytest.approx([0.0, 0.5 * chord, 0.3 * chord])
+    assert mpjpe(turned, ref)[1] == pytest.approx(1000 * (0.5 + 0.3) * chord / 3)  # 29 mm of heading alone
+    assert yaw_alignment(turned, ref) == pytest.approx(np.full(3, -angle))
+    assert yaw_aligned_root_error(turned, ref) == pytest.approx(0.0, abs=1e-9)
+    bent = ref.copy()
+    bent[:, 2, 2] += 0.03  # 3 cm higher: no turn maps it back
+    assert yaw_aligned_root_error(bent, ref) == pytest.approx(10.0)
+    # the axis from body 1 to body 2, turned by 10 degrees with the rest: +10 degrees (counter-clockwise)
+    assert axis_yaw_offset(turned, ref, 1, 2) == pytest.approx(np.full(3, angle))
+    assert axis_yaw_offset(bent, ref, 1, 2) == pytest.approx(np.zeros(3), abs=1e-12)  # a height change turns nothing
 
 
 def test_termination_and_jerk_by_hand():

@@ -266,6 +266,37 @@ def trained_task(checkpoint: str | Path) -> tuple[str, dict]:
     return task, replay_overrides(overrides)
 
 
+def condition_env(
+    checkpoint: str | Path,
+    condition: str,
+    *,
+    episodes: int,
+    num_threads: int | None = None,
+    start: str = "kicked",
+    record_layers: bool = False,
+):
+    """(env, actor): the protocol's env for one policy file (ONNX or torch checkpoint) and condition,
+    ``episodes`` worlds, the task and settings it was trained with, no randomization and clean
+    observations, and the actor that runs it."""
+    from contactmimic.envs.env import ContactEnv
+    from contactmimic.registry import make_env_cfg
+    from contactmimic.rl.runner import actor_from_checkpoint
+
+    task, trained = trained_task(checkpoint)
+    overrides = trained | {"start_noise": start, "randomize": False} | CLEAN_OBSERVATIONS
+    env = ContactEnv(
+        make_env_cfg(
+            task, num_envs=episodes, num_threads=num_threads, **overrides, augment=AugmentCfg(condition=condition)
+        )
+    )
+    actor = (
+        policy_actor(checkpoint, env, record_layers=record_layers)
+        if str(checkpoint).endswith(".onnx")
+        else actor_from_checkpoint(checkpoint, env)
+    )
+    return env, actor
+
+
 def evaluate_contact(
     methods: dict[str, list[str]],
     *,
@@ -282,9 +313,6 @@ def evaluate_contact(
     (``tasks.humanoid.config.START_NOISE``): ``kicked``, training's (the protocol's default), or
     ``still``, mjlab's play mode."""
     from contactmimic.assets.g1.robot import joint_order
-    from contactmimic.envs.env import ContactEnv
-    from contactmimic.registry import make_env_cfg
-    from contactmimic.rl.runner import actor_from_checkpoint
     from contactmimic.tasks.humanoid.tracking import TRACKED_BODIES
 
     check(bool(methods) and all(methods.values()), "evaluate_contact: give each method at least one checkpoint.")
@@ -304,22 +332,9 @@ def evaluate_contact(
         for condition in conditions:
             by_seed = []
             for checkpoint in checkpoints:
-                task, trained = trained_task(checkpoint)
-                tasks[name] = task
-                overrides = trained | {"start_noise": start, "randomize": False} | CLEAN_OBSERVATIONS
-                env = ContactEnv(
-                    make_env_cfg(
-                        task,
-                        num_envs=episodes,
-                        num_threads=num_threads,
-                        **overrides,
-                        augment=AugmentCfg(condition=condition),
-                    )
-                )
-                actor = (
-                    policy_actor(checkpoint, env, record_layers=probes)
-                    if str(checkpoint).endswith(".onnx")
-                    else actor_from_checkpoint(checkpoint, env)
+                tasks[name] = trained_task(checkpoint)[0]
+                env, actor = condition_env(
+                    checkpoint, condition, episodes=episodes, num_threads=num_threads, start=start, record_layers=probes
                 )
                 body_names = list(env.contact_sensor.spec.bodies)
                 logs = record_episodes(

@@ -55,6 +55,52 @@ def mpjpe(body_pos: np.ndarray, reference_pos: np.ndarray, root: int = 0) -> tup
     return float(glob * 1000.0), float(rel * 1000.0)
 
 
+def root_relative_error_by_body(body_pos: np.ndarray, reference_pos: np.ndarray, root: int = 0) -> np.ndarray:
+    """(K,) the root-relative position error of each tracked body (m), mean over steps: the
+    per-body terms whose mean is ``mpjpe``'s root-relative figure (the root's own entry is 0)."""
+    _same(body_pos, reference_pos)
+    rel = (body_pos - body_pos[:, root : root + 1]) - (reference_pos - reference_pos[:, root : root + 1])
+    return np.linalg.norm(rel, axis=-1).mean(axis=0)
+
+
+def yaw_alignment(body_pos: np.ndarray, reference_pos: np.ndarray, root: int = 0) -> np.ndarray:
+    """(T,) per step, the rotation about the vertical (rad) that best maps the body's root-relative
+    positions onto the reference's in the horizontal plane (least squares, closed form:
+    atan2(sum a x b, sum a . b) over the bodies' xy offsets)."""
+    _same(body_pos, reference_pos)
+    a = (body_pos - body_pos[:, root : root + 1])[..., :2]
+    b = (reference_pos - reference_pos[:, root : root + 1])[..., :2]
+    cross = (a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]).sum(axis=1)
+    dot = (a * b).sum(axis=(1, 2))
+    return np.arctan2(cross, dot)
+
+
+def yaw_aligned_root_error(body_pos: np.ndarray, reference_pos: np.ndarray, root: int = 0) -> float:
+    """Root-relative MPJPE (mm) after each step's body is turned about the vertical by
+    ``yaw_alignment``: the posture's error with the heading's taken out. The gap to ``mpjpe``'s
+    root-relative figure is what a heading off the reference's costs (at 0.5 m from the pelvis,
+    10 degrees of yaw alone is 87 mm); the usual root-relative figure, kept as the headline, charges
+    both."""
+    theta = yaw_alignment(body_pos, reference_pos, root)
+    c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
+    rel = body_pos - body_pos[:, root : root + 1]
+    x, y = rel[..., 0], rel[..., 1]
+    turned = np.stack([c * x - s * y, s * x + c * y, rel[..., 2]], axis=-1)
+    ref = reference_pos - reference_pos[:, root : root + 1]
+    return float(np.linalg.norm(turned - ref, axis=-1).mean() * 1000.0)
+
+
+def axis_yaw_offset(body_pos: np.ndarray, reference_pos: np.ndarray, a: int, b: int) -> np.ndarray:
+    """(T,) per step, the signed angle (rad) about the vertical from the reference's horizontal axis
+    a -> b to the body's (bodies ``a`` and ``b`` of the K tracked): with the two hip links, the
+    pelvis's heading against the reference's, which a whole-body fit (``yaw_alignment``) hides when
+    the waist turns the upper body back."""
+    _same(body_pos, reference_pos)
+    u = body_pos[:, b, :2] - body_pos[:, a, :2]
+    v = reference_pos[:, b, :2] - reference_pos[:, a, :2]
+    return np.arctan2(v[:, 0] * u[:, 1] - v[:, 1] * u[:, 0], (u * v).sum(axis=1))
+
+
 def object_displacement(object_pos: np.ndarray) -> np.ndarray:
     """(O,) how far (m) each object ended from where it started."""
     return np.linalg.norm(object_pos[-1] - object_pos[0], axis=-1)
