@@ -74,6 +74,9 @@ LEVERS: dict[str, tuple[str, dict, dict, int]] = {
     # recipe with the torso link's world position priced (std 0.1 m, weight 1.0): the chest's lean on the board
     "torso0.3": ("", {"init_std": 0.3}, {"state_estimation": False, "torso_std": 0.3}, 64),  # the same at
     # std 0.3 m, which still has a slope at the lean's 0.29 m (0.1 m is flat there)
+    "feet0.1-torso0.3": ("", {"init_std": 0.3}, {"state_estimation": False, "feet_std": 0.1, "torso_std": 0.3},
+                         64),  # both supports priced at once (eighth round): the feet alone moved the error to
+    # the chest, the torso alone left the chest on the board (docs/results/error_by_body/: the feet carry it)
 }
 """Each lever is the std-0.3 recipe (the issue's first probe) with one change; ``std1.0`` is mjlab's."""
 STARTS = ("kicked", "still")
