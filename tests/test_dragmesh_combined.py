@@ -6,12 +6,13 @@ missing input as one line."""
 from __future__ import annotations
 
 import gzip
-import importlib.util
 import json
 import shutil
 import subprocess
 import sys
 from pathlib import Path
+
+from tests.script_module import load_script
 
 from contactmimic.eval.report import _labels
 
@@ -21,13 +22,6 @@ STUDY = REPO / "docs/results/dragmesh_per_object/results.json.gz"
 UNITS = REPO / "docs/results/dragmesh_per_object/methods/units"
 
 
-def _script():
-    spec = importlib.util.spec_from_file_location("dragmesh_combined", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_the_joined_file_holds_both_sources_rows_and_their_coverage(tmp_path):
     study = json.loads(gzip.decompress(STUDY.read_bytes()))
     study["results"] = [r for r in study["results"] if r["object"] == "door_left" and r["method"].startswith("pica")]
@@ -35,7 +29,7 @@ def test_the_joined_file_holds_both_sources_rows_and_their_coverage(tmp_path):
     (tmp_path / "units/door_left").mkdir(parents=True)
     shutil.copy(UNITS / "door_left/gru_s0.json.gz", tmp_path / "units/door_left/")
 
-    data = _script().combined(study, tmp_path)
+    data = load_script("dragmesh_combined").combined(study, tmp_path)
 
     methods = {r["method"] for r in data["results"]}
     assert methods == {"pica", "pica_last", "pica_ema", "gru", "gru_last", "gru_ema"}

@@ -4,29 +4,22 @@ reprints from its JSON files; bad input is one line."""
 
 from __future__ import annotations
 
-import importlib.util
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from tests.script_module import load_script
 
 REPO = Path(__file__).resolve().parents[1]
 SCRIPT = REPO / "scripts/mpjpe_by_body.py"
 
 
-def _script():
-    spec = importlib.util.spec_from_file_location("mpjpe_by_body", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_the_per_body_errors_regroup_the_headline_figure():
     from contactmimic.policies import shipped_policies
 
-    result = _script().by_body(
+    result = load_script("mpjpe_by_body").by_body(
         str(shipped_policies()["wipe_whiteboard"]), condition="original-on", episodes=2, start="still", num_threads=1
     )
     by_body = result["by_body_mm"]

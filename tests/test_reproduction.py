@@ -4,9 +4,7 @@ recording script's refusal to record figures past that bound."""
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
+from tests.script_module import load_script
 
 from contactmimic.eval import reproduction
 from contactmimic.eval.reproduction import figures_for_this_machine, numeric_fingerprint, rounding_bound
@@ -50,20 +48,8 @@ def test_the_rounding_bound_by_metric():
     assert rounding_bound("contact_steps_motion") == 0.02
 
 
-def _script():
-    scripts = Path(__file__).resolve().parents[1] / "scripts"
-    sys.path.insert(0, str(scripts))
-    try:
-        spec = importlib.util.spec_from_file_location("record_reproduction", scripts / "record_reproduction.py")
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-        return module
-    finally:
-        sys.path.remove(str(scripts))
-
-
 def test_the_recording_script_refuses_figures_past_the_bound():
-    outside_bound = _script().outside_bound
+    outside_bound = load_script("record_reproduction").outside_bound
     reference = {"original-on": {"terminated": 0.5, "mpjpe_root_mm": 102.788, "contact_steps_other": 0.382}}
     assert (
         outside_bound(
