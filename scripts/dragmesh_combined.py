@@ -5,8 +5,10 @@ table per object in one place, with each method's coverage stated.
 The two sweeps share the protocol (the reference's control, 64 worlds x 32 steps x 150 iterations,
 best and last checkpoints and EMA at play, 20 episodes per damping and mode), so their rows are
 joined as they are; the summary, the robustness table and the plots are recomputed over the joined
-rows by the functions the sweeps use (``contactmimic.eval``). A method whose units are not all in is
-averaged over the seeds it has: the report's coverage table and ``coverage`` in the file say which.
+rows by the functions the sweeps use (``contactmimic.eval``). A method's seed enters only once its
+units cover all seven objects (a seed part-way would weight its objects unequally); a method short of
+seeds is averaged over the whole seeds it has: the report's row labels, its coverage table and
+``coverage`` in the file (which counts every finished unit) say which.
 
     .venv/bin/python scripts/dragmesh_combined.py --out docs/results/dragmesh_per_object/all_methods
 """
@@ -31,7 +33,7 @@ def combined(study: dict, units_folder: Path) -> dict:
     from contactmimic.eval.curve import summarize_curve
 
     cfg = preset("per_object_methods", out=str(units_folder))
-    rows, curve_rows = merge_units(cfg)
+    rows, curve_rows = merge_units(cfg, whole_seeds=True)  # a seed part-way would weight its objects unequally
     overlap = {r["method"] for r in rows} & {r["method"] for r in study["results"]}
     if overlap:
         raise SystemExit(f"dragmesh_combined.py: methods in both sources: {sorted(overlap)}")

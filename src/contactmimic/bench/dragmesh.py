@@ -318,19 +318,25 @@ def restore_units(cfg: DragmeshCfg, folder: str | Path) -> int:
     return copied
 
 
-def merge_units(cfg: DragmeshCfg) -> tuple[list[dict], list[dict]]:
+def merge_units(cfg: DragmeshCfg, *, whole_seeds: bool = False) -> tuple[list[dict], list[dict]]:
     """(result rows, curve rows) of every finished unit: the rows of one (method, object, damping, mode)
     from its seeds' units joined into one, its metrics recomputed over them, as the grouped
-    evaluation writes it."""
+    evaluation writes it. ``whole_seeds``: only a (method, seed) whose units cover every object, so
+    that a mean over objects never weights the objects of a seed part-way unequally."""
     import gzip
 
     from contactmimic.eval.articulated import Episode, summarize_episodes
 
+    whole = {
+        (name, seed)
+        for _, name, seed in _units(cfg)
+        if all(unit_path(cfg, o, name, seed).is_file() for o in cfg.objects)
+    }
     rows: dict[tuple, dict] = {}
     curve = []
     for obj, name, seed in _units(cfg):
         path = unit_path(cfg, obj, name, seed)
-        if not path.is_file():
+        if not path.is_file() or (whole_seeds and (name, seed) not in whole):
             continue
         unit = json.loads(gzip.decompress(path.read_bytes()))
         curve += unit.get("curve", [])
