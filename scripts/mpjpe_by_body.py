@@ -28,7 +28,7 @@ def by_body(policy: str, *, condition: str, episodes: int, start: str, num_threa
     from contactmimic.eval.contact_eval import condition_env, record_episodes
     from contactmimic.tasks.humanoid.tracking import TRACKED_BODIES
 
-    env, actor = condition_env(policy, condition, episodes=episodes, num_threads=num_threads, start=start)
+    _, env, actor = condition_env(policy, condition, episodes=episodes, num_threads=num_threads, start=start)
     try:
         logs = record_episodes(env, lambda obs: actor(obs), seed=1000)
     finally:

@@ -275,9 +275,9 @@ def condition_env(
     start: str = "kicked",
     record_layers: bool = False,
 ):
-    """(env, actor): the protocol's env for one policy file (ONNX or torch checkpoint) and condition,
-    ``episodes`` worlds, the task and settings it was trained with, no randomization and clean
-    observations, and the actor that runs it."""
+    """(task, env, actor): the task one policy file (ONNX or torch checkpoint) was trained on, the
+    protocol's env for it and ``condition`` (``episodes`` worlds, the training's settings, no
+    randomization, clean observations), and the actor that runs it."""
     from contactmimic.envs.env import ContactEnv
     from contactmimic.registry import make_env_cfg
     from contactmimic.rl.runner import actor_from_checkpoint
@@ -294,7 +294,7 @@ def condition_env(
         if str(checkpoint).endswith(".onnx")
         else actor_from_checkpoint(checkpoint, env)
     )
-    return env, actor
+    return task, env, actor
 
 
 def evaluate_contact(
@@ -332,8 +332,7 @@ def evaluate_contact(
         for condition in conditions:
             by_seed = []
             for checkpoint in checkpoints:
-                tasks[name] = trained_task(checkpoint)[0]
-                env, actor = condition_env(
+                tasks[name], env, actor = condition_env(
                     checkpoint, condition, episodes=episodes, num_threads=num_threads, start=start, record_layers=probes
                 )
                 body_names = list(env.contact_sensor.spec.bodies)

@@ -49,18 +49,20 @@ def mpjpe(body_pos: np.ndarray, reference_pos: np.ndarray, root: int = 0) -> tup
     frame's root body position from both."""
     _same(body_pos, reference_pos)
     glob = np.linalg.norm(body_pos - reference_pos, axis=-1).mean()
-    rel = np.linalg.norm(
-        (body_pos - body_pos[:, root : root + 1]) - (reference_pos - reference_pos[:, root : root + 1]), axis=-1
-    ).mean()
+    rel = np.linalg.norm(_root_relative_offset(body_pos, reference_pos, root), axis=-1).mean()
     return float(glob * 1000.0), float(rel * 1000.0)
+
+
+def _root_relative_offset(body_pos: np.ndarray, reference_pos: np.ndarray, root: int) -> np.ndarray:
+    """(T, K, 3) each body's offset from the root, the body's minus the reference's."""
+    return (body_pos - body_pos[:, root : root + 1]) - (reference_pos - reference_pos[:, root : root + 1])
 
 
 def root_relative_error_by_body(body_pos: np.ndarray, reference_pos: np.ndarray, root: int = 0) -> np.ndarray:
     """(K,) the root-relative position error of each tracked body (m), mean over steps: the
     per-body terms whose mean is ``mpjpe``'s root-relative figure (the root's own entry is 0)."""
     _same(body_pos, reference_pos)
-    rel = (body_pos - body_pos[:, root : root + 1]) - (reference_pos - reference_pos[:, root : root + 1])
-    return np.linalg.norm(rel, axis=-1).mean(axis=0)
+    return np.linalg.norm(_root_relative_offset(body_pos, reference_pos, root), axis=-1).mean(axis=0)
 
 
 def yaw_alignment(body_pos: np.ndarray, reference_pos: np.ndarray, root: int = 0) -> np.ndarray:
