@@ -15,11 +15,57 @@ G1_POLICIES = sorted(n for n in shipped_policies() if shipped_record(n).get("tas
 
 
 def test_the_listing_names_every_shipped_policy_with_its_record(capsys):
-    assert main(["policies"]) == 0
+    assert main(["policies", "--json"]) == 0
     listed = json.loads(capsys.readouterr().out)
     assert set(listed) == set(shipped_policies()) and G1_POLICIES
     for name, row in listed.items():
         assert row["bytes"] > 0 and row["task"] and row["command"].startswith("contactmimic "), name
+
+
+def test_the_listing_table_has_a_row_per_policy_with_its_recorded_figures(capsys):
+    assert main(["policies"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    rows = {
+        cells[0]: cells
+        for cells in ([c.strip() for c in line.strip("|").split("|")] for line in lines[2:])
+        if len(cells) == 8
+    }
+    assert set(rows) == set(shipped_policies())
+    kicked = shipped_record("wipe_whiteboard")["results"]["kicked"]
+    on, off = kicked["original-on"], kicked["original-off"]
+    assert rows["wipe_whiteboard"][1] == "motion-wipe_whiteboard"
+    assert rows["wipe_whiteboard"][5] == f"{on['contact_steps_motion']:.2f} / {off['contact_steps_motion']:.2f}"
+    assert rows["wipe_whiteboard"][6] == f"{on['terminated']:.2f} / {off['terminated']:.2f}"
+    assert rows["pica-drawer_wide"][5:] == ["-", "-", "-"]  # the hand's demo policy records no protocol
+
+
+def test_a_policy_row_by_hand(tmp_path):
+    from contactmimic.policies.listing import policy_row
+
+    path = tmp_path / "p.onnx"
+    path.write_bytes(b"x" * 1_500_000)
+    record = {
+        "task": "motion-x",
+        "env_steps": 4_608_000,
+        "shipped": "2026-12-24",
+        "results": {
+            "kicked": {
+                "original-on": {"contact_steps_motion": 0.456, "terminated": 0.125, "mpjpe_root_mm": 101.6},
+                "original-off": {"contact_steps_motion": 0.004, "terminated": 0.0625},
+            }
+        },
+    }
+    assert policy_row("p", path, record) == (
+        "p",
+        "motion-x",
+        "4.61",
+        "1.50",
+        "2026-12-24",
+        "0.46 / 0.00",
+        "0.12 / 0.06",
+        "102",
+    )
+    assert policy_row("q", path, {})[2:] == ("-", "1.50", "-", "-", "-", "-")
 
 
 @pytest.mark.parametrize("name", G1_POLICIES)

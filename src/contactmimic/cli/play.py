@@ -83,15 +83,28 @@ def run_play(cmd: Play, ctx) -> int:
 
 @dataclass(frozen=True)
 class Policies:
-    """List the policies shipped in the package (play, deploy and the evaluation take them by name)."""
+    """List the policies shipped in the package (play, deploy and the evaluation take them by name):
+    a table of each one's task, budget, size and recorded figures."""
+
+    json: bool = False
+    """Print every policy's whole record (training command, config, candidates, figures) as JSON."""
 
 
 def run_policies(cmd: Policies, ctx) -> int:
     from contactmimic.policies import shipped_policies, shipped_record
+    from contactmimic.policies.listing import policy_row, policy_table
 
-    rows = {
-        name: {"file": str(path), "bytes": path.stat().st_size, **shipped_record(name)}
-        for name, path in shipped_policies().items()
-    }
-    print(json.dumps(rows, indent=1))
+    shipped = shipped_policies()
+    if cmd.json:
+        rows = {
+            name: {"file": str(path), "bytes": path.stat().st_size, **shipped_record(name)}
+            for name, path in shipped.items()
+        }
+        print(json.dumps(rows, indent=1))
+        return 0
+    print(policy_table([policy_row(name, path, shipped_record(name)) for name, path in shipped.items()]))
+    print(
+        "\nFigures: each record's kicked-start protocol (16 episodes per condition, original keypoints). "
+        "`contactmimic policies --json` prints the records whole."
+    )
     return 0
