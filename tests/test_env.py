@@ -146,3 +146,26 @@ def test_scripted_press_makes_pad_contact_and_lifting_breaks_it():
         env.step(torch.zeros(2, 2))
     assert not env.contact.labels.any()
     assert (env.contact.distances[:, 0, 0] > 0.01).all()
+
+
+def test_a_ramped_reward_weight_grows_by_the_step_count_and_a_resume_continues_it():
+    """By hand: weight 2 ramped over control steps (2, 4) gives 0, 0, 1/2, 1, 1 of the unramped
+    term's reward at steps 1-5 (the count is taken after the step), and an env that loads the count
+    from a checkpoint's env state continues the ramp where it was."""
+    cfg = make_env_cfg("press", num_envs=2, num_threads=1)
+    one = lambda env: torch.ones(env.num_envs)  # noqa: E731
+    plain = ContactEnv(dataclasses.replace(cfg, rewards={"one": RewardTermCfg(one, weight=2.0)}))
+    ramped_cfg = dataclasses.replace(cfg, rewards={"one": RewardTermCfg(one, weight=2.0, ramp=(2, 4))})
+    ramped = ContactEnv(ramped_cfg)
+    zeros = torch.zeros(2, plain.num_actions)
+    shares = []
+    for _ in range(5):
+        full = plain.step(zeros)[1]
+        shares.append((ramped.step(zeros)[1] / full).tolist())
+    assert shares == [[0.0, 0.0], [0.0, 0.0], [0.5, 0.5], [1.0, 1.0], [1.0, 1.0]]
+    resumed = ContactEnv(ramped_cfg)
+    resumed.load_state_dict({"common_step_counter": 2})
+    assert resumed.state_dict()["common_step_counter"] == 2
+    assert (resumed.step(zeros)[1] / plain.step(zeros)[1]).tolist() == [0.5, 0.5]
+    with pytest.raises(ConfigError, match=r"ramp must be \(start, end\) control steps with 0 <= start <= end"):
+        RewardTermCfg(one, ramp=(4, 2))

@@ -272,3 +272,15 @@ def test_contact_reward_scale_scales_both_contact_weights():
     assert half["body_pos"].weight == base["body_pos"].weight
     with pytest.raises(ConfigError, match="contact_reward_scale must be positive"):
         tracking_env_cfg(wipe, contact_reward_scale=0.0)
+
+
+def test_contact_ramp_ramps_only_the_two_contact_rewards():
+    from contactmimic.motion.library import library_clip
+
+    wipe = lambda: library_clip("wipe_whiteboard")  # noqa: E731
+    rewards = tracking_env_cfg(wipe, contact_ramp=[36000, 48000]).rewards  # a JSON list from --set
+    assert rewards["contact_match"].ramp == (36000, 48000) and rewards["contact_distance"].ramp == (36000, 48000)
+    assert all(term.ramp is None for name, term in rewards.items() if not name.startswith("contact_"))
+    assert tracking_env_cfg(wipe).rewards["contact_match"].ramp is None
+    with pytest.raises(ConfigError, match="ramp must be"):
+        tracking_env_cfg(wipe, contact_ramp=[48000, 36000])

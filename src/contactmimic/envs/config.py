@@ -72,6 +72,20 @@ class ObsGroupCfg:
 class RewardTermCfg(TermCfg):
     weight: float = 1.0
     """The term's output times weight times the control period is added to the step reward."""
+    ramp: tuple[int, int] | None = None
+    """A curriculum on the weight, ``(start, end)`` in the env's control steps (every world steps once
+    per control step; a PPO iteration is ``num_steps_per_env`` of them): no weight before ``start``,
+    growing linearly to ``weight`` at ``end`` (``start == end``: switched on there). The count lives in
+    the env's ``state_dict``, so a resumed training continues the ramp. mjlab's reward curricula
+    change a weight by the same step count."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.ramp is not None:
+            check(
+                len(self.ramp) == 2 and 0 <= self.ramp[0] <= self.ramp[1],
+                f"ramp must be (start, end) control steps with 0 <= start <= end, got {self.ramp}.",
+            )
 
 
 @dataclass(frozen=True)

@@ -78,6 +78,9 @@ class ContactEnv(VecEnv):
         self._joint_qpos_adr = self._actuated_qpos_addresses() if cfg.actions.mode == "relative" else None
         self.max_episode_length = math.ceil(cfg.episode_length_s / self.step_dt)
         self.episode_length_buf = torch.zeros(self.num_envs, dtype=torch.long, device=self.device)
+        self.common_step_counter = 0
+        """Control steps taken since the env was built (or since the training it continues began):
+        what reward curricula count (``RewardTermCfg.ramp``)."""
         self.actions = torch.zeros(self.num_envs, self.num_actions, device=self.device)
         self.targets = self.default_ctrl[self.actuator_ids].repeat(self.num_envs, 1)
         """(N, A) float64 the PD targets of the driven actuators after the last action."""
@@ -195,6 +198,7 @@ class ContactEnv(VecEnv):
         self.sensor_version += 1
         self._contact = None
         self.episode_length_buf += 1
+        self.common_step_counter += 1
         self.command_manager.step(self.step_dt)
         self.event_manager.step(self.step_dt)
         terminated, time_outs = self.termination_manager.compute()
@@ -274,10 +278,11 @@ class ContactEnv(VecEnv):
     def state_dict(self) -> dict:
         """State that outlives episodes and that a resumed training needs (the command terms', such
         as the tracking task's start sampler); saved in every checkpoint by ``rl.runner``."""
-        return {"commands": self.command_manager.state_dict()}
+        return {"commands": self.command_manager.state_dict(), "common_step_counter": self.common_step_counter}
 
     def load_state_dict(self, state: dict) -> None:
         self.command_manager.load_state_dict(state.get("commands", {}))
+        self.common_step_counter = int(state.get("common_step_counter", 0))
 
     def close(self) -> None:
         self.sim.close()

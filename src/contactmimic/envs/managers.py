@@ -156,6 +156,17 @@ class ObservationManager:
         return TensorDict(out, batch_size=[self._env.num_envs], device=self._env.device)
 
 
+def ramp_scale(step: int, ramp: tuple[int, int]) -> float:
+    """The share of its weight a ramped term has at ``step``: 0 before ``start``, 1 from ``end``,
+    linear between."""
+    start, end = ramp
+    if step >= end:
+        return 1.0
+    if step < start:
+        return 0.0
+    return (step - start) / (end - start)
+
+
 class RewardManager:
     """Sum of weighted terms times the control period; per-term episode sums logged at reset."""
 
@@ -163,7 +174,16 @@ class RewardManager:
         self._env = env
         self._terms = [(n, build_term(env, n, t)) for n, t in terms.items() if t.weight != 0.0]
         self._weights = torch.tensor([t.weight for t in terms.values() if t.weight != 0.0], device=env.device)
+        self._ramps = [t.ramp for t in terms.values() if t.weight != 0.0]
         self._episode_sums = torch.zeros(len(self._terms), env.num_envs, device=env.device)  # (T, N)
+
+    def weights(self) -> torch.Tensor:
+        """(T,) the terms' weights at the env's current control step (``RewardTermCfg.ramp``)."""
+        if not any(self._ramps):
+            return self._weights
+        step = self._env.common_step_counter
+        scale = [1.0 if r is None else ramp_scale(step, r) for r in self._ramps]
+        return self._weights * torch.tensor(scale, dtype=self._weights.dtype, device=self._weights.device)
 
     def compute(self, dt: float) -> torch.Tensor:
         """(N,) this step's reward."""
@@ -176,7 +196,7 @@ class RewardManager:
             if value.shape != (n,):
                 raise ConfigError(f"Reward term {name!r} must return (num_envs,), got {tuple(value.shape)}.")
             values.append(value)
-        weighted = torch.stack(values).float() * (self._weights * dt).unsqueeze(1)  # (T, N)
+        weighted = torch.stack(values).float() * (self.weights() * dt).unsqueeze(1)  # (T, N)
         self._episode_sums += weighted
         return weighted.sum(dim=0)
 

@@ -202,6 +202,7 @@ def tracking_env_cfg(
     object_std: float | None = None,
     support_termination: tuple[str, ...] = (),
     contact_reward_scale: float = 1.0,
+    contact_ramp: tuple[int, int] | None = None,
     action_saturation: bool = False,
 ) -> EnvCfg:
     """The tracking task of one clip (a MotionClip, a zero-argument factory of one, or a clip file).
@@ -239,7 +240,11 @@ def tracking_env_cfg(
     kept). ``support_termination``: robot links (e.g. ``("torso_link",)``) whose contact, where the
     command does not ask for it, ends the episode (``UndesiredContactTermination``).
     ``contact_reward_scale`` multiplies the two contact rewards' weights (label matching 4.0, distance
-    3.0: together above the four pose terms' 3.0). ``action_saturation``: the action-rate term and the
+    3.0: together above the four pose terms' 3.0). ``contact_ramp`` ``(start, end)``, in control steps
+    (24 per PPO iteration in the recipe: ``[36000, 48000]`` is iterations 1500-2000), brings the two
+    contact rewards in by a curriculum (``RewardTermCfg.ramp``): none before ``start``, their full
+    weights from ``end``, so the policy learns to track before it is paid for contact; the command,
+    its observation and the augmentations are there from the start. ``action_saturation``: the action-rate term and the
     last-action observation see the actions the joints' control ranges let through
     (``ActionCfg.saturate``), so an action far past a joint's range costs no more than one at it."""
     check(action_mode in ("offset", "reference"), f"action_mode must be 'offset' or 'reference', got {action_mode!r}.")
@@ -251,6 +256,7 @@ def tracking_env_cfg(
     check(torso_std is None or torso_std > 0, f"torso_std must be positive or None, got {torso_std}.")
     check(push_scale >= 0, f"push_scale must be 0 (no pushes) or positive, got {push_scale}.")
     check(contact_reward_scale > 0, f"contact_reward_scale must be positive, got {contact_reward_scale}.")
+    contact_ramp = tuple(contact_ramp) if contact_ramp is not None else None
     links = [link for link in collision_links() if link not in hmdp.ALLOWED_CONTACT_LINKS]
     bad = [link for link in support_termination if link not in links]
     check(not bad, f"support_termination: no link contact sensor for {bad}; valid links: {links}.")
@@ -326,9 +332,14 @@ def tracking_env_cfg(
     if contact:
         rewards |= {
             "contact_match": RewardTermCfg(
-                hmdp.contact_label_matching, {"sparse_lambda": sparse_lambda}, weight=4.0 * contact_reward_scale
+                hmdp.contact_label_matching,
+                {"sparse_lambda": sparse_lambda},
+                weight=4.0 * contact_reward_scale,
+                ramp=contact_ramp,
             ),
-            "contact_distance": RewardTermCfg(hmdp.ContactDistanceReward, weight=3.0 * contact_reward_scale),
+            "contact_distance": RewardTermCfg(
+                hmdp.ContactDistanceReward, weight=3.0 * contact_reward_scale, ramp=contact_ramp
+            ),
         }
     return EnvCfg(
         scene=functools.partial(build_tracking_scene, clip),
