@@ -5,7 +5,7 @@
     contactmimic eval --checkpoint PATH [--episodes 20] [--stochastic]
     contactmimic export CHECKPOINT --onnx [--out FILE.onnx]
     contactmimic play POLICY [--viewer auto|web|native] [--port 8080] [--object NAME] [--out FILE.mp4]
-    contactmimic policies                     the shipped policies (POLICY may be one's name)
+    contactmimic policies [--json]            the shipped policies, a table (POLICY may be one's name)
     contactmimic eval-contact --method NAME=CKPT[,CKPT] ... [--episodes 16] [--out DIR]
     contactmimic bench sim|train|dragmesh|contactmimic|ten|dataset|act ...
     contactmimic render OBJECT --out FILE.mp4 [--still FILE.png]
