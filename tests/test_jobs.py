@@ -178,6 +178,21 @@ def test_a_study_grown_by_a_seed_is_evaluated_again():
     assert _eval_path(replace(one, start="still"), "noaug").name == "noaug_it3000_s0_still.json"
 
 
+def test_variants_may_have_their_own_seeds_and_a_bad_entry_is_one_line():
+    """A study grown unevenly (CONTACTMimic's seeds 0-1, the baselines' seed 0): each variant trains and is
+    evaluated over its own seeds, so the results folder keeps every variant."""
+    from contactmimic.bench.contactmimic import ContactMimicCfg, _eval_path
+
+    cfg = ContactMimicCfg(motion="sit_and_squat", seeds=(0,), seeds_by_variant=("contactmimic=0,1",), iterations=3000)
+    assert cfg.seeds_of("contactmimic") == (0, 1) and cfg.seeds_of("keypoint") == (0,)
+    assert _eval_path(cfg, "contactmimic").name == "contactmimic_it3000_s0-1.json"
+    assert _eval_path(cfg, "noaug").name == "noaug_it3000_s0.json"
+    with pytest.raises(ConfigError, match=r"'kp=0' is not VARIANT=S,S,\.\.\. with VARIANT one of \['contactmimic'"):
+        ContactMimicCfg(seeds_by_variant=("kp=0",))
+    with pytest.raises(ConfigError, match="seeds are integers separated by commas"):
+        ContactMimicCfg(seeds_by_variant=("noaug=0;1",))
+
+
 def test_a_seed_whose_policy_is_on_disk_is_not_trained_again(tmp_path):
     """A study continued elsewhere with more seeds: the seed whose exported policy was restored is not
     retrained (the file is written only from a finished run); the others are."""

@@ -18,7 +18,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from contactmimic.bench.jobs import JobsCfg, check_executor, run_jobs
-from contactmimic.errors import check, unknown_name
+from contactmimic.errors import ConfigError, check, unknown_name
 
 VARIANTS = {"contactmimic": "", "keypoint": "-keypoint", "noaug": "-noaug"}
 """Variant name -> suffix of its ``motion-<name>`` task id."""
@@ -34,6 +34,10 @@ class ContactMimicCfg:
     variants: tuple[str, ...] = tuple(VARIANTS)
     method: str = "state_only"
     seeds: tuple[int, ...] = (0, 1, 2)
+    seeds_by_variant: tuple[str, ...] = ()
+    """``VARIANT=S,S,...`` entries that give a variant other seeds than ``seeds`` (e.g.
+    ``contactmimic=0,1,2 keypoint=0``): a study grows unevenly, CONTACTMimic's seeds first and the
+    baselines' one seed each, and its results folder still holds every variant."""
     iterations: int = 400
     num_envs: int = 64
     num_steps_per_env: int = 24
@@ -70,6 +74,7 @@ class ContactMimicCfg:
             if v not in VARIANTS:
                 raise unknown_name("variant", v, VARIANTS)
         check_executor(self.executor)
+        self._seeds_by_variant()  # a bad entry fails here, in one line, not in a worker
         from contactmimic.tasks.humanoid.config import START_NOISE
 
         if self.start not in START_NOISE:
@@ -84,6 +89,24 @@ class ContactMimicCfg:
             self.iterations >= 1 and self.episodes >= 1 and self.num_envs >= 1 and len(self.seeds) >= 1,
             "iterations, episodes, num_envs and seeds must be positive.",
         )
+
+    def seeds_of(self, variant: str) -> tuple[int, ...]:
+        """The seeds ``variant`` trains and is evaluated over: its ``seeds_by_variant`` entry, else ``seeds``."""
+        return self._seeds_by_variant().get(variant, self.seeds)
+
+    def _seeds_by_variant(self) -> dict[str, tuple[int, ...]]:
+        given = {}
+        for entry in self.seeds_by_variant:
+            name, sep, seeds = entry.partition("=")
+            check(
+                sep == "=" and name in self.variants,
+                f"--seeds-by-variant: {entry!r} is not VARIANT=S,S,... with VARIANT one of {list(self.variants)}.",
+            )
+            try:
+                given[name] = tuple(int(x) for x in seeds.split(","))
+            except ValueError:
+                raise ConfigError(f"--seeds-by-variant: {entry!r}: seeds are integers separated by commas.") from None
+        return given
 
     def task_overrides(self) -> dict:
         """The trainings' task overrides: ``--deployable``'s, then ``--set``'s."""
@@ -103,7 +126,7 @@ def _eval_path(cfg: ContactMimicCfg, variant: str) -> Path:
     more iterations or more seeds (a study grown one seed at a time) continues the trainings and
     evaluates them again, rather than reading an evaluation of fewer seeds."""
     suffix = "" if cfg.start == "kicked" else f"_{cfg.start}"
-    seeds = "-".join(str(s) for s in cfg.seeds)
+    seeds = "-".join(str(s) for s in cfg.seeds_of(variant))
     return Path(cfg.out) / "eval" / f"{variant}_it{cfg.iterations}_s{seeds}{suffix}.json"
 
 
@@ -162,7 +185,9 @@ def _eval_job(cfg_dict: dict, variant: str) -> str:
 
     cfg = ContactMimicCfg(**cfg_dict)
     policies = []
-    for s in cfg.seeds:  # a policy on disk is that training's last checkpoint already (restored, or exported)
+    for s in cfg.seeds_of(
+        variant
+    ):  # a policy on disk is that training's last checkpoint already (restored, or exported)
         path = policy_path(cfg, variant, s)
         if not path.is_file():
             export_onnx(latest_checkpoint(_run_dir(cfg, variant, s)), path)
@@ -183,7 +208,7 @@ def _probes_job(cfg_dict: dict, variant: str) -> str:
     from contactmimic.eval.contact_eval import evaluate_contact, save_results
 
     cfg = ContactMimicCfg(**cfg_dict)
-    policies = [str(policy_path(cfg, variant, s)) for s in cfg.seeds]
+    policies = [str(policy_path(cfg, variant, s)) for s in cfg.seeds_of(variant)]
     results = evaluate_contact({variant: policies}, episodes=cfg.episodes, num_threads=1, probes=True, start=cfg.start)
     save_results({"policies": policies, "probes": results["probes"]}, _probes_path(cfg, variant))
     return f"probes {variant}"
@@ -259,7 +284,7 @@ def restore(cfg: ContactMimicCfg, folder: str | Path) -> list[str]:
         names = [Path(p).name for p in policies]
         seeds = tuple(int(m[1]) for m in (re.search(r"_s(\d+)_it\d+\.onnx$", n) for n in names) if m)
         check(len(seeds) == len(names), f"{folder}: policy names {names} are not <variant>_s<seed>_it<N>.onnx.")
-        vcfg = replace(cfg, seeds=seeds)
+        vcfg = replace(cfg, seeds=seeds, seeds_by_variant=())
         if _eval_path(vcfg, variant).is_file():
             continue
         targets = [policy_path(vcfg, variant, s) for s in seeds]
@@ -301,7 +326,7 @@ def run_contactmimic(cfg: ContactMimicCfg) -> dict:
     jobs = JobsCfg(executor=cfg.executor, workers=cfg.workers or os.cpu_count() or 1, ray_address=cfg.ray_address)
     cfg_dict = asdict(cfg)
     run_jobs(
-        [(_train_job, cfg_dict, v, s) for v in cfg.variants for s in cfg.seeds if _needs_training(cfg, v, s)],
+        [(_train_job, cfg_dict, v, s) for v in cfg.variants for s in cfg.seeds_of(v) if _needs_training(cfg, v, s)],
         jobs,
         "train",
     )
