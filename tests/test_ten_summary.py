@@ -48,6 +48,21 @@ def test_the_bar_by_hand():
     assert bad["meets"] == {"apart": False, "terminated": False, "mpjpe": False}  # CIs touch; 0.11; 105 > 104.5
 
 
+def test_the_error_is_not_compared_when_most_episodes_fall_and_uneven_seeds_are_shown(tmp_path):
+    """A policy that falls in 0.6 of its episodes scores its error over their first steps: the bar's MPJPE
+    check reads n/c rather than yes (90 <= 1.1 x 85 would pass); the baselines' seed count is shown beside
+    CONTACTMimic's where it differs."""
+    falls = _results(_m(0.4, 0.3, 0.5), _m(0.0, 0.0, 0.01), (0.6, 0.5), 90.0, 85.0)
+    falls["methods"] = {"contactmimic": ["a", "b"], "keypoint": ["c"]}
+    assert summary_row("sit_and_squat", falls)["meets"]["mpjpe"] == "n/c"
+    edge = _results(_m(0.4, 0.3, 0.5), _m(0.0, 0.0, 0.01), (0.5, 0.7), 90.0, 85.0)  # on: exactly half
+    assert summary_row("sit_and_squat", edge)["meets"]["mpjpe"] is True
+    (tmp_path / "contact_sit_and_squat").mkdir()
+    (tmp_path / "contact_sit_and_squat" / "results.json").write_text(json.dumps(falls))
+    _, table = ten_summary(tmp_path, ["sit_and_squat"])
+    assert "| sit and squat | 2 (keypoint 1), 4.61 M, deployable |" in table and "90 vs 85 (n/c)" in table
+
+
 def test_every_motion_has_a_row(tmp_path):
     (tmp_path / "contact_wipe_whiteboard").mkdir()
     (tmp_path / "contact_wipe_whiteboard" / "results.json").write_text(

@@ -3,7 +3,8 @@
 
 A row says whether the motion meets the issue's bar: CONTACTMimic's commanded pair in contact more
 with the command on than off with the 95 % CIs apart, terminations <= 0.10 in both settings, and its
-MPJPE within 10 % of keypoint-only's (when that baseline was trained); the no-augmentation ablation's
+MPJPE within 10 % of keypoint-only's (when that baseline was trained, and when both complete at least half
+their episodes: ``MPJPE_COMPARABLE``); the no-augmentation ablation's
 on / off beside it, and the free prop's displacement and lift where the motion has one. A motion without a
 results file is listed as not run, so the table always has ten rows and says what is missing.
 """
@@ -35,6 +36,11 @@ STUDY_FINDINGS = {
 matters (all but step foot on chair and kick chair), and the five motions run on the real robot."""
 TERMINATED_BAR = 0.10
 MPJPE_MARGIN = 0.10
+MPJPE_COMPARABLE = 0.5
+"""The most episodes (share, command on) a method may end early for its MPJPE to be compared: the error is
+averaged over the steps an episode lived, so a policy that falls at once scores the clip's first second (a
+collapsed seed of sit and squat: 74 mm, every episode fallen) and would pass the bar by falling. Past it the
+check reads "n/c" (not comparable)."""
 
 
 def _metric(results: dict, method: str, condition: str, name: str) -> dict | None:
@@ -53,6 +59,7 @@ def summary_row(motion: str, results: dict | None) -> dict:
     row |= {
         "run": True,
         "seeds": len(sweep.get("seeds", [])),
+        "seeds_by_method": {m: len(p) for m, p in (results.get("methods") or {}).items()},
         "env_steps": sweep.get("iterations", 0) * sweep.get("num_envs", 0) * sweep.get("num_steps_per_env", 0),
         "deployable": bool(sweep.get("deployable", False)),
     }
@@ -83,6 +90,8 @@ def summary_row(motion: str, results: dict | None) -> dict:
             "mpjpe": (
                 None
                 if not kp or kp["mpjpe_root_mm"] is None or cm["mpjpe_root_mm"] is None
+                else "n/c"
+                if max(cm["terminated"][:1] + kp["terminated"][:1]) > MPJPE_COMPARABLE
                 else cm["mpjpe_root_mm"] <= (1 + MPJPE_MARGIN) * kp["mpjpe_root_mm"]
             ),
         }
@@ -96,8 +105,18 @@ def _share(m: dict | None) -> str:
     return f"{m['mean']:.2f} [{lo:.2f}, {hi:.2f}]"
 
 
-def _yes(flag: bool | None) -> str:
+def _yes(flag: bool | str | None) -> str:
+    if isinstance(flag, str):  # a check that cannot be read ("n/c")
+        return flag
     return "-" if flag is None else ("yes" if flag else "**no**")
+
+
+def _seeds(row: dict) -> str:
+    """CONTACTMimic's seed count, with the baselines' where they differ (a study grown unevenly)."""
+    counts = row.get("seeds_by_method") or {}
+    cm = counts.get("contactmimic", row["seeds"])
+    others = [f"{m} {n}" for m, n in counts.items() if m != "contactmimic" and n != cm]
+    return f"{cm} ({', '.join(others)})" if others else str(cm)
 
 
 def summary_markdown(rows: list[dict]) -> str:
@@ -128,7 +147,7 @@ def summary_markdown(rows: list[dict]) -> str:
         never = "never reached (every episode ends before the clip's first contact)"
         on_s, off_s = (_share(cm["on"]), _share(cm["off"])) if cm["on"] else (never, "-")
         lines.append(
-            f"| {name} | {row['seeds']}, {row['env_steps'] / 1e6:.2f} M{deploy} | {on_s} | "
+            f"| {name} | {_seeds(row)}, {row['env_steps'] / 1e6:.2f} M{deploy} | {on_s} | "
             f"{off_s} | {_yes(meets['apart'])} | {term} ({_yes(meets['terminated'])}) | "
             f"{mpjpe} ({_yes(meets['mpjpe'])}) | {ablation} | {disp_s} | {row['study']} |"
         )
