@@ -185,9 +185,8 @@ def _eval_job(cfg_dict: dict, variant: str) -> str:
 
     cfg = ContactMimicCfg(**cfg_dict)
     policies = []
-    for s in cfg.seeds_of(
-        variant
-    ):  # a policy on disk is that training's last checkpoint already (restored, or exported)
+    # a policy on disk is that training's last checkpoint already (restored, or exported)
+    for s in cfg.seeds_of(variant):
         path = policy_path(cfg, variant, s)
         if not path.is_file():
             export_onnx(latest_checkpoint(_run_dir(cfg, variant, s)), path)

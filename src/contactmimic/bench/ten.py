@@ -87,15 +87,19 @@ def summary_row(motion: str, results: dict | None) -> dict:
         row["meets"] = {
             "apart": cm["apart"],
             "terminated": bool(cm["terminated"]) and max(cm["terminated"]) <= TERMINATED_BAR,
-            "mpjpe": (
-                None
-                if not kp or kp["mpjpe_root_mm"] is None or cm["mpjpe_root_mm"] is None
-                else "n/c"
-                if max(cm["terminated"][:1] + kp["terminated"][:1]) > MPJPE_COMPARABLE
-                else cm["mpjpe_root_mm"] <= (1 + MPJPE_MARGIN) * kp["mpjpe_root_mm"]
-            ),
+            "mpjpe": _mpjpe_check(cm, kp),
         }
     return row
+
+
+def _mpjpe_check(cm: dict, kp: dict | None) -> bool | str | None:
+    """CONTACTMimic's error within ``MPJPE_MARGIN`` of keypoint-only's: None without both errors, "n/c"
+    when either ends more than ``MPJPE_COMPARABLE`` of its episodes early with the command on."""
+    if not kp or kp["mpjpe_root_mm"] is None or cm["mpjpe_root_mm"] is None:
+        return None
+    if max(cm["terminated"][:1] + kp["terminated"][:1]) > MPJPE_COMPARABLE:
+        return "n/c"
+    return cm["mpjpe_root_mm"] <= (1 + MPJPE_MARGIN) * kp["mpjpe_root_mm"]
 
 
 def _share(m: dict | None) -> str:
