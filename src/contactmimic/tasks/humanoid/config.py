@@ -204,6 +204,7 @@ def tracking_env_cfg(
     contact_reward_scale: float = 1.0,
     contact_ramp: tuple[int, int] | None = None,
     action_saturation: bool = False,
+    action_clip: float | None = None,
 ) -> EnvCfg:
     """The tracking task of one clip (a MotionClip, a zero-argument factory of one, or a clip file).
 
@@ -246,7 +247,12 @@ def tracking_env_cfg(
     weights from ``end``, so the policy learns to track before it is paid for contact; the command,
     its observation and the augmentations are there from the start. ``action_saturation``: the action-rate term and the
     last-action observation see the actions the joints' control ranges let through
-    (``ActionCfg.saturate``), so an action far past a joint's range costs no more than one at it."""
+    (``ActionCfg.saturate``), so an action far past a joint's range costs no more than one at it.
+    ``action_clip``: the raw action clamped to [-clip, clip] before anything sees it (the targets, the
+    action-rate term, the last-action observation; ``ActionCfg.clip``, rsl_rl wrappers' ``clip_actions``):
+    it bounds the action-rate penalty and the last-action input that a runaway action drives, while
+    the joints' control ranges end 0.6-8.5 actions from the default pose on all but the four wrist
+    pitch and yaw joints (21.7), so a clip of 10 narrows only those."""
     check(action_mode in ("offset", "reference"), f"action_mode must be 'offset' or 'reference', got {action_mode!r}.")
     check(start_noise in START_NOISE, f"start_noise must be one of {sorted(START_NOISE)}, got {start_noise!r}.")
     check(pose_std_scale > 0, f"pose_std_scale must be positive, got {pose_std_scale}.")
@@ -255,6 +261,7 @@ def tracking_env_cfg(
     check(object_std is None or object_std > 0, f"object_std must be positive or None, got {object_std}.")
     check(torso_std is None or torso_std > 0, f"torso_std must be positive or None, got {torso_std}.")
     check(push_scale >= 0, f"push_scale must be 0 (no pushes) or positive, got {push_scale}.")
+    check(action_clip is None or action_clip > 0, f"action_clip must be positive or None, got {action_clip}.")
     check(contact_reward_scale > 0, f"contact_reward_scale must be positive, got {contact_reward_scale}.")
     contact_ramp = tuple(contact_ramp) if contact_ramp is not None else None
     links = [link for link in collision_links() if link not in hmdp.ALLOWED_CONTACT_LINKS]
@@ -345,7 +352,9 @@ def tracking_env_cfg(
         scene=functools.partial(build_tracking_scene, clip),
         sim=sim,
         episode_length_s=episode_length_s or loaded.duration + 10 * step_dt,
-        actions=ActionCfg(scale=action_scale(list(joints)), mode=action_mode, saturate=action_saturation),
+        actions=ActionCfg(
+            scale=action_scale(list(joints)), clip=action_clip, mode=action_mode, saturate=action_saturation
+        ),
         observations={"actor": ObsGroupCfg(actor, noise=noise), "critic": ObsGroupCfg(critic)},
         rewards=rewards,
         terminations={
