@@ -9,32 +9,18 @@ import numpy as np
 import pytest
 import torch
 
-from contactmimic.envs.env import ContactEnv
 from contactmimic.envs.mdp.rewards import action_rate_l2
-from contactmimic.envs.mixed import with_sim
 from contactmimic.errors import ConfigError
 from contactmimic.motion.library.sitting import sitting_clip
 from contactmimic.runs.export import env_metadata
 from contactmimic.tasks.humanoid.config import tracking_env_cfg
+from deploy_env import deploy_env
 
 CLIP = 10.0
 
 
-def _env(clip: float | None) -> ContactEnv:
-    cfg = tracking_env_cfg(
-        sitting_clip,
-        randomize=False,
-        augment=False,
-        state_estimation=False,
-        command_noise=0.0,
-        observation_noise=False,
-        action_clip=clip,
-    )
-    return ContactEnv(with_sim(cfg, num_envs=1, num_threads=1))
-
-
 def test_a_clipped_action_is_kept_and_priced_at_the_clip():
-    env = _env(CLIP)
+    env = deploy_env(action_clip=CLIP)
     try:
         assert env.cfg.actions.clip == CLIP
         actions = torch.from_numpy(np.random.default_rng(0).uniform(-0.5, 0.5, (1, env.num_actions))).float()
@@ -58,7 +44,7 @@ def test_a_clipped_action_is_kept_and_priced_at_the_clip():
 def test_the_runner_clips_as_the_env_does():
     from contactmimic.deploy.sim2sim import Sim2Sim
 
-    env = _env(CLIP)
+    env = deploy_env(action_clip=CLIP)
     try:
         env.reset()
         actions = torch.zeros(1, env.num_actions)

@@ -11,25 +11,15 @@ import torch
 
 from contactmimic.envs.env import ContactEnv
 from contactmimic.envs.mdp.rewards import action_rate_l2
-from contactmimic.envs.mixed import with_sim
 from contactmimic.motion.library.sitting import sitting_clip
 from contactmimic.runs.export import env_metadata
-from contactmimic.tasks.humanoid.config import tracking_env_cfg
+from deploy_env import deploy_env
 
 FAR = 100.0
 
 
 def _env(saturate: bool) -> ContactEnv:
-    cfg = tracking_env_cfg(
-        sitting_clip,
-        randomize=False,
-        augment=False,
-        state_estimation=False,
-        command_noise=0.0,
-        observation_noise=False,
-        action_saturation=saturate,
-    )
-    return ContactEnv(with_sim(cfg, num_envs=1, num_threads=1))
+    return deploy_env(action_saturation=saturate)
 
 
 def _actions(num_actions: int) -> torch.Tensor:

@@ -8,30 +8,16 @@ import numpy as np
 import pytest
 import torch
 
-from contactmimic.envs.env import ContactEnv
-from contactmimic.envs.mixed import with_sim
 from contactmimic.errors import ConfigError
 from contactmimic.motion.library.sitting import sitting_clip
 from contactmimic.motion.scene import clip_props, clip_qpos
 from contactmimic.runs.export import env_metadata
 from contactmimic.tasks.humanoid.commands import motion_command
-from contactmimic.tasks.humanoid.config import tracking_env_cfg
+from deploy_env import deploy_env
 
 
 def _deploy_env():
-    cfg = with_sim(
-        tracking_env_cfg(
-            sitting_clip,
-            randomize=False,
-            augment=False,
-            state_estimation=False,
-            command_noise=0.0,
-            observation_noise=False,
-        ),
-        num_envs=1,
-        num_threads=1,
-    )
-    return ContactEnv(cfg)
+    return deploy_env()
 
 
 @pytest.mark.parametrize("frame", [0, 60, 150])

@@ -8,28 +8,15 @@ import mujoco
 import numpy as np
 import pytest
 
-from contactmimic.envs.env import ContactEnv
-from contactmimic.envs.mixed import with_sim
 from contactmimic.errors import ConfigError
 from contactmimic.motion.library.sitting import sitting_clip
 from contactmimic.runs.export import env_metadata
-from contactmimic.tasks.humanoid.config import build_tracking_scene, tracking_env_cfg
+from contactmimic.tasks.humanoid.config import build_tracking_scene
+from deploy_env import deploy_env
 
 
 def _meta() -> dict:
-    cfg = with_sim(
-        tracking_env_cfg(
-            sitting_clip,
-            randomize=False,
-            augment=False,
-            state_estimation=False,
-            command_noise=0.0,
-            observation_noise=False,
-        ),
-        num_envs=1,
-        num_threads=1,
-    )
-    env = ContactEnv(cfg)
+    env = deploy_env()
     meta = env_metadata(env, ["actor"]) | {"history_group": None}
     env.close()
     return meta
