@@ -16,15 +16,11 @@ from contactmimic.tasks.humanoid.commands import motion_command
 from deploy_env import deploy_env
 
 
-def _deploy_env():
-    return deploy_env()
-
-
 @pytest.mark.parametrize("frame", [0, 60, 150])
 def test_observation_parity_with_the_training_env(frame):
     from contactmimic.deploy.sim2sim import Sim2Sim
 
-    env = _deploy_env()
+    env = deploy_env()
     clip = sitting_clip()
     rng = np.random.default_rng(frame)
     qpos = torch.from_numpy(clip_qpos(env.model, clip, clip_props(clip))[frame : frame + 1].copy())
@@ -54,7 +50,7 @@ def test_observation_parity_with_the_training_env(frame):
 def test_contact_command_switches_mid_episode():
     from contactmimic.deploy.sim2sim import Sim2Sim
 
-    env = _deploy_env()
+    env = deploy_env()
     meta = env_metadata(env, ["actor"]) | {"history_group": None}
     env.close()
     clip = sitting_clip()
