@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # before MuJoCo is first imported: it picks its GL backend then
+# authored library clips shared by the xdist workers and the sweeps' worker processes (motion.clip_cache),
+# kept beside pytest's own cache rather than in the user's
+os.environ.setdefault("CONTACTMIMIC_CLIP_CACHE", str(Path(__file__).resolve().parents[1] / ".pytest_cache" / "clips"))
 
 import mujoco
 import pytest

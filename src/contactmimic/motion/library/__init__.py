@@ -44,18 +44,25 @@ def motion_spec(name: str) -> MotionSpec:
 @functools.cache
 def library_clip(name: str, inflated: bool = False, on_feet: bool = False, balance_lead_s: float = 0.0):
     """The authored clip of a library motion (or its inflated-geometry variant; ``on_feet``: balanced
-    on the feet alone, ``authoring.author_inflated``), solved once per process. ``balance_lead_s`` > 0
-    plans the CoM that far ahead of each change of support (``motion.anticipation``); 0 balances
-    frame by frame, as every committed study was trained."""
+    on the feet alone, ``authoring.author_inflated``), solved once per process and kept on disk
+    between processes (``motion.clip_cache``). ``balance_lead_s`` > 0 plans the CoM that far ahead of
+    each change of support (``motion.anticipation``); 0 balances frame by frame, as every committed
+    study was trained."""
     from contactmimic.motion.authoring import author, author_inflated
+    from contactmimic.motion.clip_cache import cached_clip
 
     check(balance_lead_s >= 0, f"library_clip: balance_lead_s must be >= 0 s, got {balance_lead_s}.")
     spec = motion_spec(name)
+    lead = f"_lead{balance_lead_s:g}" if balance_lead_s else ""
     if not inflated:
         check(not on_feet, "library_clip: on_feet applies to the inflated variant only (inflated=True).")
-        return author(spec, lead_s=balance_lead_s)
-    original = library_clip(name, balance_lead_s=balance_lead_s) if balance_lead_s else library_clip(name)
-    return author_inflated(spec, original=original, on_feet=on_feet, lead_s=balance_lead_s)
+        return cached_clip(f"{name}{lead}", lambda: author(spec, lead_s=balance_lead_s))
+
+    def solve():
+        original = library_clip(name, balance_lead_s=balance_lead_s) if balance_lead_s else library_clip(name)
+        return author_inflated(spec, original=original, on_feet=on_feet, lead_s=balance_lead_s)
+
+    return cached_clip(f"{name}_inflated{'_on_feet' if on_feet else ''}{lead}", solve)
 
 
 def author_library(names: list[str], out: str | Path, *, inflated: bool = True) -> dict:
