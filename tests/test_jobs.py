@@ -109,6 +109,7 @@ def test_ray_sweep_matches_local(tmp_path):
         damping_levels=(1.0, 2.0),
         out=str(tmp_path / "ray"),
         video=False,
+        curve=False,  # the curve's jobs run like the evaluation's; on Ray they only cost start-up time
         executor="ray",
     )
     run_dragmesh(cfg)
