@@ -23,10 +23,21 @@ def _fail(x: int) -> str:
     raise RuntimeError(f"job {x} failed")
 
 
+def _pid(_: int) -> str:
+    import os
+
+    return str(os.getpid())
+
+
 def test_local_jobs_run_and_failures_surface():
     assert sorted(run_jobs([(_label, 1), (_label, 2)], JobsCfg(workers=2), "t")) == ["job 1", "job 2"]
-    with pytest.raises(RuntimeError, match="job 3 failed"):
-        run_jobs([(_fail, 3)], JobsCfg(workers=1), "t")
+    for workers in (1, 2):
+        with pytest.raises(RuntimeError, match="job 3 failed"):
+            run_jobs([(_fail, 3)], JobsCfg(workers=workers), "t")
+    import os
+
+    assert run_jobs([(_pid, 1), (_pid, 2)], JobsCfg(workers=1), "t") == [str(os.getpid())] * 2  # in this process
+    assert str(os.getpid()) not in run_jobs([(_pid, 1)], JobsCfg(workers=2), "t")  # in a worker
 
 
 def _sleep_and_report(pid_file: str) -> str:
@@ -42,7 +53,7 @@ _PARENT = """
 import sys
 from contactmimic.bench.jobs import JobsCfg, run_jobs
 from tests.test_jobs import _sleep_and_report
-run_jobs([(_sleep_and_report, sys.argv[1])], JobsCfg(workers=1), "t")
+run_jobs([(_sleep_and_report, sys.argv[1]), (_sleep_and_report, sys.argv[1] + ".2")], JobsCfg(workers=2), "t")
 """
 
 
@@ -67,25 +78,25 @@ def test_a_killed_benchmark_leaves_no_worker(tmp_path):
     import sys
     import time
 
-    pid_file = tmp_path / "worker.pid"
+    pid_files = [tmp_path / "worker.pid", tmp_path / "worker.pid.2"]  # a pool of two (one runs in the parent)
     repo = Path(__file__).resolve().parents[1]
     parent = subprocess.Popen(
-        [sys.executable, "-c", _PARENT, str(pid_file)], cwd=repo, env=os.environ | {"PYTHONPATH": str(repo)}
+        [sys.executable, "-c", _PARENT, str(pid_files[0])], cwd=repo, env=os.environ | {"PYTHONPATH": str(repo)}
     )
     deadline = time.monotonic() + 60
-    while not (pid_file.exists() and pid_file.read_text()) and time.monotonic() < deadline:
+    while not all(p.exists() and p.read_text() for p in pid_files) and time.monotonic() < deadline:
         time.sleep(0.1)
-    worker = int(pid_file.read_text())
-    assert _alive(worker)
+    workers = [int(p.read_text()) for p in pid_files]
+    assert all(map(_alive, workers)) and parent.pid not in workers
     parent.send_signal(signal.SIGKILL)
     parent.wait()
     deadline = time.monotonic() + 30  # the worker polls its parent every second
-    while _alive(worker) and time.monotonic() < deadline:
+    while any(map(_alive, workers)) and time.monotonic() < deadline:
         time.sleep(0.1)
-    gone = not _alive(worker)
-    if not gone:
-        os.kill(worker, signal.SIGKILL)
-    assert gone, "the pool worker outlived its killed parent"
+    left = [w for w in workers if _alive(w)]
+    for w in left:
+        os.kill(w, signal.SIGKILL)
+    assert not left, "a pool worker outlived its killed parent"
 
 
 def test_bad_executor_is_named():

@@ -4,7 +4,9 @@ A job is a module-level function and its arguments; it writes its output atomica
 place under the benchmark's ``out`` directory and returns a short label. The benchmark then reads
 every job's output back and writes one results JSON and one report, whichever way the jobs ran.
 
-- ``executor="local"`` (the default): a ``ProcessPoolExecutor`` of ``workers`` spawned processes.
+- ``executor="local"`` (the default): a ``ProcessPoolExecutor`` of ``workers`` spawned processes; with
+  one worker the jobs run in this process, one after another, since a lone worker process would add
+  only its start-up (the imports and the authored clips, 5-20 s a pool) and run nothing beside it.
 - ``executor="ray"``: one Ray task per job (``num_cpus`` each; ``num_gpus`` when the jobs train
   on GPUs), on the cluster at ``ray_address`` (``"auto"`` joins the one this machine belongs to;
   None starts a local Ray instance). Ray is the optional extra ``[ray]``. Jobs read and write
@@ -45,7 +47,7 @@ class JobsCfg:
     executor: str = "local"
     """'local' (processes on this machine) or 'ray' (tasks on a Ray cluster; the ``[ray]`` extra)."""
     workers: int = 1
-    """Local executor: jobs at a time."""
+    """Local executor: jobs at a time (1: in this process)."""
     ray_address: str | None = None
     """Ray executor: cluster address ('auto', 'ray://host:10001'); None starts a local instance."""
     num_cpus: float = 1.0
@@ -69,7 +71,21 @@ def run_jobs(jobs: list[Job], cfg: JobsCfg, label: str) -> list[str]:
         return []
     if cfg.executor == "ray":
         return _run_ray(jobs, cfg, label)
+    if cfg.workers == 1:
+        return _run_inline(jobs, label)
     return _run_local(jobs, cfg.workers, label)
+
+
+def _run_inline(jobs: list[Job], label: str) -> list[str]:
+    from tqdm import tqdm
+
+    done = []
+    with tqdm(total=len(jobs), desc=label, unit="job") as bar:
+        for fn, *args in jobs:
+            done.append(fn(*args))
+            bar.set_postfix_str(done[-1])
+            bar.update()
+    return done
 
 
 PARENT_POLL_S = 1.0
