@@ -1,7 +1,8 @@
 """A disk cache of the library's authored clips, so a process does not solve the same IK again.
 
-Authoring one library motion (``motion.authoring.author``: a bounded mink QP per frame) takes about
-10 s on one core, its inflated variant as long again, and every process that builds a motion task
+Authoring one library motion (``motion.authoring.author``: a bounded mink QP per frame) takes 4-8 s
+on one core (``scripts/bench_clip_cache.py``), its inflated variant about as long again, and every
+process that builds a motion task
 paid it: each training and evaluation worker of a sweep, each pytest-xdist worker. The clip is a pure
 function of the motion's name and options, the framework's source and the versions of the solvers,
 so a file keyed by all of them can stand in for the solve.
@@ -13,7 +14,8 @@ safer than a list of the modules authoring happens to import today. Files are wr
 
 ``$CONTACTMIMIC_CLIP_CACHE`` names the folder (default ``$XDG_CACHE_HOME/contactmimic/clips``, else
 ``~/.cache/contactmimic/clips``); ``off`` turns the cache off. Written by us: the standard library has
-no content-addressed file cache, and a dependency for forty lines is not worth it.
+no content-addressed file cache, and a dependency for forty lines is not worth it. Files of an
+older source are not pruned (two checkouts may share the folder); delete the folder to reclaim them.
 """
 
 from __future__ import annotations
