@@ -90,3 +90,31 @@ def test_step_foot_on_chair_lifts_its_foot_with_its_weight_over_the_other_one():
     planned = cop_margin(library_clip("step_foot_on_chair", balance_lead_s=0.4))
     assert np.nanmax(per_frame[lift]) > 0.15
     assert np.nanmax(planned[lift]) < 0.05
+
+
+@pytest.mark.slow
+def test_sit_and_squat_planned_with_a_margin_holds_its_squat_over_the_feet():
+    """The registered clip holds its squat (4.0-6.0 s) with the CoM 1.9 cm inside the heels' edge, a
+    posture the first push tips over; planned 0.4 s ahead at a 7 cm margin the squat keeps it at least
+    6 cm inside the feet, and the seated window (its labels) is where it was, within a frame."""
+    from contactmimic.motion.balance import com_margin
+    from contactmimic.motion.library import library_clip
+
+    squat = slice(205, 300)  # 4.1-6.0 s at 50 fps
+    registered = library_clip("sit_and_squat")
+    planned = library_clip("sit_and_squat", balance_lead_s=0.4, balance_margin=0.07)
+    assert com_margin(registered, props=False)[squat].max() > -0.025
+    assert com_margin(planned, props=False)[squat].max() < -0.06
+    seated = [np.flatnonzero(c.contact_labels.any(axis=(1, 2))) for c in (registered, planned)]
+    assert len(seated[0]) == len(seated[1]) and abs(seated[0][0] - seated[1][0]) <= 1
+
+
+def test_a_margin_needs_a_planned_balance_and_a_sole_to_plan_in():
+    from contactmimic.errors import ConfigError
+    from contactmimic.motion.authoring import MAX_COM_MARGIN, planned_solve
+    from contactmimic.motion.library import library_clip, motion_spec
+
+    with pytest.raises(ConfigError, match="balance_lead_s > 0"):
+        library_clip.__wrapped__("sit_and_squat", balance_margin=0.07)
+    with pytest.raises(ConfigError, match="com_margin must be in"):
+        planned_solve(motion_spec("sit_and_squat"), 0.4, com_margin=MAX_COM_MARGIN)

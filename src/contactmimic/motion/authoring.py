@@ -262,6 +262,8 @@ def solve_ik(
 
 BALANCE_MARGIN = 0.03
 """The IK keeps the CoM's floor projection this far (m) inside the support polygon."""
+MAX_COM_MARGIN = 0.10
+"""A planned margin's upper bound (m): about half a sole's length, where no support is left to plan in."""
 BALANCE_COST = 20.0
 """Cost of the CoM task (x, y) when the CoM must move inside; the site tasks' costs are 1-ish, so
 balance wins over where a keyframe put the pelvis."""
@@ -383,13 +385,20 @@ INFLATED_CLEARANCE = 0.012
 """... and keep this far from the grown geoms: >= 3.2 cm from the real ones, beyond the labels' 2 cm."""
 
 
-def author(spec: MotionSpec, *, iterations: int = IK_ITERATIONS, lead_s: float = 0.0) -> MotionClip:
+def author(
+    spec: MotionSpec, *, iterations: int = IK_ITERATIONS, lead_s: float = 0.0, com_margin: float = BALANCE_MARGIN
+) -> MotionClip:
     """The clip of ``spec``: IK, smoothing, labels from the geometry. ``lead_s`` > 0 plans the CoM
-    over the support ``lead_s`` ahead and behind (``motion.anticipation``), instead of balancing frame
-    by frame (``spec.balance``) or not at all (``planned_solve``)."""
+    over the support ``lead_s`` ahead and behind (``motion.anticipation``), ``com_margin`` m inside it,
+    instead of balancing frame by frame (``spec.balance``) or not at all (``planned_solve``)."""
     if lead_s <= 0:
         return _clip_from_ik(spec, solve_ik(spec, iterations=iterations), "")
-    return _clip_from_ik(spec, planned_solve(spec, lead_s, iterations=iterations), f" (CoM planned {lead_s:g} s ahead)")
+    result = planned_solve(spec, lead_s, iterations=iterations, com_margin=com_margin)
+    return _clip_from_ik(spec, result, f" (CoM planned {lead_s:g} s ahead{_margin_note(com_margin)})")
+
+
+def _margin_note(com_margin: float) -> str:
+    return "" if com_margin == BALANCE_MARGIN else f", {com_margin:g} m inside"
 
 
 PELVIS_ROUNDS = 3
@@ -398,15 +407,28 @@ the pelvis by about 0.6-0.8 of its move, so three leave about 1 cm (step_foot_on
 0.9 cm of largest error after 0, 1, 2, 3)."""
 
 
-def planned_solve(spec: MotionSpec, lead_s: float, *, follow: np.ndarray | None = None, **solve) -> IkResult:
+def planned_solve(
+    spec: MotionSpec,
+    lead_s: float,
+    *,
+    follow: np.ndarray | None = None,
+    com_margin: float = BALANCE_MARGIN,
+    **solve,
+) -> IkResult:
     """``spec`` solved without the per-frame balance, its pelvis target moved so that the CoM follows
-    the path ``anticipation.anticipated_com_path`` plans ``lead_s`` ahead (``follow``, (T, 3), where
-    finite, overrides that path: the inflated variant following its original on a prop). The pelvis
+    the path ``anticipation.anticipated_com_path`` plans ``lead_s`` ahead, ``com_margin`` m inside the
+    held support (``follow``, (T, 3), where finite, overrides that path: the inflated variant
+    following its original on a prop). The pelvis
     carries the move, as the single-support keyframes' own shift does (``library.standing.SHIFT_Y``):
     the CoM task the per-frame balance uses moves the CoM fastest with the arms, and swung them at the
     IK's speed bound (docs/results/single_support/)."""
     from contactmimic.motion.anticipation import anticipated_com_path, bell_smooth
 
+    check(
+        0 < com_margin < MAX_COM_MARGIN,
+        f"planned_solve: com_margin must be in (0, {MAX_COM_MARGIN:g}) m (a sole is about 0.2 m long), "
+        f"got {com_margin}.",
+    )
     check(
         any(track.site == "pelvis" for track in spec.tracks),
         f"motion {spec.name!r}: a planned balance moves the pelvis target, and the spec has no pelvis track.",
@@ -415,7 +437,7 @@ def planned_solve(spec: MotionSpec, lead_s: float, *, follow: np.ndarray | None 
     result = solve_ik(free_spec, **solve)
     free = _clip_from_ik(spec, result, "")
     com_t3 = clip_com(free)
-    path_t3 = anticipated_com_path(spec, free, lead_s, **_planning(spec))
+    path_t3 = anticipated_com_path(spec, free, lead_s, **(_planning(spec) | {"margin": com_margin}))
     target_t3 = np.where(np.isfinite(path_t3), path_t3, com_t3)
     if follow is not None:
         target_t3 = np.where(np.isfinite(follow), follow, target_t3)
@@ -437,6 +459,7 @@ def author_inflated(
     original: MotionClip | None = None,
     on_feet: bool = False,
     lead_s: float = 0.0,
+    com_margin: float = BALANCE_MARGIN,
 ) -> MotionClip:
     """The inflated-geometry variant of ``spec``: the same targets solved with every prop grown by
     ``margin`` and no contact commanded, so the keypoints stay close to the original's while every
@@ -453,20 +476,31 @@ def author_inflated(
     controller can hold.
 
     ``lead_s`` > 0 plans the variant's free frames' CoM as ``author`` does (``motion.anticipation``),
-    on its own feet; the original (``author(spec, lead_s=lead_s)`` when not given) then has it too."""
+    on its own feet, ``com_margin`` m inside it; the original (``author(spec, lead_s=lead_s,
+    com_margin=com_margin)`` when not given) then has it too."""
     check(margin > 0 and clearance > 0, "author_inflated: margin and clearance must be > 0.")
     plain = dataclasses.replace(spec, contacts=(), balance=spec.balance or on_feet)
     com_path = None
     if spec.balance and not on_feet:
-        original = original if original is not None else author(spec, iterations=iterations, lead_s=lead_s)
+        original = (
+            original
+            if original is not None
+            else author(spec, iterations=iterations, lead_s=lead_s, com_margin=com_margin)
+        )
         com_path = clip_com(original)
         com_path[~_needs_prop_support(original)] = np.nan
     note = f" (inflated geometry +{margin:g} m, contacts off{', balanced on the feet' if on_feet else ''})"
     if lead_s > 0:
         result = planned_solve(
-            plain, lead_s, follow=com_path, inflate=margin, clearance=clearance, iterations=iterations
+            plain,
+            lead_s,
+            follow=com_path,
+            com_margin=com_margin,
+            inflate=margin,
+            clearance=clearance,
+            iterations=iterations,
         )
-        return _clip_from_ik(spec, result, note + f" (CoM planned {lead_s:g} s ahead)")
+        return _clip_from_ik(spec, result, note + f" (CoM planned {lead_s:g} s ahead{_margin_note(com_margin)})")
     result = solve_ik(plain, inflate=margin, clearance=clearance, iterations=iterations, com_path=com_path)
     return _clip_from_ik(spec, result, note)
 

@@ -42,25 +42,40 @@ def motion_spec(name: str) -> MotionSpec:
 
 
 @functools.cache
-def library_clip(name: str, inflated: bool = False, on_feet: bool = False, balance_lead_s: float = 0.0):
+def library_clip(
+    name: str,
+    inflated: bool = False,
+    on_feet: bool = False,
+    balance_lead_s: float = 0.0,
+    balance_margin: float | None = None,
+):
     """The authored clip of a library motion (or its inflated-geometry variant; ``on_feet``: balanced
     on the feet alone, ``authoring.author_inflated``), solved once per process and kept on disk
     between processes (``motion.clip_cache``). ``balance_lead_s`` > 0 plans the CoM that far ahead of
     each change of support (``motion.anticipation``); 0 balances frame by frame, as every committed
-    study was trained."""
-    from contactmimic.motion.authoring import author, author_inflated
+    study was trained. ``balance_margin`` (m, with ``balance_lead_s`` > 0) plans it that far inside
+    the support instead of ``authoring.BALANCE_MARGIN``: a squat held a centimetre or two from the
+    heels is balanced on paper and tips over at the first push."""
+    from contactmimic.motion.authoring import BALANCE_MARGIN, author, author_inflated
     from contactmimic.motion.clip_cache import cached_clip
 
     check(balance_lead_s >= 0, f"library_clip: balance_lead_s must be >= 0 s, got {balance_lead_s}.")
+    check(
+        balance_margin is None or balance_lead_s > 0,
+        "library_clip: balance_margin applies to a planned balance only (give balance_lead_s > 0 too).",
+    )
     spec = motion_spec(name)
+    com_margin = BALANCE_MARGIN if balance_margin is None else balance_margin
     lead = f"_lead{balance_lead_s:g}" if balance_lead_s else ""
+    lead += f"_margin{balance_margin:g}" if balance_margin is not None else ""
+    plan = {"balance_lead_s": balance_lead_s, "balance_margin": balance_margin} if balance_lead_s else {}
     if not inflated:
         check(not on_feet, "library_clip: on_feet applies to the inflated variant only (inflated=True).")
-        return cached_clip(f"{name}{lead}", lambda: author(spec, lead_s=balance_lead_s))
+        return cached_clip(f"{name}{lead}", lambda: author(spec, lead_s=balance_lead_s, com_margin=com_margin))
 
     def solve():
-        original = library_clip(name, balance_lead_s=balance_lead_s) if balance_lead_s else library_clip(name)
-        return author_inflated(spec, original=original, on_feet=on_feet, lead_s=balance_lead_s)
+        original = library_clip(name, **plan)
+        return author_inflated(spec, original=original, on_feet=on_feet, lead_s=balance_lead_s, com_margin=com_margin)
 
     return cached_clip(f"{name}_inflated{'_on_feet' if on_feet else ''}{lead}", solve)
 
