@@ -17,12 +17,9 @@ import sys
 import numpy as np
 
 from contactmimic.atomic import write_json
-from contactmimic.envs.env import ContactEnv
 from contactmimic.errors import ConfigError
-from contactmimic.eval.contact_eval import CLEAN_OBSERVATIONS, record_episodes, trained_task
-from contactmimic.motion.augment import CONDITIONS, AugmentCfg
-from contactmimic.registry import make_env_cfg
-from contactmimic.rl.runner import actor_from_checkpoint
+from contactmimic.eval.contact_eval import condition_env, record_episodes
+from contactmimic.motion.augment import CONDITIONS
 from contactmimic.tasks.humanoid.tracking import TRACKED_BODIES
 
 MIN_SHARE = 0.05
@@ -75,18 +72,13 @@ def main() -> int:
     if args.episodes < 1 or args.bin_s <= 0:
         print("error: --episodes must be >= 1 and --bin-s > 0.", file=sys.stderr)
         return 2
-    try:
-        task, trained = trained_task(args.checkpoint)
-    except ConfigError as err:  # a missing or foreign checkpoint: one line, not a traceback
+    try:  # a missing or foreign checkpoint: one line, not a traceback
+        _, env, actor = condition_env(
+            args.checkpoint, args.condition, episodes=args.episodes, num_threads=1, start=args.start
+        )
+    except ConfigError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    overrides = trained | {"start_noise": args.start, "randomize": False} | CLEAN_OBSERVATIONS
-    env = ContactEnv(
-        make_env_cfg(
-            task, num_envs=args.episodes, num_threads=1, **overrides, augment=AugmentCfg(condition=args.condition)
-        )
-    )
-    actor = actor_from_checkpoint(args.checkpoint, env)
     logs = record_episodes(env, lambda obs: actor(obs), seed=1000)
     spec = env.contact_sensor.spec
     result = {

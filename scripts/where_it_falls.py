@@ -18,12 +18,8 @@ import sys
 
 import numpy as np
 
-from contactmimic.envs.env import ContactEnv
 from contactmimic.errors import ConfigError
-from contactmimic.eval.contact_eval import CLEAN_OBSERVATIONS, record_episodes, trained_task
-from contactmimic.motion.augment import AugmentCfg
-from contactmimic.registry import make_env_cfg
-from contactmimic.rl.runner import actor_from_checkpoint
+from contactmimic.eval.contact_eval import condition_env, record_episodes
 from contactmimic.tasks.humanoid.tracking import TRACKED_BODIES
 
 LAST_S = 0.2
@@ -35,15 +31,13 @@ def main() -> int:
     parser.add_argument("--episodes", type=int, default=8)
     parser.add_argument("--start", default="still", choices=("still", "kicked"))
     args = parser.parse_args()
-    try:
-        task, trained = trained_task(args.checkpoint)
-    except ConfigError as err:  # a missing or foreign checkpoint: one line, not a traceback
+    try:  # a missing or foreign checkpoint: one line, not a traceback
+        _, env, actor = condition_env(
+            args.checkpoint, "original-on", episodes=args.episodes, num_threads=1, start=args.start
+        )
+    except ConfigError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    overrides = trained | {"start_noise": args.start, "randomize": False} | CLEAN_OBSERVATIONS
-    env = ContactEnv(make_env_cfg(task, num_envs=args.episodes, num_threads=1, **overrides,
-                                  augment=AugmentCfg(condition="original-on")))
-    actor = actor_from_checkpoint(args.checkpoint, env)
     logs = record_episodes(env, lambda obs: actor(obs), seed=1000)
     dt = env.step_dt
     tail = max(1, round(LAST_S / dt))
@@ -52,11 +46,19 @@ def main() -> int:
         dz_tb = log.body_pos[-tail:, :, 2] - log.reference_pos[-tail:, :, 2]  # (T, B) m, + above the reference
         worst = int(np.argmax(np.abs(dz_tb).max(axis=0)))
         step = int(np.argmax(np.abs(dz_tb[:, worst])))
-        episodes.append({"ended_s": round(len(log.body_pos) * dt, 2), "fell": log.terminated,
-                         "body": TRACKED_BODIES[worst], "height_error_m": round(float(dz_tb[step, worst]), 3),
-                         "pelvis_height_error_m": round(float(dz_tb[-1, TRACKED_BODIES.index("pelvis")]), 3),
-                         "ankles_height_error_m": [round(float(dz_tb[-1, TRACKED_BODIES.index(b)]), 3)
-                                                   for b in ("left_ankle_roll_link", "right_ankle_roll_link")]})
+        episodes.append(
+            {
+                "ended_s": round(len(log.body_pos) * dt, 2),
+                "fell": log.terminated,
+                "body": TRACKED_BODIES[worst],
+                "height_error_m": round(float(dz_tb[step, worst]), 3),
+                "pelvis_height_error_m": round(float(dz_tb[-1, TRACKED_BODIES.index("pelvis")]), 3),
+                "ankles_height_error_m": [
+                    round(float(dz_tb[-1, TRACKED_BODIES.index(b)]), 3)
+                    for b in ("left_ankle_roll_link", "right_ankle_roll_link")
+                ],
+            }
+        )
     print(json.dumps({"checkpoint": args.checkpoint, "start": args.start, "episodes": episodes}))
     env.close()
     return 0
