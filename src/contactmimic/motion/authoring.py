@@ -437,7 +437,7 @@ def planned_solve(
     result = solve_ik(free_spec, **solve)
     free = _clip_from_ik(spec, result, "")
     com_t3 = clip_com(free)
-    path_t3 = anticipated_com_path(spec, free, lead_s, **(_planning(spec) | {"margin": com_margin}))
+    path_t3 = anticipated_com_path(spec, free, lead_s, **_planning(spec, com_margin))
     target_t3 = np.where(np.isfinite(path_t3), path_t3, com_t3)
     if follow is not None:
         target_t3 = np.where(np.isfinite(follow), follow, target_t3)
@@ -505,11 +505,11 @@ def author_inflated(
     return _clip_from_ik(spec, result, note)
 
 
-def _planning(spec: MotionSpec) -> dict:
+def _planning(spec: MotionSpec, margin: float = BALANCE_MARGIN) -> dict:
     """What ``anticipation.anticipated_com_path`` needs of the IK: the robot model, the contact bodies'
     geoms and the balance margin."""
     model = ik_model([])
-    return {"model": model, "body_geoms": _robot_body_geoms(model), "margin": BALANCE_MARGIN}
+    return {"model": model, "body_geoms": _robot_body_geoms(model), "margin": margin}
 
 
 def _needs_prop_support(clip: MotionClip) -> np.ndarray:

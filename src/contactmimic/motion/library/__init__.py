@@ -68,7 +68,9 @@ def library_clip(
     com_margin = BALANCE_MARGIN if balance_margin is None else balance_margin
     lead = f"_lead{balance_lead_s:g}" if balance_lead_s else ""
     lead += f"_margin{balance_margin:g}" if balance_margin is not None else ""
-    plan = {"balance_lead_s": balance_lead_s, "balance_margin": balance_margin} if balance_lead_s else {}
+    plan = {"balance_lead_s": balance_lead_s} if balance_lead_s else {}  # the original's own cache entry
+    if balance_margin is not None:
+        plan["balance_margin"] = balance_margin
     if not inflated:
         check(not on_feet, "library_clip: on_feet applies to the inflated variant only (inflated=True).")
         return cached_clip(f"{name}{lead}", lambda: author(spec, lead_s=balance_lead_s, com_margin=com_margin))
