@@ -123,6 +123,10 @@ def test_the_digest_follows_the_code_and_the_robot_but_not_other_files(tmp_path)
             {"inflated": True, "balance_lead_s": 0.4, "balance_margin": 0.07},
             "sit_and_squat_inflated_lead0.4_margin0.07",
         ),
+        (
+            {"balance_lead_s": 0.4, "balance_margin": 0.07, "balance_from_s": 4.4},
+            "sit_and_squat_lead0.4_margin0.07_from4.4",
+        ),
     ],
 )
 def test_the_library_keys_each_variant_apart(monkeypatch, options, key):

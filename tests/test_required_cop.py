@@ -93,20 +93,23 @@ def test_step_foot_on_chair_lifts_its_foot_with_its_weight_over_the_other_one():
 
 
 @pytest.mark.slow
-def test_sit_and_squat_planned_with_a_margin_holds_its_squat_over_the_feet():
+def test_sit_and_squat_planned_from_its_squat_on_holds_it_over_the_feet():
     """The registered clip holds its squat (4.0-6.0 s) with the CoM 1.9 cm inside the heels' edge, a
-    posture the first push tips over; planned 0.4 s ahead at a 7 cm margin the squat keeps it at least
-    6 cm inside the feet, and the seated window (its labels) is where it was, within a frame."""
+    posture the first push tips over. Planned 0.4 s ahead at a 7 cm margin from 4.4 s on, the squat
+    keeps it at least 6 cm inside the feet once the move has ramped in, the clip before the ramp is
+    the registered one within 0.1 mm (the sit-down and the rise as they were timed), and the
+    seated window (its labels) is the same."""
     from contactmimic.motion.balance import com_margin
     from contactmimic.motion.library import library_clip
 
-    squat = slice(205, 300)  # 4.1-6.0 s at 50 fps
+    squat = slice(230, 300)  # 4.6-6.0 s at 50 fps
     registered = library_clip("sit_and_squat")
-    planned = library_clip("sit_and_squat", balance_lead_s=0.4, balance_margin=0.07)
+    planned = library_clip("sit_and_squat", balance_lead_s=0.4, balance_margin=0.07, balance_from_s=4.4)
     assert com_margin(registered, props=False)[squat].max() > -0.025
     assert com_margin(planned, props=False)[squat].max() < -0.06
-    seated = [np.flatnonzero(c.contact_labels.any(axis=(1, 2))) for c in (registered, planned)]
-    assert len(seated[0]) == len(seated[1]) and abs(seated[0][0] - seated[1][0]) <= 1
+    before = slice(0, 200)  # 0-4.0 s
+    np.testing.assert_allclose(planned.body_pos_w[before], registered.body_pos_w[before], atol=1e-4)
+    np.testing.assert_array_equal(planned.contact_labels, registered.contact_labels)
 
 
 def test_a_margin_needs_a_planned_balance_and_a_sole_to_plan_in():
@@ -118,3 +121,7 @@ def test_a_margin_needs_a_planned_balance_and_a_sole_to_plan_in():
         library_clip.__wrapped__("sit_and_squat", balance_margin=0.07)
     with pytest.raises(ConfigError, match="com_margin must be in"):
         planned_solve(motion_spec("sit_and_squat"), 0.4, com_margin=MAX_COM_MARGIN)
+    with pytest.raises(ConfigError, match="balance_from_s applies to a planned balance only"):
+        library_clip.__wrapped__("sit_and_squat", balance_from_s=4.4)
+    with pytest.raises(ConfigError, match=r"from_s must be in \[0, 8\) s"):
+        planned_solve(motion_spec("sit_and_squat"), 0.4, from_s=8.0)

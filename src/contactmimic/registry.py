@@ -85,19 +85,22 @@ def _library_motion_cfg(
     paired_on_feet: bool = False,
     balance_lead_s: float = 0.0,
     balance_margin: float | None = None,
+    balance_from_s: float | None = None,
     **kwargs,
 ):
     """The tracking task of library motion ``name`` paired with its inflated variant; ``paired_on_feet``
     pairs it with the variant balanced on the feet alone (``motion.authoring.author_inflated``);
     ``balance_lead_s`` > 0 authors both with their CoM planned that far ahead of each change of
     support (``motion.anticipation``), ``balance_margin`` m inside it (default
-    ``authoring.BALANCE_MARGIN``)."""
+    ``authoring.BALANCE_MARGIN``), from ``balance_from_s`` s on (default: the whole clip)."""
     from contactmimic.motion.library import library_clip
     from contactmimic.tasks.humanoid.config import tracking_env_cfg
 
     lead = {"balance_lead_s": balance_lead_s} if balance_lead_s else {}  # one cache entry for the default clip
     if balance_margin is not None:
         lead["balance_margin"] = balance_margin
+    if balance_from_s is not None:
+        lead["balance_from_s"] = balance_from_s
     paired = functools.partial(library_clip, name, inflated=True, on_feet=paired_on_feet, **lead)
     return tracking_env_cfg(functools.partial(library_clip, name, **lead), paired=paired, **kwargs)
 

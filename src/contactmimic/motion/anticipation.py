@@ -68,11 +68,17 @@ def anticipated_com_path(
     model: mujoco.MjModel,
     body_geoms: dict[str, list[int]],
     margin: float,
+    from_s: float = 0.0,
 ) -> np.ndarray:
     """(T, 3) the CoM path for ``spec``'s solve, planned on ``base`` (its clip solved without balance)
     with the CoM ``margin`` m inside the held support: NaN in the frames where the CoM may stay free
     (see the module docstring). ``model`` is the authoring IK's robot (``authoring.ik_model``) and
-    ``body_geoms`` its contact bodies' geoms, as the per-frame balance uses them."""
+    ``body_geoms`` its contact bodies' geoms, as the per-frame balance uses them.
+
+    ``from_s`` > 0 plans only from that time on: the earlier frames keep ``base``'s CoM, and the move
+    ramps in over the bell (from about half a lead before ``from_s``). A motion whose changes of support
+    the registered clip already times well keeps them, and only a later posture (a squat held at the
+    heels' edge) is moved inside."""
     check(lead_s > 0, f"anticipated_com_path: lead_s must be > 0, got {lead_s}.")
     root_body = int(model.jnt_bodyid[model.joint(ROOT_JOINT).id])
     soles = {side: [model.geom(f"{side}_{g}").id for g in SOLE_GEOMS] for side in SIDES}
@@ -107,6 +113,7 @@ def anticipated_com_path(
         target = pulled_inside(com_t3[t, :2], support, margin)
         if target is not None:
             move_t2[t] = target - com_t3[t, :2]
+    move_t2[times < from_s - 0.5 / base.fps] = 0.0
     move_t2 = bell_smooth(move_t2, half_window)
     path_t3 = com_t3.copy()
     path_t3[:, :2] += move_t2

@@ -386,19 +386,26 @@ INFLATED_CLEARANCE = 0.012
 
 
 def author(
-    spec: MotionSpec, *, iterations: int = IK_ITERATIONS, lead_s: float = 0.0, com_margin: float = BALANCE_MARGIN
+    spec: MotionSpec,
+    *,
+    iterations: int = IK_ITERATIONS,
+    lead_s: float = 0.0,
+    com_margin: float = BALANCE_MARGIN,
+    plan_from_s: float = 0.0,
 ) -> MotionClip:
     """The clip of ``spec``: IK, smoothing, labels from the geometry. ``lead_s`` > 0 plans the CoM
     over the support ``lead_s`` ahead and behind (``motion.anticipation``), ``com_margin`` m inside it,
-    instead of balancing frame by frame (``spec.balance``) or not at all (``planned_solve``)."""
+    from ``plan_from_s`` on, instead of balancing frame by frame (``spec.balance``) or not at all
+    (``planned_solve``)."""
     if lead_s <= 0:
         return _clip_from_ik(spec, solve_ik(spec, iterations=iterations), "")
-    result = planned_solve(spec, lead_s, iterations=iterations, com_margin=com_margin)
-    return _clip_from_ik(spec, result, f" (CoM planned {lead_s:g} s ahead{_margin_note(com_margin)})")
+    result = planned_solve(spec, lead_s, iterations=iterations, com_margin=com_margin, from_s=plan_from_s)
+    return _clip_from_ik(spec, result, _plan_note(lead_s, com_margin, plan_from_s))
 
 
-def _margin_note(com_margin: float) -> str:
-    return "" if com_margin == BALANCE_MARGIN else f", {com_margin:g} m inside"
+def _plan_note(lead_s: float, com_margin: float, from_s: float) -> str:
+    inside = "" if com_margin == BALANCE_MARGIN else f", {com_margin:g} m inside"
+    return f" (CoM planned {lead_s:g} s ahead{inside}{f', from {from_s:g} s' if from_s else ''})"
 
 
 PELVIS_ROUNDS = 3
@@ -413,11 +420,12 @@ def planned_solve(
     *,
     follow: np.ndarray | None = None,
     com_margin: float = BALANCE_MARGIN,
+    from_s: float = 0.0,
     **solve,
 ) -> IkResult:
     """``spec`` solved without the per-frame balance, its pelvis target moved so that the CoM follows
     the path ``anticipation.anticipated_com_path`` plans ``lead_s`` ahead, ``com_margin`` m inside the
-    held support (``follow``, (T, 3), where finite, overrides that path: the inflated variant
+    held support, from ``from_s`` on (``follow``, (T, 3), where finite, overrides that path: the inflated variant
     following its original on a prop). The pelvis
     carries the move, as the single-support keyframes' own shift does (``library.standing.SHIFT_Y``):
     the CoM task the per-frame balance uses moves the CoM fastest with the arms, and swung them at the
@@ -430,6 +438,10 @@ def planned_solve(
         f"got {com_margin}.",
     )
     check(
+        0 <= from_s < spec.duration,
+        f"planned_solve: from_s must be in [0, {spec.duration:g}) s (motion {spec.name!r}), got {from_s}.",
+    )
+    check(
         any(track.site == "pelvis" for track in spec.tracks),
         f"motion {spec.name!r}: a planned balance moves the pelvis target, and the spec has no pelvis track.",
     )
@@ -437,7 +449,7 @@ def planned_solve(
     result = solve_ik(free_spec, **solve)
     free = _clip_from_ik(spec, result, "")
     com_t3 = clip_com(free)
-    path_t3 = anticipated_com_path(spec, free, lead_s, **_planning(spec, com_margin))
+    path_t3 = anticipated_com_path(spec, free, lead_s, **_planning(spec, com_margin, from_s))
     target_t3 = np.where(np.isfinite(path_t3), path_t3, com_t3)
     if follow is not None:
         target_t3 = np.where(np.isfinite(follow), follow, target_t3)
@@ -460,6 +472,7 @@ def author_inflated(
     on_feet: bool = False,
     lead_s: float = 0.0,
     com_margin: float = BALANCE_MARGIN,
+    plan_from_s: float = 0.0,
 ) -> MotionClip:
     """The inflated-geometry variant of ``spec``: the same targets solved with every prop grown by
     ``margin`` and no contact commanded, so the keypoints stay close to the original's while every
@@ -476,8 +489,8 @@ def author_inflated(
     controller can hold.
 
     ``lead_s`` > 0 plans the variant's free frames' CoM as ``author`` does (``motion.anticipation``),
-    on its own feet, ``com_margin`` m inside it; the original (``author(spec, lead_s=lead_s,
-    com_margin=com_margin)`` when not given) then has it too."""
+    on its own feet, ``com_margin`` m inside it, from ``plan_from_s`` on; the original (``author(spec,
+    lead_s=lead_s, com_margin=com_margin, plan_from_s=plan_from_s)`` when not given) then has it too."""
     check(margin > 0 and clearance > 0, "author_inflated: margin and clearance must be > 0.")
     plain = dataclasses.replace(spec, contacts=(), balance=spec.balance or on_feet)
     com_path = None
@@ -485,7 +498,7 @@ def author_inflated(
         original = (
             original
             if original is not None
-            else author(spec, iterations=iterations, lead_s=lead_s, com_margin=com_margin)
+            else author(spec, iterations=iterations, lead_s=lead_s, com_margin=com_margin, plan_from_s=plan_from_s)
         )
         com_path = clip_com(original)
         com_path[~_needs_prop_support(original)] = np.nan
@@ -496,20 +509,21 @@ def author_inflated(
             lead_s,
             follow=com_path,
             com_margin=com_margin,
+            from_s=plan_from_s,
             inflate=margin,
             clearance=clearance,
             iterations=iterations,
         )
-        return _clip_from_ik(spec, result, note + f" (CoM planned {lead_s:g} s ahead{_margin_note(com_margin)})")
+        return _clip_from_ik(spec, result, note + _plan_note(lead_s, com_margin, plan_from_s))
     result = solve_ik(plain, inflate=margin, clearance=clearance, iterations=iterations, com_path=com_path)
     return _clip_from_ik(spec, result, note)
 
 
-def _planning(spec: MotionSpec, margin: float = BALANCE_MARGIN) -> dict:
+def _planning(spec: MotionSpec, margin: float = BALANCE_MARGIN, from_s: float = 0.0) -> dict:
     """What ``anticipation.anticipated_com_path`` needs of the IK: the robot model, the contact bodies'
-    geoms and the balance margin."""
+    geoms, the balance margin and where the planning starts."""
     model = ik_model([])
-    return {"model": model, "body_geoms": _robot_body_geoms(model), "margin": margin}
+    return {"model": model, "body_geoms": _robot_body_geoms(model), "margin": margin, "from_s": from_s}
 
 
 def _needs_prop_support(clip: MotionClip) -> np.ndarray:

@@ -48,6 +48,7 @@ def library_clip(
     on_feet: bool = False,
     balance_lead_s: float = 0.0,
     balance_margin: float | None = None,
+    balance_from_s: float | None = None,
 ):
     """The authored clip of a library motion (or its inflated-geometry variant; ``on_feet``: balanced
     on the feet alone, ``authoring.author_inflated``), solved once per process and kept on disk
@@ -55,7 +56,9 @@ def library_clip(
     each change of support (``motion.anticipation``); 0 balances frame by frame, as every committed
     study was trained. ``balance_margin`` (m, with ``balance_lead_s`` > 0) plans it that far inside
     the support instead of ``authoring.BALANCE_MARGIN``: a squat held a centimetre or two from the
-    heels is balanced on paper and tips over at the first push."""
+    heels is balanced on paper and tips over at the first push. ``balance_from_s`` (s, with
+    ``balance_lead_s`` > 0) plans only from that time on, the clip before it as registered: the later
+    posture moved inside, the earlier changes of support left as they were timed."""
     from contactmimic.motion.authoring import BALANCE_MARGIN, author, author_inflated
     from contactmimic.motion.clip_cache import cached_clip
 
@@ -64,20 +67,33 @@ def library_clip(
         balance_margin is None or balance_lead_s > 0,
         "library_clip: balance_margin applies to a planned balance only (give balance_lead_s > 0 too).",
     )
+    check(
+        balance_from_s is None or balance_lead_s > 0,
+        "library_clip: balance_from_s applies to a planned balance only (give balance_lead_s > 0 too).",
+    )
     spec = motion_spec(name)
     com_margin = BALANCE_MARGIN if balance_margin is None else balance_margin
     lead = f"_lead{balance_lead_s:g}" if balance_lead_s else ""
     lead += f"_margin{balance_margin:g}" if balance_margin is not None else ""
+    lead += f"_from{balance_from_s:g}" if balance_from_s is not None else ""
+    from_s = 0.0 if balance_from_s is None else balance_from_s
     plan = {"balance_lead_s": balance_lead_s} if balance_lead_s else {}  # the original's own cache entry
     if balance_margin is not None:
         plan["balance_margin"] = balance_margin
+    if balance_from_s is not None:
+        plan["balance_from_s"] = balance_from_s
     if not inflated:
         check(not on_feet, "library_clip: on_feet applies to the inflated variant only (inflated=True).")
-        return cached_clip(f"{name}{lead}", lambda: author(spec, lead_s=balance_lead_s, com_margin=com_margin))
+        return cached_clip(
+            f"{name}{lead}",
+            lambda: author(spec, lead_s=balance_lead_s, com_margin=com_margin, plan_from_s=from_s),
+        )
 
     def solve():
         original = library_clip(name, **plan)
-        return author_inflated(spec, original=original, on_feet=on_feet, lead_s=balance_lead_s, com_margin=com_margin)
+        return author_inflated(
+            spec, original=original, on_feet=on_feet, lead_s=balance_lead_s, com_margin=com_margin, plan_from_s=from_s
+        )
 
     return cached_clip(f"{name}_inflated{'_on_feet' if on_feet else ''}{lead}", solve)
 
