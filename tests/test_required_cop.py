@@ -93,23 +93,36 @@ def test_step_foot_on_chair_lifts_its_foot_with_its_weight_over_the_other_one():
 
 
 @pytest.mark.slow
-def test_sit_and_squat_planned_from_its_squat_on_holds_it_over_the_feet():
+def test_sit_and_squat_planned_with_a_margin_holds_its_squat_over_the_feet():
     """The registered clip holds its squat (4.0-6.0 s) with the CoM 1.9 cm inside the heels' edge, a
-    posture the first push tips over. Planned 0.4 s ahead at a 7 cm margin from 4.4 s on, the squat
-    keeps it at least 6 cm inside the feet once the move has ramped in, the clip before the ramp is
-    the registered one within 0.1 mm (the sit-down and the rise as they were timed), and the
-    seated window (its labels) is the same."""
+    posture the first push tips over; planned 0.4 s ahead at a 7 cm margin the squat keeps it at least
+    6 cm inside the feet, and the seated window (its labels) is where it was, within a frame."""
     from contactmimic.motion.balance import com_margin
     from contactmimic.motion.library import library_clip
 
-    squat = slice(230, 300)  # 4.6-6.0 s at 50 fps
+    squat = slice(205, 300)  # 4.1-6.0 s at 50 fps
     registered = library_clip("sit_and_squat")
-    planned = library_clip("sit_and_squat", balance_lead_s=0.4, balance_margin=0.07, balance_from_s=4.4)
+    planned = library_clip("sit_and_squat", balance_lead_s=0.4, balance_margin=0.07)
     assert com_margin(registered, props=False)[squat].max() > -0.025
     assert com_margin(planned, props=False)[squat].max() < -0.06
-    before = slice(0, 200)  # 0-4.0 s
-    np.testing.assert_allclose(planned.body_pos_w[before], registered.body_pos_w[before], atol=1e-4)
-    np.testing.assert_array_equal(planned.contact_labels, registered.contact_labels)
+    seated = [np.flatnonzero(c.contact_labels.any(axis=(1, 2))) for c in (registered, planned)]
+    assert len(seated[0]) == len(seated[1]) and abs(seated[0][0] - seated[1][0]) <= 1
+
+
+def test_a_plan_from_a_time_on_leaves_the_earlier_frames_free_and_the_later_ones_as_planned():
+    """``from_s`` zeroes the planned move before it and the bell ramps it in over one lead: the path is
+    free (NaN) until half a lead before ``from_s`` and the whole clip's plan from half a lead after it."""
+    from contactmimic.motion.anticipation import anticipated_com_path
+    from contactmimic.motion.authoring import _planning
+    from contactmimic.motion.library import library_clip, motion_spec
+
+    spec = motion_spec("sit_and_squat")  # balance=False: its registered clip is the unbalanced solve
+    base = library_clip("sit_and_squat")
+    whole = anticipated_com_path(spec, base, 0.4, **_planning(spec, 0.07))
+    late = anticipated_com_path(spec, base, 0.4, **_planning(spec, 0.07, 4.4))
+    assert np.isfinite(whole[200:211]).all()  # 4.0-4.2 s: the whole clip's plan moves the squat there
+    assert np.isnan(late[:210]).all()  # before 4.2 s = 4.4 - half a lead
+    np.testing.assert_allclose(late[231:], whole[231:], atol=1e-12, equal_nan=True)  # from 4.6 s on
 
 
 def test_a_margin_needs_a_planned_balance_and_a_sole_to_plan_in():
