@@ -86,13 +86,15 @@ def _library_motion_cfg(
     balance_lead_s: float = 0.0,
     balance_margin: float | None = None,
     balance_from_s: float | None = None,
+    lead_in_s: float = 0.0,
     **kwargs,
 ):
     """The tracking task of library motion ``name`` paired with its inflated variant; ``paired_on_feet``
     pairs it with the variant balanced on the feet alone (``motion.authoring.author_inflated``);
     ``balance_lead_s`` > 0 authors both with their CoM planned that far ahead of each change of
     support (``motion.anticipation``), ``balance_margin`` m inside it (default
-    ``authoring.BALANCE_MARGIN``), from ``balance_from_s`` s on (default: the whole clip)."""
+    ``authoring.BALANCE_MARGIN``), from ``balance_from_s`` s on (default: the whole clip).
+    ``lead_in_s`` > 0 holds both clips' first frame that long before they move (``motion.lead_in``)."""
     from contactmimic.motion.library import library_clip
     from contactmimic.tasks.humanoid.config import tracking_env_cfg
 
@@ -101,8 +103,13 @@ def _library_motion_cfg(
         lead["balance_margin"] = balance_margin
     if balance_from_s is not None:
         lead["balance_from_s"] = balance_from_s
+    original = functools.partial(library_clip, name, **lead)
     paired = functools.partial(library_clip, name, inflated=True, on_feet=paired_on_feet, **lead)
-    return tracking_env_cfg(functools.partial(library_clip, name, **lead), paired=paired, **kwargs)
+    if lead_in_s:
+        from contactmimic.motion.lead_in import held_clip
+
+        original, paired = (functools.partial(held_clip, clip, lead_in_s) for clip in (original, paired))
+    return tracking_env_cfg(original, paired=paired, **kwargs)
 
 
 def _tracking_env_cfg():

@@ -1,0 +1,58 @@
+"""A clip's standing lead-in: its first frame held for a while before it moves.
+
+Why: the tracking policies' falls sit in the clip's first two seconds on every learned motion
+(``docs/results/kicked_falls/``): the episode starts with the training's kick (the root pushed at
+up to 0.5 m/s) and the seated clips begin to lower at 0.5 s, so the body must recover and follow at
+once. A real deployment starts from a standing robot; holding the first frame gives the body that
+time to settle before the motion asks for anything. The clips are authored at rest (every library
+clip's first-frame velocities are zero to 1e-12), so the held frames carry zero velocity and the
+clip runs on from its first frame as before.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from contactmimic.errors import check
+from contactmimic.motion.clip import MotionClip
+
+HELD = (
+    "root_pos",
+    "root_quat",
+    "joint_pos",
+    "body_pos_w",
+    "body_quat_w",
+    "object_pos_w",
+    "object_quat_w",
+    "contact_labels",
+    "contact_points_w",
+    "contact_points_b",
+)
+"""The arrays whose first frame is repeated; the velocities of the held frames are zero."""
+STILL = ("joint_vel", "body_lin_vel_w", "body_ang_vel_w")
+
+
+def with_lead_in(clip: MotionClip, seconds: float) -> MotionClip:
+    """``clip`` with its first frame held ``seconds`` (rounded to whole frames) before it moves:
+    ``round(seconds * fps)`` frames more, the originals shifted by as many."""
+    check(seconds >= 0, f"lead-in must be >= 0 s, got {seconds}.")
+    frames = round(seconds * clip.fps)
+    if frames == 0:
+        return clip
+    changes = {}
+    for name in HELD:
+        value = getattr(clip, name)
+        if value.shape[0] == clip.num_frames:  # empty optional arrays (no objects, no points) stay empty
+            changes[name] = np.concatenate([np.repeat(value[:1], frames, axis=0), value])
+    for name in STILL:
+        value = getattr(clip, name)
+        changes[name] = np.concatenate([np.zeros((frames, *value.shape[1:]), dtype=value.dtype), value])
+    source = f"{clip.source}; its first frame held {frames / clip.fps:g} s (motion.lead_in)"
+    return replace(clip, **changes, source=source).validate()
+
+
+def held_clip(make_clip, seconds: float) -> MotionClip:
+    """``with_lead_in(make_clip(), seconds)``: a picklable clip factory for the task configs."""
+    return with_lead_in(make_clip(), seconds)
