@@ -78,3 +78,18 @@ def test_the_task_override_holds_both_the_clip_and_its_inflated_pair():
     assert held.num_frames == clip.num_frames + 75 == paired.num_frames + 75 == held_pair.num_frames
     np.testing.assert_array_equal(held.joint_pos[75:], clip.joint_pos)
     np.testing.assert_array_equal(held_pair.body_pos_w[75:], paired.body_pos_w)
+
+
+def test_an_evaluation_can_hold_a_shipped_policy_s_clip_longer_than_it_was_trained():
+    """``eval-contact --lead-in-s``: the protocol's env for a policy trained without a lead-in, its
+    clip 50 frames longer and still for the first 1.0 s; the results record the lead-in."""
+    from contactmimic.eval.contact_eval import condition_env, motion_command
+    from contactmimic.motion.library import library_clip
+    from contactmimic.policies import SHIPPED_DIR
+
+    policy = SHIPPED_DIR / "lean_on_backrest_1.onnx"
+    _, env, _ = condition_env(policy, "original-on", episodes=1, num_threads=1, lead_in_s=1.0)
+    state = motion_command(env).state
+    assert state.num_frames == library_clip("lean_on_backrest_1").num_frames + 50
+    np.testing.assert_array_equal(state.joint_pos[0].numpy(), state.joint_pos[49].numpy())
+    env.close()

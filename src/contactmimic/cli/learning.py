@@ -143,6 +143,9 @@ class EvalContact:
     start: str = "kicked"
     """The episodes' start: kicked (training's root pose and velocity noise) or still (mjlab's play mode:
     the joint noise only)."""
+    lead_in_s: float | None = None
+    """Hold each policy's clip at its first frame this long before it moves (a library motion's
+    standing lead-in, motion.lead_in); default: as each policy was trained."""
 
 
 def run_eval_contact(cmd: EvalContact, ctx) -> int:
@@ -168,6 +171,7 @@ def run_eval_contact(cmd: EvalContact, ctx) -> int:
         num_threads=cmd.num_threads,
         probes=cmd.probes,
         start=cmd.start,
+        lead_in_s=cmd.lead_in_s,
         progress=lambda m: print(f"done {m}", file=sys.stderr),
     )
     out = Path(cmd.out)

@@ -274,16 +274,20 @@ def condition_env(
     num_threads: int | None = None,
     start: str = "kicked",
     record_layers: bool = False,
+    lead_in_s: float | None = None,
 ):
     """(task, env, actor): the task one policy file (ONNX or torch checkpoint) was trained on, the
     protocol's env for it and ``condition`` (``episodes`` worlds, the training's settings, no
-    randomization, clean observations), and the actor that runs it."""
+    randomization, clean observations), and the actor that runs it. ``lead_in_s`` (a library
+    motion's): the clip's first frame held that long (``motion.lead_in``) instead of as trained."""
     from contactmimic.envs.env import ContactEnv
     from contactmimic.registry import make_env_cfg
     from contactmimic.rl.runner import actor_from_checkpoint
 
     task, trained = trained_task(checkpoint)
     overrides = trained | {"start_noise": start, "randomize": False} | CLEAN_OBSERVATIONS
+    if lead_in_s is not None:
+        overrides["lead_in_s"] = lead_in_s
     env = ContactEnv(
         make_env_cfg(
             task, num_envs=episodes, num_threads=num_threads, **overrides, augment=AugmentCfg(condition=condition)
@@ -306,12 +310,14 @@ def evaluate_contact(
     progress: Callable[[str], None] | None = None,
     probes: bool = False,
     start: str = "kicked",
+    lead_in_s: float | None = None,
 ) -> dict:
     """Run the protocol: ``methods[name]`` lists that method's checkpoints, one per training seed.
     ``probes``: also fit linear probes of every layer of each method's actor for each body's true
     contact, over all its evaluation rollouts (``eval.probes``). ``start``: the episodes' start noise
     (``tasks.humanoid.config.START_NOISE``): ``kicked``, training's (the protocol's default), or
-    ``still``, mjlab's play mode."""
+    ``still``, mjlab's play mode. ``lead_in_s``: every policy's clip with its first frame held that
+    long (``motion.lead_in``; None: as each was trained)."""
     from contactmimic.assets.g1.robot import joint_order
     from contactmimic.tasks.humanoid.tracking import TRACKED_BODIES
 
@@ -333,7 +339,13 @@ def evaluate_contact(
             by_seed = []
             for checkpoint in checkpoints:
                 tasks[name], env, actor = condition_env(
-                    checkpoint, condition, episodes=episodes, num_threads=num_threads, start=start, record_layers=probes
+                    checkpoint,
+                    condition,
+                    episodes=episodes,
+                    num_threads=num_threads,
+                    start=start,
+                    record_layers=probes,
+                    lead_in_s=lead_in_s,
                 )
                 body_names = list(env.contact_sensor.spec.bodies)
                 logs = record_episodes(
@@ -380,6 +392,7 @@ def evaluate_contact(
         "torch_version": torch.__version__,
         "episodes": episodes,
         "start": start,
+        **({} if lead_in_s is None else {"lead_in_s": lead_in_s}),
         "conditions": list(conditions),
         "tasks": tasks,
         "methods": {k: [str(c) for c in v] for k, v in methods.items()},
