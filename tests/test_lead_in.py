@@ -7,7 +7,7 @@ import pytest
 
 from contactmimic.errors import ConfigError
 from contactmimic.motion.clip import MotionClip
-from contactmimic.motion.lead_in import held_clip, with_lead_in
+from contactmimic.motion.lead_in import held_clip, standing_clip, with_lead_in
 
 
 def _clip() -> MotionClip:
@@ -60,6 +60,18 @@ def test_the_hold_rounds_to_whole_frames_and_zero_is_the_clip_itself():
     assert held_clip(_clip, 0.3).num_frames == 6
 
 
+def test_a_standing_clip_is_the_first_frame_alone_for_as_long_as_asked():
+    clip = _clip()
+    stand = standing_clip(clip, 0.5)  # 10 fps: the first frame and 5 more
+    assert stand.num_frames == 6 and stand.duration == pytest.approx(0.5)
+    np.testing.assert_array_equal(stand.root_pos, np.repeat(clip.root_pos[:1], 6, axis=0))
+    np.testing.assert_array_equal(stand.object_pos_w[:, 0, 2], [0.5] * 6)
+    assert not stand.contact_labels.any()  # frame 0's labels
+    assert not stand.joint_vel.any() and not stand.body_lin_vel_w.any()
+    with pytest.raises(ConfigError, match=r"a standing clip must last at least one frame.s time, got 0\.05 s"):
+        standing_clip(clip, 0.05)
+
+
 def test_a_negative_lead_in_is_refused_in_one_line():
     with pytest.raises(ConfigError, match=r"lead-in must be >= 0 s, got -1.0"):
         with_lead_in(_clip(), -1.0)
@@ -78,6 +90,9 @@ def test_the_task_override_holds_both_the_clip_and_its_inflated_pair():
     assert held.num_frames == clip.num_frames + 75 == paired.num_frames + 75 == held_pair.num_frames
     np.testing.assert_array_equal(held.joint_pos[75:], clip.joint_pos)
     np.testing.assert_array_equal(held_pair.body_pos_w[75:], paired.body_pos_w)
+    stand = make_env_cfg("motion-lean_on_backrest_1", num_envs=1, stand_s=8.0).commands[MOTION].params
+    assert stand["clip"]().num_frames == stand["paired"]().num_frames == 401
+    np.testing.assert_array_equal(stand["clip"]().joint_pos[-1], clip.joint_pos[0])
 
 
 def test_an_evaluation_can_hold_a_shipped_policy_s_clip_longer_than_it_was_trained():

@@ -87,6 +87,7 @@ def _library_motion_cfg(
     balance_margin: float | None = None,
     balance_from_s: float | None = None,
     lead_in_s: float = 0.0,
+    stand_s: float | None = None,
     **kwargs,
 ):
     """The tracking task of library motion ``name`` paired with its inflated variant; ``paired_on_feet``
@@ -94,7 +95,8 @@ def _library_motion_cfg(
     ``balance_lead_s`` > 0 authors both with their CoM planned that far ahead of each change of
     support (``motion.anticipation``), ``balance_margin`` m inside it (default
     ``authoring.BALANCE_MARGIN``), from ``balance_from_s`` s on (default: the whole clip).
-    ``lead_in_s`` > 0 holds both clips' first frame that long before they move (``motion.lead_in``)."""
+    ``lead_in_s`` > 0 holds both clips' first frame that long before they move (``motion.lead_in``);
+    ``stand_s`` replaces both by their first frame alone, held that long (a standing task)."""
     from contactmimic.motion.library import library_clip
     from contactmimic.tasks.humanoid.config import tracking_env_cfg
 
@@ -109,6 +111,10 @@ def _library_motion_cfg(
         from contactmimic.motion.lead_in import held_clip
 
         original, paired = (functools.partial(held_clip, clip, lead_in_s) for clip in (original, paired))
+    if stand_s is not None:
+        from contactmimic.motion.lead_in import stood_clip
+
+        original, paired = (functools.partial(stood_clip, clip, stand_s) for clip in (original, paired))
     return tracking_env_cfg(original, paired=paired, **kwargs)
 
 

@@ -53,6 +53,24 @@ def with_lead_in(clip: MotionClip, seconds: float) -> MotionClip:
     return replace(clip, **changes, source=source).validate()
 
 
+def standing_clip(clip: MotionClip, seconds: float) -> MotionClip:
+    """``clip``'s first frame alone, held ``seconds``: the posture the motion starts from, as a clip
+    of its own (``stand_s``), to measure how long a policy takes to learn to stand through the kicked
+    start apart from the motion that follows it."""
+    check(seconds >= 1 / clip.fps, f"a standing clip must last at least one frame's time, got {seconds} s.")
+    first = {
+        name: getattr(clip, name)[:1] for name in (*HELD, *STILL) if getattr(clip, name).shape[0] == clip.num_frames
+    }
+    one = replace(clip, **first)
+    held = with_lead_in(one, seconds)  # the first frame, then round(seconds * fps) frames more
+    return replace(held, source=f"{clip.source}; its first frame alone, held {held.duration:g} s (motion.lead_in)")
+
+
 def held_clip(make_clip, seconds: float) -> MotionClip:
     """``with_lead_in(make_clip(), seconds)``: a picklable clip factory for the task configs."""
     return with_lead_in(make_clip(), seconds)
+
+
+def stood_clip(make_clip, seconds: float) -> MotionClip:
+    """``standing_clip(make_clip(), seconds)``: a picklable clip factory for the task configs."""
+    return standing_clip(make_clip(), seconds)
