@@ -77,6 +77,13 @@ def test_a_negative_lead_in_is_refused_in_one_line():
         with_lead_in(_clip(), -1.0)
 
 
+def test_a_lead_in_and_a_standing_clip_together_are_refused_in_one_line():
+    from contactmimic.registry import make_env_cfg
+
+    with pytest.raises(ConfigError, match="lead_in_s and stand_s: give one"):
+        make_env_cfg("motion-lean_on_backrest_1", num_envs=1, lead_in_s=1.0, stand_s=8.0)
+
+
 def test_the_task_override_holds_both_the_clip_and_its_inflated_pair():
     """``--set lead_in_s=1.5`` on a library motion: the tracked clip and its paired variant, 75
     frames longer each, the same frame count (the augmentation swaps them frame by frame)."""

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from contactmimic.envs.config import EnvCfg
 from contactmimic.envs.mixed import MixedEnvCfg, with_sim
-from contactmimic.errors import ConfigError, unknown_name
+from contactmimic.errors import ConfigError, check, unknown_name
 from contactmimic.rl.configs import TrainCfg
 from contactmimic.rl.recipes import hand_recipe, tracking_recipe
 
@@ -100,6 +100,10 @@ def _library_motion_cfg(
     from contactmimic.motion.library import library_clip
     from contactmimic.tasks.humanoid.config import tracking_env_cfg
 
+    check(
+        not (lead_in_s and stand_s is not None),
+        "lead_in_s and stand_s: give one (a standing clip has no motion to lead into).",
+    )
     lead = {"balance_lead_s": balance_lead_s} if balance_lead_s else {}  # one cache entry for the default clip
     if balance_margin is not None:
         lead["balance_margin"] = balance_margin

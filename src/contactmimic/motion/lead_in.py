@@ -1,12 +1,14 @@
-"""A clip's standing lead-in: its first frame held for a while before it moves.
+"""A clip's standing lead-in: its first frame held for a while before it moves; and the first frame
+alone, held, as a standing task.
 
 Why: the tracking policies' falls sit in the clip's first two seconds on every learned motion
-(``docs/results/kicked_falls/``): the episode starts with the training's kick (the root pushed at
-up to 0.5 m/s) and the seated clips begin to lower at 0.5 s, so the body must recover and follow at
-once. A real deployment starts from a standing robot; holding the first frame gives the body that
-time to settle before the motion asks for anything. The clips are authored at rest (every library
-clip's first-frame velocities are zero to 1e-12), so the held frames carry zero velocity and the
-clip runs on from its first frame as before.
+(``docs/results/kicked_falls/``), where the episode starts with the training's kick (the root pushed at
+up to 0.5 m/s) and the seated clips begin to lower at 0.5 s. Holding the first frame separates the two
+causes: a fall that moves later with the hold is the motion's, one that stays where it was is the
+kick's. Measured on lean on backrest I (``docs/results/lead_in/``) the early falls are the kick's, so
+the lead-in is a diagnostic there, not a remedy; ``standing_clip`` trains the kick's recovery alone.
+The clips are authored at rest (every library clip's first-frame velocities are zero to 1e-12), so the
+held frames carry zero velocity and the clip runs on from its first frame as before.
 """
 
 from __future__ import annotations
