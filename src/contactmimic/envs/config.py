@@ -14,6 +14,7 @@ from typing import Any, Literal
 import mujoco
 
 from contactmimic.contact.spec import ContactSpec
+from contactmimic.envs.symmetry import MirrorCfg
 from contactmimic.errors import check, unknown_name
 from contactmimic.sim.backend import SimCfg
 
@@ -194,6 +195,9 @@ class EnvCfg:
     reward_per_second: bool = True
     """True: reward = sum of weight x term x control period (weights are rates, as in legged-gym).
     False: sum of weight x term per step (weights are per-step values, as some studies state them)."""
+    mirror: MirrorCfg | None = None
+    """The task's left-right mirror of its observations and actions (``envs.symmetry``), which PPO's
+    symmetry augmentation needs (``TrainCfg.symmetry``); None: the task declares none."""
 
     def __post_init__(self) -> None:
         check(self.episode_length_s > 0, f"episode_length_s must be > 0, got {self.episode_length_s}.")

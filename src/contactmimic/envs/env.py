@@ -25,6 +25,7 @@ from contactmimic.envs.managers import (
     RewardManager,
     TerminationManager,
 )
+from contactmimic.envs.symmetry import EnvMirror
 from contactmimic.errors import ConfigError, unknown_name
 from contactmimic.sim import make_backend
 from contactmimic.sim.spec import SensorIndex
@@ -98,6 +99,7 @@ class ContactEnv(VecEnv):
         self.sensor_version = 0
         """Counts refreshes of ``sensordata`` (after every step and reset): a cache key for terms."""
         self._contact: ContactState | None = None
+        self._mirror: EnvMirror | None = None
         self._diverged_total = 0
         self.log_providers: list = []
         """Zero-argument callables whose dicts join ``extras["log"]`` on steps with resets (terms
@@ -158,6 +160,18 @@ class ContactEnv(VecEnv):
     def sensor(self, name: str) -> torch.Tensor:
         """(N, dim) the current output of one named sensor."""
         return self.sensordata[:, self.sensors.slice(name)]
+
+    @property
+    def mirror(self) -> EnvMirror:
+        """The left-right mirror of this env's observation groups and actions (``envs.symmetry``)."""
+        if self.cfg.mirror is None:
+            raise ConfigError(
+                "symmetry: this task declares no mirror of its observations and actions (EnvCfg.mirror); "
+                "train it without symmetry."
+            )
+        if self._mirror is None:  # built on first use: the layout is known once observations were computed
+            self._mirror = EnvMirror(self, self.cfg.mirror)
+        return self._mirror
 
     @property
     def contact(self) -> ContactState:

@@ -84,6 +84,10 @@ class TrainCfg:
     output_init_scale: float | None = None
     """Scale of the actor head's last-layer weights at initialization (bias 0): small values start the
     mean action near 0. None keeps rsl_rl's initialization."""
+    symmetry: bool = False
+    """rsl_rl's symmetry data augmentation: every minibatch also holds its transitions' left-right mirrors
+    (``rl.symmetry``, from the task's ``EnvCfg.mirror``), twice the samples per env step. Off by default:
+    the recipes were chosen without it."""
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -163,6 +167,13 @@ def runner_cfg(cfg: TrainCfg, *, obs_groups: dict[str, list[str]] | None = None)
     }
     if use_pica:
         algorithm["pica_cfg"] = dict(cfg.pica)
+    if cfg.symmetry:
+        algorithm["symmetry_cfg"] = {
+            "use_data_augmentation": True,
+            "use_mirror_loss": False,
+            "mirror_loss_coeff": 0.0,
+            "data_augmentation_func": "contactmimic.rl.symmetry:augment",
+        }
     return copy.deepcopy(
         {
             "num_steps_per_env": cfg.num_steps_per_env,

@@ -62,6 +62,7 @@ from contactmimic.sim.spec import add_actuator_force_sensors, add_frame_sensors,
 from contactmimic.tasks.humanoid import mdp as hmdp
 from contactmimic.tasks.humanoid.commands import MOTION, MotionCommand
 from contactmimic.tasks.humanoid.sampling import AdaptiveCfg
+from contactmimic.tasks.humanoid.symmetry import tracking_mirror
 from contactmimic.tasks.humanoid.tracking import TRACKED_BODIES
 
 
@@ -349,6 +350,7 @@ def tracking_env_cfg(
             ),
         }
     return EnvCfg(
+        mirror=tracking_mirror(joints, TRACKED_BODIES),
         scene=functools.partial(build_tracking_scene, clip),
         sim=sim,
         episode_length_s=episode_length_s or loaded.duration + 10 * step_dt,

@@ -1,0 +1,137 @@
+"""The G1 tracking task's left-right mirror (``tasks/humanoid/symmetry.py``) and PPO's symmetry augmentation.
+
+The decisive check is physical: a world set to the mirror of another world's robot state (root position
+and orientation reflected, joints swapped and signed by the mirror's table) must observe the mirror of
+what the first observes, term by term, through the env's own sensors and frames."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import pytest
+import torch
+
+from contactmimic.assets.g1.robot import action_scale, joint_order, knees_bent_ctrl
+from contactmimic.envs.env import ContactEnv
+from contactmimic.envs.mixed import with_sim
+from contactmimic.envs.symmetry import MirrorCfg, SignedPermutation
+from contactmimic.errors import ConfigError
+from contactmimic.rl.symmetry import augment
+from contactmimic.tasks.humanoid.config import sit_env_cfg
+from contactmimic.tasks.humanoid.symmetry import joint_mirror, mirror_name
+
+ROBOT_TERMS = ("base_lin_vel", "base_ang_vel", "projected_gravity", "joint_pos", "joint_vel", "body_pose")
+"""The critic's terms that read the robot alone (the others read the reference or the props, which the
+mirrored world does not mirror)."""
+
+
+@pytest.fixture(scope="module")
+def env():
+    env = ContactEnv(with_sim(sit_env_cfg(seed=3), num_envs=2, num_threads=1))
+    yield env
+    env.close()
+
+
+def test_signed_permutation_by_hand():
+    p = SignedPermutation((2, 0, 1), (1.0, -1.0, 1.0))
+    x = torch.tensor([[10.0, 20.0, 30.0]])
+    assert p.apply(x).tolist() == [[30.0, -10.0, 20.0]]
+    both = SignedPermutation.concat([p, SignedPermutation.signs((-1,))])
+    assert both.apply(torch.tensor([[10.0, 20.0, 30.0, 5.0]])).tolist() == [[30.0, -10.0, 20.0, -5.0]]
+    swapped = SignedPermutation.signs((1, -1)).blocks([1, 0])  # two 2-D blocks that trade places
+    assert swapped.apply(torch.tensor([[1.0, 2.0, 3.0, 4.0]])).tolist() == [[3.0, -4.0, 1.0, -2.0]]
+    for bad in (((0, 0), (1.0, 1.0)), ((0, 1), (1.0,)), ((0, 1), (1.0, 0.5))):
+        with pytest.raises(ConfigError):
+            SignedPermutation(*bad)
+    with pytest.raises(ConfigError, match="covers 3 columns"):
+        p.apply(torch.zeros(1, 4))
+
+
+def test_joint_table_by_hand():
+    joints = joint_order()
+    m = joint_mirror(joints)
+    i = joints.index
+    assert m.index[i("left_hip_roll_joint")] == i("right_hip_roll_joint") and m.sign[i("left_hip_roll_joint")] == -1
+    assert m.index[i("right_knee_joint")] == i("left_knee_joint") and m.sign[i("right_knee_joint")] == 1
+    assert m.index[i("waist_yaw_joint")] == i("waist_yaw_joint") and m.sign[i("waist_yaw_joint")] == -1
+    assert m.index[i("waist_pitch_joint")] == i("waist_pitch_joint") and m.sign[i("waist_pitch_joint")] == 1
+    assert mirror_name("left_wrist") == "right_wrist" and mirror_name("torso") == "torso"
+    # the default pose and the action scales are their own mirrors, so offset actions mirror by the table
+    default = torch.as_tensor(knees_bent_ctrl(), dtype=torch.float64)[None]
+    torch.testing.assert_close(m.apply(default), default)
+    scale = torch.tensor(action_scale(joints))[None]
+    torch.testing.assert_close(m.apply(scale).abs(), scale)
+    x = torch.randn(4, len(joints))
+    torch.testing.assert_close(m.apply(m.apply(x)), x)  # an involution
+
+
+def _mirrored_state(env, qpos, qvel):
+    """World 0's robot state reflected through its sagittal plane (y -> -y), the props left as they are."""
+    model = env.model
+    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(model.njnt)]
+    qpos, qvel = qpos.clone(), qvel.clone()
+    q0, v0 = qpos.clone(), qvel.clone()
+    root = names.index("floating_base_joint") if "floating_base_joint" in names else 0
+    pa, va = int(model.jnt_qposadr[root]), int(model.jnt_dofadr[root])
+    qpos[pa + 1] = -q0[pa + 1]  # position (x, -y, z)
+    qpos[pa + 4], qpos[pa + 6] = -q0[pa + 4], -q0[pa + 6]  # quaternion (w, -x, y, -z): R -> M R M
+    qvel[va + 1] = -v0[va + 1]  # world linear velocity (x, -y, z)
+    qvel[va + 3], qvel[va + 5] = -v0[va + 3], -v0[va + 5]  # body angular velocity, a pseudovector (-x, y, -z)
+    joints = joint_order()
+    table = joint_mirror(joints)
+    for k, name in enumerate(joints):
+        src = names.index(joints[table.index[k]])
+        dst = names.index(name)
+        qpos[model.jnt_qposadr[dst]] = table.sign[k] * q0[model.jnt_qposadr[src]]
+        qvel[model.jnt_dofadr[dst]] = table.sign[k] * v0[model.jnt_dofadr[src]]
+    return qpos, qvel
+
+
+def test_a_mirrored_robot_observes_the_mirror(env):
+    gen = torch.Generator().manual_seed(4)
+    for _ in range(6):  # a random, moving, tilted state
+        env.step(torch.rand(env.num_envs, env.num_actions, generator=gen) * 2 - 1)
+    qpos, qvel = env.sim.qpos.clone(), env.sim.qvel.clone()
+    qpos[1], qvel[1] = _mirrored_state(env, qpos[0], qvel[0])
+    env.sim.reset(torch.arange(2), qpos=qpos, qvel=qvel, ctrl=env.sim.ctrl.clone())
+    env.sync_sensors()
+    obs = env.refresh_observations()
+    layout = env.observation_manager.layout["critic"]
+    mirrored = env.mirror.observations("critic", obs["critic"])
+    start = 0
+    checked = []
+    for name, width in layout:
+        cols = slice(start, start + width)
+        start += width
+        if name not in ROBOT_TERMS:
+            continue
+        checked.append(name)
+        assert float(obs["critic"][0, cols].abs().max()) > 1e-3  # a term that tests something
+        torch.testing.assert_close(mirrored[0, cols], obs["critic"][1, cols], atol=2e-3, rtol=1e-3, msg=name)
+    assert set(checked) == set(ROBOT_TERMS)
+
+
+def test_augment_doubles_and_mirrors_every_group(env):
+    obs = env.refresh_observations()
+    actions = torch.randn(2, env.num_actions)
+    aug_obs, aug_actions = augment(env=env, obs=obs, actions=actions)
+    assert aug_obs.batch_size[0] == 4 and aug_actions.shape == (4, env.num_actions)
+    for group in obs.keys():  # noqa: SIM118 (a TensorDict)
+        torch.testing.assert_close(aug_obs[group][:2], obs[group])
+        torch.testing.assert_close(env.mirror.observations(group, aug_obs[group][2:]), obs[group])  # involution
+    torch.testing.assert_close(aug_actions[2:], env.mirror.actions.apply(actions))
+    assert augment(env=env, obs=None, actions=actions)[0] is None
+
+
+def test_missing_mirrors_are_named():
+    cfg = with_sim(sit_env_cfg(seed=0), num_envs=1, num_threads=1)
+    plain = ContactEnv(dataclasses.replace(cfg, mirror=None))
+    with pytest.raises(ConfigError, match="declares no mirror"):
+        plain.mirror
+    plain.close()
+    partial = MirrorCfg(actions=cfg.mirror.actions, terms={k: v for k, v in cfg.mirror.terms.items() if k != "joint_vel"})
+    env = ContactEnv(dataclasses.replace(cfg, mirror=partial))
+    with pytest.raises(ConfigError, match="'joint_vel' of group 'actor' has no mirror"):
+        env.mirror
+    env.close()
