@@ -62,6 +62,8 @@ def build(
         **(task_overrides or {}),
     )
     env = make_env(env_cfg)
+    if cfg.symmetry:
+        env.mirror  # noqa: B018 (fails here, in one line, for a task without a mirror, not at the first update)
     runner = ContactRunner(
         env,
         runner_cfg(cfg, obs_groups=obs_groups_of(env)),
