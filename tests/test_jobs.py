@@ -282,3 +282,5 @@ def test_a_study_committed_seed_by_seed_restores_its_finished_seeds(tmp_path):
     assert _needs_training(cfg, "contactmimic", 1) and _needs_training(cfg, "keypoint", 0)
     assert not (tmp_path / "out" / "policies" / "noaug_s0_it3000.onnx").exists()
     assert restore(cfg, folder) == []  # nothing left to restore the second time
+    with pytest.raises(ConfigError, match="symmetry=False, this sweep has True"):  # another study's folder
+        restore(replace(cfg, symmetry=True), folder)

@@ -128,10 +128,11 @@ def test_missing_mirrors_are_named():
     cfg = with_sim(sit_env_cfg(seed=0), num_envs=1, num_threads=1)
     plain = ContactEnv(dataclasses.replace(cfg, mirror=None))
     with pytest.raises(ConfigError, match="declares no mirror"):
-        plain.mirror
+        _ = plain.mirror
     plain.close()
-    partial = MirrorCfg(actions=cfg.mirror.actions, terms={k: v for k, v in cfg.mirror.terms.items() if k != "joint_vel"})
+    terms = {k: v for k, v in cfg.mirror.terms.items() if k != "joint_vel"}
+    partial = MirrorCfg(actions=cfg.mirror.actions, terms=terms)
     env = ContactEnv(dataclasses.replace(cfg, mirror=partial))
     with pytest.raises(ConfigError, match="'joint_vel' of group 'actor' has no mirror"):
-        env.mirror
+        _ = env.mirror
     env.close()
