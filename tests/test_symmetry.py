@@ -7,6 +7,7 @@ what the first observes, term by term, through the env's own sensors and frames.
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import mujoco
 import pytest
@@ -136,3 +137,20 @@ def test_missing_mirrors_are_named():
     with pytest.raises(ConfigError, match="'joint_vel' of group 'actor' has no mirror"):
         _ = env.mirror
     env.close()
+
+
+def test_a_training_with_symmetry_runs_and_logs_the_mirror_loss(tmp_path):
+    """Two PPO iterations of the sit-chair task with the augmentation on: rsl_rl trains on the doubled
+    minibatches and logs the policy's disagreement with its own mirror."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    from contactmimic.registry import get_task
+    from contactmimic.runs.train import train
+
+    cfg = dataclasses.replace(get_task("sit-chair").recipe(), iterations=2, num_steps_per_env=8, symmetry=True)
+    run = train("sit-chair", cfg, num_envs=4, num_threads=1, runs_root=tmp_path)
+    acc = EventAccumulator(str(run), size_guidance={"scalars": 0})
+    acc.Reload()
+    losses = [e.value for e in acc.Scalars("Loss/symmetry")]
+    assert len(losses) == 2 and all(v >= 0 and v == v for v in losses)
+    assert json.loads((run / "config.json").read_text())["train_cfg"]["symmetry"] is True
