@@ -154,3 +154,15 @@ def test_a_training_with_symmetry_runs_and_logs_the_mirror_loss(tmp_path):
     losses = [e.value for e in acc.Scalars("Loss/symmetry")]
     assert len(losses) == 2 and all(v >= 0 and v == v for v in losses)
     assert json.loads((run / "config.json").read_text())["train_cfg"]["symmetry"] is True
+
+
+def test_the_mirror_loss_needs_the_augmentation():
+    from contactmimic.rl.configs import TrainCfg, runner_cfg
+
+    with pytest.raises(ConfigError, match="mirror_loss needs symmetry"):
+        TrainCfg(mirror_loss=10.0)
+    with pytest.raises(ConfigError, match="mirror_loss must be >= 0"):
+        TrainCfg(symmetry=True, mirror_loss=-1.0)
+    cfg = runner_cfg(TrainCfg(method="state_only", symmetry=True, mirror_loss=10.0))["algorithm"]["symmetry_cfg"]
+    assert cfg["use_data_augmentation"] and cfg["use_mirror_loss"] and cfg["mirror_loss_coeff"] == 10.0
+    assert "symmetry_cfg" not in runner_cfg(TrainCfg(method="state_only"))["algorithm"]

@@ -54,6 +54,8 @@ class ContactMimicCfg:
     symmetry: bool = False
     """Train every variant with PPO's mirror augmentation (``TrainCfg.symmetry``: each minibatch also holds
     its transitions' left-right mirrors)."""
+    mirror_loss: float = 0.0
+    """With ``symmetry``: the mirror loss's weight (``TrainCfg.mirror_loss``)."""
     set: tuple[str, ...] = ()
     """Task overrides KEY=VALUE (JSON values) for every variant's training, as ``train --set``
     (e.g. ``action_saturation=true``); the policies carry them, so the evaluation replays them."""
@@ -153,7 +155,7 @@ def _train_job(cfg_dict: dict, variant: str, seed: int) -> str:
     )  # a killed job loses <= 50 iterations
     if cfg.init_std is not None:
         tcfg = replace(tcfg, init_std=cfg.init_std)
-    tcfg = replace(tcfg, symmetry=cfg.symmetry)
+    tcfg = replace(tcfg, symmetry=cfg.symmetry, mirror_loss=cfg.mirror_loss)
     overrides = cfg.task_overrides() or None
     with contextlib.redirect_stdout(io.StringIO()):  # rsl_rl prints a block per iteration
         train(
@@ -275,11 +277,12 @@ def restore(cfg: ContactMimicCfg, folder: str | Path) -> list[str]:
                 f"{folder}/results.json is a study with {key}={sweep.get(key)!r}, this sweep has "
                 f"{getattr(cfg, key)!r}: restore from a folder of the same study."
             )
-    if bool(sweep.get("symmetry", False)) != cfg.symmetry:
-        raise ConfigError(
-            f"{folder}/results.json is a study with symmetry={bool(sweep.get('symmetry', False))}, this sweep "
-            f"has {cfg.symmetry}: restore from a folder of the same study."
-        )
+    for key, default in (("symmetry", False), ("mirror_loss", 0.0)):
+        if sweep.get(key, default) != getattr(cfg, key):
+            raise ConfigError(
+                f"{folder}/results.json is a study with {key}={sweep.get(key, default)}, this sweep "
+                f"has {getattr(cfg, key)}: restore from a folder of the same study."
+            )
     theirs = replace(cfg, deployable=bool(sweep.get("deployable", False)), set=tuple(sweep.get("set", ())))
     if theirs.task_overrides() != cfg.task_overrides():
         raise ConfigError(

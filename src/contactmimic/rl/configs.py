@@ -88,6 +88,13 @@ class TrainCfg:
     """rsl_rl's symmetry data augmentation: every minibatch also holds its transitions' left-right mirrors
     (``rl.symmetry``, from the task's ``EnvCfg.mirror``), twice the samples per env step. Off by default:
     the recipes were chosen without it."""
+    mirror_loss: float = 0.0
+    """With ``symmetry``: the weight of rsl_rl's mirror loss, the mean squared gap between the actor's mean
+    action on a mirrored observation and the mirror of its action on the original. rsl_rl credits a
+    mirrored sample with the *original's* old log-probability, so once the policy drifts from its mirror by
+    more than its std the mirrored samples' ratios vanish and they teach nothing (measured: at std 0.3 the
+    augmentation alone left the policy further from its mirror than one trained without it,
+    docs/results/lead_in/); this term keeps the policy near its mirror, where the credit is right."""
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -112,6 +119,8 @@ class TrainCfg:
             self.critic_encoder in ("none", "shared"),
             f"critic_encoder must be 'none' or 'shared', got {self.critic_encoder!r}.",
         )
+        check(self.mirror_loss >= 0, f"mirror_loss must be >= 0, got {self.mirror_loss}.")
+        check(self.mirror_loss == 0 or self.symmetry, "mirror_loss needs symmetry (--symmetry).")
         check(
             self.output_init_scale is None or self.output_init_scale > 0,
             f"output_init_scale must be > 0, got {self.output_init_scale}.",
@@ -170,8 +179,8 @@ def runner_cfg(cfg: TrainCfg, *, obs_groups: dict[str, list[str]] | None = None)
     if cfg.symmetry:
         algorithm["symmetry_cfg"] = {
             "use_data_augmentation": True,
-            "use_mirror_loss": False,
-            "mirror_loss_coeff": 0.0,
+            "use_mirror_loss": cfg.mirror_loss > 0,
+            "mirror_loss_coeff": cfg.mirror_loss,
             "data_augmentation_func": "contactmimic.rl.symmetry:augment",
         }
     return copy.deepcopy(
