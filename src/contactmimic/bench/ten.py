@@ -7,6 +7,10 @@ MPJPE within 10 % of keypoint-only's (when that baseline was trained, and when b
 their episodes: ``MPJPE_COMPARABLE``); the no-augmentation ablation's
 on / off beside it, and the free prop's displacement and lift where the motion has one. A motion without a
 results file is listed as not run, so the table always has ten rows and says what is missing.
+
+A later recipe's runs sit in a subfolder of each motion's (``contact_<motion>/<recipe>/results.json``, e.g.
+``envs256_sym``); ``recipe`` reads those instead, so each recipe has its own table and neither overwrites the
+other's figures.
 """
 
 from __future__ import annotations
@@ -14,7 +18,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from contactmimic.errors import reading
+from contactmimic.errors import ConfigError, reading
 
 _REAL = "the augmentation matters; on the real G1 0.8-1.0 success in each command setting"
 STUDY_FINDINGS = {
@@ -158,11 +162,14 @@ def summary_markdown(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def ten_summary(results_root: Path, motions: list[str]) -> tuple[list[dict], str]:
-    """Rows and the markdown table for ``motions`` from ``results_root/contact_<motion>/results.json``."""
+def ten_summary(results_root: Path, motions: list[str], recipe: str | None = None) -> tuple[list[dict], str]:
+    """Rows and the markdown table for ``motions`` from ``results_root/contact_<motion>/results.json``, or from
+    ``contact_<motion>/<recipe>/results.json`` when ``recipe`` names a later recipe's subfolder."""
+    if recipe is not None and (not recipe or Path(recipe).name != recipe or recipe in (".", "..")):
+        raise ConfigError(f"recipe {recipe!r}: give one subfolder name of contact_<motion>/ (e.g. envs256_sym).")
     rows = []
     for motion in motions:
-        path = results_root / f"contact_{motion}" / "results.json"
+        path = results_root / f"contact_{motion}" / (recipe or "") / "results.json"
         results = None
         if path.is_file():
             with reading(path, "contact-protocol results file (bench contactmimic's results.json)"):

@@ -134,6 +134,9 @@ class BenchTen:
 
     results: str = "docs/results"
     """The folder holding ``contact_<motion>/`` (the ``bench contactmimic`` sweeps' results, one per motion)."""
+    recipe: str | None = None
+    """Read a later recipe's runs, ``contact_<motion>/<recipe>/results.json`` (e.g. ``envs256_sym``: 256 worlds
+    with the mirror and its loss), instead of each motion's own ``results.json``."""
     out: str | None = None
     """Write the table here too (markdown, atomically)."""
 
@@ -146,7 +149,11 @@ def run_bench_ten(cmd: BenchTen, ctx) -> int:
     root = Path(cmd.results)
     if not root.is_dir():
         raise ConfigError(f"--results {cmd.results}: not a folder (it should hold contact_<motion>/results.json).")
-    _, table = ten_summary(root, list(MOTIONS))
+    if cmd.recipe is not None and not any((root / f"contact_{m}" / cmd.recipe).is_dir() for m in MOTIONS):
+        found = sorted({p.parent.name for p in root.glob("contact_*/*/results.json")})
+        raise ConfigError(f"--recipe {cmd.recipe}: no contact_<motion>/{cmd.recipe}/ under {root}; "
+                          f"the recipes there: {', '.join(found) or 'none'}.")
+    _, table = ten_summary(root, list(MOTIONS), recipe=cmd.recipe)
     print(table, end="")
     if cmd.out:
         with replacing(cmd.out) as tmp:
