@@ -100,9 +100,11 @@ def markdown(rows: list[dict]) -> str:
     for r in rows:
         b, n = r["study_64_worlds_s0"], r["recipe_s0"]
         rep = r.get("replacement")
-        rep_s = (f"{rep['chosen']}: {rep['chosen_figures']['kicked_terminated']:.2f}, "
-                 f"{rep['chosen_figures']['still_mpjpe_root_mm']:.0f} vs {rep['shipped_figures']['kicked_terminated']:.2f}, "
-                 f"{rep['shipped_figures']['still_mpjpe_root_mm']:.0f}") if rep else "-"
+        rep_s = "-"
+        if rep:
+            mine, theirs = rep["chosen_figures"], rep["shipped_figures"]
+            rep_s = (f"{rep['chosen']}: {mine['kicked_terminated']:.2f}, {mine['still_mpjpe_root_mm']:.0f} vs "
+                     f"{theirs['kicked_terminated']:.2f}, {theirs['still_mpjpe_root_mm']:.0f}")
         lines.append(
             f"| {r['motion'].replace('_', ' ')} | {b['terminated']:.2f}, {b['mpjpe_root_mm']:.0f}, "
             f"{b['contact_steps_motion']:.2f} | {n['terminated']:.2f}, {n['mpjpe_root_mm']:.0f}, "

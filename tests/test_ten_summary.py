@@ -90,12 +90,14 @@ def test_a_later_recipe_reads_its_own_subfolder(tmp_path):
     file to the first table: the two recipes' figures never mix; a motion without the subfolder is not run."""
     folder = tmp_path / "contact_sit_and_squat"
     (folder / "envs256_sym").mkdir(parents=True)
-    (folder / "results.json").write_text(json.dumps(_results(_m(0.2, 0.1, 0.3), _m(0.2, 0.1, 0.3), (0.4, 0.4), 129.0, 85.0)))
+    old = _results(_m(0.2, 0.1, 0.3), _m(0.2, 0.1, 0.3), (0.4, 0.4), 129.0, 85.0)
+    (folder / "results.json").write_text(json.dumps(old))
     (folder / "envs256_sym" / "results.json").write_text(
         json.dumps(_results(_m(0.4, 0.3, 0.5), _m(0.0, 0.0, 0.01), (0.05, 0.05), 100.0, 95.0))
     )
-    (rows_old, _), (rows_new, table) = (ten_summary(tmp_path, ["sit_and_squat", "kick_chair"], recipe=r)
-                                        for r in (None, "envs256_sym"))
+    (rows_old, _), (rows_new, table) = (
+        ten_summary(tmp_path, ["sit_and_squat", "kick_chair"], recipe=r) for r in (None, "envs256_sym")
+    )
     assert rows_old[0]["contactmimic"]["on"]["mean"] == 0.2 and rows_new[0]["contactmimic"]["on"]["mean"] == 0.4
     assert rows_new[0]["meets"]["terminated"] and not rows_old[0]["meets"]["terminated"]
     assert [r["run"] for r in rows_new] == [True, False] and "| kick chair | not run |" in table
@@ -121,14 +123,22 @@ def test_the_recipe_reading_of_lean_on_backrest_1_from_its_committed_files():
     (on / off: 0.531), the 256-world mirror recipe 3 and 3 (0.188), 94 against 92 mm: the reading holds, the
     figures the ten-motion README states."""
     repo = Path(__file__).resolve().parents[1]
-    out = subprocess.run([sys.executable, str(repo / "scripts/recipe_reading.py"), "lean_on_backrest_1"],
-                         capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, str(repo / "scripts/recipe_reading.py"), "lean_on_backrest_1"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     row = json.loads(out.stdout)
     assert row["study_64_worlds_s0"]["terminated"] == round((8 + 9) / 32, 3)
     assert row["recipe_s0"]["terminated"] == round(6 / 32, 3)
     assert 90 < row["recipe_s0"]["mpjpe_root_mm"] < row["study_64_worlds_s0"]["mpjpe_root_mm"] < 96
-    assert row["reading"] == {"falls": True, "mpjpe": True, "holds": True,
-                              "rule": "terminated 0.10 lower, MPJPE <= +10 mm"}
+    assert row["reading"] == {
+        "falls": True,
+        "mpjpe": True,
+        "holds": True,
+        "rule": "terminated 0.10 lower, MPJPE <= +10 mm",
+    }
 
 
 def test_bad_folder_gets_one_line(tmp_path):

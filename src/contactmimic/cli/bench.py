@@ -150,9 +150,11 @@ def run_bench_ten(cmd: BenchTen, ctx) -> int:
     if not root.is_dir():
         raise ConfigError(f"--results {cmd.results}: not a folder (it should hold contact_<motion>/results.json).")
     if cmd.recipe is not None and not any((root / f"contact_{m}" / cmd.recipe).is_dir() for m in MOTIONS):
-        found = sorted({p.parent.name for p in root.glob("contact_*/*/results.json")})
-        raise ConfigError(f"--recipe {cmd.recipe}: no contact_<motion>/{cmd.recipe}/ under {root}; "
-                          f"the recipes there: {', '.join(found) or 'none'}.")
+        found = sorted({p.parent.name for m in MOTIONS for p in root.glob(f"contact_{m}/*/results.json")})
+        raise ConfigError(
+            f"--recipe {cmd.recipe}: no contact_<motion>/{cmd.recipe}/ under {root}; "
+            f"the recipes there: {', '.join(found) or 'none'}."
+        )
     _, table = ten_summary(root, list(MOTIONS), recipe=cmd.recipe)
     print(table, end="")
     if cmd.out:
