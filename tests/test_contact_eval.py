@@ -4,6 +4,7 @@ from a hand-built log, and a tiny end-to-end run (two 1-iteration policies, 4 co
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -198,3 +199,29 @@ def test_evaluation_observes_the_command_clean():
     assert (noisy - command).abs().max() > 0.0
     clean, command = observed["eval"]
     torch.testing.assert_close(clean, command, rtol=0, atol=0)
+
+
+def test_the_video_starts_as_the_table_does(monkeypatch, tmp_path):
+    """``eval-contact --start still --video``: the video's two envs are built with the table's start, not
+    training's kicks (a kicked episode of the shipped sit_and_squat falls in its first second, while the
+    still-start table has no fall); an unknown start is one clear error before any env is built."""
+    from contactmimic import registry
+    from contactmimic.errors import ConfigError
+    from contactmimic.eval.contact_eval import render_on_off
+
+    class BuiltError(Exception):
+        pass
+
+    seen = []
+
+    def record(task, **kwargs):
+        seen.append((task, kwargs["start_noise"], kwargs["augment"].condition))
+        raise BuiltError
+
+    monkeypatch.setattr(registry, "make_env_cfg", record)
+    policy = Path(__file__).resolve().parents[1] / "src/contactmimic/policies/sit_and_squat.onnx"
+    with pytest.raises(BuiltError):
+        render_on_off(policy, tmp_path / "v.mp4", start="still")
+    assert seen == [("motion-sit_and_squat", "still", "original-on")]
+    with pytest.raises(ConfigError, match=r"unknown start 'pushed'; valid: \['kicked', 'still'\]"):
+        render_on_off(policy, tmp_path / "v.mp4", start="pushed")

@@ -178,7 +178,7 @@ def run_eval_contact(cmd: EvalContact, ctx) -> int:
     save_results(results, out / "results.json")
     report = write_report(results, out)
     if cmd.video:
-        render_on_off(next(iter(methods.values()))[0], out / "on_off.mp4", num_threads=cmd.num_threads)
+        render_on_off(next(iter(methods.values()))[0], out / "on_off.mp4", num_threads=cmd.num_threads, start=cmd.start)
     if cmd.table:
         print(summary_table(results))
         print(f"\nreport: {report}" + (f"; video (command on | off): {out / 'on_off.mp4'}" if cmd.video else ""))

@@ -654,16 +654,22 @@ def render_on_off(
     height: int = 360,
     fps: int = 25,
     num_threads: int | None = None,
+    start: str = "kicked",
 ) -> int:
     """An mp4 of one episode of ``checkpoint``'s policy with the command on (left) and off (right),
-    the same keypoints (``original`` or ``inflated``) and start; returns the number of frames."""
+    the same keypoints (``original`` or ``inflated``) and start; returns the number of frames.
+    ``start`` is the protocol's (``evaluate_contact``'s): a video beside a still-start table shows a
+    still-start episode, not one of training's kicks (which may fall in its first second)."""
     from contactmimic.envs.env import ContactEnv
     from contactmimic.registry import make_env_cfg
+    from contactmimic.tasks.humanoid.config import START_NOISE
     from contactmimic.video import make_renderer, write_mp4
 
     out = Path(out)
     if out.suffix != ".mp4":
         raise ConfigError(f"the video must be an .mp4 file, got {out}.")
+    if start not in START_NOISE:
+        raise ConfigError(f"unknown start {start!r}; valid: {sorted(START_NOISE)}.")
     task, trained = trained_task(checkpoint)
     envs = [
         ContactEnv(
@@ -671,7 +677,7 @@ def render_on_off(
                 task,
                 num_envs=1,
                 num_threads=num_threads,
-                **trained,
+                **(trained | {"start_noise": start}),
                 randomize=False,
                 **CLEAN_OBSERVATIONS,
                 augment=AugmentCfg(condition=f"{keypoints}-{cmd}"),
