@@ -9,7 +9,12 @@ from 2026-12-25"), read from committed files only, so the verdicts can be checke
 - **Replacement** (the rule's chosen checkpoint against the shipped policy): it replaces the shipped one when its
   kicked terminations are at least ``DROP`` lower and its still-start root-relative MPJPE at most ``MM`` higher.
   From ``contact_<motion>/<recipe>/chosen.json`` (``scripts/choose_checkpoint.py``'s line, its candidates cached
-  in ``checkpoints_eval/``) and the shipped record ``src/contactmimic/policies/<motion>.json``.
+  in ``checkpoints_eval/``) and the shipped record ``src/contactmimic/policies/<motion>.json``; once the chosen one
+  has been shipped, against the record it replaced (kept in ``contact_<motion>/policies/``), so the verdict reads
+  the same after the replacement as before it. Where the shipped one's kicked terminations are already at or under
+  ``BAR`` (the floor, amended 08:56 UTC), the verdict is the fresh test's: ``<recipe>/replacement_test/<chosen>.json``
+  against ``replacement_test/shipped_*.json`` (``scripts/where_it_falls.py``, 64 kicked episodes each): at most as
+  many falls as the shipped one and at most ``FLOOR_FALLS``, at most ``MM`` above its still-start error.
 
 Prints one JSON line per motion; ``--markdown`` prints the table the ten-motion README shows instead.
 
@@ -29,6 +34,8 @@ from contactmimic.errors import ConfigError
 DROP = 0.10
 BAR = 0.10
 MM = 10.0
+FLOOR_FALLS = 6
+"""The most falls in the floor's fresh test of 64 kicked episodes (0.094, under the bar)."""
 CONDITIONS = ("original-on", "original-off")
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -79,18 +86,46 @@ def reading(motion: str, recipe: str, results_root: Path, policies_root: Path) -
         start = {s: {r["condition"]: {m: r["metrics"][m]["mean"] for m in ("terminated", "mpjpe_root_mm")}
                      for r in json.loads((cached / f"curve_{chosen}{'' if s == 'kicked' else '_still'}.json")
                                          .read_text())["results"]} for s in ("kicked", "still")}
-        shipped = json.loads(shipped_path.read_text())["results"]
+        shipped_record = json.loads(shipped_path.read_text())
+        this_run = f"_{recipe}/"
+        shipped_from_this_run = this_run in shipped_record["source_checkpoint"]
+        if shipped_from_this_run:  # already replaced: read the verdict against the record it replaced
+            kept_dir = results_root / f"contact_{motion}" / "policies"
+            kept = [json.loads(p.read_text()) for p in sorted(kept_dir.glob("*.json"))]
+            kept = [r for r in kept if r.get("name") == motion and this_run not in r.get("source_checkpoint", "")]
+            if len(kept) != 1:
+                raise ConfigError(f"{motion}: shipped from {recipe}, but {len(kept)} replaced records in "
+                                  f"contact_{motion}/policies/ (expected one)")
+            shipped_record = kept[0]
+        shipped = shipped_record["results"]
         mine = {"kicked_terminated": _mean(start["kicked"], "terminated"),
                 "still_mpjpe_root_mm": _mean(start["still"], "mpjpe_root_mm")}
         theirs = {"kicked_terminated": _mean(shipped["kicked"], "terminated"),
                   "still_mpjpe_root_mm": _mean(shipped["still"], "mpjpe_root_mm")}
+        mpjpe_ok = mine["still_mpjpe_root_mm"] <= theirs["still_mpjpe_root_mm"] + MM
         out["replacement"] = {
             "chosen": chosen, "chosen_figures": {k: round(v, 3) for k, v in mine.items()},
             "shipped_figures": {k: round(v, 3) for k, v in theirs.items()},
-            "replaces": (mine["kicked_terminated"] <= theirs["kicked_terminated"] - DROP
-                         and mine["still_mpjpe_root_mm"] <= theirs["still_mpjpe_root_mm"] + MM),
+            "shipped_source": shipped_record["source_checkpoint"], "already_shipped": shipped_from_this_run,
+            "as_written": mine["kicked_terminated"] <= theirs["kicked_terminated"] - DROP and mpjpe_ok,
         }
+        out["replacement"]["replaces"] = out["replacement"]["as_written"]
+        if theirs["kicked_terminated"] <= BAR:
+            out["replacement"] |= floor_test(results_root / f"contact_{motion}" / recipe / "replacement_test", chosen,
+                                             mpjpe_ok)
     return out
+
+
+def floor_test(folder: Path, chosen: str, mpjpe_ok: bool) -> dict:
+    """The floor's verdict from the fresh 64-episode falls of the candidate and the shipped policy (None when the
+    test has not been run)."""
+    mine, shipped = folder / f"{chosen}.json", sorted(folder.glob("shipped_*.json"))
+    if not mine.is_file() or len(shipped) != 1:
+        return {"floor_test": None, "replaces": None}
+    falls = {name: sum(e["fell"] for e in json.loads(p.read_text())["episodes"])
+             for name, p in (("chosen", mine), ("shipped", shipped[0]))}
+    return {"floor_test": falls,
+            "replaces": falls["chosen"] <= falls["shipped"] and falls["chosen"] <= FLOOR_FALLS and mpjpe_ok}
 
 
 def markdown(rows: list[dict]) -> str:
@@ -105,12 +140,24 @@ def markdown(rows: list[dict]) -> str:
             mine, theirs = rep["chosen_figures"], rep["shipped_figures"]
             rep_s = (f"{rep['chosen']}: {mine['kicked_terminated']:.2f}, {mine['still_mpjpe_root_mm']:.0f} vs "
                      f"{theirs['kicked_terminated']:.2f}, {theirs['still_mpjpe_root_mm']:.0f}")
+            if "floor_test" in rep:
+                test = rep["floor_test"]
+                rep_s += (f"; the floor's test: {test['chosen']} against {test['shipped']} falls of 64 (at most "
+                          f"{FLOOR_FALLS})" if test else "; the floor's test not yet run")
         lines.append(
             f"| {r['motion'].replace('_', ' ')} | {b['terminated']:.2f}, {b['mpjpe_root_mm']:.0f}, "
             f"{b['contact_steps_motion']:.2f} | {n['terminated']:.2f}, {n['mpjpe_root_mm']:.0f}, "
             f"{n['contact_steps_motion']:.2f} | {'holds' if r['reading']['holds'] else '**does not hold**'} "
-            f"({r['reading']['rule']}) | {rep_s} | {('yes' if rep['replaces'] else 'no') if rep else '-'} |")
+            f"({r['reading']['rule']}) | {rep_s} | {_verdict(rep)} |")
     return "\n".join(lines) + "\n"
+
+
+def _verdict(rep: dict | None) -> str:
+    if not rep:
+        return "-"
+    if rep["replaces"] is None:
+        return "pending"
+    return ("yes" if rep["replaces"] else "no") + (" (shipped)" if rep["already_shipped"] else "")
 
 
 def main() -> int:

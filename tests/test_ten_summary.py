@@ -139,6 +139,21 @@ def test_the_recipe_reading_of_lean_on_backrest_1_from_its_committed_files():
         "holds": True,
         "rule": "terminated 0.10 lower, MPJPE <= +10 mm",
     }
+    # shipped from this run: the verdict is read against the record it replaced (the 64-world 2500th)
+    assert row["replacement"]["already_shipped"] and row["replacement"]["replaces"]
+    assert "contact_lean_on_backrest_1/train" in row["replacement"]["shipped_source"]
+
+
+def test_the_replacement_floor_reads_the_fresh_falls_test():
+    """Sit in front of table's shipped policy is under the bar (3 of 32 kicked): its 650th is 0.09 lower, not 0.10, and
+    on the fresh 64-episode test falls in 10 against 16, more than the 6 the floor allows: not replaced either way."""
+    repo = Path(__file__).resolve().parents[1]
+    script = [sys.executable, str(repo / "scripts/recipe_reading.py"), "sit_in_front_of_table"]
+    rep = json.loads(subprocess.run(script, capture_output=True, text=True, check=True).stdout)["replacement"]
+    # the record keeps each condition's mean to 3 digits (2 / 16 = 0.125, 1 / 16 = 0.062)
+    assert rep["chosen"] == "model_650" and abs(rep["shipped_figures"]["kicked_terminated"] - 3 / 32) < 1e-3
+    assert rep["as_written"] is False and rep["floor_test"] == {"chosen": 10, "shipped": 16}
+    assert rep["replaces"] is False and not rep["already_shipped"]
 
 
 def test_bad_folder_gets_one_line(tmp_path):
