@@ -26,7 +26,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import re
 from pathlib import Path
 
 from contactmimic.errors import ConfigError
@@ -43,7 +42,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def seed0(results: dict, metric: str, method: str = "contactmimic") -> float:
     """Seed 0's mean of ``metric`` over its episodes, averaged over command on and off."""
     policies = results["methods"][method]
-    index = next((i for i, p in enumerate(policies) if re.search(r"_s0_", Path(p).name)), None)
+    index = next((i for i, p in enumerate(policies) if "_s0_" in Path(p).name), None)
     if index is None:
         raise ConfigError(f"no seed-0 policy of {method} among {policies}")
     values = []
