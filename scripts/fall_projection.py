@@ -38,7 +38,6 @@ import sys
 from pathlib import Path
 
 import numpy as np
-
 from tracking_curves import training_seconds
 from training_curve import scalars
 
@@ -108,7 +107,7 @@ def project(env_steps: np.ndarray, hazard: np.ndarray, clip_steps: float, termin
         return None if m is None or m == math.inf else round(m * end_m, 1)
 
     lo, hi = (float(np.quantile(multiples, q, method="nearest")) for q in (0.05, 0.95))
-    return {"fit_iterations": int(len(x)), "slope_per_log_env_step": round(slope, 3),
+    return {"fit_iterations": len(x), "slope_per_log_env_step": round(slope, 3),
             "p_train_at_end": round(p_end, 3), "terminated": terminated,
             "hazard_factor_to_bar": round(factor, 3), "env_steps_at_end_M": round(end_m, 2),
             "env_steps_to_bar_M": at(multiple), "env_steps_to_bar_M_90": [at(lo), at(hi)],

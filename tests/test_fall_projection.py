@@ -10,6 +10,7 @@ import sys
 
 import numpy as np
 import pytest
+
 from script_module import SCRIPTS, load_script
 
 fp = load_script("fall_projection")
@@ -70,7 +71,8 @@ def test_bad_input_one_line(tmp_path):
                              capture_output=True, text=True)
     assert missing.returncode != 0 and missing.stderr.strip().count("\n") == 0 and "config.json" in missing.stderr
     write_run(tmp_path / "run", lambda steps: 0.001)
-    for arg, says in ((f"{tmp_path / 'run'}=1.5", "terminated must be in (0, 1)"), (str(tmp_path / "run"), "RUN=TERMINATED"),
-                      (f"{tmp_path / 'run'}=most", "must be a number")):
+    run = tmp_path / "run"
+    for arg, says in ((f"{run}=1.5", "terminated must be in (0, 1)"), (str(run), "RUN=TERMINATED"),
+                      (f"{run}=most", "must be a number")):
         bad = subprocess.run([sys.executable, script, arg], capture_output=True, text=True)
         assert bad.returncode != 0 and says in bad.stderr and bad.stderr.strip().count("\n") == 0, bad.stderr
