@@ -45,7 +45,7 @@ def test_hazard_and_factor_by_hand():
 
 def test_power_law_log_projects_in_closed_form(tmp_path):  # and its plot is written
     slope = -0.5
-    write_run(tmp_path / "run", lambda steps: 0.02 * steps ** slope)
+    write_run(tmp_path / "run", lambda steps: 0.02 * steps**slope)
     out = fp.run_projection(tmp_path / "run", terminated=0.19)
     assert out["slope_per_log_env_step"] == pytest.approx(slope, abs=1e-3)
     end_m = 200 * NUM_ENVS * STEPS_PER_ENV / 1e6
@@ -67,12 +67,14 @@ def test_flat_curve_points_nowhere(tmp_path):
 
 def test_bad_input_one_line(tmp_path):
     script = str(SCRIPTS / "fall_projection.py")
-    missing = subprocess.run([sys.executable, script, f"{tmp_path}=0.2"],
-                             capture_output=True, text=True)
+    missing = subprocess.run([sys.executable, script, f"{tmp_path}=0.2"], capture_output=True, text=True)
     assert missing.returncode != 0 and missing.stderr.strip().count("\n") == 0 and "config.json" in missing.stderr
     write_run(tmp_path / "run", lambda steps: 0.001)
     run = tmp_path / "run"
-    for arg, says in ((f"{run}=1.5", "terminated must be in (0, 1)"), (str(run), "RUN=TERMINATED"),
-                      (f"{run}=most", "must be a number")):
+    for arg, says in (
+        (f"{run}=1.5", "terminated must be in (0, 1)"),
+        (str(run), "RUN=TERMINATED"),
+        (f"{run}=most", "must be a number"),
+    ):
         bad = subprocess.run([sys.executable, script, arg], capture_output=True, text=True)
         assert bad.returncode != 0 and says in bad.stderr and bad.stderr.strip().count("\n") == 0, bad.stderr
