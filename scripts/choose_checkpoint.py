@@ -9,6 +9,12 @@ MPJPE. An evaluation already on disk (``RUN_DIR/eval/curve_model_N[_still].json`
 ``scripts/tracking_curves.py`` writes) is not redone. ``--ship NAME`` then exports the chosen one with
 ``scripts/ship_policy.py`` and writes ``--out`` (default docs/results/contactmimic_ten/NAME.json).
 
+The rule from the fifth motion of the 256-world recipe on (the README, written 2026-12-25 before those runs):
+``--episodes 64 --prefer-switch --against src/contactmimic/policies/NAME.onnx`` on the checkpoints 400-749.
+``--prefer-switch`` keeps only the candidates whose motion's pairs switch from the kicked start (command on's
+95 % CI above off's) when any does; ``--against`` evaluates the shipped policy on the same protocol and prints
+the replacement verdict (``replacement``; see ``replaces``).
+
     OMP_NUM_THREADS=1 .venv/bin/python scripts/choose_checkpoint.py runs/contact_sit_and_squat/train/contactmimic_s0 \
         --ship sit_and_squat
 """
@@ -26,17 +32,31 @@ from contactmimic.eval.contact_eval import evaluate_contact, save_results
 
 STARTS = ("kicked", "still")
 METRICS = ("contact_steps_motion", "contact_steps_other", "mpjpe_root_mm", "mpjpe_global_mm", "terminated")
+SWITCH_TIE = 0.03
+"""Kicked terminations within this of the best tie under ``--prefer-switch`` (64 episodes per condition)."""
+REPLACE_DROP = 0.05
+"""The replacement rule's margin on kicked terminations (about 6 of 128 episodes)."""
+REPLACE_MM = 10.0
 PROTOCOL = ("eval-contact, 16 episodes per condition from the first frame, clean observations, original "
             "keypoints (docs/evaluation.md); kicked: training's start noise, still: mjlab's play mode")
 
 
-def evaluation(run_dir: Path, iteration: int, start: str, episodes: int) -> list[dict]:
-    """The protocol's rows for ``model_<iteration>.pt`` from ``start``, cached under ``run_dir/eval``."""
-    ckpt = run_dir / f"model_{iteration}.pt"
+def cache_path(run_dir: Path, stem: str, start: str, episodes: int) -> Path:
+    """``run_dir/eval/curve_<stem>[_<start>][_e<episodes>].json``: the kicked start and 16 episodes unsuffixed,
+    the names the earlier evaluations have."""
+    return run_dir / "eval" / (f"curve_{stem}" + ("" if start == "kicked" else f"_{start}")
+                               + ("" if episodes == 16 else f"_e{episodes}") + ".json")
+
+
+def evaluation(run_dir: Path, iteration: int | Path, start: str, episodes: int) -> list[dict]:
+    """The protocol's rows for ``model_<iteration>.pt`` (or a shipped policy's ONNX path) from ``start``, cached
+    under ``run_dir/eval`` (a shipped policy's as ``curve_against_<name>...``)."""
+    ckpt = iteration if isinstance(iteration, Path) else run_dir / f"model_{iteration}.pt"
     if not ckpt.is_file():
         raise SystemExit(f"choose_checkpoint: {ckpt} does not exist; the run's checkpoints: "
                          f"{sorted(p.name for p in run_dir.glob('model_*.pt'))[-3:]} ...")
-    path = run_dir / "eval" / (f"curve_{ckpt.stem}.json" if start == "kicked" else f"curve_{ckpt.stem}_{start}.json")
+    stem = f"against_{ckpt.stem}" if isinstance(iteration, Path) else ckpt.stem
+    path = cache_path(run_dir, stem, start, episodes)
     if not path.is_file():
         save_results(evaluate_contact({"candidate": [str(ckpt)]}, episodes=episodes, num_threads=1, start=start,
                                       conditions=("original-on", "original-off")), path)
@@ -44,20 +64,60 @@ def evaluation(run_dir: Path, iteration: int, start: str, episodes: int) -> list
 
 
 def means(rows: list[dict]) -> dict[str, dict[str, float]]:
-    return {r["condition"]: {m: round(r["metrics"][m]["mean"], 3) for m in METRICS if r["metrics"].get(m) is not None}
-            for r in rows}
+    """Per condition the metrics' means, and the motion's pairs' 95 % CI (``contact_steps_motion_ci95``)."""
+    out = {}
+    for r in rows:
+        out[r["condition"]] = {m: round(r["metrics"][m]["mean"], 3) for m in METRICS if r["metrics"].get(m) is not None}
+        ci = (r["metrics"].get("contact_steps_motion") or {}).get("ci95")
+        if ci is not None:
+            out[r["condition"]]["contact_steps_motion_ci95"] = [round(v, 3) for v in ci]
+    return out
+
+
+def switches(start: dict[str, dict]) -> bool:
+    """The command switches the motion's pairs: command on's 95 % CI wholly above off's."""
+    on, off = (start.get(c, {}).get("contact_steps_motion_ci95") for c in ("original-on", "original-off"))
+    return bool(on and off) and on[0] > off[1]
+
+
+def _mean(start: dict, metric: str) -> float:
+    return sum(c[metric] for c in start.values()) / len(start)
+
+
+def choose_switching(figures: dict[int, dict[str, dict]], tie: float = SWITCH_TIE) -> int:
+    """``--prefer-switch``: the rule above over the candidates that switch from the kicked start, or over all
+    of them when none does."""
+    switching = {it: f for it, f in figures.items() if switches(f["kicked"])}
+    return choose(switching or figures, tie)
+
+
+def replaces(mine: dict[str, dict], shipped: dict[str, dict]) -> dict:
+    """The replacement rule from the fifth motion on (both on the same protocol): at most ``REPLACE_MM`` above the
+    shipped one's still-start root-relative MPJPE, and either it switches where the shipped one does not (its
+    kicked terminations at most ``REPLACE_DROP`` above), or both switch or neither does and its kicked
+    terminations are at least ``REPLACE_DROP`` lower. A candidate that does not switch never replaces one that
+    does."""
+    fig = {name: {"switches": switches(f["kicked"]), "kicked_terminated": round(_mean(f["kicked"], "terminated"), 3),
+                  "still_mpjpe_root_mm": round(_mean(f["still"], "mpjpe_root_mm"), 1)}
+           for name, f in (("chosen", mine), ("shipped", shipped))}
+    a, b = fig["chosen"], fig["shipped"]
+    mpjpe_ok = a["still_mpjpe_root_mm"] <= b["still_mpjpe_root_mm"] + REPLACE_MM
+    if a["switches"] and not b["switches"]:
+        falls_ok = a["kicked_terminated"] <= b["kicked_terminated"] + REPLACE_DROP
+    elif a["switches"] == b["switches"]:
+        falls_ok = a["kicked_terminated"] <= b["kicked_terminated"] - REPLACE_DROP
+    else:
+        falls_ok = False
+    return fig | {"replaces": mpjpe_ok and falls_ok}
 
 
 def choose(figures: dict[int, dict[str, dict]], tie: float) -> int:
     """The rule: fewest kicked-start terminations (mean over conditions), ties within ``tie`` broken by the
     lower still-start root-relative MPJPE (mean over conditions)."""
-    def mean(start: dict, metric: str) -> float:
-        return sum(c[metric] for c in start.values()) / len(start)
-
-    kicked = {it: mean(f["kicked"], "terminated") for it, f in figures.items()}
+    kicked = {it: _mean(f["kicked"], "terminated") for it, f in figures.items()}
     best = min(kicked.values())
     tied = [it for it in figures if kicked[it] <= best + tie]
-    return min(tied, key=lambda it: (mean(figures[it]["still"], "mpjpe_root_mm"), it))
+    return min(tied, key=lambda it: (_mean(figures[it]["still"], "mpjpe_root_mm"), it))
 
 
 def main() -> None:
@@ -66,7 +126,11 @@ def main() -> None:
     parser.add_argument("--iterations", type=int, nargs="+", default=[2000, 2500, 2999],
                         help="candidate checkpoints (model_N.pt)")
     parser.add_argument("--episodes", type=int, default=16)
-    parser.add_argument("--tie", type=float, default=0.05)
+    parser.add_argument("--tie", type=float, help=f"(default 0.05; {SWITCH_TIE} with --prefer-switch)")
+    parser.add_argument("--prefer-switch", action="store_true",
+                        help="choose among the candidates whose command switches the motion's pairs, if any")
+    parser.add_argument("--against", type=Path, metavar="ONNX",
+                        help="the shipped policy: evaluated on the same protocol, the replacement verdict printed")
     parser.add_argument("--ship", metavar="NAME", help="export the chosen one as the shipped policy NAME")
     parser.add_argument("--out", type=Path, help="the figures' JSON (default docs/results/contactmimic_ten/NAME.json)")
     parser.add_argument("--command", help="the command that trained it (default: the equivalent `contactmimic train`)")
@@ -74,18 +138,30 @@ def main() -> None:
     if args.command and not args.command.startswith("contactmimic "):
         # the shipped record's command is run as written (tests/test_shipped_policies.py); no env prefix
         parser.error(f"--command must start with 'contactmimic ' (no environment prefix), got {args.command!r}")
+    if args.against is not None and args.against.suffix != ".onnx":
+        parser.error(f"--against takes a shipped policy's .onnx file, got {str(args.against)!r}")
+    if not (args.run_dir / "config.json").is_file():
+        parser.error(f"{args.run_dir} has no config.json; pass a training run directory (runs/.../train/NAME_sN)")
+    tie = args.tie if args.tie is not None else (SWITCH_TIE if args.prefer_switch else 0.05)
     config = json.loads((args.run_dir / "config.json").read_text())
     figures = {it: {s: means(evaluation(args.run_dir, it, s, args.episodes)) for s in STARTS} for it in args.iterations}
-    chosen = choose(figures, args.tie)
+    chosen = choose_switching(figures, tie) if args.prefer_switch else choose(figures, tie)
+    pool = "of those whose command switches the motion's pairs (if any) " if args.prefer_switch else ""
     record = {
-        "protocol": PROTOCOL,
-        "chosen": (f"model_{chosen} of {args.run_dir}: of the candidates {args.iterations} the fewest kicked-start "
-                   f"terminations (ties within {args.tie} by the lower still-start root-relative MPJPE), the rule of "
-                   "docs/results/contactmimic_ten/README.md"),
+        "protocol": PROTOCOL.replace("16 episodes", f"{args.episodes} episodes"),
+        "chosen": (f"model_{chosen} of {args.run_dir}: of the candidates {args.iterations} {pool}the fewest "
+                   f"kicked-start terminations (ties within {tie} by the lower still-start root-relative MPJPE), "
+                   "the rule of docs/results/contactmimic_ten/README.md"),
         "candidates": {f"model_{it}": f for it, f in figures.items()},
         **figures[chosen],
     }
-    print(json.dumps({"chosen": f"model_{chosen}", "kicked": figures[chosen]["kicked"]}))
+    kicked = figures[chosen]["kicked"]
+    line = {"chosen": f"model_{chosen}", "kicked": kicked, "switches": switches(kicked)}
+    if args.against is not None:
+        shipped = {s: means(evaluation(args.run_dir, args.against, s, args.episodes)) for s in STARTS}
+        line["replacement"] = replaces(figures[chosen], shipped) | {"shipped": str(args.against)}
+        record["shipped_on_this_protocol"] = shipped | {"policy": str(args.against)}
+    print(json.dumps(line))
     if not args.ship:
         return
     out = args.out or Path("docs/results/contactmimic_ten") / f"{args.ship}.json"
