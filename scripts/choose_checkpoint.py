@@ -159,7 +159,7 @@ def main() -> None:
     line = {"chosen": f"model_{chosen}", "kicked": kicked, "switches": switches(kicked)}
     if args.against is not None:
         shipped = {s: means(evaluation(args.run_dir, args.against, s, args.episodes)) for s in STARTS}
-        line["replacement"] = replaces(figures[chosen], shipped) | {"shipped": str(args.against)}
+        line["replacement"] = replaces(figures[chosen], shipped) | {"shipped_policy": str(args.against)}
         record["shipped_on_this_protocol"] = shipped | {"policy": str(args.against)}
     print(json.dumps(line))
     if not args.ship:

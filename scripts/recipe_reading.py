@@ -15,6 +15,8 @@ from 2026-12-25"), read from committed files only, so the verdicts can be checke
   ``BAR`` (the floor, amended 08:56 UTC), the verdict is the fresh test's: ``<recipe>/replacement_test/<chosen>.json``
   against ``replacement_test/shipped_*.json`` (``scripts/where_it_falls.py``, 64 kicked episodes each): at most as
   many falls as the shipped one and at most ``FLOOR_FALLS``, at most ``MM`` above its still-start error.
+  From the fifth motion on, the verdict is ``chosen.json``'s own (``choose_checkpoint.py --against``: both
+  policies on the same 64-episode protocol, the switch first), read as it is.
 
 Prints one JSON line per motion; ``--markdown`` prints the table the ten-motion README shows instead.
 
@@ -79,6 +81,17 @@ def reading(motion: str, recipe: str, results_root: Path, policies_root: Path) -
     out["reading"]["holds"] = out["reading"]["falls"] and out["reading"]["mpjpe"]
     chosen_path = results_root / f"contact_{motion}" / recipe / "chosen.json"
     shipped_path = policies_root / f"{motion}.json"
+    if chosen_path.is_file() and chosen_path.stat().st_size:
+        line = json.loads(chosen_path.read_text().strip().splitlines()[-1])
+        if "replacement" in line:  # the rule from the fifth motion on: choose_checkpoint's own verdict
+            rep = line["replacement"]
+            out["replacement"] = {"chosen": line["chosen"], "chosen_figures": rep["chosen"],
+                                  "shipped_figures": rep["shipped"], "shipped_source": rep["shipped_policy"],
+                                  "switches": {"chosen": rep["chosen"]["switches"],
+                                               "shipped": rep["shipped"]["switches"]},
+                                  "already_shipped": False, "replaces": rep["replaces"],
+                                  "rule": "from the fifth motion on (64 episodes, both on the same protocol)"}
+            return out
     if chosen_path.is_file() and chosen_path.stat().st_size and shipped_path.is_file():
         chosen = json.loads(chosen_path.read_text().strip().splitlines()[-1])["chosen"]
         cached = results_root / f"contact_{motion}" / recipe / "checkpoints_eval"
@@ -139,6 +152,9 @@ def markdown(rows: list[dict]) -> str:
             mine, theirs = rep["chosen_figures"], rep["shipped_figures"]
             rep_s = (f"{rep['chosen']}: {mine['kicked_terminated']:.2f}, {mine['still_mpjpe_root_mm']:.0f} vs "
                      f"{theirs['kicked_terminated']:.2f}, {theirs['still_mpjpe_root_mm']:.0f}")
+            if "switches" in rep:
+                rep_s += (f"; switches: {'yes' if rep['switches']['chosen'] else 'no'} vs "
+                          f"{'yes' if rep['switches']['shipped'] else 'no'} (64 episodes)")
             if "floor_test" in rep:
                 test = rep["floor_test"]
                 rep_s += (f"; the floor's test: {test['chosen']} against {test['shipped']} falls of 64 (at most "

@@ -206,3 +206,29 @@ def test_a_motion_whose_episodes_all_end_before_its_first_contact(tmp_path):
     rows, table = ten_summary(tmp_path, ["step_foot_on_chair"])
     assert rows[0]["contactmimic"]["on"] is None and rows[0]["meets"]["apart"] is False
     assert "never reached" in table.splitlines()[2] and "1.00 / 1.00 (**no**)" in table.splitlines()[2]
+
+
+def test_the_rule_from_the_fifth_motion_is_read_from_chosen_json(tmp_path):
+    """From the fifth motion on, ``chosen.json``'s last line carries choose_checkpoint's own verdict (both policies
+    on the same 64-episode protocol); recipe_reading reports it as it is, beside the unchanged reading."""
+    repo = Path(__file__).resolve().parents[1]
+    src = repo / "docs/results/contact_sit_and_squat"
+    dst = tmp_path / "contact_sit_and_squat"
+    (dst / "envs256_sym").mkdir(parents=True)
+    (dst / "results.json").write_bytes((src / "results.json").read_bytes())
+    (dst / "envs256_sym/results.json").write_bytes((src / "envs256_sym/results.json").read_bytes())
+    verdict = {
+        "chosen": {"switches": True, "kicked_terminated": 0.2, "still_mpjpe_root_mm": 110.0},
+        "shipped": {"switches": False, "kicked_terminated": 0.18, "still_mpjpe_root_mm": 104.0},
+        "replaces": True,
+        "shipped_policy": "src/contactmimic/policies/sit_and_squat.onnx",
+    }
+    line = {"chosen": "model_600", "kicked": {}, "switches": True, "replacement": verdict}
+    (dst / "envs256_sym/chosen.json").write_text(json.dumps(line) + "\n")
+    script = [sys.executable, str(repo / "scripts/recipe_reading.py"), "sit_and_squat", "--results", str(tmp_path)]
+    row = json.loads(subprocess.run(script, capture_output=True, text=True, check=True).stdout)
+    assert row["reading"]["holds"]  # the committed reading, unchanged
+    rep = row["replacement"]
+    assert rep["replaces"] and rep["chosen"] == "model_600" and rep["switches"] == {"chosen": True, "shipped": False}
+    table = subprocess.run([*script, "--markdown"], capture_output=True, text=True, check=True).stdout
+    assert "model_600: 0.20, 110 vs 0.18, 104; switches: yes vs no (64 episodes) | yes |" in table
