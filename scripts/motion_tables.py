@@ -89,7 +89,14 @@ def main(argv: list[str]) -> int:
             return 2
     sys.stdout.write(last_checkpoint_table(json.loads(Path(argv[0]).read_text())) + "\n")
     if len(argv) == 2:
-        sys.stdout.write("\n" + shipping_tables(json.loads(Path(argv[1]).read_text())) + "\n")
+        record = json.loads(Path(argv[1]).read_text())
+        if not isinstance(record, dict) or not {"candidates", "kicked", "still"} <= record.keys():
+            sys.stderr.write(
+                f"motion_tables.py: {argv[1]} is not a shipping record (choose_checkpoint.py's output: "
+                "candidates, kicked, still)\n"
+            )
+            return 2
+        sys.stdout.write("\n" + shipping_tables(record) + "\n")
     return 0
 
 

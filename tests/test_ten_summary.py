@@ -174,7 +174,8 @@ def test_a_broken_results_file_is_named(tmp_path):
 
 
 def test_motion_tables_print_the_committed_readme_figures():
-    """``scripts/motion_tables.py`` on lean on backrest II's committed JSON prints the rows its README shows."""
+    """``scripts/motion_tables.py`` on lean on backrest II's committed JSON (the 64-world run and the record that chose
+    its shipped checkpoint until 2026-12-25) prints the rows its README shows."""
     repo = Path(__file__).resolve().parents[1]
     folder = repo / "docs/results/contact_lean_on_backrest_2"
     script = str(repo / "scripts/motion_tables.py")
@@ -183,7 +184,7 @@ def test_motion_tables_print_the_committed_readme_figures():
             sys.executable,
             script,
             str(folder / "results.json"),
-            str(repo / "docs/results/contactmimic_ten/lean_on_backrest_2.json"),
+            str(folder / "chosen_64worlds.json"),
         ],
         capture_output=True,
         text=True,
@@ -194,6 +195,13 @@ def test_motion_tables_print_the_committed_readme_figures():
     assert len(rows) == 9 and all(row in readme for row in rows)
     missing = subprocess.run([sys.executable, script, "nowhere.json"], capture_output=True, text=True)
     assert missing.returncode == 2 and missing.stderr.strip() == "motion_tables.py: no such file: nowhere.json"
+    not_a_record = subprocess.run(
+        [sys.executable, script, str(folder / "results.json"), str(folder / "results.json")],
+        capture_output=True,
+        text=True,
+    )
+    assert not_a_record.returncode == 2 and not_a_record.stderr.count("\n") == 1
+    assert "not a shipping record" in not_a_record.stderr
 
 
 def test_a_motion_whose_episodes_all_end_before_its_first_contact(tmp_path):
