@@ -7,11 +7,18 @@ The augmentation doubles each minibatch and adds the mirror loss's forward pass,
 learning time alone. Prints JSON with the two trainings' medians and their ratios.
 
     OMP_NUM_THREADS=1 .venv/bin/python scripts/symmetry_cost.py --iterations 12
+
+``--mirror-pass`` compares instead the two ways of computing the mirror loss, both with the augmentation and
+``--mirror-loss`` (default 10, the ten-motion recipe's): rsl_rl's own second actor pass against
+``rl.symmetry.SharedPassSymmetry`` (the mean of PPO's pass), in alternating rounds (``--rounds``):
+
+    OMP_NUM_THREADS=1 .venv/bin/python scripts/symmetry_cost.py --mirror-pass --num-envs 256 --iterations 6 --rounds 2
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import statistics
@@ -31,11 +38,49 @@ def perf(run: Path) -> dict[str, float]:
     return out
 
 
+def mirror_pass(args, base, overrides) -> dict:
+    """Alternating rounds of the same short training with rsl_rl's mirror-loss pass and with the shared one."""
+    from unittest import mock
+
+    from contactmimic.runs.train import train
+
+    cfg = dataclasses.replace(base, symmetry=True, mirror_loss=args.mirror_loss)
+    rounds: dict[str, list[dict]] = {"rsl_rl_pass": [], "shared_pass": []}
+    with tempfile.TemporaryDirectory() as root:
+        for k in range(args.rounds):
+            for name in ("rsl_rl_pass", "shared_pass") if k % 2 == 0 else ("shared_pass", "rsl_rl_pass"):
+                patch = mock.patch("contactmimic.rl.runner.share_the_actor_pass", lambda alg: None)
+                with patch if name == "rsl_rl_pass" else contextlib.nullcontext():
+                    run = train(
+                        args.task,
+                        cfg,
+                        num_envs=args.num_envs,
+                        num_threads=1,
+                        runs_root=Path(root) / f"{name}{k}",
+                        task_overrides=overrides,
+                    )
+                rounds[name].append(perf(run))
+    med = {n: {m: statistics.median(r[m] for r in v) for m in v[0]} for n, v in rounds.items()}
+    total = {n: v["collection_time"] + v["learning_time"] for n, v in med.items()}
+    return {
+        "mirror_loss": args.mirror_loss,
+        "rounds": rounds,
+        "medians": med,
+        "learning_shared_over_rsl_rl": round(
+            med["shared_pass"]["learning_time"] / med["rsl_rl_pass"]["learning_time"], 3
+        ),
+        "iteration_shared_over_rsl_rl": round(total["shared_pass"] / total["rsl_rl_pass"], 3),
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--task", default="motion-lean_on_backrest_1")
     parser.add_argument("--iterations", type=int, default=12)
     parser.add_argument("--num-envs", type=int, default=64)
+    parser.add_argument("--mirror-pass", action="store_true", help="rsl_rl's second actor pass against the shared one")
+    parser.add_argument("--mirror-loss", type=float, default=10.0)
+    parser.add_argument("--rounds", type=int, default=2)
     args = parser.parse_args()
     from contactmimic.registry import get_task
     from contactmimic.runs.train import train
@@ -43,6 +88,9 @@ def main() -> None:
     overrides = {"state_estimation": False, "stand_s": 8.0} if args.task.startswith("motion-") else None
     base = dataclasses.replace(get_task(args.task).recipe(), iterations=args.iterations, save_interval=10_000)
     result = {"task": args.task, "num_envs": args.num_envs, "iterations": args.iterations}
+    if args.mirror_pass:
+        print(json.dumps(result | mirror_pass(args, base, overrides)))
+        return
     with tempfile.TemporaryDirectory() as root:
         for name, symmetry in (("plain", False), ("symmetry", True)):
             run = train(

@@ -166,3 +166,51 @@ def test_the_mirror_loss_needs_the_augmentation():
     cfg = runner_cfg(TrainCfg(method="state_only", symmetry=True, mirror_loss=10.0))["algorithm"]["symmetry_cfg"]
     assert cfg["use_data_augmentation"] and cfg["use_mirror_loss"] and cfg["mirror_loss_coeff"] == 10.0
     assert "symmetry_cfg" not in runner_cfg(TrainCfg(method="state_only"))["algorithm"]
+
+
+def test_the_shared_pass_mirror_loss_equals_rsl_rls_second_pass():
+    """``SharedPassSymmetry`` reads the mirror loss's action means from PPO's own actor pass on the doubled
+    minibatch: its loss and the actor's gradients equal those of rsl_rl's second pass (to rounding), on
+    observations the sit-chair env produced, and the runner uses it."""
+    from types import SimpleNamespace
+
+    from rsl_rl.extensions import Symmetry
+
+    from contactmimic.registry import get_task
+    from contactmimic.rl.symmetry import SharedPassSymmetry
+    from contactmimic.runs.train import build
+
+    cfg = dataclasses.replace(get_task("sit-chair").recipe(), symmetry=True, mirror_loss=10.0)
+    env, runner = build("sit-chair", cfg, num_envs=4, num_threads=1)
+    try:
+        assert type(runner.alg.symmetry) is SharedPassSymmetry and runner.alg.symmetry.mirror_loss_coeff == 10.0
+        actor = runner.alg.actor
+        torch.manual_seed(0)
+        rows = [env.get_observations()]
+        for _ in range(3):
+            rows.append(env.step(torch.randn(4, env.num_actions))[0])
+        obs = torch.cat(rows, dim=0)  # 16 transitions
+        with torch.no_grad():  # weights away from their init, so the mirror gap is not near zero by construction
+            for p in actor.parameters():
+                p.add_(0.05 * torch.randn_like(p))
+        batch = SimpleNamespace(observations=augment(env, obs=obs)[0])
+        reference = Symmetry(env, augment, use_data_augmentation=True, use_mirror_loss=True, mirror_loss_coeff=10.0)
+
+        def loss_and_grads(sym):
+            actor.zero_grad()
+            actor(batch.observations, stochastic_output=True)  # PPO's pass over the doubled minibatch
+            loss = sym.compute_loss(actor, batch, 16)
+            loss.backward()
+            return loss.detach(), [p.grad.clone() for p in actor.parameters() if p.grad is not None]
+
+        shared_loss, shared_grads = loss_and_grads(runner.alg.symmetry)
+        ref_loss, ref_grads = loss_and_grads(reference)
+        assert ref_loss > 1e-6 and torch.allclose(shared_loss, ref_loss, rtol=1e-6, atol=0)
+        assert len(shared_grads) == len(ref_grads) > 0
+        for a, b in zip(shared_grads, ref_grads, strict=True):
+            assert torch.allclose(a, b, rtol=1e-4, atol=1e-7)
+        # a pass over another batch is not taken for this one's: the second pass runs instead
+        actor(obs, stochastic_output=True)
+        assert torch.allclose(runner.alg.symmetry.compute_loss(actor, batch, 16), ref_loss, rtol=1e-6)
+    finally:
+        env.close()

@@ -27,6 +27,7 @@ from rsl_rl.runners import OnPolicyRunner
 from contactmimic.atomic import replacing
 from contactmimic.errors import ConfigError
 from contactmimic.rl.configs import TrainCfg, runner_cfg
+from contactmimic.rl.symmetry import share_the_actor_pass
 
 log = logging.getLogger(__name__)
 CHECKPOINT_FORMAT = "contactmimic-checkpoint/1"
@@ -119,6 +120,7 @@ class ContactRunner(OnPolicyRunner):
         self, env, train_cfg: dict, log_dir: str | None = None, device: str = "cpu", run_info: dict | None = None
     ) -> None:
         super().__init__(env, train_cfg, log_dir=log_dir, device=device)
+        share_the_actor_pass(self.alg)  # the mirror loss from PPO's own actor pass (rl.symmetry)
         self.run_info = run_info or {}
 
     def save(self, path: str, infos: dict | None = None) -> None:
