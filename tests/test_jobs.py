@@ -284,3 +284,18 @@ def test_a_study_committed_seed_by_seed_restores_its_finished_seeds(tmp_path):
     assert restore(cfg, folder) == []  # nothing left to restore the second time
     with pytest.raises(ConfigError, match="symmetry=False, this sweep has True"):  # another study's folder
         restore(replace(cfg, symmetry=True), folder)
+    with pytest.raises(ConfigError, match="learning_epochs=None, this sweep has 3"):
+        restore(replace(cfg, learning_epochs=3), folder)
+
+
+def test_the_sweeps_settings_reach_the_training_config():
+    """``bench contactmimic``'s recipe settings land in the ``TrainCfg`` each job trains with (the recipe's
+    own where a setting is left out)."""
+    from contactmimic.bench.contactmimic import ContactMimicCfg, training_of
+
+    cfg = ContactMimicCfg(motion="sit_and_squat", iterations=750, symmetry=True, mirror_loss=10.0, init_std=0.3)
+    task, tcfg = training_of(cfg, "keypoint", 2)
+    assert task == "motion-sit_and_squat-keypoint" and tcfg.num_learning_epochs == 5
+    assert (tcfg.iterations, tcfg.seed, tcfg.init_std, tcfg.save_interval) == (750, 2, 0.3, 50)
+    assert tcfg.symmetry and tcfg.mirror_loss == 10.0
+    assert training_of(replace(cfg, learning_epochs=3), "contactmimic", 0)[1].num_learning_epochs == 3

@@ -56,6 +56,10 @@ class ContactMimicCfg:
     its transitions' left-right mirrors)."""
     mirror_loss: float = 0.0
     """With ``symmetry``: the mirror loss's weight (``TrainCfg.mirror_loss``)."""
+    learning_epochs: int | None = None
+    """PPO's passes over each rollout (``TrainCfg.num_learning_epochs``; None: the recipe's, 5). At 256 worlds with
+    the mirror the update is over half of an iteration's wall time (docs/benchmarks.md), so this is the lever on
+    env steps per second that the physics is not."""
     set: tuple[str, ...] = ()
     """Task overrides KEY=VALUE (JSON values) for every variant's training, as ``train --set``
     (e.g. ``action_saturation=true``); the policies carry them, so the evaluation replays them."""
@@ -135,15 +139,13 @@ def _eval_path(cfg: ContactMimicCfg, variant: str) -> Path:
     return Path(cfg.out) / "eval" / f"{variant}_it{cfg.iterations}_s{seeds}{suffix}.json"
 
 
-def _train_job(cfg_dict: dict, variant: str, seed: int) -> str:
-    import contextlib
-    import io
+def training_of(cfg: ContactMimicCfg, variant: str, seed: int):
+    """The task id and ``TrainCfg`` one of the sweep's trainings runs: the task's recipe with the sweep's
+    settings on it."""
     from dataclasses import replace
 
     from contactmimic.registry import get_task
-    from contactmimic.runs.train import train
 
-    cfg = ContactMimicCfg(**cfg_dict)
     task = f"motion-{cfg.motion}{VARIANTS[variant]}"
     tcfg = replace(
         get_task(task).recipe(),
@@ -156,6 +158,19 @@ def _train_job(cfg_dict: dict, variant: str, seed: int) -> str:
     if cfg.init_std is not None:
         tcfg = replace(tcfg, init_std=cfg.init_std)
     tcfg = replace(tcfg, symmetry=cfg.symmetry, mirror_loss=cfg.mirror_loss)
+    if cfg.learning_epochs is not None:
+        tcfg = replace(tcfg, num_learning_epochs=cfg.learning_epochs)
+    return task, tcfg
+
+
+def _train_job(cfg_dict: dict, variant: str, seed: int) -> str:
+    import contextlib
+    import io
+
+    from contactmimic.runs.train import train
+
+    cfg = ContactMimicCfg(**cfg_dict)
+    task, tcfg = training_of(cfg, variant, seed)
     overrides = cfg.task_overrides() or None
     with contextlib.redirect_stdout(io.StringIO()):  # rsl_rl prints a block per iteration
         train(
@@ -277,7 +292,7 @@ def restore(cfg: ContactMimicCfg, folder: str | Path) -> list[str]:
                 f"{folder}/results.json is a study with {key}={sweep.get(key)!r}, this sweep has "
                 f"{getattr(cfg, key)!r}: restore from a folder of the same study."
             )
-    for key, default in (("symmetry", False), ("mirror_loss", 0.0)):
+    for key, default in (("symmetry", False), ("mirror_loss", 0.0), ("learning_epochs", None)):
         if sweep.get(key, default) != getattr(cfg, key):
             raise ConfigError(
                 f"{folder}/results.json is a study with {key}={sweep.get(key, default)}, this sweep "
