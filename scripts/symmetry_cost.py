@@ -13,6 +13,12 @@ learning time alone. Prints JSON with the two trainings' medians and their ratio
 ``rl.symmetry.SharedPassSymmetry`` (the mean of PPO's pass), in alternating rounds (``--rounds``):
 
     OMP_NUM_THREADS=1 .venv/bin/python scripts/symmetry_cost.py --mirror-pass --num-envs 256 --iterations 6 --rounds 2
+
+``--learning-epochs A B`` compares PPO's passes over each rollout the same way (both with the augmentation, the
+mirror loss and the shared pass): the tracking recipe's fifteenth round's budget,
+
+    OMP_NUM_THREADS=1 .venv/bin/python scripts/symmetry_cost.py --learning-epochs 5 3 --task motion-sit_and_squat \
+        --num-envs 256 --iterations 6 --rounds 2
 """
 
 from __future__ import annotations
@@ -73,6 +79,35 @@ def mirror_pass(args, base, overrides) -> dict:
     }
 
 
+def epochs_ab(args, base, overrides) -> dict:
+    """Alternating rounds of the same short training with ``A`` and with ``B`` PPO epochs per rollout."""
+    from contactmimic.runs.train import train
+
+    a, b = args.learning_epochs
+    rounds: dict[str, list[dict]] = {f"epochs_{a}": [], f"epochs_{b}": []}
+    with tempfile.TemporaryDirectory() as root:
+        for k in range(args.rounds):
+            for epochs in (a, b) if k % 2 == 0 else (b, a):
+                cfg = dataclasses.replace(base, symmetry=True, mirror_loss=args.mirror_loss, num_learning_epochs=epochs)
+                run = train(
+                    args.task,
+                    cfg,
+                    num_envs=args.num_envs,
+                    num_threads=1,
+                    runs_root=Path(root) / f"e{epochs}_{k}",
+                    task_overrides=overrides,
+                )
+                rounds[f"epochs_{epochs}"].append(perf(run))
+    med = {n: {m: statistics.median(r[m] for r in v) for m in v[0]} for n, v in rounds.items()}
+    total = {n: v["collection_time"] + v["learning_time"] for n, v in med.items()}
+    return {
+        "rounds": rounds,
+        "medians": med,
+        f"iteration_{b}_over_{a}": round(total[f"epochs_{b}"] / total[f"epochs_{a}"], 3),
+        "iterations_at_equal_wall_for_750": round(750 * total[f"epochs_{a}"] / total[f"epochs_{b}"]),
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--task", default="motion-lean_on_backrest_1")
@@ -81,6 +116,7 @@ def main() -> None:
     parser.add_argument("--mirror-pass", action="store_true", help="rsl_rl's second actor pass against the shared one")
     parser.add_argument("--mirror-loss", type=float, default=10.0)
     parser.add_argument("--rounds", type=int, default=2)
+    parser.add_argument("--learning-epochs", type=int, nargs=2, metavar=("A", "B"), help="PPO epochs A against B")
     args = parser.parse_args()
     from contactmimic.registry import get_task
     from contactmimic.runs.train import train
@@ -90,6 +126,9 @@ def main() -> None:
     result = {"task": args.task, "num_envs": args.num_envs, "iterations": args.iterations}
     if args.mirror_pass:
         print(json.dumps(result | mirror_pass(args, base, overrides)))
+        return
+    if args.learning_epochs:
+        print(json.dumps(result | epochs_ab(args, base, overrides)))
         return
     with tempfile.TemporaryDirectory() as root:
         for name, symmetry in (("plain", False), ("symmetry", True)):
