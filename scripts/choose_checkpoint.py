@@ -132,7 +132,11 @@ def main() -> None:
     parser.add_argument("--against", type=Path, metavar="ONNX",
                         help="the shipped policy: evaluated on the same protocol, the replacement verdict printed")
     parser.add_argument("--ship", metavar="NAME", help="export the chosen one as the shipped policy NAME")
-    parser.add_argument("--out", type=Path, help="the figures' JSON (default docs/results/contactmimic_ten/NAME.json)")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        help="the whole record (with --ship: default docs/results/contactmimic_ten/NAME.json; without: if given)",
+    )
     parser.add_argument("--command", help="the command that trained it (default: the equivalent `contactmimic train`)")
     args = parser.parse_args()
     if args.command and not args.command.startswith("contactmimic "):
@@ -163,6 +167,8 @@ def main() -> None:
         record["shipped_on_this_protocol"] = shipped | {"policy": str(args.against)}
     print(json.dumps(line))
     if not args.ship:
+        if args.out is not None:  # the whole record (every candidate from both starts) without shipping
+            write_json(record, args.out, indent=1)
         return
     out = args.out or Path("docs/results/contactmimic_ten") / f"{args.ship}.json"
     write_json(record, out, indent=1)

@@ -20,7 +20,7 @@ log env steps, fitted on the last half of the run's iterations (after the first 
 like that; a fit over all of them would be dominated by the first climb), so that factor costs
 factor ** (-1 / slope) times the env steps so far. The range is a block bootstrap over 25-iteration
 blocks of that half. A slope at or above zero means the curve does not point at the bar at all: printed
-as null, not extrapolated, as is a projection beyond 1e15 env steps.
+as null, not extrapolated, as is a projection beyond 1e15 times the env steps so far.
 
     .venv/bin/python scripts/fall_projection.py \
         runs/contact_sit_and_squat_envs256_sym/train/contactmimic_s0=0.19 --plot fall_projection.png
