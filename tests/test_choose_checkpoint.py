@@ -79,3 +79,37 @@ def test_bad_input_one_line(tmp_path):
     ):
         out = subprocess.run([sys.executable, script, *args], capture_output=True, text=True)
         assert out.returncode != 0 and says in out.stderr and "Traceback" not in out.stderr, out.stderr
+
+
+def test_the_committed_sit_on_table_verdict_from_its_files(tmp_path):
+    """Sit on table's committed evaluations (the eight checkpoints and the shipped policy, 64 episodes from both
+    starts) put back as the run's cache give the committed verdict line, and ``--out`` without ``--ship`` writes the
+    whole record (every candidate) and ships nothing."""
+    import json
+    import shutil
+
+    repo = SCRIPTS.parent
+    folder = repo / "docs/results/contact_sit_on_table/envs256_sym"
+    run = tmp_path / "run"
+    shutil.copytree(folder / "checkpoints_eval", run / "eval")
+    shutil.copy(folder / "train_log/config.json", run / "config.json")
+    iterations = ["400", "450", "500", "550", "600", "650", "700", "749"]
+    for it in iterations:
+        (run / f"model_{it}.pt").write_bytes(b"")  # never loaded: every evaluation is in the cache
+    shipped = repo / "src/contactmimic/policies/sit_on_table.onnx"
+    args = ["--iterations", *iterations, "--episodes", "64", "--prefer-switch", "--against", str(shipped)]
+    out = subprocess.run(
+        [sys.executable, str(SCRIPTS / "choose_checkpoint.py"), str(run), *args, "--out", str(tmp_path / "r.json")],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=repo,
+    )
+    line, committed = json.loads(out.stdout), json.loads((folder / "chosen.json").read_text())
+    assert line["chosen"] == committed["chosen"] == "model_650"
+    assert (
+        line["replacement"]["replaces"] is False and line["replacement"]["chosen"] == committed["replacement"]["chosen"]
+    )
+    record = json.loads((tmp_path / "r.json").read_text())
+    assert list(record["candidates"]) == [f"model_{it}" for it in iterations]
+    assert record["candidates"] == json.loads((folder / "record.json").read_text())["candidates"]
