@@ -104,7 +104,8 @@ def run_policies(cmd: Policies, ctx) -> int:
         return 0
     print(policy_table([policy_row(name, path, shipped_record(name)) for name, path in shipped.items()]))
     print(
-        "\nFigures: each record's kicked-start protocol (16 episodes per condition, original keypoints). "
+        "\nFigures: each record's kicked-start protocol (16 episodes per condition, or 64 where its record's protocol "
+        "says so; original keypoints). "
         "`contactmimic policies --json` prints the records whole."
     )
     return 0

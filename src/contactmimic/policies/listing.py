@@ -17,7 +17,8 @@ COLUMNS = (
     "MPJPE root-rel. on (mm)",
 )
 """The table's header. The figures are the record's kicked-start protocol (training's start noise,
-16 episodes per condition, original keypoints); a policy whose record has none (the hand's demo
+16 episodes per condition, 64 for the checkpoints chosen by the ten-motion study's rule from its fifth motion on,
+original keypoints); a policy whose record has none (the hand's demo
 policies) shows ``-`` there."""
 
 
