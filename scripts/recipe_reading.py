@@ -41,6 +41,13 @@ CONDITIONS = ("original-on", "original-off")
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def _shipped_from(shipped_path: Path, recipe: str) -> bool:
+    """Whether the package's policy of this motion now comes from the recipe's run (its record's source checkpoint)."""
+    if not shipped_path.is_file():
+        return False
+    return f"_{recipe}/" in json.loads(shipped_path.read_text()).get("source_checkpoint", "")
+
+
 def seed0(results: dict, metric: str, method: str = "contactmimic") -> float:
     """Seed 0's mean of ``metric`` over its episodes, averaged over command on and off."""
     policies = results["methods"][method]
@@ -89,7 +96,7 @@ def reading(motion: str, recipe: str, results_root: Path, policies_root: Path) -
                                   "shipped_figures": rep["shipped"], "shipped_source": rep["shipped_policy"],
                                   "switches": {"chosen": rep["chosen"]["switches"],
                                                "shipped": rep["shipped"]["switches"]},
-                                  "already_shipped": False, "replaces": rep["replaces"],
+                                  "already_shipped": _shipped_from(shipped_path, recipe), "replaces": rep["replaces"],
                                   "rule": "from the fifth motion on (64 episodes, both on the same protocol)"}
             return out
     if chosen_path.is_file() and chosen_path.stat().st_size and shipped_path.is_file():

@@ -239,4 +239,13 @@ def test_the_rule_from_the_fifth_motion_is_read_from_chosen_json(tmp_path):
     rep = row["replacement"]
     assert rep["replaces"] and rep["chosen"] == "model_600" and rep["switches"] == {"chosen": True, "shipped": False}
     table = subprocess.run([*script, "--markdown"], capture_output=True, text=True, check=True).stdout
-    assert "model_600: 0.20, 110 vs 0.18, 104; switches: yes vs no (64 episodes) | yes |" in table
+    # the package's sit_and_squat comes from that recipe's run (its record's source checkpoint): "(shipped)"
+    assert "model_600: 0.20, 110 vs 0.18, 104; switches: yes vs no (64 episodes) | yes (shipped) |" in table
+    (tmp_path / "policies").mkdir()
+    (tmp_path / "policies/sit_and_squat.json").write_text(
+        json.dumps({"source_checkpoint": "runs/contact_x/model_1.pt"})
+    )
+    table = subprocess.run(
+        [*script, "--policies", str(tmp_path / "policies"), "--markdown"], capture_output=True, text=True, check=True
+    ).stdout
+    assert "(64 episodes) | yes |" in table  # not yet shipped from it
