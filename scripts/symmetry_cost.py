@@ -44,19 +44,18 @@ def perf(run: Path) -> dict[str, float]:
     return out
 
 
-def mirror_pass(args, base, overrides) -> dict:
-    """Alternating rounds of the same short training with rsl_rl's mirror-loss pass and with the shared one."""
-    from unittest import mock
-
+def alternating(args, overrides, variants: dict) -> tuple[dict, dict, dict]:
+    """Rounds of the same short training under each variant (name: (TrainCfg, a context manager factory)), their
+    order reversed every other round; each round's Perf medians, their medians over rounds, and the iteration's."""
     from contactmimic.runs.train import train
 
-    cfg = dataclasses.replace(base, symmetry=True, mirror_loss=args.mirror_loss)
-    rounds: dict[str, list[dict]] = {"rsl_rl_pass": [], "shared_pass": []}
+    names = list(variants)
+    rounds: dict[str, list[dict]] = {n: [] for n in names}
     with tempfile.TemporaryDirectory() as root:
         for k in range(args.rounds):
-            for name in ("rsl_rl_pass", "shared_pass") if k % 2 == 0 else ("shared_pass", "rsl_rl_pass"):
-                patch = mock.patch("contactmimic.rl.runner.share_the_actor_pass", lambda alg: None)
-                with patch if name == "rsl_rl_pass" else contextlib.nullcontext():
+            for name in names if k % 2 == 0 else names[::-1]:
+                cfg, context = variants[name]
+                with context():
                     run = train(
                         args.task,
                         cfg,
@@ -68,6 +67,22 @@ def mirror_pass(args, base, overrides) -> dict:
                 rounds[name].append(perf(run))
     med = {n: {m: statistics.median(r[m] for r in v) for m in v[0]} for n, v in rounds.items()}
     total = {n: v["collection_time"] + v["learning_time"] for n, v in med.items()}
+    return rounds, med, total
+
+
+def mirror_pass(args, base, overrides) -> dict:
+    """Alternating rounds of the same short training with rsl_rl's mirror-loss pass and with the shared one."""
+    from unittest import mock
+
+    cfg = dataclasses.replace(base, symmetry=True, mirror_loss=args.mirror_loss)
+    rounds, med, total = alternating(
+        args,
+        overrides,
+        {
+            "rsl_rl_pass": (cfg, lambda: mock.patch("contactmimic.rl.runner.share_the_actor_pass", lambda alg: None)),
+            "shared_pass": (cfg, contextlib.nullcontext),
+        },
+    )
     return {
         "mirror_loss": args.mirror_loss,
         "rounds": rounds,
@@ -81,25 +96,13 @@ def mirror_pass(args, base, overrides) -> dict:
 
 def epochs_ab(args, base, overrides) -> dict:
     """Alternating rounds of the same short training with ``A`` and with ``B`` PPO epochs per rollout."""
-    from contactmimic.runs.train import train
-
     a, b = args.learning_epochs
-    rounds: dict[str, list[dict]] = {f"epochs_{a}": [], f"epochs_{b}": []}
-    with tempfile.TemporaryDirectory() as root:
-        for k in range(args.rounds):
-            for epochs in (a, b) if k % 2 == 0 else (b, a):
-                cfg = dataclasses.replace(base, symmetry=True, mirror_loss=args.mirror_loss, num_learning_epochs=epochs)
-                run = train(
-                    args.task,
-                    cfg,
-                    num_envs=args.num_envs,
-                    num_threads=1,
-                    runs_root=Path(root) / f"e{epochs}_{k}",
-                    task_overrides=overrides,
-                )
-                rounds[f"epochs_{epochs}"].append(perf(run))
-    med = {n: {m: statistics.median(r[m] for r in v) for m in v[0]} for n, v in rounds.items()}
-    total = {n: v["collection_time"] + v["learning_time"] for n, v in med.items()}
+    cfg = dataclasses.replace(base, symmetry=True, mirror_loss=args.mirror_loss)
+    rounds, med, total = alternating(
+        args,
+        overrides,
+        {f"epochs_{e}": (dataclasses.replace(cfg, num_learning_epochs=e), contextlib.nullcontext) for e in (a, b)},
+    )
     return {
         "rounds": rounds,
         "medians": med,
